@@ -1,0 +1,1 @@
+"""Adapters: turn a source's samples into HDE intervals (no I/O)."""

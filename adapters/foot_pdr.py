@@ -1,0 +1,196 @@
+"""Foot-mounted IMU pedestrian dead reckoning: IMU samples -> footfalls -> HDE intervals.
+
+`run_pdr` estimates the static gyro bias and the initial tilt from the standstill at the start,
+integrates the strapdown equations at the IMU rate with zero-velocity updates in an error-state
+Kalman filter during stance, and reports one footfall per stance phase (its last update, when
+all of that stance's updates are in). `footfalls_to_intervals` is the paper's virtual gyro
+(section 2.4.1); `rebuild_trajectory` chains the (corrected) stride headings back into a path.
+Theory and defaults: docs/foot-pdr.md.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from hde_link.core.types import Interval
+from hde_link.io.imu_csv import ImuRecording
+
+from .stance import attitude_from_gravity, initial_standstill, runs, stance_mask
+from .zupt_kernel import zupt_filter
+
+
+@dataclass(frozen=True, slots=True)
+class PdrSettings:
+    """Settings of the foot PDR; physical units, chosen from gait and sensor physics."""
+
+    bias_max_s: float = 25.0
+    """Longest start standstill used for the gyro bias and gravity, s (the paper's T_bias)."""
+    still_min_s: float = 0.3
+    """Shortest usable standstill at the start, s; less raises ValueError."""
+    still_window_s: float = 0.25
+    """Window of the standstill's moving standard deviations, s."""
+    still_gyro_std_rad_s: float = 0.02
+    """Largest gyro standard deviation (norm over axes) that counts as still, rad/s."""
+    still_accel_std_m_s2: float = 0.15
+    """Largest accelerometer standard deviation (norm over axes) that counts as still, m/s^2."""
+    stance_window_s: float = 0.1
+    """Window of the stance detector, s."""
+    stance_gyro_rad_s: float = 1.0
+    """Angular rate scale of the stance detector, rad/s (RMS rate tolerated in stance)."""
+    stance_accel_m_s2: float = 3.0
+    """Specific-force magnitude deviation from g tolerated in stance, m/s^2."""
+    stance_min_s: float = 0.05
+    """Shortest stance phase, s; shorter ones are neither updated nor footfalls."""
+    zupt_fraction: float = 0.5
+    """Zero-velocity updates only where the stance test passes with both scales times this
+    (0..1]: the stillest part of stance, not heel strike or toe roll."""
+    gyro_noise_rad_s_sqrt_hz: float = 0.005
+    """Gyro white noise density in the filter, rad/s/sqrt(Hz) (inflated for foot dynamics)."""
+    accel_noise_m_s2_sqrt_hz: float = 0.05
+    """Accelerometer white noise density in the filter, m/s^2/sqrt(Hz)."""
+    zupt_velocity_std_m_s: float = 0.02
+    """Standard deviation of the zero-velocity measurement, m/s (the foot is not quite still)."""
+    initial_tilt_std_rad: float = 0.01
+    """Initial roll/pitch uncertainty, rad (yaw starts exact: it defines the frame)."""
+    min_stride_m: float = 0.1
+    """Strides shorter than this keep the previous stride heading (atan2 of ~0 is noise), m."""
+
+
+DEFAULTS = PdrSettings()
+FilterFn = Callable[..., tuple[np.ndarray, np.ndarray, np.ndarray]]
+
+
+@dataclass
+class Footfalls:
+    """One row per footfall; footfall 0 is the standstill before the first stride.
+
+    stride: stride number (0, 1, ...). sample: IMU sample index of the footfall (the last
+    zero-velocity update of its stance phase). t_s: its time, s. x_m, y_m, z_m: foot
+    position in the navigation frame (z up, origin at the start), m. yaw_rad: foot
+    rotation about the vertical since the start, rad (unwrapped, counter-clockwise
+    positive). saturated: IMU samples at clipping since the previous footfall (that stride
+    may be wrong).
+    """
+
+    stride: np.ndarray
+    sample: np.ndarray
+    t_s: np.ndarray
+    x_m: np.ndarray
+    y_m: np.ndarray
+    z_m: np.ndarray
+    yaw_rad: np.ndarray
+    saturated: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
+
+    def __len__(self) -> int:
+        return len(self.stride)
+
+
+@dataclass
+class PdrResult:
+    """Footfalls plus the per-sample track and what the start standstill gave."""
+
+    footfalls: Footfalls
+    pos_m: np.ndarray
+    yaw_rad: np.ndarray
+    stance: np.ndarray
+    zupt: np.ndarray
+    gyro_bias_rad_s: np.ndarray
+    g_m_s2: float
+    still_samples: int
+
+
+def run_pdr(rec: ImuRecording, settings: PdrSettings = DEFAULTS,
+            filter_fn: FilterFn = zupt_filter) -> PdrResult:
+    """Dead-reckon a foot IMU recording into footfalls.
+
+    filter_fn: the per-sample filter (the compiled kernel; the NumPy twin for benchmarks).
+    Raises ValueError when the recording has no standstill at the start.
+    """
+    s = settings
+    t = np.ascontiguousarray(rec.t_s, dtype=float)
+    stance, zupt = stance_mask(t, rec.gyro_rad_s, rec.accel_m_s2, s.stance_window_s,
+                               s.stance_gyro_rad_s, s.stance_accel_m_s2, s.stance_min_s,
+                               s.zupt_fraction)
+    still = initial_standstill(t, rec.gyro_rad_s, rec.accel_m_s2, stance, s.still_window_s,
+                               s.still_gyro_std_rad_s, s.still_accel_std_m_s2, s.bias_max_s,
+                               s.still_min_s)
+    bias = rec.gyro_rad_s[still].mean(axis=0)
+    f0 = rec.accel_m_s2[still].mean(axis=0)
+    g = float(np.linalg.norm(f0))
+    p0 = np.array([s.initial_tilt_std_rad**2] * 2 + [0.0] + [1e-6] * 3 + [0.0] * 3)
+    pos, _vel, yaw = filter_fn(
+        t, np.ascontiguousarray(rec.gyro_rad_s - bias), np.ascontiguousarray(rec.accel_m_s2),
+        zupt, attitude_from_gravity(f0), g, p0, s.gyro_noise_rad_s_sqrt_hz**2,
+        s.accel_noise_m_s2_sqrt_hz**2, s.zupt_velocity_std_m_s**2)
+    yaw = np.unwrap(yaw)
+    ends = _last_zupt_per_stance(stance, zupt)
+    sat = np.add.reduceat(rec.saturated.astype(int), np.r_[0, ends[:-1] + 1]) if len(ends) else \
+        np.zeros(0, dtype=int)
+    ff = Footfalls(stride=np.arange(len(ends)), sample=ends, t_s=t[ends], x_m=pos[ends, 0],
+                   y_m=pos[ends, 1], z_m=pos[ends, 2], yaw_rad=yaw[ends], saturated=sat)
+    return PdrResult(ff, pos, yaw, stance, zupt, bias, g, len(still))
+
+
+def _last_zupt_per_stance(stance: np.ndarray, zupt: np.ndarray) -> np.ndarray:
+    """Index of the last zero-velocity update in every stance phase."""
+    starts, ends = runs(stance)
+    return np.array([s + int(np.flatnonzero(zupt[s:e])[-1]) for s, e in
+                     zip(starts, ends, strict=True)], dtype=int)
+
+
+def stride_geometry(footfalls: Footfalls, min_stride_m: float = DEFAULTS.min_stride_m
+                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per stride i = 1..n: (heading psi_i rad unwrapped, length L_i m, duration T_i s).
+
+    psi_i = atan2 of the horizontal displacement from footfall i-1 to i; a stride shorter than
+    min_stride_m keeps the previous heading (short strides before the first long one take
+    its heading).
+    """
+    dx, dy = np.diff(footfalls.x_m), np.diff(footfalls.y_m)
+    length = np.hypot(dx, dy)
+    raw = np.arctan2(dy, dx)
+    psi = np.empty_like(raw)
+    long = np.flatnonzero(length >= min_stride_m)
+    prev = raw[long[0]] if len(long) else 0.0
+    for i, (h, L) in enumerate(zip(raw, length, strict=True)):
+        prev = h if min_stride_m <= L else prev
+        psi[i] = prev
+    return np.unwrap(psi), length, np.diff(footfalls.t_s)
+
+
+def footfalls_to_intervals(footfalls: Footfalls, min_stride_m: float = DEFAULTS.min_stride_m
+                           ) -> tuple[list[Interval], float]:
+    """The virtual gyro: one Interval per stride, and the starting heading psi_0, rad.
+
+    psi_0 is the heading of stride 1; interval i (index = stride i, i = 1..n) has
+    dpsi_rad = wrap(psi_i - psi_{i-1}) (0 for stride 1), duration_s = T_i and
+    length_m = L_i, so psi_0 + cumsum(dpsi) gives back psi_i. Fewer than 2 footfalls give
+    ([], 0.0).
+    """
+    if len(footfalls) < 2:
+        return [], 0.0
+    psi, length, dur = stride_geometry(footfalls, min_stride_m)
+    dpsi = np.diff(psi, prepend=psi[0])
+    dpsi = (dpsi + np.pi) % (2 * np.pi) - np.pi
+    return [Interval(int(footfalls.stride[i + 1]), float(dur[i]), float(dpsi[i]),
+                     float(length[i])) for i in range(len(psi))], float(psi[0])
+
+
+def rebuild_trajectory(footfalls: Footfalls, stride_headings_rad: np.ndarray | list[float]
+                       ) -> tuple[np.ndarray, np.ndarray]:
+    """Footfall positions (x_m, y_m) from stride lengths and headings (paper eq. 15).
+
+    x_i = x_{i-1} + L_i cos psi_i, y_i = y_{i-1} + L_i sin psi_i, from footfall 0's position;
+    stride_headings_rad holds psi_1..psi_n (one per interval). Raises ValueError on a length
+    mismatch.
+    """
+    h = np.asarray(stride_headings_rad, dtype=float)
+    length = np.hypot(np.diff(footfalls.x_m), np.diff(footfalls.y_m))
+    if len(h) != len(length):
+        raise ValueError(f"{len(h)} headings for {len(length)} strides")
+    x = footfalls.x_m[0] + np.concatenate([[0.0], np.cumsum(length * np.cos(h))])
+    y = footfalls.y_m[0] + np.concatenate([[0.0], np.cumsum(length * np.sin(h))])
+    return x, y

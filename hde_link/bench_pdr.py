@@ -1,0 +1,63 @@
+"""Benchmark of the foot PDR: the compiled kernel against the same filter in plain NumPy.
+
+`python -m hde_link.bench_pdr [DIR] [--repeat N]` (DIR: folder of `*.imu.csv`, default the
+project's sibling `../shared/data/foot`). CSV reading is excluded; the stance detector, the
+filter and the footfall extraction are timed. The compile (or cache load) time of the kernel
+is measured on the first call and printed, not counted.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+import numpy as np
+
+from hde_link.adapters.foot_pdr import run_pdr
+from hde_link.adapters.zupt_kernel import zupt_filter
+from hde_link.adapters.zupt_numpy import zupt_filter_numpy
+from hde_link.io.imu_csv import read_imu_csv
+
+DEFAULT_DIR = Path(__file__).resolve().parents[1] / ".." / "shared" / "data" / "foot"
+
+
+def _time_all(recs: list, filter_fn, repeat: int) -> tuple[float, list]:
+    best, results = float("inf"), []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        results = [run_pdr(r, filter_fn=filter_fn) for r in recs]
+        best = min(best, time.perf_counter() - t0)
+    return best, results
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Print samples/s of both implementations, their ratio and their largest difference."""
+    ap = argparse.ArgumentParser(prog="hde-link bench pdr", description=__doc__.splitlines()[0])
+    ap.add_argument("data_dir", nargs="?", type=Path, default=DEFAULT_DIR)
+    ap.add_argument("--repeat", type=int, default=3, help="timed runs of the kernel (best)")
+    args = ap.parse_args(argv)
+    paths = sorted(args.data_dir.glob("*.imu.csv"))
+    if not paths:
+        print(f"no *.imu.csv in {args.data_dir}")
+        return 2
+    recs = [read_imu_csv(p, lenient=True) for p in paths]
+    n = sum(len(r) for r in recs)
+    t0 = time.perf_counter()
+    run_pdr(recs[0])
+    print(f"kernel compile/cache load + first walk: {time.perf_counter() - t0:.2f} s (not timed)")
+    t_nb, res_nb = _time_all(recs, zupt_filter, args.repeat)
+    t_np, res_np = _time_all(recs, zupt_filter_numpy, 1)
+    diff = max(float(np.abs(a.pos_m - b.pos_m).max()) for a, b in zip(res_nb, res_np, strict=True))
+    same_ff = all(np.array_equal(a.footfalls.sample, b.footfalls.sample)
+                  for a, b in zip(res_nb, res_np, strict=True))
+    print(f"{len(paths)} walks, {n} samples")
+    print(f"numba kernel : {n / t_nb:12,.0f} samples/s ({t_nb:.3f} s)")
+    print(f"numpy filter : {n / t_np:12,.0f} samples/s ({t_np:.3f} s)")
+    print(f"ratio        : {t_np / t_nb:12.1f} x")
+    print(f"largest position difference: {diff:.2e} m; same footfalls: {same_ff}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

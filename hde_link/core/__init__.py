@@ -1,0 +1,131 @@
+"""The HDE core: pure, per interval. `step` for one interval, `run` for many (same kernel).
+
+No I/O, no clock, no logging: time comes from the intervals.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from hde_link.core import kernel as _k
+from hde_link.core.settings import (
+    DEFAULTS,
+    FOOT_DEFAULTS,
+    METHODS,
+    PROGRESS_UNITS,
+    Settings,
+    pack,
+    settings_for,
+)
+from hde_link.core.types import Correction, Interval
+
+__all__ = [
+    "DEFAULTS", "FOOT_DEFAULTS", "METHODS", "PROGRESS_UNITS", "Correction", "Interval",
+    "Settings", "State", "initial_state", "run", "run_arrays", "settings_for", "step",
+]
+
+
+@dataclass(frozen=True)
+class State:
+    """Private state of the core between intervals (a copy is made at every step)."""
+
+    params: np.ndarray
+    vector: np.ndarray
+
+    @property
+    def heading_rad(self) -> float:
+        return float(self.vector[_k.S_PSI])
+
+    @property
+    def grid_rad(self) -> float | None:
+        """First dominant direction in the input frame, rad; None until it is known."""
+        return float(self.vector[_k.S_GRID]) if self.vector[_k.S_LOCKED] else None
+
+    @property
+    def dominant_directions(self) -> int:
+        return int(self.vector[_k.S_NDIRS])
+
+
+def initial_state(settings: Settings, psi0_rad: float = 0.0) -> State:
+    """The state before the first interval, heading `psi0_rad` (rad).
+
+    Raises:
+        ValueError: `psi0_rad` is not finite.
+    """
+    if not math.isfinite(psi0_rad):
+        raise ValueError(f"psi0_rad: {psi0_rad!r} is not finite")
+    params = pack(settings)
+    return State(params, _k.init_state(params, float(psi0_rad)))
+
+
+def _correction(index: int, row: np.ndarray) -> Correction:
+    return Correction(
+        index=index,
+        heading_rad=float(row[_k.O_HEADING]),
+        raw_heading_rad=float(row[_k.O_RAW]),
+        dpsi_rad=float(row[_k.O_DPSI]),
+        drift_rad_per_unit=float(row[_k.O_DRIFT]),
+        attenuation=float(row[_k.O_ATTEN]),
+        straight=bool(row[_k.O_STRAIGHT]),
+        compliant=bool(row[_k.O_COMPLIANT]),
+        suspended=bool(row[_k.O_SUSPENDED]),
+    )
+
+
+def step(settings: Settings, state: State, interval: Interval) -> tuple[State, Correction]:
+    """Advance the core by one interval; `state` is not modified.
+
+    `settings` must be the settings `state` was made with.
+
+    Raises:
+        ValueError: the interval is not finite or has negative duration or length; the
+            state is then left as it was (the caller keeps using `state`).
+    """
+    vector = state.vector.copy()
+    out = np.full(_k.OUT_SIZE, np.nan)
+    if not _k.update(state.params, vector, interval.duration_s, interval.dpsi_rad,
+                     interval.length_m, out):
+        raise ValueError(f"interval {interval.index}: not finite or negative: {interval}")
+    return State(state.params, vector), _correction(interval.index, out)
+
+
+def run_arrays(settings: Settings, duration_s: np.ndarray, dpsi_rad: np.ndarray,
+               length_m: np.ndarray, psi0_rad: float = 0.0,
+               state: State | None = None) -> tuple[State, np.ndarray, np.ndarray]:
+    """Run many intervals given as arrays; the fast path of replay.
+
+    Returns (final state, outputs of shape (n, 8) in the order of `OUTPUT_COLUMNS`,
+    accepted flags (n,)). Rejected intervals (not finite, negative) leave the state as it
+    was and have NaN outputs.
+    """
+    st = state or initial_state(settings, psi0_rad)
+    vector = st.vector.copy()
+    arrays = [np.ascontiguousarray(a, dtype=np.float64) for a in (duration_s, dpsi_rad, length_m)]
+    out, ok = _k.run_arrays(st.params, vector, *arrays)
+    return State(st.params, vector), out, ok
+
+
+OUTPUT_COLUMNS = ("heading_rad", "raw_heading_rad", "dpsi_rad", "drift_rad_per_unit",
+                  "attenuation", "straight", "compliant", "suspended")
+
+
+def run(settings: Settings, intervals: Iterable[Interval],
+        psi0_rad: float = 0.0) -> list[Correction]:
+    """Run a sequence of intervals from the start; one Correction per accepted interval.
+
+    Raises:
+        ValueError: an interval is not finite or negative (naming its index).
+    """
+    items: Sequence[Interval] = list(intervals)
+    dur = np.array([i.duration_s for i in items], dtype=np.float64)
+    dpsi = np.array([i.dpsi_rad for i in items], dtype=np.float64)
+    length = np.array([i.length_m for i in items], dtype=np.float64)
+    _, out, ok = run_arrays(settings, dur, dpsi, length, psi0_rad)
+    if not ok.all():
+        bad = items[int(np.argmin(ok))]
+        raise ValueError(f"interval {bad.index}: not finite or negative: {bad}")
+    return [_correction(it.index, row) for it, row in zip(items, out, strict=True)]

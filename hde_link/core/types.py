@@ -1,0 +1,47 @@
+"""The canonical interval in and correction out of the HDE core."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True, slots=True)
+class Interval:
+    """One stretch of motion between two consecutive updates.
+
+    index: the source's own record number of the interval's end (footfall, ODOM line).
+    duration_s: time the interval took, s (>= 0; 0 when the source has no usable clock).
+    dpsi_rad: measured heading change over the interval, rad, counter-clockwise positive.
+    length_m: distance travelled over the interval, m (>= 0).
+    """
+
+    index: int
+    duration_s: float
+    dpsi_rad: float
+    length_m: float
+
+
+@dataclass(frozen=True, slots=True)
+class Correction:
+    """What the core says about one interval.
+
+    heading_rad: corrected heading at the end of the interval, rad (input frame, unwrapped).
+    raw_heading_rad: heading from the measured increments alone, rad (unwrapped).
+    dpsi_rad: corrected heading change over the interval, rad.
+    drift_rad_per_unit: current estimate of the drift the correction removes, rad per unit of
+        progress (per second or per metre, as `Settings.progress_unit`; the paper's I term).
+    attenuation: gain factor applied this interval, 0..1 (0 = correction suspended).
+    straight: the mover is judged to be travelling straight.
+    compliant: the heading is near a dominant direction and corrections are being applied.
+    suspended: the surroundings do not follow the grid (or the grid is not known yet).
+    """
+
+    index: int
+    heading_rad: float
+    raw_heading_rad: float
+    dpsi_rad: float
+    drift_rad_per_unit: float
+    attenuation: float
+    straight: bool
+    compliant: bool
+    suspended: bool

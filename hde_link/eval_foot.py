@@ -1,0 +1,152 @@
+"""Score the foot PDR (with a heading correction) on the recorded walks.
+
+gdinav-NN walks with `NN.reference.csv` (`stride,x_m,y_m`): the trajectory is rotated about the
+start (least squares, a mirror allowed: the foot frame may be left-handed relative to the
+reference) onto the reference strides, then the mean and final position error at those
+strides are reported. Walks without a reference are closed loops: the error is the distance
+from the last footfall back to the first. Distances are the PDR's path length, m.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from pathlib import Path
+
+import numpy as np
+
+from hde_link.adapters.foot_pdr import (
+    DEFAULTS,
+    PdrSettings,
+    footfalls_to_intervals,
+    rebuild_trajectory,
+    run_pdr,
+)
+from hde_link.core.types import Interval
+from hde_link.io.imu_csv import ImuRecording, read_imu_csv
+
+Corrector = Callable[[list[Interval], float], Sequence[float]]
+
+
+def identity(intervals: list[Interval], psi0_rad: float) -> list[float]:
+    """No correction: the stride headings of the virtual gyro, psi_0 + cumsum(dpsi)."""
+    return list(psi0_rad + np.cumsum([iv.dpsi_rad for iv in intervals]))
+
+
+def fit_rotation(est: np.ndarray, ref: np.ndarray) -> tuple[np.ndarray, bool]:
+    """Best 2x2 rotation or mirror-rotation M (least squares) with M @ est ~ ref, about 0.
+
+    est, ref: (n, 2). Returns (M, mirrored).
+    """
+    best: tuple[float, np.ndarray, bool] | None = None
+    for mirrored in (False, True):
+        e = est * [1.0, -1.0] if mirrored else est
+        h = e.T @ ref
+        ang = np.arctan2(h[0, 1] - h[1, 0], h[0, 0] + h[1, 1])
+        rot = np.array([[np.cos(ang), -np.sin(ang)], [np.sin(ang), np.cos(ang)]])
+        m = rot @ np.diag([1.0, -1.0]) if mirrored else rot
+        cost = float(np.sum((est @ m.T - ref) ** 2))
+        if best is None or cost < best[0]:
+            best = (cost, m, mirrored)
+    assert best is not None
+    return best[1], best[2]
+
+
+def read_reference(path: Path) -> tuple[np.ndarray, np.ndarray]:
+    """(stride numbers, (n, 2) positions) of a `stride,x_m,y_m` file."""
+    d = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+    return d[:, 0].astype(int), d[:, 1:3]
+
+
+def evaluate_walk(imu_path: Path, correct: Corrector = identity,
+                  settings: PdrSettings = DEFAULTS) -> dict[str, object]:
+    """Score one walk; see the module docstring. Keys are described in `format_table`."""
+    return _score(imu_path, read_imu_csv(imu_path, lenient=True), correct, settings)
+
+
+def _score(imu_path: Path, rec: ImuRecording, correct: Corrector,
+           settings: PdrSettings) -> dict[str, object]:
+    ff = run_pdr(rec, settings).footfalls
+    intervals, psi0 = footfalls_to_intervals(ff, settings.min_stride_m)
+    heads = np.asarray(correct(intervals, psi0), dtype=float)
+    x, y = rebuild_trajectory(ff, heads)
+    xy = np.column_stack([x - x[0], y - y[0]])
+    lengths = np.array([iv.length_m for iv in intervals])
+    name = imu_path.name.removesuffix(".imu.csv")
+    row: dict[str, object] = {"walk": name, "footfalls": len(ff)}
+    ref_path = imu_path.with_name(f"{name}.reference.csv")
+    if ref_path.exists():
+        strides, ref = read_reference(ref_path)
+        row["reference_strides"] = int(strides.max())
+        ok = strides < len(xy)
+        m, mirrored = fit_rotation(xy[strides[ok]], ref[ok])
+        err = np.linalg.norm(xy[strides[ok]] @ m.T - ref[ok], axis=1)
+        dist = float(lengths[: strides[ok].max()].sum())
+        row.update(kind="reference", mirrored=mirrored, mean_error_m=float(err.mean()),
+                   final_error_m=float(err[-1]), distance_m=dist)
+    else:
+        dist = float(lengths.sum())
+        row.update(kind="loop", mean_error_m=float("nan"),
+                   final_error_m=float(np.hypot(*xy[-1])), distance_m=dist)
+    row["final_error_pct"] = 100.0 * float(row["final_error_m"]) / max(dist, 1e-9)  # type: ignore[arg-type]
+    return row
+
+
+def evaluate_walks(data_dir: str | Path, correct: Corrector = identity,
+                   settings: PdrSettings = DEFAULTS) -> list[dict[str, object]]:
+    """Score every `*.imu.csv` in data_dir (sorted by name); one dict per walk.
+
+    correct(intervals, psi0_rad) -> corrected heading of every stride (one per interval).
+    Raises FileNotFoundError when data_dir holds no `*.imu.csv`.
+    """
+    paths = sorted(Path(data_dir).glob("*.imu.csv"))
+    if not paths:
+        raise FileNotFoundError(f"no *.imu.csv in {data_dir}")
+    return [evaluate_walk(p, correct, settings) for p in paths]
+
+
+def format_table(rows: list[dict[str, object]]) -> str:
+    """A plain text table: walk, footfalls (reference strides + 1), distance, mean/final error."""
+    lines = [f"{'walk':<12}{'footfalls':>10}{'ref':>6}{'dist_m':>9}{'mean_m':>9}"
+             f"{'final_m':>9}{'final_%':>9}"]
+    for r in rows:
+        ref = r.get("reference_strides")
+        lines.append(
+            f"{r['walk']!s:<12}{r['footfalls']!s:>10}{'' if ref is None else ref + 1!s:>6}"
+            f"{r['distance_m']:>9.2f}{r['mean_error_m']:>9.3f}{r['final_error_m']:>9.3f}"
+            f"{r['final_error_pct']:>9.2f}")
+    return "\n".join(lines)
+
+
+def hde_corrector(method: str | None = None) -> Corrector:
+    """The HDE core with its foot settings (`method`: one of core.METHODS, None = default)."""
+    from hde_link import core
+
+    settings = core.settings_for("foot", method)
+    return lambda intervals, psi0: [c.heading_rad for c in core.run(settings, intervals, psi0)]
+
+
+def main(argv: list[str] | None = None) -> int:
+    """`python -m hde_link.eval_foot DIR [--method none|paper|...] [--drift-deg-h R --seed S]`."""
+    import argparse
+
+    from hde_link.adapters import gyro_drift
+
+    ap = argparse.ArgumentParser(prog="hde-link eval foot")
+    ap.add_argument("data_dir", type=Path)
+    ap.add_argument("--method", default=None, help="'pdr' = PDR alone; else an HDE method")
+    ap.add_argument("--inject-gyro-drift-deg-h", type=float, default=0.0)
+    ap.add_argument("--seed", type=int, default=0)
+    args = ap.parse_args(argv)
+    correct = identity if args.method == "pdr" else hde_corrector(args.method)
+    rows = []
+    for p in sorted(args.data_dir.glob("*.imu.csv")):
+        rec = read_imu_csv(p, lenient=True)
+        if args.inject_gyro_drift_deg_h:
+            rec = gyro_drift.inject_gyro_drift(rec, args.inject_gyro_drift_deg_h, args.seed)
+        rows.append(_score(p, rec, correct, DEFAULTS))
+    print(format_table(rows))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,153 @@
+"""CARMEN log reader: ODOM lines -> arrays of poses.
+
+Only `ODOM x y theta tv rv accel timestamp host logger_timestamp` lines are read; comments
+(`#`) and other message types are skipped. Timestamps are kept but never trusted: some logs
+repeat them or stand still, so the robot adapter works on travel, not time.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from hde_link.io.errors import InputError, SkipCounter
+
+#: A pose jump larger than this between two ODOM lines is not wheel odometry, m.
+MAX_STEP_M = 5.0
+#: A heading jump larger than this between two ODOM lines is not wheel odometry, rad.
+MAX_TURN_RAD = math.radians(150.0)
+
+
+@dataclass
+class OdomLog:
+    """Poses of one CARMEN log: one entry per accepted ODOM line.
+
+    line_index: 0-based ODOM line number (counting ODOM lines only, as the reference does).
+    x_m, y_m, theta_rad: raw odometry pose; t_s: the recorded timestamp, s (not trusted).
+    skips: what was skipped in lenient mode, with the reasons.
+    """
+
+    line_index: np.ndarray
+    x_m: np.ndarray
+    y_m: np.ndarray
+    theta_rad: np.ndarray
+    t_s: np.ndarray
+    skips: SkipCounter = field(default_factory=SkipCounter)
+    file_line: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+    time_notes: list[str] = field(default_factory=list)
+
+
+def _parse_odom(fields: list[str], lineno: int, path: str) -> tuple[float, float, float, float]:
+    if len(fields) < 8:
+        raise InputError(path, lineno, f"ODOM line has {len(fields)} fields, expected at least 8")
+    try:
+        x, y, th = float(fields[1]), float(fields[2]), float(fields[3])
+        t = float(fields[7])
+    except ValueError as exc:
+        raise InputError(path, lineno, f"ODOM field is not a number ({exc})") from None
+    if not all(math.isfinite(v) for v in (x, y, th, t)):
+        raise InputError(path, lineno, "ODOM pose or timestamp is not finite")
+    return x, y, th, t
+
+
+def _check_step(prev: tuple[float, float, float, float], cur: tuple[float, float, float, float],
+                lineno: int, path: str) -> None:
+    step_m = math.hypot(cur[0] - prev[0], cur[1] - prev[1])
+    turn_rad = abs(math.remainder(cur[2] - prev[2], math.tau))
+    if step_m > MAX_STEP_M:
+        raise InputError(path, lineno, f"pose jumps {step_m:.2f} m since the previous ODOM line")
+    if turn_rad > MAX_TURN_RAD:
+        raise InputError(path, lineno,
+                         f"heading jumps {math.degrees(turn_rad):.1f} deg since the previous line")
+
+
+def read_carmen(path: str | Path, *, lenient: bool = False, strict_time: bool = False) -> OdomLog:
+    """Read the ODOM lines of a CARMEN log.
+
+    A bad line (too few fields, not a number, not finite, a pose jump, a timestamp going
+    numbering still counts the skipped line). A timestamp that goes backwards or stands still
+    is counted in `time_notes`, or raises with `strict_time=True`.
+
+    Raises:
+        InputError: a bad line (strict mode), or no ODOM line at all.
+        OSError: the file cannot be read.
+    """
+    name = str(path)
+    rows: list[tuple[float, float, float, float]] = []
+    index: list[int] = []
+    file_lines: list[int] = []
+    skips = SkipCounter()
+    odom_no = -1
+    with open(path, encoding="utf-8", errors="replace") as fh:
+        for lineno, line in enumerate(fh, start=1):
+            fields = line.split()
+            if not fields or fields[0].startswith("#") or fields[0] != "ODOM":
+                continue
+            odom_no += 1
+            try:
+                cur = _parse_odom(fields, lineno, name)
+                if rows:
+                    _check_step(rows[-1], cur, lineno, name)
+            except InputError as err:
+                if not lenient:
+                    raise
+                skips.add(err)
+                continue
+            rows.append(cur)
+            index.append(odom_no)
+            file_lines.append(lineno)
+    if not rows:
+        raise InputError(name, 0, "no ODOM line in the file")
+    arr = np.asarray(rows, dtype=float)
+    log = OdomLog(np.asarray(index, dtype=np.int64), arr[:, 0], arr[:, 1], arr[:, 2], arr[:, 3],
+                  skips, np.asarray(file_lines, dtype=np.int64))
+    log.time_notes = _check_time(log, strict_time, name)
+    return log
+
+
+def _check_time(log: OdomLog, strict: bool, path: str) -> list[str]:
+    """Backwards or frozen timestamps: an error when `strict`, else a counted note.
+
+    The robot adapter works on travel, so a bad clock costs nothing but the `t_s` column.
+    """
+    dt = np.diff(log.t_s)
+    notes = []
+    for bad, what in ((dt < 0, "goes backwards"), (dt == 0, "stands still")):
+        if bad.any():
+            first = int(np.argmax(bad)) + 1
+            if strict:
+                raise InputError(path, int(log.file_line[first]), f"timestamp {what}")
+            notes.append(f"timestamp {what} at {int(bad.sum())} ODOM line(s), first at line "
+                         f"{log.file_line[first]} (not used: intervals are of travel)")
+    return notes
+
+
+def read_reference(path: str | Path) -> dict[str, np.ndarray]:
+    """Read `odom_index,x_m,y_m,theta_rad` (a SLAM reference) into arrays.
+
+    Raises:
+        InputError: a missing column or a cell that is not a finite number.
+    """
+    name = str(path)
+    with open(path, encoding="utf-8") as fh:
+        header = fh.readline().strip().split(",")
+        want = ["odom_index", "x_m", "y_m", "theta_rad"]
+        if header[:4] != want:
+            raise InputError(name, 1, f"header {header} is not {want}")
+        vals: list[list[float]] = []
+        for lineno, line in enumerate(fh, start=2):
+            if not line.strip():
+                continue
+            try:
+                row = [float(c) for c in line.split(",")[:4]]
+            except ValueError:
+                raise InputError(name, lineno, "cell is not a number") from None
+            if len(row) < 4 or not all(math.isfinite(v) for v in row):
+                raise InputError(name, lineno, "row is short or not finite")
+            vals.append(row)
+    arr = np.asarray(vals, dtype=float).reshape(-1, 4)
+    return {"odom_index": arr[:, 0].astype(np.int64), "x_m": arr[:, 1], "y_m": arr[:, 2],
+            "theta_rad": arr[:, 3]}

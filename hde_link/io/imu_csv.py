@@ -1,0 +1,250 @@
+"""Read a 6-axis IMU CSV into an `ImuRecording`, with counted repairs of bad samples.
+
+Default layout: a header row, then `t_s,gx_rad_s,gy_rad_s,gz_rad_s,ax_m_s2,ay_m_s2,az_m_s2`
+(extra columns are ignored). Other layouts and units map through `column_map` and the unit
+arguments. Repairs and findings are counted in `ImuRecording.repairs`; see `read_imu_csv`.
+"""
+
+from __future__ import annotations
+
+import csv
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+FIELDS = ("t", "gx", "gy", "gz", "ax", "ay", "az")
+DEFAULT_COLUMNS = {
+    "t": "t_s", "gx": "gx_rad_s", "gy": "gy_rad_s", "gz": "gz_rad_s",
+    "ax": "ax_m_s2", "ay": "ay_m_s2", "az": "az_m_s2",
+}
+TIME_UNITS_S = {"s": 1.0, "ms": 1e-3, "us": 1e-6}
+GYRO_UNITS_RAD_S = {"rad/s": 1.0, "deg/s": np.pi / 180.0}
+ACCEL_UNITS_M_S2 = {"m/s2": 1.0, "g": 9.80665}
+# A held sample repeats a value twice, so clipping is a run of 3 at the extreme.
+# Smallest full scales sold (+-125 deg/s, +-2 g): a clipped extreme is at least this large.
+MIN_GYRO_RANGE_RAD_S = 2.0
+MIN_ACCEL_RANGE_M_S2 = 19.0
+REPAIR_KEYS = (
+    "duplicate_rows",        # exact copies of the previous row, dropped (always, lossless)
+    "repeated_timestamps",   # same time as the previous sample, other values: dropped
+    "backward_timestamps",   # earlier than the last kept sample: dropped
+    "nan_interpolated",      # isolated NaN / empty cells filled from their neighbours
+    "nan_rows_dropped",      # rows with a NaN that could not be interpolated
+    "dropouts",              # steps longer than 2.5 median steps (missed samples), kept
+    "gaps",                  # steps longer than max_gap_s, kept (lenient only)
+    "saturated_samples",     # samples at a channel's clipping value (reported, kept)
+)
+
+
+@dataclass
+class ImuRecording:
+    """A 6-axis IMU recording in SI units, sensor frame, accelerometer including gravity.
+
+    t_s: sample times, s, strictly increasing, (N,).
+    gyro_rad_s: angular rate, rad/s, (N, 3).
+    accel_m_s2: specific force, m/s^2, (N, 3).
+    repairs: counts of what was repaired or found while reading (keys: `REPAIR_KEYS`).
+    saturated: True where any channel sits at its clipping value, (N,).
+    source: where the samples came from (file name or a description).
+    """
+
+    t_s: np.ndarray
+    gyro_rad_s: np.ndarray
+    accel_m_s2: np.ndarray
+    repairs: dict[str, int] = field(default_factory=lambda: dict.fromkeys(REPAIR_KEYS, 0))
+    saturated: np.ndarray | None = None
+    source: str = ""
+
+    def __post_init__(self) -> None:
+        if self.saturated is None:
+            self.saturated = np.zeros(len(self.t_s), dtype=bool)
+
+    def __len__(self) -> int:
+        return len(self.t_s)
+
+
+def parse_column_map(text: str) -> dict[str, str]:
+    """Parse `t=time,gx=GyroX,...` into {field: column}. Unnamed fields keep their defaults.
+
+    Raises ValueError for an unknown field or a malformed item.
+    """
+    out: dict[str, str] = {}
+    for item in filter(None, (s.strip() for s in text.split(","))):
+        key, sep, col = item.partition("=")
+        key = key.strip()
+        if not sep or key not in FIELDS or not col.strip():
+            raise ValueError(f"column map item {item!r}: expected FIELD=COLUMN with FIELD in "
+                             f"{', '.join(FIELDS)}")
+        out[key] = col.strip()
+    return out
+
+
+def read_imu_csv(
+    path: str | Path,
+    column_map: dict[str, str] | str | None = None,
+    time_unit: str = "s",
+    gyro_unit: str = "rad/s",
+    accel_unit: str = "m/s2",
+    lenient: bool = False,
+    max_gap_s: float = 0.05,
+    gyro_range_rad_s: float | None = None,
+    accel_range_m_s2: float | None = None,
+) -> ImuRecording:
+    """Read an IMU CSV file.
+
+    column_map: {field: column name} or `t=time,gx=GyroX,...` for fields t,gx,gy,gz,ax,ay,az.
+    time_unit: s, ms or us. gyro_unit: rad/s or deg/s. accel_unit: m/s2 or g.
+    lenient: False = repeated/backward timestamps, NaN that cannot be filled and gaps longer
+        than max_gap_s raise ValueError; True = they are repaired (dropped / interpolated) and
+        counted in `repairs`. Exact duplicate rows are dropped and counted in both modes.
+    max_gap_s: longest step between samples accepted without a `gaps` count / error, s.
+    gyro_range_rad_s, accel_range_m_s2: the sensor's full scale, when known; samples within
+        0.5 % of it count as saturated. Without it, a run of >= 3 samples at exactly a
+        channel's extreme value counts as clipping when that extreme is at least the smallest
+        full scale sold (MIN_GYRO_RANGE_RAD_S, MIN_ACCEL_RANGE_M_S2).
+
+    Raises ValueError naming the file line (1-based) and column for a missing column, a
+    non-numeric cell, or (not lenient) a bad timestamp / NaN / gap; ValueError for unknown
+    units or fewer than 2 samples.
+    """
+    cmap = dict(DEFAULT_COLUMNS)
+    cmap.update(parse_column_map(column_map) if isinstance(column_map, str) else column_map or {})
+    scales = _unit_scales(time_unit, gyro_unit, accel_unit)
+    path = Path(path)
+    data, lines = _read_table(path, cmap)
+    data *= scales
+    repairs = dict.fromkeys(REPAIR_KEYS, 0)
+    data, lines = _repair_nan(data, lines, cmap, lenient, repairs, path)
+    data, lines = _repair_time(data, lines, cmap["t"], lenient, repairs, path)
+    if len(data) < 2:
+        raise ValueError(f"{path}: fewer than 2 usable samples")
+    _check_gaps(data[:, 0], lines, max_gap_s, lenient, repairs, path)
+    saturated = _saturation(data[:, 1:4], gyro_range_rad_s, MIN_GYRO_RANGE_RAD_S) | _saturation(
+        data[:, 4:7], accel_range_m_s2, MIN_ACCEL_RANGE_M_S2)
+    repairs["saturated_samples"] = int(saturated.sum())
+    return ImuRecording(
+        t_s=data[:, 0].copy(), gyro_rad_s=np.ascontiguousarray(data[:, 1:4]),
+        accel_m_s2=np.ascontiguousarray(data[:, 4:7]), repairs=repairs, saturated=saturated,
+        source=str(path))
+
+
+def _unit_scales(time_unit: str, gyro_unit: str, accel_unit: str) -> np.ndarray:
+    for name, unit, table in (("time", time_unit, TIME_UNITS_S),
+                              ("gyro", gyro_unit, GYRO_UNITS_RAD_S),
+                              ("accel", accel_unit, ACCEL_UNITS_M_S2)):
+        if unit not in table:
+            raise ValueError(f"unknown {name} unit {unit!r}: use one of {', '.join(table)}")
+    return np.array([TIME_UNITS_S[time_unit]] + [GYRO_UNITS_RAD_S[gyro_unit]] * 3
+                    + [ACCEL_UNITS_M_S2[accel_unit]] * 3)
+
+
+def _read_table(path: Path, cmap: dict[str, str]) -> tuple[np.ndarray, np.ndarray]:
+    """Rows of the 7 fields as floats (empty / 'nan' cells -> NaN) and their file line numbers."""
+    with path.open(newline="") as fh:
+        reader = csv.reader(fh)
+        header = [h.strip() for h in next(reader, [])]
+        missing = [cmap[f] for f in FIELDS if cmap[f] not in header]
+        if missing:
+            raise ValueError(f"{path}: line 1: missing column(s) {', '.join(missing)} "
+                             f"(header has: {', '.join(header)})")
+        idx = [header.index(cmap[f]) for f in FIELDS]
+        rows: list[list[float]] = []
+        lines: list[int] = []
+        for row in reader:
+            if not row or all(not c.strip() for c in row):
+                continue
+            rows.append(_parse_row(row, idx, reader.line_num, path, cmap))
+            lines.append(reader.line_num)
+    return np.array(rows, dtype=float).reshape(-1, 7), np.array(lines, dtype=int)
+
+
+def _parse_row(row: list[str], idx: list[int], line: int, path: Path,
+               cmap: dict[str, str]) -> list[float]:
+    out = []
+    for f, i in zip(FIELDS, idx, strict=True):
+        cell = row[i].strip() if i < len(row) else ""
+        try:
+            out.append(float(cell) if cell else float("nan"))
+        except ValueError:
+            raise ValueError(f"{path}: line {line}, column {cmap[f]}: not a number: "
+                             f"{cell!r}") from None
+    return out
+
+
+def _repair_nan(data: np.ndarray, lines: np.ndarray, cmap: dict[str, str], lenient: bool,
+                repairs: dict[str, int], path: Path) -> tuple[np.ndarray, np.ndarray]:
+    bad = np.isnan(data)
+    if not bad.any():
+        return data, lines
+    if bad[:, 0].any() and not lenient:
+        line = lines[np.argmax(bad[:, 0])]
+        raise ValueError(f"{path}: line {line}, column {cmap['t']}: missing time "
+                         "(lenient=True drops the row)")
+    n = len(data)
+    for c in range(1, 7):
+        for k in np.flatnonzero(bad[:, c]):
+            single = 0 < k < n - 1 and not bad[k - 1, c] and not bad[k + 1, c]
+            if single and not bad[k - 1:k + 2, 0].any():
+                w = (data[k, 0] - data[k - 1, 0]) / (data[k + 1, 0] - data[k - 1, 0] or 1.0)
+                data[k, c] = data[k - 1, c] + w * (data[k + 1, c] - data[k - 1, c])
+                repairs["nan_interpolated"] += 1
+            elif not lenient:
+                raise ValueError(f"{path}: line {lines[k]}, column {cmap[FIELDS[c]]}: NaN "
+                                 "that cannot be interpolated (not isolated; lenient=True "
+                                 "drops the row)")
+    keep = ~np.isnan(data).any(axis=1)
+    repairs["nan_rows_dropped"] += int((~keep).sum())
+    return data[keep], lines[keep]
+
+
+def _repair_time(data: np.ndarray, lines: np.ndarray, t_col: str, lenient: bool,
+                 repairs: dict[str, int], path: Path) -> tuple[np.ndarray, np.ndarray]:
+    t = data[:, 0]
+    if len(t) < 2 or np.all(np.diff(t) > 0):
+        return data, lines
+    keep = np.ones(len(t), dtype=bool)
+    last = 0
+    for k in range(1, len(t)):
+        if t[k] > t[last]:
+            last = k
+            continue
+        keep[k] = False
+        if t[k] == t[last] and np.array_equal(data[k], data[last]):
+            repairs["duplicate_rows"] += 1
+            continue
+        kind = "repeated" if t[k] == t[last] else "backward"
+        if not lenient:
+            raise ValueError(f"{path}: line {lines[k]}, column {t_col}: {kind} timestamp "
+                             f"{t[k]!r} after {t[last]!r} at line {lines[last]} "
+                             "(lenient=True drops such samples)")
+        repairs[f"{kind}_timestamps"] += 1
+    return data[keep], lines[keep]
+
+
+def _check_gaps(t: np.ndarray, lines: np.ndarray, max_gap_s: float, lenient: bool,
+                repairs: dict[str, int], path: Path) -> None:
+    dt = np.diff(t)
+    repairs["dropouts"] = int((dt > 2.5 * np.median(dt)).sum())
+    gaps = np.flatnonzero(dt > max_gap_s)
+    if len(gaps) and not lenient:
+        k = gaps[0] + 1
+        raise ValueError(f"{path}: line {lines[k]}: gap of {dt[gaps[0]]:.3f} s in time "
+                         f"(more than max_gap_s={max_gap_s} s; lenient=True accepts and counts "
+                         "gaps)")
+    repairs["gaps"] = len(gaps)
+
+
+def _saturation(x: np.ndarray, full_scale: float | None, min_range: float) -> np.ndarray:
+    """True where a channel is clipped: near the known full scale, else a run at its extreme."""
+    if full_scale is not None:
+        return (np.abs(x) >= 0.995 * full_scale).any(axis=1)
+    sat = np.zeros(len(x), dtype=bool)
+    for c in range(x.shape[1]):
+        for extreme in (x[:, c].max(), x[:, c].min()):
+            if abs(extreme) < min_range:
+                continue
+            at = x[:, c] == extreme
+            if (at[2:] & at[1:-1] & at[:-2]).any():
+                sat |= at
+    return sat

@@ -1,0 +1,72 @@
+"""Offline replay: a recorded file through the live path (Tracker), as fast as it goes."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from hde_link.adapters.wheel_odometry import PoseOdometry, TravelIntervals
+from hde_link.core import Settings
+from hde_link.io.carmen import read_carmen
+from hde_link.tracker import Health, Tracker
+
+Progress = Callable[[int, int], None]
+
+
+@dataclass
+class Track:
+    """A replayed track: one row per output record (ODOM line or footfall)."""
+
+    index: np.ndarray
+    t_s: np.ndarray
+    heading_rad: np.ndarray
+    raw_heading_rad: np.ndarray
+    x_m: np.ndarray
+    y_m: np.ndarray
+    raw_x_m: np.ndarray
+    raw_y_m: np.ndarray
+    extra: dict[str, np.ndarray] = field(default_factory=dict)
+    health: Health | None = None
+    notes: list[str] = field(default_factory=list)
+
+    @property
+    def distance_m(self) -> np.ndarray:
+        """Distance travelled up to each row (raw odometry), m."""
+        step = np.hypot(np.diff(self.raw_x_m), np.diff(self.raw_y_m))
+        return np.concatenate([[0.0], np.cumsum(step)])
+
+
+def replay_carmen(path: str | Path, settings: Settings, *, interval_m: float = 0.3,
+                  interval_deg: float = 15.0, lenient: bool = False,
+                  progress: Progress | None = None) -> Track:
+    """Replay the ODOM lines of a CARMEN log; one row per accepted ODOM line.
+
+    Raises:
+        InputError: a bad line (see `read_carmen`), unless `lenient`.
+    """
+    log = read_carmen(path, lenient=lenient)
+    n = len(log.x_m)
+    psi0 = float(log.theta_rad[0])
+    tracker = Tracker(settings, TravelIntervals(interval_m, interval_deg), psi0,
+                      float(log.x_m[0]), float(log.y_m[0]))
+    cols = np.empty((6, n))
+    cols[:, 0] = psi0, psi0, log.x_m[0], log.y_m[0], log.x_m[0], log.y_m[0]
+    odom = PoseOdometry()
+    odom.push(float(log.x_m[0]), float(log.y_m[0]), psi0)
+    xs, ys, ths, ts = log.x_m.tolist(), log.y_m.tolist(), log.theta_rad.tolist(), log.t_s.tolist()
+    every = max(n // 100, 1)
+    for j in range(1, n):
+        inc = odom.push(xs[j], ys[j], ths[j], max(ts[j] - ts[j - 1], 0.0))
+        assert inc is not None
+        p = tracker.push(inc, int(log.line_index[j]))
+        cols[:, j] = p.heading_rad, p.raw_heading_rad, p.x_m, p.y_m, p.raw_x_m, p.raw_y_m
+        if progress is not None and j % every == 0:
+            progress(j, n)
+    p = tracker.finish(int(log.line_index[-1]))
+    cols[0, -1] = p.heading_rad
+    notes = [log.skips.report()] if log.skips.total else []
+    notes += log.time_notes
+    return Track(log.line_index, log.t_s, *cols, health=tracker.health, notes=notes)

@@ -1,0 +1,109 @@
+"""The live path shared by the service and replay: increments in, corrected poses out."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from hde_link.adapters.wheel_odometry import Increment, TravelIntervals
+from hde_link.core import Correction, Settings, initial_state, step
+
+
+@dataclass(frozen=True, slots=True)
+class Pose:
+    """Corrected and raw pose after one source record (headings rad, unwrapped; x, y m)."""
+
+    heading_rad: float
+    raw_heading_rad: float
+    x_m: float
+    y_m: float
+    raw_x_m: float
+    raw_y_m: float
+
+
+@dataclass
+class Health:
+    """Counters a user can read at any time."""
+
+    records: int = 0
+    intervals: int = 0
+    rejected: int = 0
+    suspended_intervals: int = 0
+    compliant_intervals: int = 0
+    last: Correction | None = field(default=None, repr=False)
+
+
+class Tracker:
+    """Applies HDE to a stream of increments, one corrected pose per record.
+
+    Between interval ends the heading moves with the raw increments and keeps the
+    correction of the last interval; at an interval end the core's heading takes over.
+    Positions are the raw displacements turned by the current correction (eq. 15).
+    """
+
+    def __init__(self, settings: Settings, intervals: TravelIntervals, psi0_rad: float = 0.0,
+                 x0_m: float = 0.0, y0_m: float = 0.0) -> None:
+        self.settings = settings
+        self._intervals = intervals
+        self._state = initial_state(settings, psi0_rad)
+        self._raw_rad = psi0_rad
+        self._offset_rad = 0.0
+        self._pose = Pose(psi0_rad, psi0_rad, x0_m, y0_m, x0_m, y0_m)
+        self.health = Health()
+
+    @property
+    def pose(self) -> Pose:
+        return self._pose
+
+    @property
+    def state(self):  # noqa: ANN201 - hde_link.core.State
+        return self._state
+
+    def push(self, inc: Increment, index: int) -> Pose:
+        """One source record's increment; returns the pose after it.
+
+        A non-finite increment is counted in `health.rejected` and changes nothing.
+        """
+        h = self.health
+        if not all(math.isfinite(v) for v in (inc.duration_s, inc.dpsi_rad, inc.dx_m, inc.dy_m)):
+            h.rejected += 1
+            return self._pose
+        h.records += 1
+        self._raw_rad += inc.dpsi_rad
+        interval = self._intervals.push(inc, index)
+        if interval is not None:
+            self._apply(interval)
+        return self._advance(inc)
+
+    def finish(self, index: int) -> Pose:
+        """Closes the interval in progress at the end of a stream."""
+        interval = self._intervals.flush(index)
+        if interval is not None:
+            self._apply(interval)
+            self._pose = Pose(self._raw_rad + self._offset_rad, self._raw_rad, self._pose.x_m,
+                              self._pose.y_m, self._pose.raw_x_m, self._pose.raw_y_m)
+        return self._pose
+
+    def _apply(self, interval) -> None:  # noqa: ANN001 - hde_link.core.Interval
+        try:
+            self._state, corr = step(self.settings, self._state, interval)
+        except ValueError:
+            self.health.rejected += 1
+            return
+        h = self.health
+        h.intervals += 1
+        h.suspended_intervals += corr.suspended
+        h.compliant_intervals += corr.compliant
+        h.last = corr
+        self._offset_rad = corr.heading_rad - corr.raw_heading_rad
+
+    def _advance(self, inc: Increment) -> Pose:
+        p = self._pose
+        heading = self._raw_rad + self._offset_rad
+        # displacement turned by the correction at mid-record
+        turn = 0.5 * ((p.heading_rad - p.raw_heading_rad) + self._offset_rad)
+        c, s = math.cos(turn), math.sin(turn)
+        self._pose = Pose(heading, self._raw_rad,
+                          p.x_m + c * inc.dx_m - s * inc.dy_m, p.y_m + s * inc.dx_m + c * inc.dy_m,
+                          p.raw_x_m + inc.dx_m, p.raw_y_m + inc.dy_m)
+        return self._pose

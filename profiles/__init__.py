@@ -1,0 +1,1 @@
+"""Vehicle and tracker profiles (TOML), shipped as package data."""

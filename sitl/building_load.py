@@ -1,0 +1,305 @@
+"""Load and check floor plans: `load_building(name_or_path)` -> `Building`.
+
+Three layers as in cantools: `load_building` (name or path) -> `load_building_file` (path) ->
+`building_from_dict` (parsed TOML). Every table is checked for unknown keys and bad values,
+and the geometry for impossible paths; errors are `ValueError`s naming the file and element.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from functools import lru_cache
+from pathlib import Path
+from typing import Any
+
+from hde_link.sitl.building import Building, Corridor, Hall, Region, Room, Wall
+from hde_link.sitl.geometry import (
+    Point,
+    arc_points,
+    point_in_polygon,
+    project,
+    rotate,
+    segment_enters_polygon,
+    segments_cross,
+)
+
+BUILDINGS_DIR = Path(__file__).parent / "buildings"
+
+_TOP = {"name", "description", "grid_spacing_deg", "grid_offset_deg", "footprint_m",
+        "transform", "corridor", "walkway", "room", "room_row", "hall", "wall", "part"}
+_KEYS = {
+    "transform": {"origin_m", "rotation_deg"},
+    "corridor": {"name", "width_m", "points_m", "arc"},
+    "arc": {"center_m", "radius_m", "start_deg", "end_deg", "segments"},
+    "room": {"name", "polygon_m", "door_m", "furniture_m"},
+    "room_row": {"name", "x0_m", "y_m", "count", "width_m", "depth_m", "side"},
+    "hall": {"name", "polygon_m", "doors_m"},
+    "wall": {"name", "points_m"},
+    "part": {"name", "building", "origin_m", "rotation_deg"},
+}
+#: A door farther than this from a corridor's edge is an error, m.
+DOOR_REACH_M = 1.5
+
+
+class _Ctx:
+    """Where we are, for error messages."""
+
+    def __init__(self, source: str) -> None:
+        self.source = source
+
+    def fail(self, where: str, msg: str) -> ValueError:
+        return ValueError(f"{self.source}: {where}: {msg}")
+
+    def keys(self, table: dict[str, Any], allowed: set[str], where: str) -> None:
+        for k in table:
+            if k not in allowed:
+                raise self.fail(where, f"unknown key {k!r} (allowed: {', '.join(sorted(allowed))})")
+
+    def num(self, table: dict[str, Any], key: str, where: str, default: float | None = None,
+            positive: bool = False, nonneg: bool = False) -> float:
+        if key not in table:
+            if default is None:
+                raise self.fail(where, f"missing key {key!r}")
+            return default
+        v = table[key]
+        if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+            raise self.fail(where, f"key {key!r} must be a finite number, got {v!r}")
+        if positive and v <= 0:
+            raise self.fail(where, f"key {key!r} must be > 0, got {v!r}")
+        if nonneg and v < 0:
+            raise self.fail(where, f"key {key!r} must be >= 0, got {v!r}")
+        return float(v)
+
+    def points(self, table: dict[str, Any], key: str, where: str, minimum: int) -> list[Point]:
+        v = table.get(key)
+        if v is None:
+            raise self.fail(where, f"missing key {key!r}")
+        try:
+            pts = [(float(p[0]), float(p[1])) for p in v if len(p) == 2]
+        except (TypeError, ValueError, IndexError):
+            pts = []
+        if len(pts) != len(v) or len(pts) < minimum:
+            raise self.fail(where, f"key {key!r} must be a list of at least {minimum} [x, y] pairs")
+        return pts
+
+
+def _name(table: dict[str, Any], kind: str, i: int) -> str:
+    return str(table.get("name", f"{kind}[{i}]"))
+
+
+def _corridor(ctx: _Ctx, t: dict[str, Any], i: int, kind: str) -> Corridor:
+    where = f"{kind} {_name(t, kind, i)!r}"
+    ctx.keys(t, _KEYS["corridor"], where)
+    width = ctx.num(t, "width_m", where, positive=True)
+    if "arc" in t:
+        a = t["arc"]
+        ctx.keys(a, _KEYS["arc"], where + " arc")
+        c = ctx.points({"c": [a.get("center_m")]}, "c", where + " arc center_m", 1)[0]
+        pts = arc_points(c, ctx.num(a, "radius_m", where, positive=True),
+                         ctx.num(a, "start_deg", where), ctx.num(a, "end_deg", where),
+                         int(ctx.num(a, "segments", where, default=24, positive=True)))
+    else:
+        pts = ctx.points(t, "points_m", where, 2)
+    return Corridor(_name(t, kind, i), width, tuple(pts), kind)
+
+
+def _room_row(ctx: _Ctx, t: dict[str, Any], i: int) -> list[Room]:
+    where = f"room_row {_name(t, 'room_row', i)!r}"
+    ctx.keys(t, _KEYS["room_row"], where)
+    x0, y = ctx.num(t, "x0_m", where), ctx.num(t, "y_m", where)
+    w, d = ctx.num(t, "width_m", where, positive=True), ctx.num(t, "depth_m", where, positive=True)
+    count = int(ctx.num(t, "count", where, positive=True))
+    side = t.get("side", "+y")
+    if side not in ("+y", "-y"):
+        raise ctx.fail(where, f"key 'side' must be '+y' or '-y', got {side!r}")
+    s = 1.0 if side == "+y" else -1.0
+    rooms = []
+    for k in range(count):
+        xa, xb = x0 + k * w, x0 + (k + 1) * w
+        poly = ((xa, y), (xb, y), (xb, y + s * d), (xa, y + s * d))
+        # a desk at the back and a cabinet on one side, so searching means walking around them
+        desk = ((xa + 0.3 * w, y + s * 0.55 * d), (xa + 0.7 * w, y + s * 0.55 * d),
+                (xa + 0.7 * w, y + s * 0.75 * d), (xa + 0.3 * w, y + s * 0.75 * d))
+        cab = ((xa + 0.05 * w, y + s * 0.25 * d), (xa + 0.2 * w, y + s * 0.25 * d),
+               (xa + 0.2 * w, y + s * 0.45 * d), (xa + 0.05 * w, y + s * 0.45 * d))
+        rooms.append(Room(f"{_name(t, 'room_row', i)}{k + 1}", poly, ((xa + xb) / 2, y),
+                          (desk, cab)))
+    return rooms
+
+
+def _parse(ctx: _Ctx, d: dict[str, Any]) -> Building:
+    ctx.keys(d, _TOP, "top level")
+    name = str(d.get("name", Path(ctx.source).stem))
+    b = Building(name, ctx.source)
+    for kind in ("corridor", "walkway"):
+        b.corridors += [_corridor(ctx, t, i, kind) for i, t in enumerate(d.get(kind, []))]
+    for i, t in enumerate(d.get("room", [])):
+        where = f"room {_name(t, 'room', i)!r}"
+        ctx.keys(t, _KEYS["room"], where)
+        furn = tuple(tuple(ctx.points({"f": f}, "f", where + " furniture_m", 3))
+                     for f in t.get("furniture_m", []))
+        door = ctx.points({"d": [t.get("door_m")]}, "d", where + " door_m", 1)[0]
+        b.rooms.append(Room(_name(t, "room", i), tuple(ctx.points(t, "polygon_m", where, 3)),
+                            door, furn))
+    for i, t in enumerate(d.get("room_row", [])):
+        b.rooms += _room_row(ctx, t, i)
+    for i, t in enumerate(d.get("hall", [])):
+        where = f"hall {_name(t, 'hall', i)!r}"
+        ctx.keys(t, _KEYS["hall"], where)
+        b.halls.append(Hall(_name(t, "hall", i), tuple(ctx.points(t, "polygon_m", where, 3)),
+                            tuple(ctx.points(t, "doors_m", where, 2))))
+    for i, t in enumerate(d.get("wall", [])):
+        where = f"wall {_name(t, 'wall', i)!r}"
+        ctx.keys(t, _KEYS["wall"], where)
+        b.walls.append(Wall(_name(t, "wall", i), tuple(ctx.points(t, "points_m", where, 2))))
+    if "footprint_m" in d:
+        spacing = ctx.num(d, "grid_spacing_deg", "top level", default=90.0, nonneg=True)
+        if spacing and abs(360.0 / spacing - round(360.0 / spacing)) > 1e-9:
+            raise ctx.fail("top level", f"grid_spacing_deg {spacing} does not divide 360")
+        b.regions.append(Region(name, tuple(ctx.points(d, "footprint_m", "top level", 3)),
+                                spacing, ctx.num(d, "grid_offset_deg", "top level", default=0.0)))
+    for i, t in enumerate(d.get("part", [])):
+        where = f"part {_name(t, 'part', i)!r}"
+        ctx.keys(t, _KEYS["part"], where)
+        if "building" not in t:
+            raise ctx.fail(where, "missing key 'building'")
+        sub = _load_named(str(t["building"]), ctx.source)
+        org = ctx.points({"o": [t.get("origin_m", [0.0, 0.0])]}, "o", where + " origin_m", 1)[0]
+        _merge(b, _transformed(sub, org, ctx.num(t, "rotation_deg", where, default=0.0),
+                               _name(t, "part", i) + "/"))
+    if "transform" in d:
+        t = d["transform"]
+        ctx.keys(t, _KEYS["transform"], "transform")
+        org = ctx.points({"o": [t.get("origin_m", [0.0, 0.0])]}, "o", "transform origin_m", 1)[0]
+        b = _transformed(b, org, ctx.num(t, "rotation_deg", "transform", default=0.0), "")
+    return b
+
+
+def _transformed(b: Building, origin_m: Point, rotation_deg: float, prefix: str) -> Building:
+    a = math.radians(rotation_deg)
+
+    def tp(pts: tuple[Point, ...]) -> tuple[Point, ...]:
+        return tuple(rotate(p, a, origin_m) for p in pts)
+
+    out = Building(b.name, b.source)
+    out.corridors = [Corridor(prefix + c.name, c.width_m, tp(c.points_m), c.kind)
+                     for c in b.corridors]
+    out.rooms = [Room(prefix + r.name, tp(r.polygon_m), rotate(r.door_m, a, origin_m),
+                      tuple(tp(f) for f in r.furniture_m)) for r in b.rooms]
+    out.halls = [Hall(prefix + h.name, tp(h.polygon_m), tp(h.doors_m)) for h in b.halls]
+    out.walls = [Wall(prefix + w.name, tp(w.points_m)) for w in b.walls]
+    def rname(r: Region) -> str:
+        return (prefix[:-1] if len(b.regions) == 1 else prefix + r.name) if prefix else r.name
+
+    out.regions = [Region(rname(r), tp(r.footprint_m),
+                          r.grid_spacing_deg, (r.grid_offset_deg + rotation_deg) % 360.0)
+                   for r in b.regions]
+    return out
+
+
+def _merge(into: Building, part: Building) -> None:
+    into.corridors += part.corridors
+    into.rooms += part.rooms
+    into.halls += part.halls
+    into.walls += part.walls
+    into.regions += part.regions
+
+
+def _nearest_corridor(b: Building, p: Point) -> tuple[Corridor, Point, float]:
+    best: tuple[Corridor, Point, float] | None = None
+    for c in b.corridors:
+        for a, q in zip(c.points_m[:-1], c.points_m[1:], strict=True):
+            t, dist = project(p, a, q)
+            if best is None or dist - c.width_m / 2 < best[2]:
+                best = (c, (a[0] + t * (q[0] - a[0]), a[1] + t * (q[1] - a[1])), dist - c.width_m / 2)
+    if best is None:
+        raise ValueError(f"{b.source}: the plan has no corridor")
+    return best
+
+
+def _add_door_links(b: Building) -> None:
+    """Join each room and hall door to the nearest corridor with a short 'door' corridor."""
+    doors = [(r.name, r.door_m) for r in b.rooms]
+    doors += [(f"{h.name} door {k + 1}", p) for h in b.halls for k, p in enumerate(h.doors_m)]
+    for name, door in doors:
+        corr, foot, gap = _nearest_corridor(b, door)
+        if gap > DOOR_REACH_M:
+            raise ValueError(f"{b.source}: {name}: door is {gap:.2f} m from the edge of the "
+                             f"nearest corridor {corr.name!r} (at most {DOOR_REACH_M} m)")
+        if math.dist(foot, door) > 1e-6:
+            b.corridors.append(Corridor(f"door:{name}", 1.0, (foot, door), "door"))
+
+
+def _check(b: Building) -> None:
+    for c in b.corridors:
+        segs = list(zip(c.points_m[:-1], c.points_m[1:], strict=True))
+        for w in b.walls:
+            for p, q in segs:
+                for u, v in zip(w.points_m[:-1], w.points_m[1:], strict=True):
+                    if segments_cross(p, q, u, v):
+                        raise ValueError(f"{b.source}: {c.kind} {c.name!r} goes through wall "
+                                         f"{w.name!r} near ({(p[0] + q[0]) / 2:.1f}, "
+                                         f"{(p[1] + q[1]) / 2:.1f}) m")
+        if c.kind == "door":
+            continue
+        for r in b.rooms:
+            if any(segment_enters_polygon(p, q, r.polygon_m) for p, q in segs):
+                raise ValueError(f"{b.source}: {c.kind} {c.name!r} goes through the walls of "
+                                 f"room {r.name!r}")
+    for r in b.rooms:
+        for f in r.furniture_m:
+            if not all(point_in_polygon(p, r.polygon_m) for p in f):
+                raise ValueError(f"{b.source}: room {r.name!r}: furniture is outside the room")
+
+
+def building_from_dict(d: dict[str, Any], source: str = "<dict>") -> Building:
+    """Build and check a plan from parsed TOML. Raises ValueError naming key or element."""
+    b = _parse(_Ctx(source), d)
+    if not b.regions:
+        raise ValueError(f"{source}: top level: missing key 'footprint_m' (or 'part')")
+    _add_door_links(b)
+    _check(b)
+    return b
+
+
+def load_building_file(path: str | Path) -> Building:
+    """Load a plan from a TOML file. Raises ValueError (bad content), OSError (unreadable)."""
+    p = Path(path)
+    try:
+        d = tomllib.loads(p.read_text(encoding="utf-8"))
+    except tomllib.TOMLDecodeError as exc:
+        raise ValueError(f"{p}: not valid TOML ({exc})") from None
+    return building_from_dict(d, str(p))
+
+
+def _raw_file(name: str, referrer: str) -> Path:
+    p = Path(name)
+    if p.suffix == ".toml" and p.exists():
+        return p
+    cand = BUILDINGS_DIR / f"{name}.toml"
+    if not cand.exists():
+        known = ", ".join(sorted(f.stem for f in BUILDINGS_DIR.glob("*.toml")))
+        raise ValueError(f"{referrer}: unknown building {name!r} (known: {known})")
+    return cand
+
+
+def _load_named(name: str, referrer: str) -> Building:
+    """A sub-building for a part, without door links (added once on the whole plan)."""
+    p = _raw_file(name, referrer)
+    return _parse(_Ctx(str(p)), tomllib.loads(p.read_text(encoding="utf-8")))
+
+
+@lru_cache(maxsize=32)
+def load_building(name_or_path: str) -> Building:
+    """Load a plan by name (`sitl/buildings/NAME.toml`) or by path to a TOML file.
+
+    Raises:
+        ValueError: unknown building, unknown key, bad value or impossible geometry.
+    """
+    return load_building_file(_raw_file(name_or_path, "load_building"))
+
+
+def building_names() -> list[str]:
+    """Names of the packaged plans (files named `part_*` are only parts of other plans)."""
+    return sorted(f.stem for f in BUILDINGS_DIR.glob("*.toml") if not f.stem.startswith("part_"))

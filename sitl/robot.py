@@ -1,0 +1,151 @@
+"""Wheeled movers: a differential-drive robot (turns in place at corners) and a Segway-like
+vehicle (faster, rounds corners), with wheel encoders and a z gyro.
+
+`drive(legs, ...)` gives the true motion at the odometry rate; `wheel_odometry(...)` what the
+encoders and gyro report and the raw odometry pose integrated from them (starting at 0 0 0).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from hde_link.sitl.behaviour import Leg
+from hde_link.sitl.errors import G_M_S2, GyroErrors
+from hde_link.sitl.geometry import fillet
+from hde_link.sitl.presets import OdometryParams
+
+
+@dataclass(frozen=True)
+class Drive:
+    """How a wheeled mover moves: speeds in m/s and rad/s, lateral acceleration in m/s^2."""
+
+    speed_m_s: float = 0.5
+    turn_rate_rad_s: float = 0.6
+    #: turn in place at corners (robot) or round them (Segway-like, with this radius, m)
+    corner_radius_m: float = 0.0
+    max_lateral_m_s2: float = 1.0
+
+
+@dataclass
+class Motion:
+    """True motion sampled at the odometry rate (world frame)."""
+
+    t_s: np.ndarray
+    x_m: np.ndarray
+    y_m: np.ndarray
+    theta_rad: np.ndarray  # unwrapped
+    v_m_s: np.ndarray  # speed over the step ending at each sample
+    w_rad_s: np.ndarray  # yaw rate over the step ending at each sample
+
+
+def _profile(legs: list[Leg], drv: Drive, dt: float) -> tuple[np.ndarray, np.ndarray, float]:
+    """Per-step (distance, rotation) arrays and the start heading."""
+    ds, dth = [np.zeros(1)], [np.zeros(1)]
+    heading: float | None = None
+    for leg in legs:
+        if leg.kind == "stand":
+            n = max(1, round(leg.duration_s / dt))
+            ds.append(np.zeros(n))
+            dth.append(np.zeros(n))
+            continue
+        pts = fillet(leg.points_m, drv.corner_radius_m, per_arc=8) if drv.corner_radius_m \
+            else leg.points_m
+        for a, b in zip(pts[:-1], pts[1:], strict=True):
+            length = math.dist(a, b)
+            if length < 1e-6:
+                continue
+            h = math.atan2(b[1] - a[1], b[0] - a[0])
+            if heading is None:
+                heading = h
+            turn = math.remainder(h - heading, math.tau)
+            heading += turn
+            v = drv.speed_m_s
+            if drv.corner_radius_m and abs(turn) > 1e-6:  # a rounded corner: slow down
+                r = length / abs(turn)
+                v = min(v, math.sqrt(drv.max_lateral_m_s2 * r))
+            elif abs(turn) > 1e-6:  # turn in place first
+                n = max(1, math.ceil(abs(turn) / (drv.turn_rate_rad_s * dt)))
+                ds.append(np.zeros(n))
+                dth.append(np.full(n, turn / n))
+                turn = 0.0
+            n = max(1, math.ceil(length / (v * dt)))
+            ds.append(np.full(n, length / n))
+            dth.append(np.full(n, turn / n))
+    if heading is None:
+        raise ValueError("the behaviour produced no driving")
+    return np.concatenate(ds), np.concatenate(dth), heading
+
+
+def drive(legs: list[Leg], drv: Drive, rate_hz: float, t0_s: float = 0.0,
+          hold_s: float = 0.0) -> Motion:
+    """True motion along the legs, after `hold_s` of standing still at the start."""
+    dt = 1.0 / rate_hz
+    ds, dth, h_first = _profile(legs, drv, dt)
+    hold = np.zeros(max(0, round(hold_s / dt)))
+    ds, dth = np.concatenate([hold, ds]), np.concatenate([hold, dth])
+    first = legs[0].points_m[0]
+    th = h_first + np.cumsum(dth)
+    mid = th - dth / 2
+    x = first[0] + np.cumsum(ds * np.cos(mid))
+    y = first[1] + np.cumsum(ds * np.sin(mid))
+    t = t0_s + dt * np.arange(len(ds))
+    return Motion(t, x, y, th, ds / dt, dth / dt)
+
+
+@dataclass
+class OdometryLog:
+    """What a wheeled base reports: raw pose (from 0 0 0), speeds, and the z gyro."""
+
+    t_s: np.ndarray
+    x_m: np.ndarray
+    y_m: np.ndarray
+    theta_rad: np.ndarray
+    tv_m_s: np.ndarray
+    rv_rad_s: np.ndarray
+    gyro_z_rad_s: np.ndarray
+
+
+def _quantise(d: np.ndarray, ticks_per_m: float) -> np.ndarray:
+    if ticks_per_m <= 0:
+        return d
+    return np.diff(np.floor(np.cumsum(d) * ticks_per_m), prepend=0.0) / ticks_per_m
+
+
+def wheel_odometry(m: Motion, p: OdometryParams, gyro: GyroErrors, rng: np.random.Generator,
+                   heading_from_gyro: bool = False) -> OdometryLog:
+    """Encoders with radius, track-width and slip errors; the pose integrated with the
+    nominal geometry (or, for a Segway-like base, heading from the gyro)."""
+    dt = float(m.t_s[1] - m.t_s[0])
+    ds, dth = m.v_m_s * dt, m.w_rad_s * dt
+    b_true = p.track_width_m * (1 + rng.standard_normal() * p.track_width_err)
+    r_l, r_r = 1 + rng.standard_normal(2) * p.wheel_radius_err
+    turn_gain = 1 + abs(rng.standard_normal()) * p.turn_slip  # scrub: wheels report more turn
+    half = dth * b_true / 2 * turn_gain
+    dl, dr = ds - half, ds + half
+
+    def wheel(d: np.ndarray, r: float) -> np.ndarray:
+        slip = rng.standard_normal(len(d)) * p.slip_noise * np.sqrt(np.abs(d) * 1.0)
+        return _quantise(d / r + slip * np.sign(d), p.ticks_per_m)
+
+    ml, mr = wheel(dl, r_l), wheel(dr, r_r)
+    d_meas = (ml + mr) / 2
+    spec = np.zeros((len(ds), 3))
+    spec[:, 2] = G_M_S2
+    rates = np.zeros((len(ds), 3))
+    rates[:, 2] = m.w_rad_s
+    gz = m.w_rad_s + gyro.rate_error_rad_s(m.t_s, rates, spec)[:, 2]
+    if heading_from_gyro:  # the base removes the bias it saw while standing at the start
+        moving = np.flatnonzero((ds != 0) | (dth != 0))
+        still = int(moving[0]) if len(moving) else len(ds)
+        bias = float(np.mean(gz[:still])) if still >= 10 else 0.0
+        dth_meas = (gz - bias) * dt
+    else:
+        dth_meas = (mr - ml) / p.track_width_m
+    th = np.cumsum(dth_meas) - dth_meas[0]
+    mid = th - dth_meas / 2
+    x = np.cumsum(d_meas * np.cos(mid))
+    y = np.cumsum(d_meas * np.sin(mid))
+    return OdometryLog(m.t_s, x - x[0], y - y[0], th, d_meas / dt, dth_meas / dt, gz)

@@ -1,0 +1,104 @@
+"""A walker with a foot-mounted IMU: raw gyro and accelerometer from a gait model.
+
+Per footfall interval the foot stands still (stance, foot flat: gyro 0, accelerometer +g on
+z), then swings to the next footfall: forward on a minimum-jerk profile, lifted up to
+`lift_m`, pitched toe-down then heel-first, and turned from the previous stride heading to the
+new one. Sensor frame: x forward along the foot, y left, z up when standing flat.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from hde_link.sitl.errors import G_M_S2, GyroErrors
+from hde_link.sitl.presets import ImuParams
+from hde_link.sitl.walker_footfall import Footfalls
+
+
+@dataclass(frozen=True)
+class SwingModel:
+    """Foot motion during swing. Times in s, angles in rad, heights in m."""
+
+    swing_fraction: float = 0.58
+    min_swing_s: float = 0.35
+    max_swing_s: float = 0.70
+    lift_m: float = 0.12
+    pitch_rad: float = 0.6
+    #: standing still after the last footfall, s
+    tail_s: float = 2.0
+
+
+@dataclass
+class ImuRecording:
+    """Raw samples: t_s (n), gyro_rad_s (n, 3), accel_m_s2 (n, 3); footfall sample indices."""
+
+    t_s: np.ndarray
+    gyro_rad_s: np.ndarray
+    accel_m_s2: np.ndarray
+    footfall_sample: np.ndarray
+    true_gyro_rad_s: np.ndarray
+    true_accel_m_s2: np.ndarray
+
+
+def _minjerk(u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    return (10 * u**3 - 15 * u**4 + 6 * u**5, 30 * u**2 - 60 * u**3 + 30 * u**4,
+            60 * u - 180 * u**2 + 120 * u**3)
+
+
+def _bump(u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """64 u^3 (1-u)^3: 0 at both ends with zero slope and curvature, 1 in the middle."""
+    v = 1 - u
+    return (64 * u**3 * v**3, 192 * u**2 * v**2 * (1 - 2 * u),
+            192 * (2 * u * v * (1 - 2 * u) ** 2 - 2 * u**2 * v**2))
+
+
+def true_imu(ff: Footfalls, rate_hz: float, swing: SwingModel) -> tuple[np.ndarray, ...]:
+    """(t_s, gyro (n,3), specific force (n,3), footfall sample index) without errors."""
+    dt = 1.0 / rate_hz
+    n = int(math.ceil((ff.t_s[-1] + swing.tail_s) * rate_hz)) + 1
+    t = np.arange(n) * dt
+    gyro = np.zeros((n, 3))
+    spec = np.zeros((n, 3))
+    spec[:, 2] = G_M_S2
+    psi = ff.heading_rad
+    psi_prev = np.concatenate([[psi[0]], psi[:-1]])
+    foot = np.round(ff.t_s * rate_hz).astype(np.int64)
+    for k in range(len(psi)):
+        dur = foot[k + 1] - foot[k]
+        ns = int(np.clip(round(swing.swing_fraction * min(dur * dt, 1.2) * rate_hz),
+                         swing.min_swing_s * rate_hz, swing.max_swing_s * rate_hz))
+        ns = min(ns, dur)
+        i0, i1 = foot[k + 1] - ns, foot[k + 1]
+        T = ns * dt
+        u = (np.arange(i0, i1) - i0 + 0.5) / ns  # mid-sample phase
+        s, s1, s2 = _minjerk(u)
+        h, h1, h2 = _bump(u)
+        dx, dy = ff.x_m[k + 1] - ff.x_m[k], ff.y_m[k + 1] - ff.y_m[k]
+        dpsi = psi[k] - psi_prev[k]
+        yaw, yaw1 = psi_prev[k] + dpsi * s, dpsi * s1 / T
+        sw = np.sin(2 * np.pi * u)
+        th = swing.pitch_rad * sw * h
+        th1 = swing.pitch_rad * (2 * np.pi * np.cos(2 * np.pi * u) * h + sw * h1) / T
+        a_n = np.stack([dx * s2, dy * s2, swing.lift_m * h2], axis=1) / T**2
+        a_n[:, 2] += G_M_S2
+        cy, sy, ct, st = np.cos(yaw), np.sin(yaw), np.cos(th), np.sin(th)
+        # f_b = Ry(th)^T Rz(yaw)^T f_n
+        fx = cy * a_n[:, 0] + sy * a_n[:, 1]
+        fy = -sy * a_n[:, 0] + cy * a_n[:, 1]
+        spec[i0:i1] = np.stack([ct * fx - st * a_n[:, 2], fy, st * fx + ct * a_n[:, 2]], axis=1)
+        gyro[i0:i1] = np.stack([-st * yaw1, th1, ct * yaw1], axis=1)
+    return t, gyro, spec, foot
+
+
+def imu_walker(ff: Footfalls, params: ImuParams, errors: GyroErrors, rng: np.random.Generator,
+               swing: SwingModel | None = None) -> ImuRecording:
+    """Raw IMU samples at `params.rate_hz` with the errors of `errors` added."""
+    t, gyro, spec, foot = true_imu(ff, params.rate_hz, swing or SwingModel())
+    g_meas = gyro + errors.rate_error_rad_s(t, gyro, spec)
+    a_noise = params.accel_noise_m_s2_rt_hz * math.sqrt(params.rate_hz)
+    a_meas = spec + rng.standard_normal(3) * params.accel_bias_m_s2 \
+        + rng.standard_normal(spec.shape) * a_noise
+    return ImuRecording(t, g_meas, a_meas, foot, gyro, spec)

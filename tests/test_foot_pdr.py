@@ -1,0 +1,119 @@
+"""Foot PDR: footfalls on real walks, closed loops, synthetic still and moving IMUs."""
+
+from __future__ import annotations
+
+from functools import cache
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hde_link.adapters.foot_pdr import (
+    Footfalls,
+    footfalls_to_intervals,
+    rebuild_trajectory,
+    run_pdr,
+)
+from hde_link.adapters.gyro_drift import inject_gyro_drift
+from hde_link.adapters.zupt_numpy import zupt_filter_numpy
+
+from hde_link.eval_foot import evaluate_walk, fit_rotation, read_reference
+from hde_link.io.imu_csv import ImuRecording, read_imu_csv
+
+DATA = Path(__file__).resolve().parents[1] / ".." / "shared" / "data" / "foot"
+needs_data = pytest.mark.skipif(not DATA.is_dir(), reason=f"recorded walks not found at {DATA}")
+GDINAV = ["gdinav-20", "gdinav-31", "gdinav-32", "gdinav-33", "gdinav-36"]
+
+
+@cache
+def _walk(name: str):
+    return run_pdr(read_imu_csv(DATA / f"{name}.imu.csv", lenient=True))
+
+
+def _still(seconds: float = 5.0, rate_hz: float = 200.0) -> ImuRecording:
+    rng = np.random.default_rng(1)
+    n = int(seconds * rate_hz)
+    g = np.array([3.0, -2.0, 9.0])
+    g *= 9.80665 / np.linalg.norm(g)  # tilted mounting
+    return ImuRecording(np.arange(n) / rate_hz, 0.003 * rng.standard_normal((n, 3)) + 0.01,
+                        g + 0.02 * rng.standard_normal((n, 3)))
+
+
+def test_still_imu_gives_only_the_standstill_and_no_motion() -> None:
+    res = run_pdr(_still())
+    assert len(res.footfalls) == 1 and res.footfalls.stride[0] == 0
+    assert np.abs(res.pos_m).max() < 0.01
+    assert footfalls_to_intervals(res.footfalls) == ([], 0.0)
+    assert res.gyro_bias_rad_s == pytest.approx([0.01] * 3, abs=1e-3)
+
+
+def test_walk_without_standstill_at_start_is_an_error() -> None:
+    rec = _still()
+    t = rec.t_s
+    rec.gyro_rad_s[:, 1] += 4.0 * np.sin(2 * np.pi * t)  # swinging from the first sample
+    with pytest.raises(ValueError, match="no standstill at the start"):
+        run_pdr(rec)
+
+
+def test_virtual_gyro_and_rebuild_round_trip() -> None:
+    x = np.array([0.0, 1.0, 2.0, 2.0, 2.05])
+    y = np.array([0.0, 0.0, 0.0, 1.0, 1.0])
+    n = len(x)
+    ff = Footfalls(np.arange(n), np.arange(n) * 200, np.arange(n) * 1.1, x, y, np.zeros(n),
+                   np.zeros(n))
+    ivs, psi0 = footfalls_to_intervals(ff)
+    assert psi0 == pytest.approx(0.0)
+    assert [iv.index for iv in ivs] == [1, 2, 3, 4]
+    assert [iv.dpsi_rad for iv in ivs] == pytest.approx([0, 0, np.pi / 2, 0])  # 5 cm: kept
+    assert ivs[0].duration_s == pytest.approx(1.1) and ivs[2].length_m == pytest.approx(1.0)
+    heads = psi0 + np.cumsum([iv.dpsi_rad for iv in ivs])
+    xr, yr = rebuild_trajectory(ff, heads)
+    assert xr[:4] == pytest.approx(x[:4]) and yr[:4] == pytest.approx(y[:4])
+    with pytest.raises(ValueError, match="3 headings for 4 strides"):
+        rebuild_trajectory(ff, heads[:3])
+
+
+def test_drift_injection_is_seeded_and_about_the_vertical() -> None:
+    rec = _still(20.0)
+    rec.gyro_rad_s[2000:2005, 0] += 2.0  # "starts moving" at 10 s
+    a, b = inject_gyro_drift(rec, 300.0, seed=7), inject_gyro_drift(rec, 300.0, seed=7)
+    assert np.array_equal(a.gyro_rad_s, b.gyro_rad_s)
+    added = a.gyro_rad_s - rec.gyro_rad_s
+    up = rec.accel_m_s2[:200].mean(axis=0)
+    along = added / np.linalg.norm(added, axis=1, keepdims=True)
+    assert np.abs(np.cross(along, up / np.linalg.norm(up))).max() < 1e-3  # about the vertical
+    shift = np.linalg.norm(added[-1]) - np.linalg.norm(added[0])
+    assert abs(shift) < 3 * np.radians(300.0) / 3600.0
+
+
+@needs_data
+@pytest.mark.parametrize("name", GDINAV)
+def test_one_footfall_per_reference_stride(name: str) -> None:
+    strides, _ = read_reference(DATA / f"{name}.reference.csv")
+    assert abs(len(_walk(name).footfalls) - (strides.max() + 1)) <= 1
+
+
+@needs_data
+@pytest.mark.parametrize("name", GDINAV)
+def test_pdr_alone_ends_within_a_few_percent(name: str) -> None:
+    ff = _walk(name).footfalls
+    strides, ref = read_reference(DATA / f"{name}.reference.csv")
+    xy = np.column_stack([ff.x_m - ff.x_m[0], ff.y_m - ff.y_m[0]])[strides]
+    m, _ = fit_rotation(xy, ref)
+    dist = np.hypot(np.diff(ff.x_m), np.diff(ff.y_m))[: strides.max()].sum()
+    assert np.linalg.norm(xy[-1] @ m.T - ref[-1]) < 0.04 * dist
+
+
+@needs_data
+def test_xio_short_returns_near_the_start() -> None:
+    row = evaluate_walk(DATA / "xio-short.imu.csv")
+    assert row["kind"] == "loop" and row["final_error_m"] < 0.15
+    assert 15 <= row["footfalls"] <= 25
+
+
+@needs_data
+def test_numpy_twin_gives_the_same_trajectory() -> None:
+    rec = read_imu_csv(DATA / "gdinav-31.imu.csv")
+    short = ImuRecording(rec.t_s[:1500], rec.gyro_rad_s[:1500], rec.accel_m_s2[:1500])
+    a, b = run_pdr(short), run_pdr(short, filter_fn=zupt_filter_numpy)
+    assert np.abs(a.pos_m - b.pos_m).max() < 1e-9
+    assert np.array_equal(a.footfalls.sample, b.footfalls.sample)

@@ -1,0 +1,134 @@
+"""Reading IMU CSV files: layouts, units, and what happens to bad input."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from hde_link.io.imu_csv import parse_column_map, read_imu_csv
+
+HEADER = "t_s,gx_rad_s,gy_rad_s,gz_rad_s,ax_m_s2,ay_m_s2,az_m_s2"
+DATA = Path(__file__).resolve().parents[1] / ".." / "shared" / "data" / "foot"
+
+
+def _rows(n: int = 10, dt: float = 0.005) -> list[list[float]]:
+    return [[k * dt, 0.01 * k, 0.0, -0.01, 0.1, 0.0, 9.8] for k in range(n)]
+
+
+def _write(tmp_path: Path, rows: list[list[object]], header: str = HEADER) -> Path:
+    p = tmp_path / "imu.csv"
+    p.write_text(header + "\n" + "".join(",".join(str(c) for c in r) + "\n" for r in rows))
+    return p
+
+
+def test_default_layout_reads_si_arrays(tmp_path: Path) -> None:
+    rec = read_imu_csv(_write(tmp_path, _rows()))
+    assert rec.t_s.shape == (10,) and rec.gyro_rad_s.shape == (10, 3)
+    assert rec.accel_m_s2[0, 2] == pytest.approx(9.8)
+    assert not any(rec.repairs.values())
+
+
+def test_column_map_and_units(tmp_path: Path) -> None:
+    rows = [[k * 5, 57.29577951, 0, 0, 0, 0, 1.0] for k in range(5)]
+    p = _write(tmp_path, rows, "time,GyroX,GyroY,GyroZ,AccX,AccY,AccZ")
+    cmap = "t=time,gx=GyroX,gy=GyroY,gz=GyroZ,ax=AccX,ay=AccY,az=AccZ"
+    rec = read_imu_csv(p, cmap, time_unit="ms", gyro_unit="deg/s", accel_unit="g")
+    assert rec.t_s[1] == pytest.approx(0.005)
+    assert rec.gyro_rad_s[0, 0] == pytest.approx(1.0)
+    assert rec.accel_m_s2[0, 2] == pytest.approx(9.80665)
+
+
+def test_bad_column_map_and_unit_are_errors(tmp_path: Path) -> None:
+    with pytest.raises(ValueError, match="FIELD=COLUMN"):
+        parse_column_map("q=time")
+    with pytest.raises(ValueError, match="unknown gyro unit"):
+        read_imu_csv(_write(tmp_path, _rows()), gyro_unit="rpm")
+
+
+def test_missing_column_names_line_and_column(tmp_path: Path) -> None:
+    p = _write(tmp_path, [r[:6] for r in _rows()], HEADER.rsplit(",", 1)[0])
+    with pytest.raises(ValueError, match=r"line 1: missing column\(s\) az_m_s2"):
+        read_imu_csv(p)
+
+
+def test_non_numeric_cell_names_line_and_column(tmp_path: Path) -> None:
+    rows: list[list[object]] = list(_rows())
+    rows[3][4] = "oops"
+    with pytest.raises(ValueError, match="line 5, column ax_m_s2: not a number"):
+        read_imu_csv(_write(tmp_path, rows))
+
+
+def test_single_nan_is_interpolated_and_counted(tmp_path: Path) -> None:
+    rows: list[list[object]] = list(_rows())
+    rows[4][1] = "nan"
+    rows[6][6] = ""
+    rec = read_imu_csv(_write(tmp_path, rows))
+    assert rec.repairs["nan_interpolated"] == 2
+    assert rec.gyro_rad_s[4, 0] == pytest.approx(0.04)
+    assert rec.accel_m_s2[6, 2] == pytest.approx(9.8)
+
+
+def test_nan_run_is_error_or_dropped_rows(tmp_path: Path) -> None:
+    rows: list[list[object]] = list(_rows())
+    rows[4][2] = rows[5][2] = "nan"
+    p = _write(tmp_path, rows)
+    with pytest.raises(ValueError, match="line 6, column gy_rad_s: NaN"):
+        read_imu_csv(p)
+    rec = read_imu_csv(p, lenient=True)
+    assert len(rec) == 8 and rec.repairs["nan_rows_dropped"] == 2
+
+
+def test_exact_duplicate_rows_are_dropped_and_counted(tmp_path: Path) -> None:
+    rows = _rows()
+    rows.insert(1, list(rows[0]))  # as in xio-long: the first sample twice
+    rec = read_imu_csv(_write(tmp_path, rows))
+    assert len(rec) == 10 and rec.repairs["duplicate_rows"] == 1
+
+
+def test_repeated_and_backward_timestamps(tmp_path: Path) -> None:
+    rows = _rows()
+    rows[5][0] = rows[4][0]
+    rows[5][1] = 5.0  # same time, other values
+    rows[7][0] = rows[2][0]  # back in time
+    p = _write(tmp_path, rows)
+    with pytest.raises(ValueError, match="line 7, column t_s: repeated timestamp"):
+        read_imu_csv(p)
+    rec = read_imu_csv(p, lenient=True)
+    assert rec.repairs["repeated_timestamps"] == 1
+    assert rec.repairs["backward_timestamps"] == 1
+    assert np.all(np.diff(rec.t_s) > 0) and len(rec) == 8
+
+
+def test_gap_is_error_or_counted(tmp_path: Path) -> None:
+    rows = _rows()
+    for r in rows[5:]:
+        r[0] += 0.5
+    p = _write(tmp_path, rows)
+    with pytest.raises(ValueError, match="line 7: gap of 0.505 s"):
+        read_imu_csv(p)
+    assert read_imu_csv(p, lenient=True).repairs["gaps"] == 1
+
+
+def test_clipped_samples_are_counted(tmp_path: Path) -> None:
+    rows = _rows(20)
+    for k in (8, 9, 10):
+        rows[k][2] = 8.7266  # a +-500 deg/s gyro stuck at full scale
+    rec = read_imu_csv(_write(tmp_path, rows))
+    assert rec.repairs["saturated_samples"] == 3
+    assert np.flatnonzero(rec.saturated).tolist() == [8, 9, 10]
+    ranged = read_imu_csv(_write(tmp_path, rows), gyro_range_rad_s=np.radians(500))
+    assert ranged.repairs["saturated_samples"] == 3
+
+
+def test_constant_still_signal_is_not_clipping(tmp_path: Path) -> None:
+    rows = [[k * 0.005, 0.0, 0.0, 0.0, 0.0, 0.0, 9.81] for k in range(50)]
+    assert read_imu_csv(_write(tmp_path, rows)).repairs["saturated_samples"] == 0
+
+
+@pytest.mark.skipif(not DATA.is_dir(), reason=f"recorded walks not found at {DATA}")
+def test_xio_long_repairs_are_reported() -> None:
+    rec = read_imu_csv(DATA / "xio-long.imu.csv")
+    assert rec.repairs["duplicate_rows"] > 0 and np.all(np.diff(rec.t_s) > 0)
+    assert rec.repairs["saturated_samples"] == 0
