@@ -18,36 +18,54 @@ def _wrap(a: np.ndarray) -> np.ndarray:
     return (a + np.pi) % (2 * np.pi) - np.pi
 
 
+def _fit_rigid(px: np.ndarray, py: np.ndarray, qx: np.ndarray,
+               qy: np.ndarray) -> tuple[float, float, float]:
+    """Rotation (rad) and shift (m) that best map points q onto points p (least squares)."""
+    pcx, pcy, qcx, qcy = px.mean(), py.mean(), qx.mean(), qy.mean()
+    ax, ay, bx, by = px - pcx, py - pcy, qx - qcx, qy - qcy
+    rot = float(np.arctan2(np.sum(bx * ay - by * ax), np.sum(bx * ax + by * ay)))
+    c, s = np.cos(rot), np.sin(rot)
+    return rot, float(pcx - (c * qcx - s * qcy)), float(pcy - (s * qcx + c * qcy))
+
+
+def _errors(heading: np.ndarray, x: np.ndarray, y: np.ndarray, ref: dict[str, np.ndarray],
+            frame: tuple[float, float, float], scored: np.ndarray,
+            dist: np.ndarray) -> tuple[float, float]:
+    rot, tx, ty = frame
+    c, s = np.cos(rot), np.sin(rot)
+    rx = c * ref["x_m"] - s * ref["y_m"] + tx
+    ry = s * ref["x_m"] + c * ref["y_m"] + ty
+    err = np.abs(_wrap(heading - ref["theta_rad"] - rot))[scored]
+    pos = np.hypot(x - rx, y - ry)[scored]
+    return float(np.degrees(err.mean())), float(100.0 * np.mean(pos / dist[scored]))
+
+
 def score(track: Track, ref: dict[str, np.ndarray]) -> dict[str, float]:
     """Heading and position errors of a track (raw and corrected) against a reference.
 
-    The reference is rotated by the heading offset that matches raw odometry over the first
-    ALIGN_M metres and shifted by the mean position offset there; errors count after IGNORE_M.
-    Position error is reported as mean |error| / distance travelled at that point, %.
+    Each track is compared in its own frame: the reference is moved onto it by the rigid
+    transform that best fits the positions over the first ALIGN_M metres (for raw odometry
+    this is the data README's rule). Errors count after IGNORE_M; position error is
+    |error| / distance travelled at that point, averaged, %. `hde_heading_deg_raw_frame`
+    scores the corrected track in raw odometry's frame instead, which charges it with the
+    drift raw odometry had over the first ALIGN_M metres.
     """
-    row = np.searchsorted(track.index, ref["odom_index"])
-    row = np.clip(row, 0, len(track.index) - 1)
+    row = np.clip(np.searchsorted(track.index, ref["odom_index"]), 0, len(track.index) - 1)
     keep = track.index[row] == ref["odom_index"]
     row = row[keep]
+    ref = {k: v[keep] for k, v in ref.items()}
     dist = track.distance_m[row]
-    first = dist <= ALIGN_M
-    offset = np.angle(np.mean(np.exp(1j * (track.raw_heading_rad[row][first]
-                                            - ref["theta_rad"][keep][first]))))
-    c, s = np.cos(offset), np.sin(offset)
-    rx = c * ref["x_m"][keep] - s * ref["y_m"][keep]
-    ry = s * ref["x_m"][keep] + c * ref["y_m"][keep]
-    shift_x = np.mean(track.raw_x_m[row][first] - rx[first])
-    shift_y = np.mean(track.raw_y_m[row][first] - ry[first])
-    rx, ry = rx + shift_x, ry + shift_y
-    ref_heading = ref["theta_rad"][keep] + offset
-    scored = dist > IGNORE_M
+    first, scored = dist <= ALIGN_M, dist > IGNORE_M
     out = {"km": float(track.distance_m[-1] / 1000.0)}
+    frames = {}
     for name, heading, x, y in (("raw", track.raw_heading_rad, track.raw_x_m, track.raw_y_m),
                                 ("hde", track.heading_rad, track.x_m, track.y_m)):
-        err = np.abs(_wrap(heading[row] - ref_heading))[scored]
-        pos = np.hypot(x[row] - rx, y[row] - ry)[scored]
-        out[f"{name}_heading_deg"] = float(np.degrees(err.mean()))
-        out[f"{name}_position_pct"] = float(100.0 * np.mean(pos / dist[scored]))
+        h, px, py = heading[row], x[row], y[row]
+        frames[name] = _fit_rigid(px[first], py[first], ref["x_m"][first], ref["y_m"][first])
+        out[f"{name}_heading_deg"], out[f"{name}_position_pct"] = _errors(
+            h, px, py, ref, frames[name], scored, dist)
+    out["hde_heading_deg_raw_frame"], _ = _errors(
+        track.heading_rad[row], track.x_m[row], track.y_m[row], ref, frames["raw"], scored, dist)
     out["heading_ratio"] = out["hde_heading_deg"] / max(out["raw_heading_deg"], 1e-9)
     return out
 
@@ -67,10 +85,11 @@ def evaluate_dir(data_dir: str | Path, settings: Settings, **replay_opts: object
 
 def format_table(rows: list[dict]) -> str:
     head = (f"{'log':<8} {'km':>6} {'heading raw':>12} {'heading hde':>12} {'ratio':>6} "
-            f"{'pos raw %':>10} {'pos hde %':>10}")
+            f"{'pos raw %':>10} {'pos hde %':>10} {'hde in raw frame':>17}")
     lines = [head, "-" * len(head)]
     for r in rows:
         lines.append(f"{r['log']:<8} {r['km']:6.3f} {r['raw_heading_deg']:10.1f} d "
                      f"{r['hde_heading_deg']:10.1f} d {r['heading_ratio']:6.2f} "
-                     f"{r['raw_position_pct']:10.1f} {r['hde_position_pct']:10.1f}")
+                     f"{r['raw_position_pct']:10.1f} {r['hde_position_pct']:10.1f} "
+                     f"{r['hde_heading_deg_raw_frame']:15.1f} d")
     return "\n".join(lines)

@@ -8,7 +8,6 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-
 from hde_link.sitl.building import Building, Room
 from hde_link.sitl.geometry import (
     Point,

@@ -14,6 +14,7 @@ from hde_link.sitl.geometry import (
     distance_to_polygon_edge,
     distance_to_polyline,
     point_in_polygon,
+    rotate,
 )
 
 
@@ -134,3 +135,36 @@ class Building:
         """Ground truth per region: {region name: dominant directions in deg}."""
         return {r.name: [round(math.degrees(a), 6) for a in r.dominant_directions_rad()]
                 for r in self.regions}
+
+
+def transformed(b: Building, origin_m: Point, rotation_deg: float, prefix: str) -> Building:
+    """A copy of `b` turned by `rotation_deg` about the origin, then moved to `origin_m`;
+    element names get `prefix` (a one-region part's region is named after the part)."""
+    a = math.radians(rotation_deg)
+
+    def tp(pts: tuple[Point, ...]) -> tuple[Point, ...]:
+        return tuple(rotate(p, a, origin_m) for p in pts)
+
+    out = Building(b.name, b.source)
+    out.corridors = [Corridor(prefix + c.name, c.width_m, tp(c.points_m), c.kind)
+                     for c in b.corridors]
+    out.rooms = [Room(prefix + r.name, tp(r.polygon_m), rotate(r.door_m, a, origin_m),
+                      tuple(tp(f) for f in r.furniture_m)) for r in b.rooms]
+    out.halls = [Hall(prefix + h.name, tp(h.polygon_m), tp(h.doors_m)) for h in b.halls]
+    out.walls = [Wall(prefix + w.name, tp(w.points_m)) for w in b.walls]
+    def rname(r: Region) -> str:
+        return (prefix[:-1] if len(b.regions) == 1 else prefix + r.name) if prefix else r.name
+
+    out.regions = [Region(rname(r), tp(r.footprint_m),
+                          r.grid_spacing_deg, (r.grid_offset_deg + rotation_deg) % 360.0)
+                   for r in b.regions]
+    return out
+
+
+def merge(into: Building, part: Building) -> None:
+    """Add the elements and regions of `part` to `into`."""
+    into.corridors += part.corridors
+    into.rooms += part.rooms
+    into.halls += part.halls
+    into.walls += part.walls
+    into.regions += part.regions

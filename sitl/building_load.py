@@ -13,13 +13,12 @@ from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
-from hde_link.sitl.building import Building, Corridor, Hall, Region, Room, Wall
+from hde_link.sitl.building import Building, Corridor, Hall, Region, Room, Wall, merge, transformed
 from hde_link.sitl.geometry import (
     Point,
     arc_points,
     point_in_polygon,
     project,
-    rotate,
     segment_enters_polygon,
     segments_cross,
 )
@@ -166,44 +165,14 @@ def _parse(ctx: _Ctx, d: dict[str, Any]) -> Building:
             raise ctx.fail(where, "missing key 'building'")
         sub = _load_named(str(t["building"]), ctx.source)
         org = ctx.points({"o": [t.get("origin_m", [0.0, 0.0])]}, "o", where + " origin_m", 1)[0]
-        _merge(b, _transformed(sub, org, ctx.num(t, "rotation_deg", where, default=0.0),
+        merge(b, transformed(sub, org, ctx.num(t, "rotation_deg", where, default=0.0),
                                _name(t, "part", i) + "/"))
     if "transform" in d:
         t = d["transform"]
         ctx.keys(t, _KEYS["transform"], "transform")
         org = ctx.points({"o": [t.get("origin_m", [0.0, 0.0])]}, "o", "transform origin_m", 1)[0]
-        b = _transformed(b, org, ctx.num(t, "rotation_deg", "transform", default=0.0), "")
+        b = transformed(b, org, ctx.num(t, "rotation_deg", "transform", default=0.0), "")
     return b
-
-
-def _transformed(b: Building, origin_m: Point, rotation_deg: float, prefix: str) -> Building:
-    a = math.radians(rotation_deg)
-
-    def tp(pts: tuple[Point, ...]) -> tuple[Point, ...]:
-        return tuple(rotate(p, a, origin_m) for p in pts)
-
-    out = Building(b.name, b.source)
-    out.corridors = [Corridor(prefix + c.name, c.width_m, tp(c.points_m), c.kind)
-                     for c in b.corridors]
-    out.rooms = [Room(prefix + r.name, tp(r.polygon_m), rotate(r.door_m, a, origin_m),
-                      tuple(tp(f) for f in r.furniture_m)) for r in b.rooms]
-    out.halls = [Hall(prefix + h.name, tp(h.polygon_m), tp(h.doors_m)) for h in b.halls]
-    out.walls = [Wall(prefix + w.name, tp(w.points_m)) for w in b.walls]
-    def rname(r: Region) -> str:
-        return (prefix[:-1] if len(b.regions) == 1 else prefix + r.name) if prefix else r.name
-
-    out.regions = [Region(rname(r), tp(r.footprint_m),
-                          r.grid_spacing_deg, (r.grid_offset_deg + rotation_deg) % 360.0)
-                   for r in b.regions]
-    return out
-
-
-def _merge(into: Building, part: Building) -> None:
-    into.corridors += part.corridors
-    into.rooms += part.rooms
-    into.halls += part.halls
-    into.walls += part.walls
-    into.regions += part.regions
 
 
 def _nearest_corridor(b: Building, p: Point) -> tuple[Corridor, Point, float]:
@@ -212,7 +181,8 @@ def _nearest_corridor(b: Building, p: Point) -> tuple[Corridor, Point, float]:
         for a, q in zip(c.points_m[:-1], c.points_m[1:], strict=True):
             t, dist = project(p, a, q)
             if best is None or dist - c.width_m / 2 < best[2]:
-                best = (c, (a[0] + t * (q[0] - a[0]), a[1] + t * (q[1] - a[1])), dist - c.width_m / 2)
+                foot = (a[0] + t * (q[0] - a[0]), a[1] + t * (q[1] - a[1]))
+                best = (c, foot, dist - c.width_m / 2)
     if best is None:
         raise ValueError(f"{b.source}: the plan has no corridor")
     return best

@@ -11,9 +11,8 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.signal import lfilter
-
 from hde_link.sitl.presets import ImuParams
+from scipy.signal import lfilter
 
 G_M_S2 = 9.80665
 _DEG = math.pi / 180.0

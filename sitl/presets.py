@@ -60,7 +60,7 @@ class OdometryParams:
     track_width_err: float = 0.0
     #: each wheel radius differs from nominal by this, 1-sigma, fraction
     wheel_radius_err: float = 0.0
-    #: random wheel slip: white multiplicative noise on each wheel's distance, 1-sigma, fraction
+    #: random wheel slip: each wheel's distance gets white noise of this many m per sqrt(m)
     slip_noise: float = 0.0
     #: extra slip while turning: fraction of the turn lost (under-reported rotation), 1-sigma
     turn_slip: float = 0.0
@@ -120,14 +120,14 @@ ODOM_IDEAL = OdometryParams("odom-ideal", source="no errors: measured == true")
 PIONEER = OdometryParams(
     "pioneer",
     source="a Pioneer-class indoor base (typical systematic errors after a UMBmark-style "
-           "calibration, Borenstein & Feng 1996): wheel radius 0.3 %, track width 1 %",
-    track_width_m=0.381, track_width_err=0.01, wheel_radius_err=0.003, slip_noise=0.01,
-    turn_slip=0.01, ticks_per_m=20000.0, rate_hz=20.0)
+           "calibration, Borenstein & Feng 1996): wheel radius 0.3 %, track width 0.5 %",
+    track_width_m=0.381, track_width_err=0.005, wheel_radius_err=0.003, slip_noise=0.001,
+    turn_slip=0.005, ticks_per_m=20000.0, rate_hz=20.0)
 SEGWAY = OdometryParams(
     "segway",
     source="a Segway RMP-like base (estimates): wider track, pneumatic tyres (radius varies "
            "with load 1 %), more slip",
-    track_width_m=0.54, track_width_err=0.02, wheel_radius_err=0.01, slip_noise=0.02,
+    track_width_m=0.54, track_width_err=0.02, wheel_radius_err=0.01, slip_noise=0.002,
     turn_slip=0.02, ticks_per_m=30000.0, rate_hz=50.0)
 
 ODOM_PRESETS: dict[str, OdometryParams] = {p.name: p for p in (ODOM_IDEAL, PIONEER, SEGWAY)}

@@ -11,7 +11,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-
 from hde_link.sitl.behaviour import Leg
 from hde_link.sitl.errors import G_M_S2, GyroErrors
 from hde_link.sitl.geometry import fillet
@@ -45,6 +44,7 @@ def _profile(legs: list[Leg], drv: Drive, dt: float) -> tuple[np.ndarray, np.nda
     """Per-step (distance, rotation) arrays and the start heading."""
     ds, dth = [np.zeros(1)], [np.zeros(1)]
     heading: float | None = None
+    first: float | None = None
     for leg in legs:
         if leg.kind == "stand":
             n = max(1, round(leg.duration_s / dt))
@@ -59,7 +59,7 @@ def _profile(legs: list[Leg], drv: Drive, dt: float) -> tuple[np.ndarray, np.nda
                 continue
             h = math.atan2(b[1] - a[1], b[0] - a[0])
             if heading is None:
-                heading = h
+                heading = first = h
             turn = math.remainder(h - heading, math.tau)
             heading += turn
             v = drv.speed_m_s
@@ -74,9 +74,9 @@ def _profile(legs: list[Leg], drv: Drive, dt: float) -> tuple[np.ndarray, np.nda
             n = max(1, math.ceil(length / (v * dt)))
             ds.append(np.full(n, length / n))
             dth.append(np.full(n, turn / n))
-    if heading is None:
+    if first is None:
         raise ValueError("the behaviour produced no driving")
-    return np.concatenate(ds), np.concatenate(dth), heading
+    return np.concatenate(ds), np.concatenate(dth), first
 
 
 def drive(legs: list[Leg], drv: Drive, rate_hz: float, t0_s: float = 0.0,

@@ -11,7 +11,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-
 from hde_link.sitl.behaviour import Leg
 from hde_link.sitl.errors import GyroErrors
 from hde_link.sitl.geometry import fillet
@@ -30,6 +29,8 @@ class Gait:
     room_stride_s: tuple[float, float] = (0.9, 1.5)
     #: lateral sway of the foot per footfall, m (1-sigma)
     sway_m: float = 0.03
+    #: random lateral wandering within the corridor, m per footfall (1-sigma of an AR(1))
+    wander_m: float = 0.05
     #: keep this far from the corridor's edge, m
     edge_margin_m: float = 0.45
     #: effective rectified foot acceleration of a normal stride, g (scales g-sensitivity)
@@ -113,7 +114,7 @@ def footfalls_from_legs(legs: list[Leg], gait: Gait, rng: np.random.Generator,
                 half = _half_width(orig, leg.widths_m, s_list[k] * orig[-1] / total) \
                     - gait.edge_margin_m
                 half = max(half, 0.0)
-                offset = float(np.clip(0.9 * offset + rng.normal(0, 0.08), -half, half))
+                offset = float(np.clip(0.9 * offset + rng.normal(0, gait.wander_m), -half, half))
                 lat = offset if k < len(s_list) - 1 else offset * 0.5
             lat += rng.normal(0, gait.sway_m)
             x.append(sx[k] - lat * math.sin(sh[k]))

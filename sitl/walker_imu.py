@@ -12,7 +12,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-
 from hde_link.sitl.errors import G_M_S2, GyroErrors
 from hde_link.sitl.presets import ImuParams
 from hde_link.sitl.walker_footfall import Footfalls
@@ -64,7 +63,7 @@ def true_imu(ff: Footfalls, rate_hz: float, swing: SwingModel) -> tuple[np.ndarr
     spec = np.zeros((n, 3))
     spec[:, 2] = G_M_S2
     psi = ff.heading_rad
-    psi_prev = np.concatenate([[psi[0]], psi[:-1]])
+    psi_prev = np.concatenate([psi[:1], psi[:-1]])
     foot = np.round(ff.t_s * rate_hz).astype(np.int64)
     for k in range(len(psi)):
         dur = foot[k + 1] - foot[k]

@@ -2,6 +2,7 @@
 
 State and settings are float vectors so that one compiled loop can run a whole log; the
 index names below are the only way to read them. Angles rad, distances m, progress u (s or m).
+The reasoning behind the kalman method is in docs/methods.md.
 """
 
 from __future__ import annotations
@@ -12,26 +13,30 @@ import numpy as np
 from numba import njit
 
 # settings vector (hde_link.core.settings.pack)
-(P_METHOD, P_UNIT, P_NDIRS, P_GRID, P_BAND, P_STRAIGHT_MIN, P_ACQUIRE, P_COMP_WIN,
- P_COMP_RAD, P_COMP_MIN, P_DIAG_SWITCH, P_IC, P_TAU, P_STEP_THR, P_SIGMA_Z, P_MEAS_EVERY,
- P_GATE, P_GATE_SIGMAS, P_Q_HEAD, P_Q_TURN, P_DRIFT0, P_Q_DRIFT, P_SCALE0, P_Q_SCALE,
- P_WOBBLE) = range(25)
+(P_METHOD, P_UNIT, P_NDIRS, P_GRID, P_STRAIGHT_TURN, P_STRAIGHT_RATIO, P_WINDOW, P_ACQUIRE,
+ P_COMP_RAD, P_COMP_TURNS, P_COMP_MIN, P_DIAG_TURNS, P_IC, P_TAU, P_STEP_THR,
+ P_SIGMA_Z, P_SIGMA_TURN, P_MEAS_EVERY, P_GATE, P_HUBER, P_Q_HEAD, P_Q_TURN, P_DRIFT0,
+ P_Q_DRIFT, P_SCALE0, P_Q_SCALE, P_GRID0) = range(27)
+N_PARAMS = 27
 M_NONE, M_PAPER, M_KALMAN = 0, 1, 2
 U_SECONDS = 0
 
 # state vector
-(S_PSI, S_RAW, S_DRIFT, S_SCALE, S_UNUSED0, S_UNUSED1, S_UNUSED2, S_UNUSED3, S_UNUSED4,
- S_UNUSED5, S_W1, S_W2, S_OMEGA_PREV, S_OMEGA_STAR_PREV, S_PSI_LOOP,
- S_LOCKED, S_GRID, S_NDIRS, S_RING_HEAD, S_WINDOW_PSI, S_SINCE_MEAS_M,
- S_PAIRS_OK, S_PAIRS_ALL, S_PAIRS_DIAG, S_SUSPENDED, S_COUNT,
- S_IN_RUN, S_HAVE_RUN, S_RUN_PSI, S_GAP_U, S_GAP_ROT, S_GAP_ABS_ROT) = range(32)
+(S_PSI, S_RAW, S_X, S_Y, S_DRIFT, S_SCALE, S_GRID, S_LOCKED, S_NDIRS, S_SUSPENDED, S_COUNT,
+ S_W1, S_W2, S_OMEGA_PREV, S_OMEGA_STAR_PREV, S_PSI_LOOP,
+ S_WIN_PSI, S_WIN_TURN, S_WIN_U, S_WIN_ROT, S_SINCE_MEAS_M,
+ S_IN_RUN, S_HAVE_RUN, S_RUN_PSI, S_GAP_U, S_GAP_ROT, S_GAP_ABS_ROT,
+ S_TURNS_OK, S_TURNS_ALL, S_TURNS_DIAG, S_RING_HEAD) = range(31)
 NX = 4  # kalman error state: heading error e, drift b, turn scale k, grid offset g
 X_E, X_B, X_K, X_G = range(NX)
-S_COV = 32  # NX x NX covariance, row-major
-RING = 64  # recent intervals kept to judge straightness: heading and length of each
-S_RING_PSI = S_COV + NX * NX
-S_RING_LEN = S_RING_PSI + RING
-STATE_SIZE = S_RING_LEN + RING
+S_COV = 31  # NX x NX covariance, row-major
+RING = 64  # recent interval ends: path (m), progress (u), heading, position
+S_RING_PATH = S_COV + NX * NX
+S_RING_U = S_RING_PATH + RING
+S_RING_PSI = S_RING_U + RING
+S_RING_X = S_RING_PSI + RING
+S_RING_Y = S_RING_X + RING
+STATE_SIZE = S_RING_Y + RING
 
 # output vector per interval
 (O_HEADING, O_RAW, O_DPSI, O_DRIFT, O_ATTEN, O_STRAIGHT, O_COMPLIANT, O_SUSPENDED) = range(8)
@@ -45,122 +50,159 @@ def wrap_rad(a: float, period: float) -> float:
 
 
 @njit(cache=True)
-def init_state(p: np.ndarray, psi0_rad: float) -> np.ndarray:
-    s = np.zeros(STATE_SIZE)
-    s[S_PSI] = psi0_rad
-    s[S_RAW] = psi0_rad
-    s[S_PSI_LOOP] = psi0_rad
-    s[S_NDIRS] = 4.0 if p[P_NDIRS] == 0 else p[P_NDIRS]
-    if not math.isnan(p[P_GRID]):
-        s[S_LOCKED] = 1.0
-        s[S_GRID] = p[P_GRID]
-    s[S_SUSPENDED] = 0.0 if s[S_LOCKED] else 1.0  # until the grid is known
-    cov = _cov(s)
-    cov[X_B, X_B] = p[P_DRIFT0] ** 2
-    cov[X_K, X_K] = p[P_SCALE0] ** 2
-    if s[S_LOCKED]:
-        cov[X_G, X_G] = p[P_SIGMA_Z] ** 2  # a given grid is known to how well one walks it
-    return s
-
-
-@njit(cache=True)
 def _cov(s: np.ndarray) -> np.ndarray:
     """A view of the kalman covariance inside the state vector."""
     return s[S_COV:S_COV + NX * NX].reshape((NX, NX))
 
 
 @njit(cache=True)
-def _remember(s: np.ndarray, length_m: float) -> None:
-    """Pushes this interval's end heading and length into the ring of recent intervals."""
-    head = int(s[S_RING_HEAD] + 1) % RING
+def init_state(p: np.ndarray, psi0_rad: float) -> np.ndarray:
+    s = np.zeros(STATE_SIZE)
+    s[S_PSI] = s[S_RAW] = s[S_PSI_LOOP] = psi0_rad
+    s[S_NDIRS] = 4.0 if p[P_NDIRS] == 0 else p[P_NDIRS]
+    cov = _cov(s)
+    cov[X_B, X_B] = p[P_DRIFT0] ** 2
+    cov[X_K, X_K] = p[P_SCALE0] ** 2
+    if not math.isnan(p[P_GRID]):
+        s[S_LOCKED] = 1.0
+        s[S_GRID] = p[P_GRID]
+        cov[X_G, X_G] = p[P_SIGMA_Z] ** 2  # a given grid is known to how well one follows it
+    s[S_SUSPENDED] = 0.0 if s[S_LOCKED] else 1.0  # until the grid is known
+    s[S_RING_PSI + 0] = psi0_rad
+    return s
+
+
+# --- the core's own track and the straight-travel window -----------------------------------
+
+@njit(cache=True)
+def _push_ring(s: np.ndarray, length_m: float, u: float) -> None:
+    """Appends this interval's end (provisional: raw heading) to the ring."""
+    head = int(s[S_RING_HEAD])
+    path, prog = s[S_RING_PATH + head] + length_m, s[S_RING_U + head] + u
+    head = (head + 1) % RING
     s[S_RING_HEAD] = head
+    s[S_RING_PATH + head] = path
+    s[S_RING_U + head] = prog
+    _set_end(s, length_m)
+
+
+@njit(cache=True)
+def _set_end(s: np.ndarray, length_m: float) -> None:
+    """Puts the end of the newest interval where the heading S_PSI says (mid-interval)."""
+    head = int(s[S_RING_HEAD])
+    prev = (head - 1) % RING
+    mid = 0.5 * (s[S_RING_PSI + prev] + s[S_PSI])
+    s[S_X] = s[S_RING_X + prev] + length_m * math.cos(mid)
+    s[S_Y] = s[S_RING_Y + prev] + length_m * math.sin(mid)
     s[S_RING_PSI + head] = s[S_PSI]
-    s[S_RING_LEN + head] = length_m
+    s[S_RING_X + head] = s[S_X]
+    s[S_RING_Y + head] = s[S_Y]
 
 
 @njit(cache=True)
 def _straight_over(p: np.ndarray, s: np.ndarray, window_m: float) -> bool:
-    """True when the last `window_m` of travel went straight on average: the mean headings
-    of its two halves differ by less than the turn limit and it wobbles less than the wobble
-    limit about its mean. The window's mean heading goes to S_WINDOW_PSI."""
+    """True when the last `window_m` of the track went straight: its chord is nearly as long
+    as the path (no wiggles) and the chords of its two halves point the same way (no turn).
+
+    Leaves in the state: the chord direction (the travel direction, S_WIN_PSI), the turn
+    between the halves (S_WIN_TURN), and the window's progress and rotation.
+    """
     head = int(s[S_RING_HEAD])
-    newest = s[S_RING_PSI + head]
-    total = sum_dev = sum_dev2 = half_dev = half_len = 0.0
-    for k in range(RING):
+    path_now = s[S_RING_PATH + head]
+    mid = -1
+    for k in range(1, RING):
         j = (head - k) % RING
-        length = min(s[S_RING_LEN + j], window_m - total)
-        dev = s[S_RING_PSI + j] - newest
-        total += length
-        sum_dev += length * dev
-        sum_dev2 += length * dev * dev
-        if total <= 0.5 * window_m:
-            half_dev += length * dev
-            half_len += length
-        if total >= window_m - 1e-9:
-            mean = sum_dev / total
-            if half_len <= 0.0 or half_len >= total:
+        travelled = path_now - s[S_RING_PATH + j]
+        if mid < 0 and travelled >= 0.5 * window_m:
+            mid = j
+        if travelled >= window_m:
+            x0, y0 = s[S_RING_X + j], s[S_RING_Y + j]
+            xm, ym = s[S_RING_X + mid], s[S_RING_Y + mid]
+            dx, dy = s[S_X] - x0, s[S_Y] - y0
+            if math.hypot(dx, dy) < p[P_STRAIGHT_RATIO] * travelled:
                 return False
-            late = half_dev / half_len
-            early = (sum_dev - half_dev) / (total - half_len)
-            wobble = math.sqrt(max(sum_dev2 / total - mean * mean, 0.0))
-            s[S_WINDOW_PSI] = newest + mean
-            return abs(late - early) <= p[P_BAND] and wobble <= p[P_WOBBLE]
+            late = math.atan2(s[S_Y] - ym, s[S_X] - xm)
+            early = math.atan2(ym - y0, xm - x0)
+            s[S_WIN_PSI] = math.atan2(dy, dx)
+            s[S_WIN_TURN] = wrap_rad(late - early, 2.0 * math.pi)
+            s[S_WIN_U] = s[S_RING_U + head] - s[S_RING_U + j]
+            s[S_WIN_ROT] = s[S_PSI] - s[S_RING_PSI + j]
+            return abs(s[S_WIN_TURN]) <= p[P_STRAIGHT_TURN]
     return False
 
+
+# --- the grid: acquisition and compliance --------------------------------------------------
 
 @njit(cache=True)
 def _judge_turn(p: np.ndarray, s: np.ndarray) -> None:
     """A new straight run began: was the turn from the last run a multiple of the grid?
 
-    The test is relative (two runs, the turn between them), so it needs neither the grid
+    The test is relative (two runs and the turn between them), so it needs neither the grid
     nor a working correction, and it stays fair while the correction is suspended. The
     allowed residual grows with what drift and scale error could have added in the gap.
     """
-    turn = s[S_WINDOW_PSI] - s[S_RUN_PSI]
+    turn = s[S_WIN_PSI] - s[S_RUN_PSI]
     cov = _cov(s)
     gap_var = (p[P_Q_HEAD] ** 2 * s[S_GAP_U] + p[P_Q_TURN] ** 2 * s[S_GAP_ABS_ROT]
                + cov[X_B, X_B] * s[S_GAP_U] ** 2 + cov[X_K, X_K] * s[S_GAP_ROT] ** 2)
     allowed = p[P_COMP_RAD] + 2.0 * math.sqrt(gap_var)
-    if abs(turn) <= allowed or allowed > math.pi / 8.0:
+    if abs(wrap_rad(turn, 2.0 * math.pi)) <= allowed or allowed > math.pi / 8.0:
         return  # no turn to judge, or too uncertain to tell
-    keep = math.exp(-1.0 / p[P_COMP_WIN])
-    s[S_PAIRS_ALL] = s[S_PAIRS_ALL] * keep + 1.0
+    keep = math.exp(-1.0 / p[P_COMP_TURNS])
     on_axes = abs(wrap_rad(turn, math.pi / 2.0)) <= allowed
     on_diagonals = not on_axes and abs(wrap_rad(turn, math.pi / 4.0)) <= allowed
-    s[S_PAIRS_DIAG] = s[S_PAIRS_DIAG] * keep + (1.0 if on_diagonals else 0.0)
-    if p[P_NDIRS] == 0 and s[S_NDIRS] == 4.0 and s[S_PAIRS_DIAG] >= p[P_DIAG_SWITCH]:
+    s[S_TURNS_ALL] = s[S_TURNS_ALL] * keep + 1.0
+    s[S_TURNS_DIAG] = s[S_TURNS_DIAG] * keep + (1.0 if on_diagonals else 0.0)
+    if p[P_NDIRS] == 0 and s[S_NDIRS] == 4.0 and s[S_TURNS_DIAG] >= p[P_DIAG_TURNS]:
         s[S_NDIRS] = 8.0
     ok = on_axes or (on_diagonals and s[S_NDIRS] == 8.0)
-    s[S_PAIRS_OK] = s[S_PAIRS_OK] * keep + (1.0 if ok else 0.0)
-    judged = s[S_PAIRS_ALL] >= 3.0
-    s[S_SUSPENDED] = 1.0 if judged and s[S_PAIRS_OK] < p[P_COMP_MIN] * s[S_PAIRS_ALL] else 0.0
+    s[S_TURNS_OK] = s[S_TURNS_OK] * keep + (1.0 if ok else 0.0)
+    judged = s[S_TURNS_ALL] >= 3.0
+    s[S_SUSPENDED] = 1.0 if judged and s[S_TURNS_OK] < p[P_COMP_MIN] * s[S_TURNS_ALL] else 0.0
 
 
 @njit(cache=True)
-def _update_grid(p: np.ndarray, s: np.ndarray, straight: bool, u: float, dpsi: float) -> float:
-    """Acquires the grid, judges compliance at each new straight run; returns the error of
-    the recent mean heading to the nearest dominant direction (NaN when not straight)."""
+def _init_grid_covariance(p: np.ndarray, s: np.ndarray) -> None:
+    """The grid was just read off one window's heading, which becomes the frame: from here
+    on e is the error relative to the heading at lock (e = 0 now). The first straight
+    window of a log need not follow the grid, so the grid starts uncertain and is refined
+    by the windows that follow."""
+    cov = _cov(s)
+    for j in range(NX):
+        cov[X_E, j] = cov[j, X_E] = 0.0
+        cov[X_G, j] = cov[j, X_G] = 0.0
+    cov[X_G, X_G] = p[P_GRID0] ** 2
+
+
+@njit(cache=True)
+def _update_grid(p: np.ndarray, s: np.ndarray, straight: bool, u: float, dpsi: float) -> bool:
+    """Acquires the grid and judges compliance at each new straight run. Returns True when
+    the window can be used as a measurement (straight, grid known)."""
     if not straight:
         s[S_IN_RUN] = 0.0
         s[S_GAP_U] += u
         s[S_GAP_ROT] += dpsi
         s[S_GAP_ABS_ROT] += abs(dpsi)
-        return math.nan
+        return False
     if not s[S_IN_RUN] and s[S_HAVE_RUN]:
         _judge_turn(p, s)
     s[S_IN_RUN] = s[S_HAVE_RUN] = 1.0
-    s[S_RUN_PSI] = s[S_WINDOW_PSI]
+    s[S_RUN_PSI] = s[S_WIN_PSI]
     s[S_GAP_U] = s[S_GAP_ROT] = s[S_GAP_ABS_ROT] = 0.0
-    if not s[S_LOCKED]:
-        if _straight_over(p, s, max(p[P_ACQUIRE], p[P_STRAIGHT_MIN])):
-            s[S_GRID] = wrap_rad(s[S_WINDOW_PSI], math.pi / 2.0)
-            s[S_LOCKED] = 1.0
-            s[S_SUSPENDED] = 0.0
-            _init_grid_covariance(p, s)
-        _straight_over(p, s, p[P_STRAIGHT_MIN])  # restore the window heading
-        return math.nan
-    return wrap_rad(s[S_WINDOW_PSI] - s[S_GRID], 2.0 * math.pi / s[S_NDIRS])
+    if s[S_LOCKED]:
+        return True
+    if p[P_ACQUIRE] > p[P_WINDOW] and not _straight_over(p, s, p[P_ACQUIRE]):
+        _straight_over(p, s, p[P_WINDOW])
+        return False
+    s[S_GRID] = wrap_rad(s[S_WIN_PSI], math.pi / 2.0)
+    s[S_LOCKED] = 1.0
+    s[S_SUSPENDED] = 0.0
+    _init_grid_covariance(p, s)
+    _straight_over(p, s, p[P_WINDOW])
+    return False
 
+
+# --- method "paper" --------------------------------------------------------------------------
 
 @njit(cache=True)
 def _paper(p: np.ndarray, s: np.ndarray, u: float, dpsi: float, length_m: float,
@@ -195,21 +237,14 @@ def _paper(p: np.ndarray, s: np.ndarray, u: float, dpsi: float, length_m: float,
     return omega_d * u  # eq. (14) read as psi_i = psi_{i-1} + omega_d T_i (NOTES 2)
 
 
-@njit(cache=True)
-def _init_grid_covariance(p: np.ndarray, s: np.ndarray) -> None:
-    """The grid was just read off the heading: g = psi_c - e - v, so its error is -e - v."""
-    cov = _cov(s)
-    for j in range(NX):
-        cov[X_G, j] = cov[j, X_G] = -cov[X_E, j]
-    cov[X_G, X_G] = cov[X_E, X_E] + p[P_SIGMA_Z] ** 2
-
+# --- method "kalman" -------------------------------------------------------------------------
 
 @njit(cache=True)
 def _kalman_predict(p: np.ndarray, s: np.ndarray, u: float, dpsi: float) -> float:
     """Removes the estimated drift and scale error; grows the covariance.
 
     The error e = psi_c - psi_true starts at 0 (the first heading is the frame) and grows
-    as e_i = e_{i-1} + b u + k dpsi: F = I + (u, dpsi) in the first row.
+    as e_i = e_{i-1} + db u + dk dpsi: F = I + (0, u, dpsi, 0) in the first row.
     """
     dpsi_c = dpsi - s[S_DRIFT] * u - s[S_SCALE] * dpsi
     cov = _cov(s)
@@ -224,42 +259,64 @@ def _kalman_predict(p: np.ndarray, s: np.ndarray, u: float, dpsi: float) -> floa
 
 
 @njit(cache=True)
-def _kalman_measure(p: np.ndarray, s: np.ndarray, err: float, out: np.ndarray) -> float:
-    """Heading = nearest dominant direction, as a gated measurement; returns the fix, rad.
-
-    The mover is along g + n Delta to within v, so z = wrap(psi_c - g_hat) = e + dg + v with
-    dg = g - g_hat: H = (1, 0, 0, 1).
-    """
+def _kalman_update(p: np.ndarray, s: np.ndarray, h: np.ndarray, z: float,
+                   r: float) -> np.ndarray:
+    """Scalar measurement z = h . dx + v (variance r), Huber-bounded. Applies the drift,
+    scale and grid parts of the estimated error dx and returns dx (its e part is for the
+    caller to take off the heading)."""
     cov = _cov(s)
-    ph = cov[:, X_E] + cov[:, X_G]  # P H^T
-    innov_var = ph[X_E] + ph[X_G] + p[P_SIGMA_Z] ** 2
-    gate = p[P_GATE] * (4.0 / s[S_NDIRS])
-    if abs(err) > gate or err * err > p[P_GATE_SIGMAS] ** 2 * innov_var:
-        return 0.0
-    out[O_ATTEN] = 1.0
+    ph = cov @ h
+    innov_var = h @ ph + r
+    bound = p[P_HUBER] * math.sqrt(innov_var)
+    if abs(z) > bound:  # an outlier pulls like one at the bound, and says less
+        innov_var = h @ ph + r * abs(z) / bound
+        z = math.copysign(bound, z)
     gain = ph / innov_var
     for i in range(NX):
         for j in range(NX):
             cov[i, j] -= gain[i] * ph[j]
-    # remove the heading error, move drift, scale and grid by what explains it
-    s[S_DRIFT] += gain[X_B] * err
-    s[S_SCALE] += gain[X_K] * err
-    s[S_GRID] += gain[X_G] * err
-    return -gain[X_E] * err
+    dx = gain * z
+    s[S_DRIFT] += dx[X_B]
+    s[S_SCALE] += dx[X_K]
+    s[S_GRID] += dx[X_G]
+    return dx
+
+
+@njit(cache=True)
+def _kalman_measure(p: np.ndarray, s: np.ndarray, out: np.ndarray) -> float:
+    """Two measurements from a straight window; returns the heading fix, rad.
+
+    Straight: the window's halves point the same way, so their turn is the drift over half
+    the window: z = db U/2 + v. Grid: the chord, the heading at mid-window, lies along a
+    dominant direction: z = wrap(chord - g_hat) = e - db U/2 - dk R/2 + dg + v.
+    """
+    half_u, half_rot = 0.5 * s[S_WIN_U], 0.5 * s[S_WIN_ROT]
+    h_turn = np.zeros(NX)
+    h_turn[X_B] = half_u
+    dx = _kalman_update(p, s, h_turn, s[S_WIN_TURN], p[P_SIGMA_TURN] ** 2)
+    h = np.array([1.0, -half_u, -half_rot, 1.0])
+    # the grid residual, against the state as the first update left it
+    z = wrap_rad(s[S_WIN_PSI] - s[S_GRID] + dx[X_G], 2.0 * math.pi / s[S_NDIRS]) - h @ dx
+    if abs(z) > p[P_GATE] * (4.0 / s[S_NDIRS]):
+        return -dx[X_E]
+    out[O_ATTEN] = 1.0
+    return -dx[X_E] - _kalman_update(p, s, h, z, p[P_SIGMA_Z] ** 2)[X_E]
 
 
 @njit(cache=True)
 def _kalman(p: np.ndarray, s: np.ndarray, u: float, dpsi: float, length_m: float,
-            straight: bool, err: float, out: np.ndarray) -> float:
+            usable: bool, out: np.ndarray) -> float:
     dpsi_c = _kalman_predict(p, s, u, dpsi)
-    if s[S_SUSPENDED] or math.isnan(err):
+    if not usable or s[S_SUSPENDED]:
         return dpsi_c
     s[S_SINCE_MEAS_M] += length_m
     if s[S_SINCE_MEAS_M] < p[P_MEAS_EVERY]:
         return dpsi_c
     s[S_SINCE_MEAS_M] = 0.0
-    return dpsi_c + _kalman_measure(p, s, err, out)
+    return dpsi_c + _kalman_measure(p, s, out)
 
+
+# --- one interval ----------------------------------------------------------------------------
 
 @njit(cache=True)
 def update(p: np.ndarray, s: np.ndarray, duration_s: float, dpsi_rad: float, length_m: float,
@@ -273,18 +330,19 @@ def update(p: np.ndarray, s: np.ndarray, duration_s: float, dpsi_rad: float, len
     u = duration_s if int(p[P_UNIT]) == U_SECONDS else length_m
     out[O_ATTEN] = 0.0
     s[S_RAW] += dpsi_rad
-    _remember(s, length_m)  # judged on the heading before this interval's correction
-    s[S_RING_PSI + int(s[S_RING_HEAD])] += dpsi_rad
-    straight = _straight_over(p, s, p[P_STRAIGHT_MIN])
-    err = _update_grid(p, s, straight, u, dpsi_rad) if method != M_NONE else math.nan
+    s[S_PSI] += dpsi_rad  # provisional, to judge the track before this interval's correction
+    _push_ring(s, length_m, u)
+    straight = _straight_over(p, s, p[P_WINDOW])
+    usable = _update_grid(p, s, straight, u, dpsi_rad) if method != M_NONE else False
+    s[S_PSI] -= dpsi_rad
     if method == M_PAPER:
         dpsi_c = _paper(p, s, u, dpsi_rad, length_m, out)
     elif method == M_KALMAN:
-        dpsi_c = _kalman(p, s, u, dpsi_rad, length_m, straight, err, out)
+        dpsi_c = _kalman(p, s, u, dpsi_rad, length_m, usable, out)
     else:
         dpsi_c = dpsi_rad
     s[S_PSI] += dpsi_c
-    s[S_RING_PSI + int(s[S_RING_HEAD])] = s[S_PSI]
+    _set_end(s, length_m)
     s[S_COUNT] += 1.0
     out[O_HEADING] = s[S_PSI]
     out[O_RAW] = s[S_RAW]

@@ -1,0 +1,163 @@
+"""`hde-link eval sitl`: a Table-3-like set of eight long walks at footfall level.
+
+As in the paper (Table 3): eight walks in interconnected buildings with one grid, 36 minutes
+on average, the first four are challenge walks (searching rooms); each starts with 25 s of
+standing still and the first stride's heading defines the frame. For every method of the
+core: heading error = mean |corrected - true stride heading| over strides; return position
+error = distance between the rebuilt end point (x_i = x_{i-1} + L_i cos psi_i, ...) and the
+true one (the walks end where they start).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from hde_link.sitl.scenario import scenario_from_dict
+from hde_link.sitl.simulate import Recording, simulate
+
+#: The paper's walk durations (Table 3), minutes; walks 1-4 are challenge walks.
+TABLE3_MINUTES = (31.9, 29.7, 31.7, 32.7, 45.0, 53.4, 31.0, 32.2)
+TABLE3_STARTS = ((0, 5, 0), (240, 35, 180), (0, 135, -90), (160, 105, 0),
+                 (40, 5, 90), (240, 5, 90), (80, 135, 180), (0, 35, 0))
+
+
+def table3_scenarios(sensor: str = "nimu", seed0: int = 100,
+                     **sensor_params: float) -> list[dict[str, Any]]:
+    """The eight walks as scenario dicts (building `uni`, nIMU-like gyro by default)."""
+    out = []
+    for k, (minutes, start) in enumerate(zip(TABLE3_MINUTES, TABLE3_STARTS, strict=True)):
+        out.append({
+            "name": f"table3_walk{k + 1}", "building": "uni", "mover": "walker",
+            "behaviour": "challenge" if k < 4 else "corridor", "sensor": sensor,
+            "sensor_params": dict(sensor_params), "duration_s": minutes * 60.0,
+            "seed": seed0 + k,
+            "start": {"position_m": [start[0], start[1]], "heading_deg": start[2]},
+        })
+    return out
+
+
+def _methods() -> tuple[str, ...]:
+    try:
+        from hde_link.core import METHODS
+    except ImportError:
+        return ("none",)
+    return tuple(METHODS)
+
+
+def corrected_headings(rec: Recording, method: str, kind: str = "foot") -> np.ndarray:
+    """Headings after each interval from the core (method "none" without the core)."""
+    vg, ff = rec.virtual, rec.footfalls
+    assert vg is not None and ff is not None
+    try:
+        from hde_link.core import run, settings_for
+        from hde_link.core.types import Interval
+    except ImportError:
+        if method != "none":
+            raise
+        return vg.psi0_rad + np.cumsum(vg.dpsi_rad)
+    dur = np.diff(ff.t_s)
+    intervals = [Interval(i + 1, float(dur[i]), float(vg.dpsi_rad[i]), float(vg.length_m[i]))
+                 for i in range(len(dur))]
+    corr = run(settings_for(kind, method=method), intervals, vg.psi0_rad)
+    return np.array([c.heading_rad for c in corr])
+
+
+def score(rec: Recording, heading_rad: np.ndarray) -> dict[str, float]:
+    """Heading error (deg) over strides and return position error (m, % of distance)."""
+    ff, vg = rec.footfalls, rec.virtual
+    assert ff is not None and vg is not None
+    err = np.angle(np.exp(1j * (heading_rad - ff.heading_rad)))
+    x = np.sum(vg.length_m * np.cos(heading_rad))
+    y = np.sum(vg.length_m * np.sin(heading_rad))
+    rpe = math.hypot(x - (ff.x_m[-1] - ff.x_m[0]), y - (ff.y_m[-1] - ff.y_m[0]))
+    return {"heading_err_deg": round(float(np.degrees(np.mean(np.abs(err)))), 3),
+            "rpe_m": round(rpe, 3), "rpe_pct": round(100 * rpe / rec.distance_m, 4)}
+
+
+def evaluate_walks(scenarios: list[dict[str, Any]], methods: tuple[str, ...] | None = None,
+                   ) -> dict[str, Any]:
+    """Run and score walks; returns {"walks": [...], "average": {...}}."""
+    methods = methods or _methods()
+    walks = []
+    for d in scenarios:
+        rec = simulate(scenario_from_dict(d, d["name"]))
+        assert rec.footfalls is not None
+        w: dict[str, Any] = {"name": d["name"], "behaviour": d["behaviour"],
+                             "minutes": round(float(rec.footfalls.t_s[-1]) / 60, 2),
+                             "distance_m": round(rec.distance_m, 1)}
+        for m in methods:
+            w[m] = score(rec, corrected_headings(rec, m))
+        walks.append(w)
+    avg: dict[str, Any] = {k: round(float(np.mean([w[k] for w in walks])), 2)
+                           for k in ("minutes", "distance_m")}
+    for m in methods:
+        avg[m] = {k: round(float(np.mean([w[m][k] for w in walks])), 3)
+                  for k in ("heading_err_deg", "rpe_m")}
+        avg[m]["rpe_pct"] = round(100 * avg[m]["rpe_m"] / avg["distance_m"], 4)
+    return {"walks": walks, "average": avg, "methods": list(methods)}
+
+
+def score_scenario(scenario: str, methods: tuple[str, ...] | None = None) -> dict[str, Any]:
+    """Score one footfall-level scenario (name or path) for each method."""
+    rec = simulate(scenario)
+    if rec.virtual is None:
+        raise ValueError(f"{scenario}: only footfall-level walkers (mover = 'walker') are scored")
+    out: dict[str, Any] = {"name": rec.scenario.name, "distance_m": round(rec.distance_m, 1)}
+    for m in methods or _methods():
+        out[m] = score(rec, corrected_headings(rec, m))
+    return out
+
+
+def format_table(res: dict[str, Any]) -> str:
+    """The result as a text table like the paper's Table 3."""
+    methods = res["methods"]
+    head = f"{'walk':<14}{'min':>6}{'dist m':>8}" + "".join(
+        f"{m + ' deg':>12}{m + ' m':>10}" for m in methods)
+    lines = [head, "-" * len(head)]
+    for w in [*res["walks"], {"name": "average", **res["average"]}]:
+        star = "*" if w.get("behaviour") == "challenge" else ""
+        lines.append(f"{w['name'] + star:<14}{w['minutes']:>6.1f}{w['distance_m']:>8.0f}" + "".join(
+            f"{w[m]['heading_err_deg']:>12.2f}{w[m]['rpe_m']:>10.2f}" for m in methods))
+    avg = res["average"]
+    lines.append("return error, % of distance: " + ", ".join(
+        f"{m} {avg[m]['rpe_pct']:.3f} %" for m in methods))
+    lines.append("* challenge walk (rooms searched around furniture)")
+    return "\n".join(lines)
+
+
+def main_eval(argv: list[str] | None = None) -> int:
+    """`hde-link eval sitl [--json OUT] [--sensor PRESET] [--seed N]`: returns the exit code."""
+    ap = argparse.ArgumentParser(prog="hde-link eval sitl",
+                                 description="Table-3-like evaluation on simulated walks.")
+    ap.add_argument("--json", dest="json_out", help="write the figures to this JSON file")
+    ap.add_argument("--sensor", default="nimu", help="IMU preset (default: nimu)")
+    ap.add_argument("--seed", type=int, default=100, help="seed of the first walk")
+    ap.add_argument("--scenario", help="score this footfall-level scenario instead")
+    args = ap.parse_args(argv)
+    if args.scenario:
+        try:
+            print(json.dumps(score_scenario(args.scenario), indent=2))
+        except ValueError as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            return 2
+        return 0
+    try:
+        res = evaluate_walks(table3_scenarios(args.sensor, args.seed))
+    except ValueError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    print(format_table(res))
+    if args.json_out:
+        Path(args.json_out).parent.mkdir(parents=True, exist_ok=True)
+        Path(args.json_out).write_text(json.dumps(res, indent=2) + "\n", encoding="utf-8")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main_eval())

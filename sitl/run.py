@@ -1,0 +1,54 @@
+"""`run_scenario` and the `hde-link sitl run` entry point."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+from hde_link.sitl.record_io import write_recording
+from hde_link.sitl.scenario import scenario_names
+from hde_link.sitl.simulate import simulate
+
+
+def run_scenario(path_or_name: str | Path, out_dir: str | Path) -> dict[str, Any]:
+    """Simulate a scenario (name in `sitl/scenarios/` or path) and write its recording.
+
+    Returns the summary written to `NAME.meta.json` (files, distance, duration, dominant
+    directions per region, ...). The same scenario and seed give identical files.
+
+    Raises:
+        ValueError: unknown scenario or building, bad key or value (named in the message).
+    """
+    started = time.perf_counter()
+    meta = write_recording(simulate(str(path_or_name)), out_dir)
+    meta["elapsed_s"] = round(time.perf_counter() - started, 3)
+    return meta
+
+
+def main_run(argv: list[str] | None = None) -> int:
+    """`hde-link sitl run SCENARIO --out DIR [--list]`: returns the exit code."""
+    ap = argparse.ArgumentParser(prog="hde-link sitl run",
+                                 description="Simulate a scenario and write its recording.")
+    ap.add_argument("scenario", nargs="?", help="scenario name or path to a .toml file")
+    ap.add_argument("--out", default="out/sitl", help="output directory (default: out/sitl)")
+    ap.add_argument("--list", action="store_true", help="list the packaged scenarios")
+    args = ap.parse_args(argv)
+    if args.list or not args.scenario:
+        print("\n".join(scenario_names()))
+        return 0 if args.list else 2
+    try:
+        meta = run_scenario(args.scenario, args.out)
+    except (ValueError, OSError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    print(json.dumps({k: meta[k] for k in ("name", "distance_m", "duration_s", "files",
+                                           "elapsed_s")}, indent=2))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main_run())

@@ -1,0 +1,87 @@
+"""Run a scenario in memory: `simulate(scenario) -> Recording` (ground truth + measurements).
+
+Independent random streams (seeded from the scenario's seed) drive the route, the gait, the
+sensor errors and the measurement noise, so changing the sensor keeps the same walk.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+from hde_link.sitl.behaviour import Leg, plan
+from hde_link.sitl.building import Building
+from hde_link.sitl.building_load import load_building
+from hde_link.sitl.errors import GyroErrors
+from hde_link.sitl.graph import build_graph
+from hde_link.sitl.robot import Motion, OdometryLog, drive, wheel_odometry
+from hde_link.sitl.scenario import Scenario, load_scenario
+from hde_link.sitl.walker_footfall import Footfalls, VirtualGyro, footfalls_from_legs, virtual_gyro
+from hde_link.sitl.walker_imu import ImuRecording, imu_walker
+
+
+@dataclass
+class Recording:
+    """Everything one run produced; the fields that do not apply to the mover are None."""
+
+    scenario: Scenario
+    building: Building
+    legs: list[Leg]
+    footfalls: Footfalls | None = None
+    virtual: VirtualGyro | None = None
+    imu: ImuRecording | None = None
+    motion: Motion | None = None
+    odometry: OdometryLog | None = None
+
+    @property
+    def distance_m(self) -> float:
+        if self.footfalls is not None:
+            return float(self.footfalls.length_m.sum())
+        assert self.motion is not None
+        return float(np.sum(np.abs(self.motion.v_m_s)) * (self.motion.t_s[1] - self.motion.t_s[0]))
+
+
+def _standstill(sc: Scenario, start: tuple[float, float]) -> Footfalls:
+    e = np.zeros(0)
+    return Footfalls(np.array([sc.bias_time_s]), np.array([start[0]]), np.array([start[1]]),
+                     e, e, [])
+
+
+def simulate(scenario: Scenario | str) -> Recording:
+    """Simulate a scenario (object, name or path). Raises ValueError for a bad scenario."""
+    sc = load_scenario(scenario) if isinstance(scenario, str) else scenario
+    b = load_building(sc.building)
+    rng_plan, rng_gait, rng_err, rng_meas = (np.random.default_rng(s) for s in
+                                             np.random.SeedSequence(sc.seed).spawn(4))
+    g = build_graph(b)
+    if sc.behaviour_name == "standing":
+        start = g.nodes[g.node_near(sc.behaviour.start_m)]
+        legs = [Leg("stand", [start], duration_s=sc.duration_s)]
+    else:
+        legs = plan(b, g, sc.behaviour, sc.duration_s, rng_plan)
+    rec = Recording(sc, b, legs)
+    errors = GyroErrors(sc.imu, rng_err, sc.temperature)
+    if sc.mover in ("walker", "imu_walker"):
+        if sc.behaviour_name == "standing":
+            ff = _standstill(sc, legs[0].points_m[0])
+        else:
+            ff = footfalls_from_legs(legs, sc.gait, rng_gait, sc.bias_time_s)
+        rec.footfalls = ff
+        if sc.mover == "walker":
+            rec.virtual = virtual_gyro(ff, sc.imu, errors, rng_meas, sc.bias_time_s)
+        else:
+            tail = sc.duration_s if sc.behaviour_name == "standing" else sc.swing.tail_s
+            rec.imu = imu_walker(ff, sc.imu, errors, rng_meas, replace(sc.swing, tail_s=tail))
+        return rec
+    heading_from_gyro = sc.mover == "segway"
+    if sc.behaviour_name == "standing":
+        n = int(round((sc.bias_time_s + sc.duration_s) * sc.odometry.rate_hz)) + 1
+        t = np.arange(n) / sc.odometry.rate_hz
+        p = legs[0].points_m[0]
+        z = np.zeros(n)
+        rec.motion = Motion(t, z + p[0], z + p[1], z + np.radians(sc.behaviour.start_heading_deg),
+                            z, z)
+    else:
+        rec.motion = drive(legs, sc.drive, sc.odometry.rate_hz, hold_s=sc.bias_time_s)
+    rec.odometry = wheel_odometry(rec.motion, sc.odometry, errors, rng_meas, heading_from_gyro)
+    return rec

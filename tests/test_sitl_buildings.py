@@ -1,0 +1,84 @@
+"""Floor plans: every packaged plan loads, ground-truth directions, clear errors."""
+
+from __future__ import annotations
+
+import textwrap
+
+import pytest
+from hde_link.sitl.building_load import building_from_dict, building_names, load_building
+from hde_link.sitl.graph import build_graph
+
+OFFICE = {
+    "name": "t", "footprint_m": [[-5, -5], [50, -5], [50, 20], [-5, 20]],
+    "corridor": [{"name": "main", "width_m": 2.0, "points_m": [[0, 0], [40, 0]]},
+                 {"name": "side", "width_m": 2.0, "points_m": [[20, 0], [20, 15]]}],
+}
+
+
+def test_every_packaged_plan_loads_and_is_connected():
+    names = building_names()
+    for want in ("office", "wing45", "campus", "rotunda", "curved", "uni"):
+        assert want in names
+    for n in names:
+        b = load_building(n)
+        assert build_graph(b).nodes
+
+
+def test_dominant_directions_are_ground_truth_per_building():
+    dirs = load_building("campus").dominant_directions_deg()
+    assert sorted(d[0] for d in dirs.values()) == [0.0, 17.0, 45.0, 62.0]
+    assert load_building("wing45").dominant_directions_deg()["wing45"][:3] == [0.0, 45.0, 90.0]
+    assert load_building("rotunda").dominant_directions_deg() == {"rotunda": []}
+    b = load_building("campus")
+    assert b.region_at((150.0, 20.0)).name == "B"  # inside the 17-degree building
+    assert b.region_at((100.0, 5.0)) is None  # on the walkway between A and B
+
+
+def test_unknown_key_names_key_and_file(tmp_path):
+    p = tmp_path / "bad.toml"
+    p.write_text(textwrap.dedent("""
+        footprint_m = [[0, 0], [10, 0], [10, 10]]
+        [[corridor]]
+        name = "c1"
+        width_m = 2
+        points_m = [[1, 1], [9, 1]]
+        colour = "red"
+    """))
+    with pytest.raises(ValueError, match=r"bad\.toml.*corridor 'c1'.*unknown key 'colour'"):
+        load_building(str(p))
+
+
+def test_unknown_top_level_key():
+    with pytest.raises(ValueError, match="unknown key 'floors'"):
+        building_from_dict({**OFFICE, "floors": 3}, "x.toml")
+
+
+def test_negative_width_names_element_and_key():
+    d = {**OFFICE, "corridor": [{"name": "narrow", "width_m": -1, "points_m": [[0, 0], [5, 0]]}]}
+    with pytest.raises(ValueError, match=r"corridor 'narrow'.*'width_m' must be > 0"):
+        building_from_dict(d, "x.toml")
+
+
+def test_path_through_a_wall_names_both():
+    d = {**OFFICE, "wall": [{"name": "firewall", "points_m": [[30, -3], [30, 3]]}]}
+    with pytest.raises(ValueError, match=r"corridor 'main' goes through wall 'firewall'"):
+        building_from_dict(d, "x.toml")
+
+
+def test_corridor_through_a_room_is_refused():
+    room = {"name": "lab", "polygon_m": [[10, -3], [14, -3], [14, 3], [10, 3]],
+            "door_m": [10, 1]}
+    with pytest.raises(ValueError, match=r"corridor 'main' goes through the walls of room 'lab'"):
+        building_from_dict({**OFFICE, "room": [room]}, "x.toml")
+
+
+def test_door_far_from_any_corridor_is_refused():
+    room = {"name": "shed", "polygon_m": [[30, 10], [34, 10], [34, 14], [30, 14]],
+            "door_m": [30, 12]}
+    with pytest.raises(ValueError, match=r"shed: door is .* from the edge"):
+        building_from_dict({**OFFICE, "room": [room]}, "x.toml")
+
+
+def test_unknown_building_lists_known():
+    with pytest.raises(ValueError, match="unknown building 'nowhere'.*office"):
+        load_building("nowhere")

@@ -1,0 +1,35 @@
+"""The Table-3-like evaluation: shape of the JSON, sizes of the uncorrected errors."""
+
+from __future__ import annotations
+
+import json
+
+from hde_link.sitl.evaluate import evaluate_walks, main_eval, table3_scenarios
+
+
+def test_table3_set_has_the_paper_shape():
+    sc = table3_scenarios()
+    assert len(sc) == 8 and sum(s["behaviour"] == "challenge" for s in sc) == 4
+    assert abs(sum(s["duration_s"] for s in sc) / 8 / 60 - 36.0) < 0.1
+
+
+def test_uncorrected_pdr_errors_are_of_the_papers_size(tmp_path):
+    """nIMU-like gyro, 8 walks: PDR-only heading error ~33 deg, return error ~140 m (paper)."""
+    out = tmp_path / "eval.json"
+    assert main_eval(["--json", str(out)]) == 0
+    res = json.loads(out.read_text())
+    assert len(res["walks"]) == 8
+    for w in res["walks"]:
+        assert {"name", "minutes", "distance_m", "none"} <= set(w)
+        assert {"heading_err_deg", "rpe_m"} <= set(w["none"])
+    avg = res["average"]
+    assert 1800 < avg["distance_m"] < 2600 and 34 < avg["minutes"] < 38
+    assert 20 < avg["none"]["heading_err_deg"] < 50
+    assert 70 < avg["none"]["rpe_m"] < 220
+    for m in res["methods"]:
+        assert set(avg[m]) >= {"heading_err_deg", "rpe_m"}
+
+
+def test_ideal_gyro_gives_no_error_without_correction():
+    res = evaluate_walks(table3_scenarios("ideal")[4:5], ("none",))
+    assert res["average"]["none"]["heading_err_deg"] < 1e-6

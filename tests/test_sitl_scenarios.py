@@ -1,0 +1,133 @@
+"""Scenarios: clear errors, reproducible recordings, ground truth inside the plan."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hde_link.sitl.run import main_run, run_scenario
+from hde_link.sitl.scenario import load_scenario, scenario_from_dict, scenario_names
+from hde_link.sitl.simulate import simulate
+from hde_link.sitl.stream import FootfallSample, ImuSample, WheelSample, YawRateSample, stream
+
+BASE = {"name": "t", "building": "office", "mover": "walker", "duration_s": 300, "seed": 1,
+        "start": {"position_m": [0, 5], "heading_deg": 0}}
+
+
+def test_every_packaged_scenario_parses():
+    for n in scenario_names():
+        assert load_scenario(n).duration_s > 0
+
+
+@pytest.mark.parametrize(("change", "pattern"), [
+    ({"speed": 3}, "unknown key 'speed'"),
+    ({"mover": "drone"}, "unknown mover 'drone'"),
+    ({"duration_s": -10}, "duration_s: must be >= 0"),
+    ({"sensor_params": {"arw_deg_rt_h": -1.0}}, "sensor key 'arw_deg_rt_h' must be a number >= 0"),
+    ({"sensor_params": {"arw": 1.0}}, "unknown sensor key 'arw'"),
+    ({"behaviour_params": {"stand_prob": -0.5}}, r"behaviour_params\.stand_prob: must be >= 0"),
+    ({"gait": {"stride_m": "long"}}, r"gait\.stride_m: must be a finite number"),
+    ({"sensor": "mystery"}, "unknown sensor preset 'mystery'"),
+])
+def test_bad_scenario_names_the_key(change, pattern):
+    with pytest.raises(ValueError, match=pattern):
+        scenario_from_dict({**BASE, **change}, "s.toml")
+
+
+def test_same_seed_same_files_other_seed_other_walk(tmp_path):
+    a = run_scenario("office_challenge", tmp_path / "a")
+    b = run_scenario("office_challenge", tmp_path / "b")
+    for key in ("intervals", "truth"):
+        assert Path(a["files"][key]).read_text() == Path(b["files"][key]).read_text()
+    r1 = simulate(scenario_from_dict(BASE))
+    r2 = simulate(scenario_from_dict({**BASE, "seed": 2}))
+    assert not np.array_equal(r1.virtual.dpsi_rad[:50], r2.virtual.dpsi_rad[:50])
+
+
+def test_hour_at_footfall_level_is_fast_and_returns_home(tmp_path):
+    meta = run_scenario("office_walk", tmp_path)
+    assert meta["elapsed_s"] < 3.0
+    assert meta["duration_s"] > 3300 and 3000 < meta["distance_m"] < 5500
+    rec = simulate("office_walk")
+    ff = rec.footfalls
+    assert math.hypot(ff.x_m[-1] - ff.x_m[0], ff.y_m[-1] - ff.y_m[0]) < 0.8
+
+
+@pytest.mark.parametrize("name", ["office_challenge", "campus_walk", "rotunda_walk",
+                                  "wing45_walk", "curved_walk"])
+def test_true_trajectory_stays_inside_corridors_rooms_and_halls(name):
+    rec = simulate(name)
+    ff = rec.footfalls
+    step = max(1, len(ff.x_m) // 600)
+    outside = [(ff.x_m[i], ff.y_m[i]) for i in range(0, len(ff.x_m), step)
+               if rec.building.element_at((ff.x_m[i], ff.y_m[i])) is None]
+    assert outside == []
+
+
+def test_campus_walk_visits_buildings_of_different_orientation():
+    rec = simulate("campus_walk")
+    ff = rec.footfalls
+    regions = {r.name for i in range(0, len(ff.x_m), 10)
+               if (r := rec.building.region_at((ff.x_m[i], ff.y_m[i]))) is not None}
+    assert len(regions) >= 3
+
+
+def test_ideal_sensor_measures_the_truth():
+    rec = simulate(scenario_from_dict({**BASE, "sensor": "ideal", "behaviour": "challenge"}))
+    ff, vg = rec.footfalls, rec.virtual
+    psi = vg.psi0_rad + np.cumsum(vg.dpsi_rad)
+    assert np.allclose(psi, ff.heading_rad, atol=1e-9)
+    assert np.allclose(vg.length_m, ff.length_m, atol=1e-12)
+
+
+def test_ideal_odometry_measures_the_truth():
+    d = {**BASE, "mover": "robot", "behaviour": "robot", "sensor": "ideal",
+         "odometry": "odom-ideal", "duration_s": 200}
+    rec = simulate(scenario_from_dict(d))
+    from hde_link.sitl.record_io import robot_truth_odom_frame
+    x, y, th = robot_truth_odom_frame(rec)
+    od = rec.odometry
+    assert np.allclose(od.theta_rad, th, atol=1e-9)
+    assert np.allclose(od.x_m, x, atol=1e-6) and np.allclose(od.y_m, y, atol=1e-6)
+    assert np.allclose(od.gyro_z_rad_s, rec.motion.w_rad_s, atol=1e-12)
+
+
+def test_robot_writes_a_carmen_log_the_reader_accepts(tmp_path):
+    from hde_link.io.carmen import read_carmen, read_reference
+    d = {**BASE, "name": "bot", "mover": "robot", "behaviour": "robot", "sensor": "bmi270",
+         "duration_s": 300}
+    from hde_link.sitl.record_io import write_recording
+    meta = write_recording(simulate(scenario_from_dict(d)), tmp_path)
+    log = read_carmen(meta["files"]["odom"])
+    assert (log.x_m[0], log.y_m[0], log.theta_rad[0]) == (0.0, 0.0, 0.0)
+    ref = read_reference(meta["files"]["truth"])
+    assert len(next(iter(ref.values()))) == len(log.x_m) == meta["odom_lines"]
+
+
+def test_segway_is_faster_and_streams_yaw_rate():
+    d = {**BASE, "mover": "segway", "building": "campus", "sensor": "icm42688",
+         "duration_s": 120}
+    rec = simulate(scenario_from_dict(d))
+    assert np.max(rec.motion.v_m_s) > 1.2
+    out = list(stream(scenario_from_dict(d)))
+    assert all(isinstance(s, YawRateSample) for s in out)
+
+
+def test_stream_is_time_ordered_and_typed():
+    for d, kind in ((BASE, FootfallSample),
+                    ({**BASE, "mover": "robot", "behaviour": "robot", "duration_s": 60},
+                     WheelSample),
+                    ({**BASE, "mover": "imu_walker", "duration_s": 20}, ImuSample)):
+        out = list(stream(scenario_from_dict(d)))
+        t = [s.t_s for s in out]
+        assert out and all(isinstance(s, kind) for s in out)
+        assert all(b >= a for a, b in zip(t, t[1:], strict=False))
+
+
+def test_main_run_writes_files_and_reports_errors(tmp_path, capsys):
+    assert main_run(["office_challenge", "--out", str(tmp_path)]) == 0
+    assert (tmp_path / "office_challenge.intervals.csv").exists()
+    assert main_run(["no_such_scenario", "--out", str(tmp_path)]) == 2
+    assert "unknown scenario" in capsys.readouterr().err

@@ -1,0 +1,93 @@
+"""Sensor error models: sizes over an hour, an ideal sensor, the raw foot IMU is consistent."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+from hde_link.sitl.errors import GyroErrors, Temperature, gauss_markov
+from hde_link.sitl.presets import IMU_PRESETS, NIMU, imu_preset
+from hde_link.sitl.scenario import scenario_from_dict
+from hde_link.sitl.simulate import simulate
+
+BASE = {"name": "t", "building": "office", "mover": "imu_walker", "duration_s": 40, "seed": 3,
+        "behaviour": "challenge", "start": {"position_m": [0, 5], "heading_deg": 0}}
+
+
+def test_gauss_markov_has_its_sigma_and_correlation():
+    t = np.arange(200_000) * 1.0
+    x = gauss_markov(t, 2.0, 50.0, np.random.default_rng(0))
+    assert abs(np.std(x) - 2.0) < 0.2
+    lag = np.corrcoef(x[:-50], x[50:])[0, 1]
+    assert abs(lag - math.exp(-1)) < 0.05
+
+
+def test_nimu_heading_drift_over_an_hour_has_the_expected_size():
+    """Standing-still-corrected nIMU, an hour, no g-sensitivity or temperature: the RMS
+    heading error matches bias instability (Gauss-Markov, 80 deg/h, 600 s) + the bias
+    estimate from 25 s of ARW + ARW itself (docs/sitl.md)."""
+    p = NIMU.scaled(g_sens_deg_s_g=0.0, temp_coef_deg_s_c=0.0, scale_factor_ppm=0.0)
+    edges = 25.0 + np.arange(3601) * 1.0
+    zero = np.zeros(3600)
+    finals = []
+    for seed in range(150):
+        e = GyroErrors(p, np.random.default_rng(seed), Temperature(wander_c=0.0))
+        finals.append(np.degrees(np.sum(e.interval_error_rad(edges, zero, zero, zero, 25.0))))
+    s, tau, T = 80.0 / 3600, 600.0, 3600.0
+    gm = s**2 * (2 * tau * T - 2 * tau**2 * (1 - math.exp(-T / tau)) + T**2
+                 - 2 * T * tau * (1 - math.exp(-T / tau)))
+    arw = 4.4 / 60.0
+    expected = math.sqrt(gm + (arw / 5.0 * T) ** 2 + arw**2 * T)
+    rms = float(np.sqrt(np.mean(np.square(finals))))
+    assert 0.8 * expected < rms < 1.2 * expected
+    assert 60 < expected < 120  # degrees after an hour: why HDE is needed
+
+
+def test_every_preset_is_documented():
+    doc = (Path(__file__).parents[1] / "docs" / "sitl.md").read_text()
+    for name, p in IMU_PRESETS.items():
+        assert f"`{name}`" in doc
+        assert p.source
+
+
+def test_ideal_imu_gives_the_true_samples():
+    rec = simulate(scenario_from_dict({**BASE, "sensor": "ideal"}))
+    assert np.array_equal(rec.imu.gyro_rad_s, rec.imu.true_gyro_rad_s)
+    assert np.array_equal(rec.imu.accel_m_s2, rec.imu.true_accel_m_s2)
+
+
+def test_imu_walk_starts_standing_and_strapdown_returns_the_footfalls():
+    """Integrating the error-free raw IMU with ZUPTs at the footfalls finds the true
+    footfall positions: the gait model is a consistent rigid-body motion."""
+    rec = simulate(scenario_from_dict({**BASE, "sensor": "ideal",
+                                       "sensor_params": {"rate_hz": 200.0}}))
+    imu, ff = rec.imu, rec.footfalls
+    first = int(ff.t_s[0] * 200)
+    assert first >= 25 * 200 - 1
+    assert np.allclose(imu.gyro_rad_s[:first], 0) and np.allclose(imu.accel_m_s2[:first, 2],
+                                                                   9.80665)
+    dt = 1 / 200.0
+    c, s = math.cos(ff.heading_rad[0]), math.sin(ff.heading_rad[0])
+    R = np.array([[c, -s, 0], [s, c, 0], [0, 0, 1.0]])
+    v, p = np.zeros(3), np.array([ff.x_m[0], ff.y_m[0], 0.0])
+    foot = {int(f): k for k, f in enumerate(imu.footfall_sample)}
+    errs = []
+    for i in range(first, len(imu.t_s)):
+        w = imu.gyro_rad_s[i] * dt
+        th = np.linalg.norm(w)
+        K = np.array([[0, -w[2], w[1]], [w[2], 0, -w[0]], [-w[1], w[0], 0]])
+        dR = np.eye(3) + (K if th < 1e-12 else math.sin(th) / th * K
+                          + (1 - math.cos(th)) / th**2 * K @ K)
+        Rn = R @ dR
+        a = (R + Rn) / 2 @ imu.accel_m_s2[i] - [0, 0, 9.80665]
+        p, v, R = p + v * dt + 0.5 * a * dt * dt, v + a * dt, Rn
+        if i + 1 in foot:
+            k = foot[i + 1]
+            errs.append(math.hypot(p[0] - ff.x_m[k], p[1] - ff.y_m[k]))
+            v = np.zeros(3)
+    assert len(errs) > 5 and max(errs) < 0.05
+
+
+def test_preset_override_checks_the_key():
+    assert imu_preset("nimu", g_sens_deg_s_g=0.2).g_sens_deg_s_g == 0.2
