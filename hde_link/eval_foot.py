@@ -60,11 +60,12 @@ def read_reference(path: Path) -> tuple[np.ndarray, np.ndarray]:
 def evaluate_walk(imu_path: Path, correct: Corrector = identity,
                   settings: PdrSettings = DEFAULTS) -> dict[str, object]:
     """Score one walk; see the module docstring. Keys are described in `format_table`."""
-    return _score(imu_path, read_imu_csv(imu_path, lenient=True), correct, settings)
+    return score_recording(imu_path, read_imu_csv(imu_path, lenient=True), correct, settings)
 
 
-def _score(imu_path: Path, rec: ImuRecording, correct: Corrector,
-           settings: PdrSettings) -> dict[str, object]:
+def score_recording(imu_path: Path, rec: ImuRecording, correct: Corrector = identity,
+                    settings: PdrSettings = DEFAULTS) -> dict[str, object]:
+    """Score one walk from a recording already read (and perhaps altered) from imu_path."""
     ff = run_pdr(rec, settings).footfalls
     intervals, psi0 = footfalls_to_intervals(ff, settings.min_stride_m)
     heads = np.asarray(correct(intervals, psi0), dtype=float)
@@ -143,7 +144,7 @@ def main(argv: list[str] | None = None) -> int:
         rec = read_imu_csv(p, lenient=True)
         if args.inject_gyro_drift_deg_h:
             rec = gyro_drift.inject_gyro_drift(rec, args.inject_gyro_drift_deg_h, args.seed)
-        rows.append(_score(p, rec, correct, DEFAULTS))
+        rows.append(score_recording(p, rec, correct, DEFAULTS))
     print(format_table(rows))
     return 0
 

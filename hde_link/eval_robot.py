@@ -18,8 +18,8 @@ def _wrap(a: np.ndarray) -> np.ndarray:
     return (a + np.pi) % (2 * np.pi) - np.pi
 
 
-def _fit_rigid(px: np.ndarray, py: np.ndarray, qx: np.ndarray,
-               qy: np.ndarray) -> tuple[float, float, float]:
+def fit_rigid(px: np.ndarray, py: np.ndarray, qx: np.ndarray,
+              qy: np.ndarray) -> tuple[float, float, float]:
     """Rotation (rad) and shift (m) that best map points q onto points p (least squares)."""
     pcx, pcy, qcx, qcy = px.mean(), py.mean(), qx.mean(), qy.mean()
     ax, ay, bx, by = px - pcx, py - pcy, qx - qcx, qy - qcy
@@ -61,7 +61,7 @@ def score(track: Track, ref: dict[str, np.ndarray]) -> dict[str, float]:
     for name, heading, x, y in (("raw", track.raw_heading_rad, track.raw_x_m, track.raw_y_m),
                                 ("hde", track.heading_rad, track.x_m, track.y_m)):
         h, px, py = heading[row], x[row], y[row]
-        frames[name] = _fit_rigid(px[first], py[first], ref["x_m"][first], ref["y_m"][first])
+        frames[name] = fit_rigid(px[first], py[first], ref["x_m"][first], ref["y_m"][first])
         out[f"{name}_heading_deg"], out[f"{name}_position_pct"] = _errors(
             h, px, py, ref, frames[name], scored, dist)
     out["hde_heading_deg_raw_frame"], _ = _errors(

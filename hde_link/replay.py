@@ -41,13 +41,14 @@ class Track:
 
 def replay_carmen(path: str | Path, settings: Settings, *, interval_m: float = 0.3,
                   interval_deg: float = 15.0, lenient: bool = False,
-                  progress: Progress | None = None) -> Track:
+                  strict_time: bool = False, progress: Progress | None = None) -> Track:
     """Replay the ODOM lines of a CARMEN log; one row per accepted ODOM line.
 
     Raises:
-        InputError: a bad line (see `read_carmen`), unless `lenient`.
+        InputError: a bad line (see `read_carmen`), unless `lenient`; a timestamp going
+            backwards or standing still when `strict_time`.
     """
-    log = read_carmen(path, lenient=lenient)
+    log = read_carmen(path, lenient=lenient, strict_time=strict_time)
     n = len(log.x_m)
     psi0 = float(log.theta_rad[0])
     tracker = Tracker(settings, TravelIntervals(interval_m, interval_deg), psi0,

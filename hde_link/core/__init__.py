@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from hde_link.core import kernel as _k
+from hde_link.core import layout as _l
 from hde_link.core.settings import (
     DEFAULTS,
     FOOT_DEFAULTS,
@@ -38,16 +39,16 @@ class State:
 
     @property
     def heading_rad(self) -> float:
-        return float(self.vector[_k.S_PSI])
+        return float(self.vector[_l.S_PSI])
 
     @property
     def grid_rad(self) -> float | None:
         """First dominant direction in the input frame, rad; None until it is known."""
-        return float(self.vector[_k.S_GRID]) if self.vector[_k.S_LOCKED] else None
+        return float(self.vector[_l.S_GRID]) if self.vector[_l.S_LOCKED] else None
 
     @property
     def dominant_directions(self) -> int:
-        return int(self.vector[_k.S_NDIRS])
+        return int(self.vector[_l.S_NDIRS])
 
 
 def initial_state(settings: Settings, psi0_rad: float = 0.0) -> State:
@@ -65,14 +66,14 @@ def initial_state(settings: Settings, psi0_rad: float = 0.0) -> State:
 def _correction(index: int, row: np.ndarray) -> Correction:
     return Correction(
         index=index,
-        heading_rad=float(row[_k.O_HEADING]),
-        raw_heading_rad=float(row[_k.O_RAW]),
-        dpsi_rad=float(row[_k.O_DPSI]),
-        drift_rad_per_unit=float(row[_k.O_DRIFT]),
-        attenuation=float(row[_k.O_ATTEN]),
-        straight=bool(row[_k.O_STRAIGHT]),
-        compliant=bool(row[_k.O_COMPLIANT]),
-        suspended=bool(row[_k.O_SUSPENDED]),
+        heading_rad=float(row[_l.O_HEADING]),
+        raw_heading_rad=float(row[_l.O_RAW]),
+        dpsi_rad=float(row[_l.O_DPSI]),
+        drift_rad_per_unit=float(row[_l.O_DRIFT]),
+        attenuation=float(row[_l.O_ATTEN]),
+        straight=bool(row[_l.O_STRAIGHT]),
+        compliant=bool(row[_l.O_COMPLIANT]),
+        suspended=bool(row[_l.O_SUSPENDED]),
     )
 
 
@@ -86,7 +87,7 @@ def step(settings: Settings, state: State, interval: Interval) -> tuple[State, C
             state is then left as it was (the caller keeps using `state`).
     """
     vector = state.vector.copy()
-    out = np.full(_k.OUT_SIZE, np.nan)
+    out = np.full(_l.OUT_SIZE, np.nan)
     if not _k.update(state.params, vector, interval.duration_s, interval.dpsi_rad,
                      interval.length_m, out):
         raise ValueError(f"interval {interval.index}: not finite or negative: {interval}")

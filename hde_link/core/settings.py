@@ -8,8 +8,8 @@ from dataclasses import dataclass, fields, replace
 import numpy as np
 
 #: "none" passes the input through; "paper" is Borenstein & Ojeda's binary I-controller;
-#: "kalman" is our gated Kalman filter on heading error, drift and turn scale (docs/methods.md).
-METHODS = ("none", "paper", "kalman")
+#: "pf" is our particle filter on grid offset, drift and turn scale (docs/methods.md).
+METHODS = ("none", "paper", "pf")
 #: What the drift is proportional to: "s" (gyro: time) or "m" (wheels: distance travelled).
 PROGRESS_UNITS = ("s", "m")
 
@@ -18,64 +18,64 @@ PROGRESS_UNITS = ("s", "m")
 class Settings:
     """Every setting of the core, with its unit. `u` is the progress unit (s or m)."""
 
-    method: str = "kalman"
+    method: str = "pf"
     """Correction method, one of METHODS."""
     progress_unit: str = "m"
     """Unit drift accrues in: "s" (per second, gyros) or "m" (per metre, wheel odometry)."""
     dominant_directions: int = 0
-    """Number of dominant directions: 4, 8, or 0 = find from the data (4, switching to 8)."""
+    """Number of dominant directions: 4, 8, or 0 = find from the data (4, or 8 when
+    diagonal corridors are frequent)."""
     grid_offset_deg: float = math.nan
-    """First dominant direction in the input frame, deg; NaN = find from the first straight run."""
-    straight_turn_deg: float = 12.0
-    """Straight: the chords of the two halves of the window differ by less than this, deg."""
-    straight_ratio: float = 0.97
-    """Straight: the window's chord is at least this fraction of the path, 0..1."""
+    """First dominant direction in the input frame, deg; NaN = find from the data."""
     window_m: float = 4.0
     """Travel over which going straight is judged; its chord is the travel direction, m."""
-    acquire_m: float = 4.0
-    """Straight travel that fixes the grid when it is not given, m."""
-    compliance_deg: float = 8.0
-    """A turn within this of a multiple of the grid spacing is compliant, deg (widened by
-    what drift could have added during the turn)."""
-    compliance_turns: float = 8.0
-    """Turns between straight runs over which compliance is judged (exponential window), 1."""
-    compliance_min: float = 0.0
-    """Below this compliant fraction of judged turns the correction is suspended, 0..1
-    (0 = never suspend)."""
-    diagonal_turns: float = 2.0
-    """Turns by an odd multiple of 45 degrees that switch an auto grid from 4 to 8, 1."""
+    straight_turn_deg: float = 12.0
+    """Straight: the chords of the two halves of the window differ by less than this (room
+    for drift to bend a straight stretch), deg."""
+    straight_ratio: float = 0.97
+    """Straight: the window's chord is at least this fraction of the path, 0..1."""
+    run_max_m: float = 12.0
+    """A straight run is used once, when it ends or reaches this length (then again every
+    run_max_m), m."""
     # --- paper ---
+    acquire_m: float = 8.0
+    """paper: the first straight run this long defines the grid when none is given, m."""
     ic_deg_per_u: float = 0.05
     """paper: binary I-controller increment i_c, deg/u per interval (eq. 7)."""
     tau_u: float = 2.0
     """paper: time constant of the double low-pass filter (eq. 11) and de-lagging (eq. 13), u."""
     step_threshold_m: float = 0.3
     """paper: travel-size attenuator threshold theta_s (eq. 12), m; 0 disables it."""
-    # --- kalman ---
-    heading_sigma_deg: float = 5.0
-    """kalman: how well a straight mover follows the corridor direction, deg (1 sigma)."""
-    turn_sigma_deg: float = 3.0
-    """kalman: turn between the halves of a straight window when going straight, deg."""
-    measure_every_m: float = 4.0
-    """kalman: straight travel between two measurements, m."""
-    gate_deg: float = 35.0
-    """kalman: largest grid innovation used with 4 directions, deg (half that with 8)."""
-    huber_sigmas: float = 2.0
-    """kalman: innovations beyond this many predicted sigmas pull as if at this bound."""
+    # --- pf ---
+    heading_sigma_deg: float = 4.0
+    """pf: how well a straight window follows a corridor, deg (1 sigma)."""
+    turn_sigma_deg: float = 4.0
+    """pf: turn between the halves of a straight window when truly straight, deg."""
     heading_walk_deg_per_sqrt_u: float = 0.3
-    """kalman: random walk of the heading error, deg/sqrt(u)."""
+    """pf: random walk of the heading error, deg/sqrt(u)."""
     turn_walk_deg_per_sqrt_deg: float = 0.3
-    """kalman: random heading error added by turning, deg/sqrt(deg turned)."""
-    drift_sigma_deg_per_u: float = 5.0
-    """kalman: prior 1-sigma of the drift rate, deg/u."""
+    """pf: random heading error added by turning, deg/sqrt(deg turned)."""
+    drift_sigma_deg_per_u: float = 3.0
+    """pf: prior 1-sigma of the drift rate, deg/u."""
     drift_walk_deg_per_u_sqrt_u: float = 0.05
-    """kalman: random walk of the drift rate, deg/u/sqrt(u)."""
-    scale_sigma: float = 0.1
-    """kalman: prior 1-sigma of the turn scale error (track width, gyro scale), 1."""
+    """pf: random walk of the drift rate, deg/u/sqrt(u)."""
+    scale_sigma: float = 0.05
+    """pf: prior 1-sigma of the turn scale error (track width, gyro scale), 1."""
     scale_walk_per_sqrt_rad: float = 0.002
-    """kalman: random walk of the turn scale error, 1/sqrt(rad turned)."""
-    grid_sigma_deg: float = 15.0
-    """kalman: 1-sigma of the grid read off the first straight window, deg."""
+    """pf: random walk of the turn scale error, 1/sqrt(rad turned)."""
+    on_grid_prior: float = 0.5
+    """pf: prior share of straight windows that run along the grid, 0..1."""
+    on_grid_min: float = 0.2
+    """pf: below this learnt share the surroundings are not a grid: corrections hold, 0..1."""
+    mixture_windows: float = 30.0
+    """pf: windows over which the shares (on grid, diagonal, straight) are learnt, 1."""
+    mode_deg: float = 10.0
+    """pf: particles this close to the heaviest one form the leading hypothesis, deg."""
+    seed: int = 0
+    """pf: seed of the filter's random numbers (runs are reproducible)."""
+    fix_max_deg: float = 10.0
+    """pf: largest heading correction at one epoch, deg: a grid direction is never jumped
+    to, it is approached, so an ambiguous window cannot throw the heading a quarter turn."""
 
     def __post_init__(self) -> None:
         if self.method not in METHODS:
@@ -90,10 +90,13 @@ class Settings:
                 continue
             if not (isinstance(value, int | float) and math.isfinite(value) and value >= 0):
                 raise ValueError(f"{f.name}: {value!r} must be a finite number >= 0")
-        if not 0 <= self.compliance_min < 1:
-            raise ValueError(f"compliance_min: {self.compliance_min} must be in [0, 1)")
-        if self.window_m <= 0 or self.straight_ratio > 1:
-            raise ValueError("window_m must be > 0 and straight_ratio <= 1")
+        for name in ("straight_ratio", "on_grid_prior", "on_grid_min"):
+            if getattr(self, name) > 1:
+                raise ValueError(f"{name}: {getattr(self, name)} must be <= 1")
+        for name in ("window_m", "run_max_m", "heading_sigma_deg", "turn_sigma_deg",
+                     "straight_turn_deg", "mixture_windows", "tau_u"):
+            if getattr(self, name) <= 0:
+                raise ValueError(f"{name}: {getattr(self, name)} must be > 0")
 
 
 DEFAULTS = Settings()
@@ -102,7 +105,6 @@ DEFAULTS = Settings()
 FOOT_DEFAULTS = replace(
     DEFAULTS,
     progress_unit="s",
-    acquire_m=8.0,
     ic_deg_per_u=0.002,
     tau_u=10.0,
     step_threshold_m=1.0,
@@ -128,16 +130,15 @@ def settings_for(kind: str, method: str | None = None) -> Settings:
 
 
 def pack(s: Settings) -> np.ndarray:
-    """Settings as the float vector the kernel reads (indices kernel.P_*), SI units."""
+    """Settings as the float vector the kernel reads (indices layout.P_*), SI units."""
     d = math.radians
     return np.array([
         METHODS.index(s.method), PROGRESS_UNITS.index(s.progress_unit), s.dominant_directions,
         d(s.grid_offset_deg), d(s.straight_turn_deg), s.straight_ratio, s.window_m,
-        s.acquire_m, d(s.compliance_deg), s.compliance_turns, s.compliance_min,
-        s.diagonal_turns, d(s.ic_deg_per_u), s.tau_u, s.step_threshold_m,
-        d(s.heading_sigma_deg), d(s.turn_sigma_deg), s.measure_every_m, d(s.gate_deg),
-        s.huber_sigmas, d(s.heading_walk_deg_per_sqrt_u),
+        s.run_max_m, s.acquire_m, d(s.ic_deg_per_u), s.tau_u, s.step_threshold_m,
+        d(s.heading_sigma_deg), d(s.turn_sigma_deg), d(s.heading_walk_deg_per_sqrt_u),
         math.sqrt(d(1.0)) * s.turn_walk_deg_per_sqrt_deg, d(s.drift_sigma_deg_per_u),
         d(s.drift_walk_deg_per_u_sqrt_u), s.scale_sigma, s.scale_walk_per_sqrt_rad,
-        d(s.grid_sigma_deg),
+        s.on_grid_prior, s.on_grid_min, s.mixture_windows, d(s.mode_deg), s.seed,
+        d(s.fix_max_deg),
     ], dtype=np.float64)

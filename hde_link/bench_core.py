@@ -1,0 +1,103 @@
+"""Benchmark of the HDE core: interval updates/s of `run_arrays` and of per-interval `step`.
+
+`hde-link bench core [--intervals N] [--step-intervals N] [--repeat R] [--seed S]`. The input
+is a synthetic robot stream (0.3 m intervals along a grid, 90-degree turns in place, odometry
+drift and noise), the same for every method. Every figure comes from this run: the first
+call (JIT compile or cache load) is timed and printed apart, then each method is timed (best
+of R) and compared with the `none` method, which does no correction (the cost of the loop).
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+
+TARGET_PER_S = 200_000  # issue 2: at least this many interval updates/s in one process
+
+
+def synthetic_stream(n: int, seed: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(duration_s, dpsi_rad, length_m) of n robot intervals.
+
+    Straight 0.3 m intervals at 0.5 m/s; one in 40 is a 90-degree turn in place (half to the
+    left, a quarter each to the right and around); drift 0.2 deg/m plus 0.2 deg noise.
+    """
+    rng = np.random.default_rng(seed)
+    turn = rng.random(n) < 1 / 40
+    angle = rng.choice([np.pi / 2, np.pi / 2, -np.pi / 2, np.pi], n)
+    length = np.where(turn, 0.0, 0.3)
+    dpsi = np.where(turn, angle, 0.0) + np.radians(0.2) * length \
+        + rng.normal(0.0, np.radians(0.2), n)
+    duration = np.where(turn, 1.5, length / 0.5)
+    return duration, dpsi, length
+
+
+def _best(fn: object, repeat: int) -> float:
+    best = float("inf")
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn()  # type: ignore[operator]
+        best = min(best, time.perf_counter() - t0)
+    return best
+
+
+def _time_step(settings: object, arrays: tuple[np.ndarray, ...], repeat: int) -> float:
+    from hde_link.core import Interval, initial_state, step
+
+    items = [Interval(i, float(d), float(a), float(L))
+             for i, (d, a, L) in enumerate(zip(*arrays, strict=True))]
+
+    def loop() -> None:
+        state = initial_state(settings)  # type: ignore[arg-type]
+        for iv in items:
+            state, _ = step(settings, state, iv)  # type: ignore[arg-type]
+
+    return _best(loop, repeat)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Print updates/s per method for both APIs, with ratios against `none`."""
+    from hde_link.core import METHODS, run_arrays, settings_for
+
+    ap = argparse.ArgumentParser(prog="hde-link bench core",
+                                 description=(__doc__ or "").splitlines()[0])
+    ap.add_argument("--intervals", type=int, default=1_000_000,
+                    help="intervals in the run_arrays stream (default: 1,000,000)")
+    ap.add_argument("--step-intervals", type=int, default=100_000,
+                    help="intervals pushed one by one through step() (default: 100,000)")
+    ap.add_argument("--repeat", type=int, default=3, help="timed runs per figure (best)")
+    ap.add_argument("--seed", type=int, default=0, help="seed of the synthetic stream")
+    args = ap.parse_args(argv)
+    if min(args.intervals, args.step_intervals, args.repeat) < 1:
+        ap.error("--intervals, --step-intervals and --repeat must be >= 1")
+    stream = synthetic_stream(args.intervals, args.seed)
+    short = tuple(a[: args.step_intervals] for a in stream)
+    t0 = time.perf_counter()
+    warm = (stream[0][:1000], stream[1][:1000], stream[2][:1000])
+    for m in METHODS:  # compiles (or loads from the cache) both entry points of the kernel
+        run_arrays(settings_for("robot", m), *warm)
+        _time_step(settings_for("robot", m), tuple(a[:10] for a in warm), 1)
+    print(f"warm-up (JIT compile or cache load): {time.perf_counter() - t0:.2f} s, not timed")
+    print(f"stream: {args.intervals:,} intervals for run_arrays, {args.step_intervals:,} for "
+          f"step(); best of {args.repeat}\n")
+    rows: list[tuple[str, float, float]] = []
+    for m in METHODS:
+        s = settings_for("robot", m)
+        t_arr = _best(lambda s=s: run_arrays(s, *stream), args.repeat)
+        t_step = _time_step(s, short, args.repeat)
+        rows.append((m, args.intervals / t_arr, args.step_intervals / t_step))
+    _, base_arr, base_step = next(r for r in rows if r[0] == "none")
+    print(f"{'method':<8}{'run_arrays /s':>16}{'x none':>8}{'step() /s':>14}{'x none':>8}")
+    for m, arr, stp in rows:
+        print(f"{m:<8}{arr:>16,.0f}{arr / base_arr:>8.2f}{stp:>14,.0f}{stp / base_step:>8.2f}")
+    print(f"\ntarget: {TARGET_PER_S:,} interval updates/s in one process, every method")
+    for api, rates in (("run_arrays", [r[1] for r in rows]), ("step()", [r[2] for r in rows])):
+        slowest = min(rates)
+        verdict = "met" if slowest >= TARGET_PER_S else "NOT met"
+        print(f"  {api:<11} {verdict} (slowest method {slowest:,.0f}/s)")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

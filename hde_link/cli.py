@@ -1,0 +1,114 @@
+"""The `hde-link` command: replay, demo, eval, bench, sitl.
+
+A bad input file or option ends with `hde-link: error: <message naming the line or key>` on
+stderr and exit status 2, never a traceback. Set HDE_LINK_DEBUG=1 to see the traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import os
+import sys
+from collections.abc import Callable, Sequence
+
+from hde_link import __version__
+
+Main = Callable[[list[str] | None], int]
+
+
+def _sitl_run(argv: list[str] | None) -> int:
+    from hde_link.sitl.run import main_run
+
+    return int(main_run(argv))
+
+
+def _sitl_eval(argv: list[str] | None) -> int:
+    from hde_link.sitl.evaluate import main_eval
+
+    return int(main_eval(argv))
+
+
+def _bench_pdr(argv: list[str] | None) -> int:
+    from hde_link.bench_pdr import main as bench_pdr_main
+
+    return bench_pdr_main(argv)
+
+
+def _bench_core(argv: list[str] | None) -> int:
+    from hde_link.bench_core import main as bench_core_main
+
+    return bench_core_main(argv)
+
+
+#: subcommands with their own argument parser: everything after them is handed over
+DELEGATED: dict[tuple[str, str], tuple[Main, str]] = {
+    ("eval", "sitl"): (_sitl_eval, "Table-3-like evaluation on simulated walks"),
+    ("sitl", "run"): (_sitl_run, "simulate a scenario and write its recording"),
+    ("bench", "core"): (_bench_core, "interval updates/s of the HDE core, per method"),
+    ("bench", "pdr"): (_bench_pdr, "IMU samples/s of the foot PDR: compiled vs NumPy"),
+}
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from hde_link import cli_eval, cli_replay, demo
+
+    ap = argparse.ArgumentParser(
+        prog="hde-link", description="Heuristic Drift Elimination: removes the slow drift "
+        "of gyro or odometry heading in buildings with dominant directions.")
+    ap.add_argument("--version", action="version", version=f"hde-link {__version__}")
+    sub = ap.add_subparsers(dest="command", metavar="COMMAND")
+    cli_replay.add_parser(sub)
+    demo.add_parser(sub)
+    groups = {
+        "eval": sub.add_parser("eval", help="score recorded or simulated data"),
+        "bench": sub.add_parser("bench", help="speed benchmarks (ratios measured in one run)"),
+        "sitl": sub.add_parser("sitl", help="the software-in-the-loop simulator"),
+    }
+    subs = {name: p.add_subparsers(dest="what", metavar="WHAT", required=True)
+            for name, p in groups.items()}
+    cli_eval.add_parsers(subs["eval"])
+    for (group, name), (_, text) in DELEGATED.items():
+        subs[group].add_parser(name, help=text, add_help=False)  # never parsed here
+    return ap
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line `argv` (default: sys.argv[1:]); returns the exit status."""
+    args_in = list(sys.argv[1:] if argv is None else argv)
+    try:
+        delegated = DELEGATED.get((args_in[0], args_in[1])) if len(args_in) >= 2 else None
+        if delegated is not None:
+            return delegated[0](args_in[2:])
+        args = build_parser().parse_args(args_in)
+        if getattr(args, "run", None) is None:
+            build_parser().print_help(sys.stderr)
+            return 2
+        return int(args.run(args))
+    except SystemExit as exc:  # argparse: --help (0) or a usage error (2)
+        return exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 2)
+    except KeyboardInterrupt:
+        return 130
+    except BrokenPipeError:  # `hde-link ... | head`: the reader left; say nothing more
+        _silence_stdout()
+        return 1
+    except (ValueError, OSError) as exc:  # InputError is a ValueError
+        if os.environ.get("HDE_LINK_DEBUG"):
+            raise
+        print(f"hde-link: error: {_message(exc)}", file=sys.stderr)
+        return 2
+
+
+def _silence_stdout() -> None:
+    with contextlib.suppress(OSError, ValueError, AttributeError):  # not a real file (tests)
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+
+
+def _message(exc: BaseException) -> str:
+    if isinstance(exc, OSError) and exc.filename is not None:
+        return f"{exc.filename}: {exc.strerror or exc}"
+    return str(exc)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,123 @@
+"""`hde-link eval robot|foot DIR`: score recorded data, one table per method.
+
+Without `--method`, the baseline `none`, the paper's method and the default method are each
+scored on the same data, in that order (the default method is the profile's).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+BASELINES = ("none", "paper")
+
+
+def add_parsers(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    robot = sub.add_parser(
+        "robot", help="score NAME.odom.log against NAME.reference.csv in DIR",
+        description="Replay every NAME.odom.log that has a NAME.reference.csv beside it and "
+                    "score heading and position errors (data README rules: reference aligned "
+                    "over the first 50 m, first 20 m not scored).")
+    _common(robot, "robot")
+    robot.set_defaults(run=run_robot)
+    foot = sub.add_parser(
+        "foot", help="score the foot PDR + HDE on DIR/*.imu.csv",
+        description="Per walk: mean and final position error at the reference strides "
+                    "(NAME.reference.csv) or the return error of a closed loop.")
+    _common(foot, "foot")
+    foot.add_argument("--inject-gyro-drift-deg-h", type=float, default=0.0, metavar="R",
+                      help="add a wandering gyro bias of R deg/h to every walk")
+    foot.add_argument("--seed", type=int, default=0, help="seed of the injected drift")
+    foot.set_defaults(run=run_foot)
+
+
+def _common(p: argparse.ArgumentParser, profile: str) -> None:
+    from hde_link.core import METHODS
+
+    p.add_argument("data_dir", type=Path, metavar="DIR")
+    p.add_argument("--json", dest="json_out", type=Path, metavar="OUT.json",
+                   help="also write the figures here")
+    p.add_argument("--method", choices=METHODS, help="score only this method")
+    p.add_argument("--profile", default=profile, help=f"profile (default: {profile})")
+
+
+def _methods(method: str | None, default: str) -> list[str]:
+    if method:
+        return [method]
+    return [*BASELINES, *([default] if default not in BASELINES else [])]
+
+
+def run_robot(args: argparse.Namespace) -> int:
+    from hde_link.eval_robot import evaluate_dir, format_table
+    from hde_link.profiles_load import load_profile
+
+    prof = load_profile(args.profile)
+    results: dict[str, list[dict[str, Any]]] = {}
+    for m in _methods(args.method, prof.core.method):
+        p = prof.with_method(m)
+        rows = evaluate_dir(args.data_dir, p.core, interval_m=p.intervals.interval_m,
+                            interval_deg=p.intervals.interval_deg)
+        if not rows:
+            raise ValueError(f"{args.data_dir}: no NAME.odom.log with a NAME.reference.csv")
+        results[m] = rows
+        print(f"\nmethod {m}" + (" (default)" if m == prof.core.method else ""))
+        print(format_table(rows))
+    _write_json(args.json_out, {"kind": "robot", "data_dir": str(args.data_dir),
+                                "profile": prof.name, "results": results})
+    return 0
+
+
+def run_foot(args: argparse.Namespace) -> int:
+    from hde_link.adapters.gyro_drift import inject_gyro_drift
+    from hde_link.core import Interval, run
+    from hde_link.eval_foot import format_table, score_recording
+    from hde_link.io.imu_csv import read_imu_csv
+    from hde_link.profiles_load import load_profile
+
+    prof = load_profile(args.profile)
+    paths = sorted(args.data_dir.glob("*.imu.csv"))
+    if not paths:
+        raise ValueError(f"{args.data_dir}: no *.imu.csv")
+    recs = [read_imu_csv(p, lenient=True) for p in paths]
+    if args.inject_gyro_drift_deg_h:
+        recs = [inject_gyro_drift(r, args.inject_gyro_drift_deg_h, args.seed) for r in recs]
+    results: dict[str, list[dict[str, Any]]] = {}
+    for m in _methods(args.method, prof.core.method):
+        settings = prof.with_method(m).core
+
+        def correct(intervals: list[Interval], psi0: float, s: Any = settings) -> list[float]:
+            return [c.heading_rad for c in run(s, intervals, psi0)]
+
+        rows = [score_recording(p, r, correct, prof.pdr) for p, r in zip(paths, recs,
+                                                                          strict=True)]
+        results[m] = rows
+        print(f"\nmethod {m}" + (" (default)" if m == prof.core.method else ""))
+        print(format_table(rows))
+    _write_json(args.json_out, {"kind": "foot", "data_dir": str(args.data_dir),
+                                "profile": prof.name,
+                                "inject_gyro_drift_deg_h": args.inject_gyro_drift_deg_h,
+                                "seed": args.seed, "results": results})
+    return 0
+
+
+def _write_json(path: Path | None, data: dict[str, Any]) -> None:
+    if path is None:
+        return
+    path.parent.mkdir(parents=True, exist_ok=True)
+    text = json.dumps(_plain(data), indent=2, allow_nan=False)
+    path.write_text(text + "\n", encoding="utf-8")
+    print(f"\nwrote {path}")
+
+
+def _plain(value: Any) -> Any:
+    """Plain JSON values: numpy scalars as Python ones, NaN (no such figure) as null."""
+    if isinstance(value, dict):
+        return {k: _plain(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_plain(v) for v in value]
+    if hasattr(value, "item"):
+        value = value.item()
+    return None if isinstance(value, float) and math.isnan(value) else value

@@ -1,0 +1,153 @@
+"""`hde-link replay INPUT ...`: a recorded file through the live path, to CSV, plot, summary."""
+
+from __future__ import annotations
+
+import argparse
+import math
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from hde_link.io.sniff import FORMATS, guess_format
+from hde_link.progress import ProgressBar
+
+if TYPE_CHECKING:
+    from hde_link.profiles_load import Profile
+    from hde_link.replay import Track
+
+DEFAULT_PROFILE = {"carmen": "robot", "imu-csv": "foot"}
+IMU_ONLY = ("column_map", "time_unit", "gyro_unit", "accel_unit", "max_gap_s",
+            "inject_gyro_drift_deg_h", "seed")
+
+
+def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    p = sub.add_parser(
+        "replay", help="correct a recorded file offline (CARMEN odometry, foot IMU CSV)",
+        description="Replay a recorded file through the same path as the live service. "
+                    "Without --out, prints a summary. Errors in the file name the line.")
+    p.add_argument("input", type=Path, metavar="INPUT", help="recorded file")
+    p.add_argument("--format", choices=sorted(FORMATS), help="input format (default: guessed "
+                   "from the content: ODOM lines = carmen, a t_s,gx_rad_s,... header = imu-csv)")
+    p.add_argument("--profile", help="profile name (robot, foot, segway) or path of a .toml "
+                   "file (default: robot for carmen, foot for imu-csv)")
+    p.add_argument("--method", choices=_methods(), help="core method (default: the profile's)")
+    p.add_argument("--out", type=Path, metavar="OUT.csv",
+                   help="write the corrected track to this CSV (DESIGN.md output contract)")
+    p.add_argument("--plot", type=Path, metavar="OUT.png",
+                   help="write a plot of the track to this PNG")
+    p.add_argument("--lenient", action="store_true",
+                   help="skip (and count) bad records instead of stopping at the first")
+    p.add_argument("--strict-time", action="store_true",
+                   help="carmen: a timestamp going backwards or standing still is an error")
+    g = p.add_argument_group("imu-csv options")
+    g.add_argument("--column-map", metavar="MAP",
+                   help="map other column names: t=time,gx=GyroX,...,az=AccZ")
+    g.add_argument("--time-unit", choices=("s", "ms", "us"), help="unit of t (default: s)")
+    g.add_argument("--gyro-unit", choices=("rad/s", "deg/s"), help="default: rad/s")
+    g.add_argument("--accel-unit", choices=("m/s2", "g"), help="default: m/s2")
+    g.add_argument("--max-gap-s", type=float, metavar="S", help="longest step between samples, s "
+                   "(default: 0.05; longer is an error unless --lenient)")
+    g.add_argument("--inject-gyro-drift-deg-h", type=float, metavar="R",
+                   help="add a wandering gyro bias of R deg/h (a poor gyro; docs/foot-pdr.md)")
+    g.add_argument("--seed", type=int, metavar="S", help="seed of the injected drift (default: 0)")
+    p.set_defaults(run=run_replay)
+
+
+def _methods() -> tuple[str, ...]:
+    from hde_link.core import METHODS
+
+    return METHODS
+
+
+def replay_file(path: Path, fmt: str | None = None, profile: str | None = None,
+                method: str | None = None, *, lenient: bool = False, strict_time: bool = False,
+                imu: dict[str, object] | None = None, progress: bool = True
+                ) -> tuple[Track, str, Profile]:
+    """Replay one file; returns (track, format, the profile with the method applied).
+
+    imu: imu-csv options by their CLI names (`IMU_ONLY`); None values are left at defaults.
+
+    Raises:
+        InputError, ValueError: a bad file, profile or option (naming the line or key).
+        OSError: the file cannot be read.
+    """
+    from hde_link.profiles_load import load_profile
+
+    fmt = fmt or guess_format(path, (imu or {}).get("column_map"))  # type: ignore[arg-type]
+    given = {k: v for k, v in (imu or {}).items() if v is not None}
+    if fmt != "imu-csv" and given:
+        names = ", ".join("--" + k.replace("_", "-") for k in given)
+        raise ValueError(f"{names}: only for --format imu-csv (this input is {fmt})")
+    prof = load_profile(profile or DEFAULT_PROFILE[fmt]).with_method(method)
+    with ProgressBar(f"replay {path.name}") as bar:
+        callback = bar if progress else None
+        if fmt == "carmen":
+            from hde_link.replay import replay_carmen
+
+            track = replay_carmen(path, prof.core, interval_m=prof.intervals.interval_m,
+                                  interval_deg=prof.intervals.interval_deg, lenient=lenient,
+                                  strict_time=strict_time, progress=callback)
+        else:
+            from hde_link.replay_foot import ImuCsvOptions, replay_imu_csv
+
+            drift = given.pop("inject_gyro_drift_deg_h", 0.0)
+            opts = ImuCsvOptions(**given, drift_deg_h=drift)  # type: ignore[arg-type]
+            track = replay_imu_csv(path, prof.core, prof.pdr, opts, lenient=lenient,
+                                   progress=callback)
+    return track, fmt, prof
+
+
+def summary(track: Track, path: Path, fmt: str, profile: str, method: str) -> str:
+    """A few lines a person reads after a replay."""
+    dist = float(track.distance_m[-1])
+    h = track.health
+    if fmt == "carmen":
+        records = f"{len(track.index)} ODOM lines, {dist:.1f} m travelled (raw odometry)"
+    else:
+        samples = f"{h.records} IMU samples -> " if h else ""
+        records = (f"{samples}{len(track.index)} footfalls ({len(track.index) - 1} strides), "
+                   f"{dist:.1f} m walked")
+    first, raw, cor = (math.degrees(float(a[i])) for a, i in
+                       ((track.heading_rad, 0), (track.raw_heading_rad, -1),
+                        (track.heading_rad, -1)))
+    lines = [f"{path.name}: {fmt}, profile {profile}, method {method}",
+             f"  records   {records}",
+             f"  heading   first {first:.2f} deg; final raw {raw:.2f} deg, corrected "
+             f"{cor:.2f} deg (correction {cor - raw:+.2f} deg; unwrapped, CCW)"]
+    if h is not None:
+        lines.append(f"  core      {h.intervals} intervals: {h.compliant_intervals} compliant, "
+                     f"{h.suspended_intervals} suspended, {h.rejected} rejected")
+    skips = [n for n in track.notes if n.startswith("skipped")]
+    lines.append(f"  skipped   {skips[0].removeprefix('skipped ') if skips else 'nothing'}")
+    lines += [f"  note      {n}" for n in track.notes if not n.startswith("skipped")]
+    return "\n".join(lines)
+
+
+def run_replay(args: argparse.Namespace) -> int:
+    imu = {k: getattr(args, k) for k in IMU_ONLY}
+    track, fmt, prof = replay_file(args.input, args.format, args.profile, args.method,
+                                   lenient=args.lenient, strict_time=args.strict_time, imu=imu)
+    profile, method = prof.name, prof.core.method
+    if args.out is None:
+        print(summary(track, args.input, fmt, profile, method))
+    else:
+        from hde_link.io.track_csv import write_track_csv
+
+        rows = write_track_csv(args.out, track)
+        print(f"wrote {args.out} ({rows} rows)")
+        for note in track.notes:
+            print(f"note: {note}")
+    if args.plot is not None:
+        write_plot(track, args.input, fmt, profile, method, args.plot)
+        print(f"wrote {args.plot}")
+    return 0
+
+
+def write_plot(track: Track, path: Path, fmt: str, profile: str, method: str,
+               out_png: Path) -> Path:
+    """The replay's plot, with the reference beside a CARMEN log when there is one."""
+    from hde_link.plot import plot_track, reference_beside
+
+    ref = reference_beside(path, track) if fmt == "carmen" else None
+    title = f"{path.name}: {fmt}, profile {profile}, method {method}"
+    title += "".join(f"; {n}" for n in track.notes if n.startswith("injected"))
+    return plot_track(track, out_png, title, ref)

@@ -1,0 +1,47 @@
+"""Where each number lives in the settings vector and in the state vector.
+
+The core runs compiled (numba) over plain float vectors so that one loop can run a whole
+log; these names are the only way to read them. Angles rad, distances m, progress u (s or m).
+"""
+
+from __future__ import annotations
+
+# settings vector (hde_link.core.settings.pack)
+(P_METHOD, P_UNIT, P_NDIRS, P_GRID, P_STRAIGHT_TURN, P_STRAIGHT_RATIO, P_WINDOW,
+ P_RUN_MAX, P_ACQUIRE, P_IC, P_TAU, P_STEP_THR,
+ P_SIGMA_Z, P_SIGMA_TURN, P_Q_HEAD, P_Q_TURN, P_DRIFT0, P_Q_DRIFT, P_SCALE0, P_Q_SCALE,
+ P_ON0, P_ON_MIN, P_MIX_WINDOWS, P_MODE_RAD, P_SEED, P_FIX_MAX) = range(26)
+N_PARAMS = 26
+
+M_NONE, M_PAPER, M_PF = 0, 1, 2
+U_SECONDS = 0
+
+# state vector: scalars
+(S_PSI, S_RAW, S_COUNT, S_NDIRS, S_LOCKED, S_GRID, S_SUSPENDED, S_DRIFT, S_SCALE,
+ # paper
+ S_W1, S_W2, S_OMEGA_PREV, S_OMEGA_STAR_PREV, S_PSI_LOOP,
+ # straight window (raw track)
+ S_WIN_PSI, S_WIN_TURN, S_WIN_U, S_WIN_ROT, S_RUN_M, S_UNUSED,
+ # pf: travel since the last epoch, mixture weights, output frame
+ S_GAP_U, S_GAP_ROT, S_GAP_ABS_ROT, S_P_ON, S_P_DIAG, S_P_STRAIGHT, S_FRAME, S_EPOCHS,
+ S_MODE_WEIGHT, S_RING_HEAD) = range(30)
+N_SCALARS = 30
+
+RING = 64  # recent interval ends of the raw track: path (m), progress (u), heading, position
+S_RING_PATH = N_SCALARS
+S_RING_U = S_RING_PATH + RING
+S_RING_PSI = S_RING_U + RING
+S_RING_X = S_RING_PSI + RING
+S_RING_Y = S_RING_X + RING
+
+# pf: each particle is a Kalman filter on x = (grid offset a, drift b, turn scale k): its
+# mean, its covariance (upper triangle: aa, ab, ak, bb, bk, kk) and its weight
+N_PARTICLES = 256
+PARTICLE = 10
+(X_A, X_B, X_K, C_AA, C_AB, C_AK, C_BB, C_BK, C_KK, X_W) = range(PARTICLE)
+S_PARTICLES = S_RING_Y + RING
+STATE_SIZE = S_PARTICLES + N_PARTICLES * PARTICLE
+
+# output vector per interval
+(O_HEADING, O_RAW, O_DPSI, O_DRIFT, O_ATTEN, O_STRAIGHT, O_COMPLIANT, O_SUSPENDED) = range(8)
+OUT_SIZE = 8

@@ -1,0 +1,334 @@
+"""Method "pf": a Rao-Blackwellised particle filter. Each particle is a small Kalman filter
+on x = (a, b, k) and one guess of which straight windows ran along the grid.
+
+a is the raw heading's offset to the grid: on a straight stretch along the grid, the raw
+chord minus a is a multiple of the grid spacing. b is the drift (rad per progress unit u),
+k the turn scale error. Between epochs nothing is touched; at an epoch (a straight window)
+every particle moves by the travel since the last epoch, then guesses, in proportion to how
+well each explains the window, whether the window ran along an axis, along a diagonal or
+off the grid, and whether it was truly straight, and updates its filter by that guess. The
+share of windows on the grid is learnt, so a building that is no grid counts for little.
+Reasoning and alternatives: docs/methods.md.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from hde_link.core.layout import (
+    C_AA,
+    C_AB,
+    C_AK,
+    C_BB,
+    C_BK,
+    C_KK,
+    N_PARTICLES,
+    O_ATTEN,
+    P_DRIFT0,
+    P_FIX_MAX,
+    P_GRID,
+    P_MIX_WINDOWS,
+    P_MODE_RAD,
+    P_NDIRS,
+    P_ON0,
+    P_ON_MIN,
+    P_Q_DRIFT,
+    P_Q_HEAD,
+    P_Q_SCALE,
+    P_Q_TURN,
+    P_SCALE0,
+    P_SEED,
+    P_SIGMA_TURN,
+    P_SIGMA_Z,
+    P_STRAIGHT_TURN,
+    PARTICLE,
+    S_DRIFT,
+    S_EPOCHS,
+    S_FRAME,
+    S_GAP_ABS_ROT,
+    S_GAP_ROT,
+    S_GAP_U,
+    S_GRID,
+    S_LOCKED,
+    S_MODE_WEIGHT,
+    S_P_DIAG,
+    S_P_ON,
+    S_P_STRAIGHT,
+    S_PARTICLES,
+    S_PSI,
+    S_RAW,
+    S_SCALE,
+    S_SUSPENDED,
+    S_WIN_PSI,
+    S_WIN_ROT,
+    S_WIN_TURN,
+    S_WIN_U,
+    X_A,
+    X_B,
+    X_K,
+    X_W,
+)
+from hde_link.core.track import wrap_rad
+
+N = N_PARTICLES
+QUARTER = 0.5 * math.pi
+EIGHTH = 0.25 * math.pi
+LOG_SQRT_2PI = 0.5 * math.log(2.0 * math.pi)
+LEAD_WEIGHT = 0.5  # weight the leading hypothesis needs before it sets the heading
+
+
+# --- counter-based random numbers: the state stays a plain vector, runs are reproducible ---
+
+@njit(cache=True)
+def _mix64(x: np.uint64) -> np.uint64:
+    x = (x ^ (x >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
+    x = (x ^ (x >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
+    return x ^ (x >> np.uint64(31))
+
+
+@njit(cache=True)
+def _uniform(seed: float, epoch: float, i: int) -> float:
+    """A number in (0, 1) that depends only on (seed, epoch, i)."""
+    x = (np.uint64(int(seed)) * np.uint64(0x9E3779B97F4A7C15)
+         + np.uint64(int(epoch)) * np.uint64(0xD1B54A32D192ED03) + np.uint64(i))
+    return (float(_mix64(x) >> np.uint64(11)) + 0.5) / 9007199254740992.0
+
+
+# --- one particle's Kalman filter -------------------------------------------------------------
+
+@njit(cache=True)
+def _predict(p: np.ndarray, x: np.ndarray, gu: float, grot: float, gabs: float) -> None:
+    """x moves by the travel since the last epoch: a += b U + k R (F = [[1,U,R],I])."""
+    x[X_A] += x[X_B] * gu + x[X_K] * grot
+    ab = x[C_AB] + gu * x[C_BB] + grot * x[C_BK]
+    ak = x[C_AK] + gu * x[C_BK] + grot * x[C_KK]
+    x[C_AA] += (2.0 * gu * x[C_AB] + 2.0 * grot * x[C_AK] + gu * gu * x[C_BB]
+                + 2.0 * gu * grot * x[C_BK] + grot * grot * x[C_KK]
+                + p[P_Q_HEAD] ** 2 * gu + p[P_Q_TURN] ** 2 * gabs)
+    x[C_AB], x[C_AK] = ab, ak
+    x[C_BB] += p[P_Q_DRIFT] ** 2 * gu
+    x[C_KK] += p[P_Q_SCALE] ** 2 * gabs
+
+
+@njit(cache=True)
+def _ph(x: np.ndarray, h0: float, h1: float, h2: float) -> tuple[float, float, float]:
+    """P H^T for a measurement row H = (h0, h1, h2)."""
+    return (x[C_AA] * h0 + x[C_AB] * h1 + x[C_AK] * h2,
+            x[C_AB] * h0 + x[C_BB] * h1 + x[C_BK] * h2,
+            x[C_AK] * h0 + x[C_BK] * h1 + x[C_KK] * h2)
+
+
+@njit(cache=True)
+def _correct(x: np.ndarray, h0: float, h1: float, h2: float, resid: float,
+             var: float) -> None:
+    """Kalman update by one scalar measurement with residual `resid` and noise `var`."""
+    pa, pb, pk = _ph(x, h0, h1, h2)
+    innov = h0 * pa + h1 * pb + h2 * pk + var
+    x[X_A] += pa / innov * resid
+    x[X_B] += pb / innov * resid
+    x[X_K] += pk / innov * resid
+    x[C_AA] -= pa * pa / innov
+    x[C_AB] -= pa * pb / innov
+    x[C_AK] -= pa * pk / innov
+    x[C_BB] -= pb * pb / innov
+    x[C_BK] -= pb * pk / innov
+    x[C_KK] -= pk * pk / innov
+
+
+@njit(cache=True)
+def _gauss(resid: float, var: float) -> float:
+    return math.exp(-0.5 * resid * resid / var - 0.5 * math.log(var) - LOG_SQRT_2PI)
+
+
+# --- the filter ------------------------------------------------------------------------------
+
+@njit(cache=True)
+def _particle(s: np.ndarray, i: int) -> np.ndarray:
+    return s[S_PARTICLES + i * PARTICLE:S_PARTICLES + (i + 1) * PARTICLE]
+
+
+@njit(cache=True)
+def pf_init(p: np.ndarray, s: np.ndarray) -> None:
+    """Offsets spread evenly over one grid period (or at the given grid: raw = true at the
+    start, so a = the grid direction), drift and scale at 0 with their priors."""
+    given = not math.isnan(p[P_GRID])
+    spacing = QUARTER / N
+    for i in range(N):
+        x = _particle(s, i)
+        x[X_A] = p[P_GRID] if given else -0.5 * QUARTER + (i + 0.5) * spacing
+        x[C_AA] = p[P_SIGMA_Z] ** 2 if given else spacing ** 2
+        x[C_BB] = p[P_DRIFT0] ** 2
+        x[C_KK] = p[P_SCALE0] ** 2
+        x[X_W] = 1.0 / N
+    s[S_P_ON] = s[S_P_STRAIGHT] = p[P_ON0]
+    s[S_P_DIAG] = 0.5 if p[P_NDIRS] == 8 else (0.1 if p[P_NDIRS] == 0 else 0.0)
+    if given:
+        s[S_LOCKED] = 1.0
+        s[S_FRAME] = p[P_GRID]
+
+
+@njit(cache=True)
+def _weigh(p: np.ndarray, s: np.ndarray, x: np.ndarray, draw: float,
+           draw_turn: float) -> tuple[float, float, float, float]:
+    """One particle meets the window: picks an explanation for it in proportion to its
+    likelihood and updates its filter by that. Returns (likelihood, and the shares of it
+    that were on the grid, on a diagonal, and straight)."""
+    half_u, half_rot = 0.5 * s[S_WIN_U], 0.5 * s[S_WIN_ROT]
+    # straight: the halves turn by the drift over half the window
+    var_t = half_u * half_u * x[C_BB] + p[P_SIGMA_TURN] ** 2
+    l_st = s[S_P_STRAIGHT] * _gauss(s[S_WIN_TURN] - x[X_B] * half_u, var_t)
+    l_turn = l_st + (1.0 - s[S_P_STRAIGHT]) / (2.0 * p[P_STRAIGHT_TURN])
+    if draw_turn * l_turn < l_st:
+        _correct(x, 0.0, half_u, 0.0, s[S_WIN_TURN] - x[X_B] * half_u, p[P_SIGMA_TURN] ** 2)
+    # grid: the chord, the heading at mid-window, is a multiple of the spacing off a
+    h1, h2 = -half_u, -half_rot
+    pa, pb, pk = _ph(x, 1.0, h1, h2)
+    var = pa + h1 * pb + h2 * pk + p[P_SIGMA_Z] ** 2
+    r = s[S_WIN_PSI] - (x[X_A] + h1 * x[X_B] + h2 * x[X_K])
+    axis, diag = wrap_rad(r, QUARTER), wrap_rad(r - EIGHTH, QUARTER)
+    p_on, p_diag = s[S_P_ON], s[S_P_DIAG]
+    liks = np.empty(6)
+    for n in range(3):  # the nearest direction and its neighbours on either side
+        liks[n] = p_on * (1.0 - p_diag) * _gauss(axis + (n - 1) * QUARTER, var)
+        liks[3 + n] = p_on * p_diag * _gauss(diag + (n - 1) * QUARTER, var)
+    l_on = liks.sum()
+    l_grid = l_on + (1.0 - p_on) / QUARTER
+    pick = draw * l_grid
+    acc = 0.0
+    for n in range(6):
+        acc += liks[n]
+        if pick < acc:
+            resid = (axis if n < 3 else diag) + (n % 3 - 1) * QUARTER
+            _correct(x, 1.0, h1, h2, resid, p[P_SIGMA_Z] ** 2)
+            break
+    l_diag = liks[3] + liks[4] + liks[5]
+    return l_turn * l_grid, l_on / l_grid, l_diag / l_grid, l_st / l_turn
+
+
+@njit(cache=True)
+def _resample(p: np.ndarray, s: np.ndarray) -> None:
+    """Systematic resampling when the effective sample size falls below N / 2."""
+    sum_sq = 0.0
+    for i in range(N):
+        sum_sq += _particle(s, i)[X_W] ** 2
+    if sum_sq * N < 2.0:
+        return
+    old = s[S_PARTICLES:S_PARTICLES + N * PARTICLE].copy()
+    start = _uniform(p[P_SEED], s[S_EPOCHS], 3 * N) / N
+    cum = old[X_W]
+    j = 0
+    for i in range(N):
+        while cum < start + i / N and j < N - 1:
+            j += 1
+            cum += old[j * PARTICLE + X_W]
+        x = _particle(s, i)
+        x[:] = old[j * PARTICLE:(j + 1) * PARTICLE]
+        x[X_W] = 1.0 / N
+
+
+@njit(cache=True)
+def _epoch(p: np.ndarray, s: np.ndarray) -> float:
+    """All particles move, meet the window and are reweighed; the shares are learnt.
+    Returns the probability that the window ran along the grid."""
+    total = on = diag = straight = 0.0
+    for i in range(N):
+        x = _particle(s, i)
+        _predict(p, x, s[S_GAP_U], s[S_GAP_ROT], s[S_GAP_ABS_ROT])
+        lik, l_on, l_diag, l_st = _weigh(p, s, x, _uniform(p[P_SEED], s[S_EPOCHS], i),
+                                         _uniform(p[P_SEED], s[S_EPOCHS], N + i))
+        x[X_W] *= lik
+        total += x[X_W]
+        on += x[X_W] * l_on
+        diag += x[X_W] * l_diag
+        straight += x[X_W] * l_st
+    s[S_GAP_U] = s[S_GAP_ROT] = s[S_GAP_ABS_ROT] = 0.0
+    if not (total > 0.0 and math.isfinite(total)):
+        for i in range(N):
+            _particle(s, i)[X_W] = 1.0 / N
+        return 0.0
+    for i in range(N):
+        _particle(s, i)[X_W] /= total
+    on, diag, straight = on / total, diag / total, straight / total
+    rate = 1.0 / p[P_MIX_WINDOWS]
+    s[S_P_ON] = min(0.95, max(0.05, s[S_P_ON] + rate * (on - s[S_P_ON])))
+    s[S_P_STRAIGHT] = min(0.95, max(0.05, s[S_P_STRAIGHT] + rate * (straight - s[S_P_STRAIGHT])))
+    if p[P_NDIRS] == 0 and on > 0.0:
+        s[S_P_DIAG] = min(0.5, max(0.02, s[S_P_DIAG] + rate * (diag / on - s[S_P_DIAG])))
+    return on
+
+
+@njit(cache=True)
+def _mode(p: np.ndarray, s: np.ndarray) -> tuple[float, float]:
+    """The leading hypothesis: the particles whose grid offset (modulo the grid spacing)
+    is near the heaviest one's. Puts their mean drift and scale in S_DRIFT, S_SCALE;
+    returns (their mean offset, wrapped to the grid spacing, and their weight)."""
+    best = 0
+    for i in range(1, N):
+        if _particle(s, i)[X_W] > _particle(s, best)[X_W]:
+            best = i
+    a0 = _particle(s, best)[X_A]
+    w_sum = a_sum = b_sum = k_sum = b_sq = k_sq = 0.0
+    for i in range(N):
+        x = _particle(s, i)
+        da = wrap_rad(x[X_A] - a0, QUARTER)
+        if abs(da) < p[P_MODE_RAD]:
+            w = x[X_W]
+            w_sum += w
+            a_sum += w * da
+            b_sum += w * x[X_B]
+            k_sum += w * x[X_K]
+            b_sq += w * (x[C_BB] + x[X_B] ** 2)
+            k_sq += w * (x[C_KK] + x[X_K] ** 2)
+    b_mean, k_mean = b_sum / w_sum, k_sum / w_sum
+    # a drift or scale that the data do not yet tell from zero is not applied (shrinkage)
+    s[S_DRIFT] = b_mean * _shrink(b_mean, b_sq / w_sum - b_mean ** 2)
+    s[S_SCALE] = k_mean * _shrink(k_mean, k_sq / w_sum - k_mean ** 2)
+    return wrap_rad(a0 + a_sum / w_sum, QUARTER), w_sum
+
+
+@njit(cache=True)
+def _shrink(mean: float, var: float) -> float:
+    """Factor 0..1 that keeps a mean only as far as it stands out of its own spread."""
+    sq = mean * mean
+    return sq / (sq + max(var, 0.0)) if sq > 0.0 else 0.0
+
+
+@njit(cache=True)
+def pf_update(p: np.ndarray, s: np.ndarray, u: float, dpsi: float, epoch: bool,
+              out: np.ndarray) -> float:
+    """One interval; returns the corrected heading change, rad.
+
+    Between epochs the heading moves with the raw increments less the leading hypothesis'
+    drift and scale. At an epoch, once one hypothesis holds most of the weight, the heading
+    is set from its grid offset: to the direction it implies, modulo the grid spacing,
+    nearest to where the heading would otherwise be (the absolute heading is kept by
+    continuity, from the input's first heading on).
+    """
+    s[S_GAP_U] += u
+    s[S_GAP_ROT] += dpsi
+    s[S_GAP_ABS_ROT] += abs(dpsi)
+    dpsi_c = dpsi - s[S_DRIFT] * u - s[S_SCALE] * dpsi
+    if not epoch:
+        return dpsi_c
+    out[O_ATTEN] = _epoch(p, s)
+    offset, weight = _mode(p, s)
+    s[S_MODE_WEIGHT] = weight
+    _resample(p, s)
+    s[S_EPOCHS] += 1.0
+    s[S_SUSPENDED] = 1.0 if s[S_P_ON] < p[P_ON_MIN] or not s[S_LOCKED] else 0.0
+    psi_now = s[S_PSI] + dpsi_c
+    if weight < LEAD_WEIGHT:
+        return dpsi_c
+    if not s[S_LOCKED] and s[S_P_ON] >= p[P_ON_MIN]:
+        s[S_LOCKED] = 1.0
+        s[S_SUSPENDED] = 0.0
+        s[S_FRAME] = psi_now - s[S_RAW] + offset
+        s[S_GRID] = wrap_rad(s[S_FRAME], QUARTER)
+    if not s[S_LOCKED] or s[S_SUSPENDED]:
+        return dpsi_c
+    target = s[S_RAW] - offset + s[S_FRAME]
+    fix = wrap_rad(target - psi_now, QUARTER)
+    return dpsi_c + max(-p[P_FIX_MAX], min(p[P_FIX_MAX], fix))

@@ -1,0 +1,96 @@
+"""`hde-link demo`: a simulated robot with drifting odometry, corrected, scored against truth.
+
+The SITL's office robot scenario (`sitl/scenarios/office_robot.toml`: a Pioneer-class
+differential-drive base touring an orthogonal office floor) is driven for a few minutes; its
+recording (CARMEN ODOM log + truth) is written to DIR and goes through `hde-link replay`'s
+own path. No data files are needed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import tomllib
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+if TYPE_CHECKING:
+    from hde_link.replay import Track
+
+SCENARIO = "office_robot"
+NAME = "demo_robot"
+
+
+def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    p = sub.add_parser("demo", help="simulate a robot with drifting odometry and correct it",
+                       description=__doc__)
+    p.add_argument("--out", type=Path, default=Path("hde-link-demo"),
+                   help="folder for the recording, CSV and plot (default: ./hde-link-demo)")
+    p.add_argument("--seed", type=int, default=0, help="seed of route and odometry errors")
+    p.add_argument("--duration-s", type=float, default=600.0,
+                   help="simulated driving time, s (default: 600)")
+    from hde_link.core import METHODS
+
+    p.add_argument("--method", choices=METHODS, help="core method (default: the robot "
+                   "profile's)")
+    p.set_defaults(run=run_demo)
+
+
+def scenario(seed: int, duration_s: float) -> dict[str, Any]:
+    """The shipped office robot scenario, renamed, with this seed and duration."""
+    from hde_link.sitl.scenario import SCENARIOS_DIR
+
+    d = tomllib.loads((SCENARIOS_DIR / f"{SCENARIO}.toml").read_text(encoding="utf-8"))
+    d.update(name=NAME, seed=seed, duration_s=duration_s)
+    return d
+
+
+def errors(track: Track, truth: dict[str, np.ndarray]) -> dict[str, float]:
+    """Mean |heading error| (deg) and final position error (m), raw and corrected.
+
+    The truth is in the odometry frame (its first pose is the raw odometry's 0 0 0), so no
+    alignment is needed; rows are matched by ODOM line number.
+    """
+    row = np.searchsorted(track.index, truth["odom_index"])
+    ok = (row < len(track.index)) & (track.index[np.minimum(row, len(track.index) - 1)]
+                                     == truth["odom_index"])
+    row, th = row[ok], truth["theta_rad"][ok]
+    tx, ty = truth["x_m"][ok][-1], truth["y_m"][ok][-1]
+    out = {}
+    for name, h, x, y in (("raw", track.raw_heading_rad, track.raw_x_m, track.raw_y_m),
+                          ("hde", track.heading_rad, track.x_m, track.y_m)):
+        err = np.abs(np.angle(np.exp(1j * (h[row] - th))))
+        out[f"{name}_heading_deg"] = float(np.degrees(err.mean()))
+        out[f"{name}_final_m"] = math.hypot(x[row][-1] - tx, y[row][-1] - ty)
+    return out
+
+
+def run_demo(args: argparse.Namespace) -> int:
+    from hde_link.cli_replay import replay_file, write_plot
+    from hde_link.io.carmen import read_reference
+    from hde_link.io.track_csv import write_track_csv
+    from hde_link.sitl.record_io import write_recording
+    from hde_link.sitl.scenario import scenario_from_dict
+    from hde_link.sitl.simulate import simulate
+
+    out: Path = args.out
+    rec = simulate(scenario_from_dict(scenario(args.seed, args.duration_s), SCENARIO))
+    meta = write_recording(rec, out)
+    log = Path(meta["files"]["odom"])
+    track, fmt, prof = replay_file(log, "carmen", "robot", args.method)
+    csv_path, png_path = out / f"{NAME}.hde.csv", out / f"{NAME}.png"
+    write_track_csv(csv_path, track)
+    write_plot(track, log, fmt, prof.name, prof.core.method, png_path)
+    e = errors(track, read_reference(meta["files"]["truth"]))
+    print(f"hde-link demo: simulated {SCENARIO} (seed {args.seed}): "
+          f"{meta['distance_m']:.0f} m in {meta['duration_s'] / 60:.1f} min, "
+          f"{len(track.index)} ODOM lines; method {prof.core.method}")
+    print(f"{'':<22}{'raw odometry':>14}{'corrected':>12}")
+    print(f"{'mean |heading error|':<22}{e['raw_heading_deg']:>10.1f} deg"
+          f"{e['hde_heading_deg']:>8.1f} deg")
+    print(f"{'final position error':<22}{e['raw_final_m']:>12.2f} m{e['hde_final_m']:>10.2f} m")
+    print(f"wrote {log} (input), {csv_path}, {png_path}")
+    print(f"next: hde-link replay {log} --plot replay.png")
+    return 0

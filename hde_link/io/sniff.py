@@ -1,0 +1,45 @@
+"""Guess the format of a recorded file from its content (not its name)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from hde_link.io.errors import InputError
+from hde_link.io.imu_csv import DEFAULT_COLUMNS, parse_column_map
+
+#: name -> what a file of that format looks like (shown when the format cannot be told)
+FORMATS = {
+    "carmen": "CARMEN log with ODOM lines (`ODOM x y theta tv rv accel timestamp ...`)",
+    "imu-csv": "CSV with a header row naming t_s,gx_rad_s,gy_rad_s,gz_rad_s,ax_m_s2,ay_m_s2,"
+               "az_m_s2 (other names via --column-map)",
+}
+SNIFF_LINES = 5000  # CARMEN logs may hold other messages before the first ODOM line
+
+
+def guess_format(path: str | Path, column_map: str | None = None) -> str:
+    """"carmen" or "imu-csv", from the first lines of the file.
+
+    carmen: an `ODOM` line within the first SNIFF_LINES lines. imu-csv: the first line that
+    is not empty or a `#` comment is a comma-separated header naming the time and gyro z
+    columns (`t_s`, `gz_rad_s`, or the names `column_map` gives them).
+
+    Raises:
+        InputError: neither (the message lists the formats); OSError: unreadable file.
+    """
+    cmap = dict(DEFAULT_COLUMNS)
+    cmap.update(parse_column_map(column_map or ""))
+    first = ""
+    with open(path, encoding="utf-8", errors="replace") as fh:
+        for _, line in zip(range(SNIFF_LINES), fh, strict=False):
+            text = line.strip()
+            if text.startswith("ODOM ") or text == "ODOM":
+                return "carmen"
+            if not first and text and not text.startswith("#"):
+                first = text
+                cells = [c.strip().strip('"') for c in text.split(",")]
+                if cmap["t"] in cells and cmap["gz"] in cells:
+                    return "imu-csv"
+    known = "; ".join(f"{k}: {v}" for k, v in FORMATS.items())
+    shown = f"first line {first[:60]!r}" if first else "no content"
+    raise InputError(str(path), 0, f"cannot tell the format ({shown}); give --format, one of: "
+                                   f"{known}")

@@ -1,0 +1,182 @@
+"""A replayed track as a PNG: trajectory, heading over distance, heading error or correction.
+
+matplotlib is imported only here and only when a plot is asked for (Agg backend: no display).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from hde_link.replay import Track
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+
+RAW, HDE, REF = "#d62728", "#1f77b4", "#444444"
+
+
+@dataclass
+class Reference:
+    """A reference at some rows of a track, in the track's frame (headings rad, x/y m)."""
+
+    rows: np.ndarray
+    heading_rad: np.ndarray
+    x_m: np.ndarray
+    y_m: np.ndarray
+    label: str
+
+
+def reference_beside(log: str | Path, track: Track) -> Reference | None:
+    """`NAME.truth.csv` (SITL: already in the odometry frame) or `NAME.reference.csv` (SLAM:
+    moved onto raw odometry over its first 50 m, the data README's rule) beside a CARMEN log
+    `NAME.odom.log`; None when there is neither.
+
+    Raises:
+        InputError: a reference file that cannot be read.
+    """
+    from hde_link.eval_robot import ALIGN_M, fit_rigid
+    from hde_link.io.carmen import read_reference
+
+    log = Path(log)
+    name = log.name.removesuffix(".odom.log") if log.name.endswith(".odom.log") else log.stem
+    for suffix, aligned in ((".truth.csv", False), (".reference.csv", True)):
+        path = log.with_name(name + suffix)
+        if not path.is_file():
+            continue
+        ref = read_reference(path)
+        row = np.clip(np.searchsorted(track.index, ref["odom_index"]), 0, len(track.index) - 1)
+        keep = track.index[row] == ref["odom_index"]
+        row, x, y, th = row[keep], ref["x_m"][keep], ref["y_m"][keep], ref["theta_rad"][keep]
+        label = f"truth ({path.name})"
+        if aligned and len(row) >= 2:
+            first = track.distance_m[row] <= ALIGN_M
+            rot, tx, ty = fit_rigid(track.raw_x_m[row][first], track.raw_y_m[row][first],
+                                    x[first], y[first])
+            c, s = np.cos(rot), np.sin(rot)
+            x, y, th = c * x - s * y + tx, s * x + c * y + ty, th + rot
+            label = f"reference ({path.name}, aligned over the first {ALIGN_M:.0f} m)"
+        return Reference(row, th, x, y, label)
+    return None
+
+
+#: wrapped headings run from here over 360 deg: the seam sits off the 45-degree directions a
+#: building's corridors follow (in the input frame a log usually starts along one)
+SEAM_DEG = -157.5
+
+
+def _wrap_deg(rad: np.ndarray, seam_deg: float = -180.0) -> np.ndarray:
+    return np.asarray((np.degrees(rad) - seam_deg) % 360.0 + seam_deg, dtype=float)
+
+
+def _broken(values_deg: np.ndarray) -> np.ndarray:
+    """Wrapped degrees with NaN where they jump across the seam (no vertical lines)."""
+    out = values_deg.astype(float).copy()
+    out[1:][np.abs(np.diff(values_deg)) > 180.0] = np.nan
+    return out
+
+
+def plot_track(track: Track, out_png: str | Path, title: str,
+               reference: Reference | None = None) -> Path:
+    """Write the plot of `track` (with `reference` if given) to `out_png`; returns the path.
+
+    Raises:
+        OSError: the file cannot be written.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig = plt.figure(figsize=(14, 7), layout="constrained")
+    grid = fig.add_gridspec(2, 2, width_ratios=(1.1, 1.0))
+    _trajectory(fig.add_subplot(grid[:, 0]), track, reference)
+    dist = track.distance_m
+    ax_h = fig.add_subplot(grid[0, 1])
+    _headings(ax_h, dist, track, reference)
+    ax_e = fig.add_subplot(grid[1, 1], sharex=ax_h)
+    if reference is not None:
+        _errors(ax_e, dist, track, reference)
+    else:
+        _correction(ax_e, dist, track)
+    fig.suptitle(title, fontsize=13)
+    out = Path(out_png)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+    return out
+
+
+def _trajectory(ax: Axes, track: Track, ref: Reference | None) -> None:
+    if ref is not None:
+        ax.plot(ref.x_m, ref.y_m, color=REF, lw=4.0, alpha=0.3, label=ref.label.split(" (")[0])
+    ax.plot(track.raw_x_m, track.raw_y_m, color=RAW, lw=1.0, label="raw (input)")
+    ax.plot(track.x_m, track.y_m, color=HDE, lw=1.4, label="corrected (HDE)")
+    ax.plot(track.x_m[:1], track.y_m[:1], "o", color="black", ms=7, label="start")
+    ax.plot(track.raw_x_m[-1:], track.raw_y_m[-1:], "s", color=RAW, ms=6, label="raw end")
+    ax.plot(track.x_m[-1:], track.y_m[-1:], "s", color=HDE, ms=6, label="corrected end")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("x, m (input frame)")
+    ax.set_ylabel("y, m (input frame)")
+    ax.set_title("Trajectory")
+    ax.grid(alpha=0.3)
+    ax.legend(loc="best", fontsize=9)
+
+
+def _headings(ax: Axes, dist: np.ndarray, track: Track, ref: Reference | None) -> None:
+    """Heading at the rows where the mover travelled (turns in place would be vertical lines);
+    dots for long tracks, so the corridor directions show as horizontal bands."""
+    step = np.diff(dist)
+    typical = float(np.median(step[step > 0])) if (step > 0).any() else 0.0
+    moved = np.r_[True, step > 0.2 * typical]  # turning in place moves the wheels a little
+    style: dict[str, Any] = {"ls": "-", "lw": 0.9, "marker": ".", "ms": 3}
+    if moved.sum() >= 1000:
+        style = {"ls": "none", "marker": ".", "ms": 1.5}
+    if ref is not None:
+        on = moved[ref.rows]
+        ax.plot(dist[ref.rows][on], _broken(_wrap_deg(ref.heading_rad[on], SEAM_DEG)),
+                color=REF, ls="none",
+                marker="o", ms=3, alpha=0.45, label=ref.label.split(" (")[0])
+    for name, heading, color in (("raw", track.raw_heading_rad, RAW),
+                                 ("corrected", track.heading_rad, HDE)):
+        ax.plot(dist[moved], _broken(_wrap_deg(heading[moved], SEAM_DEG)), color=color,
+                label=name, **style)
+    ax.set_ylim(SEAM_DEG - 3, SEAM_DEG + 363)
+    ax.set_yticks(range(-135, 181, 45))
+    ax.set_ylabel("heading, deg (CCW, wrapped)")
+    ax.set_title("Heading while travelling", loc="left")
+    ax.grid(alpha=0.3)
+    ax.legend(loc="lower right", bbox_to_anchor=(1.0, 1.0), ncols=3, fontsize=9,
+              frameon=False, markerscale=3)
+    ax.tick_params(labelbottom=False)
+
+
+def _errors(ax: Axes, dist: np.ndarray, track: Track, ref: Reference) -> None:
+    d = dist[ref.rows]
+    for name, heading, color in (("raw", track.raw_heading_rad, RAW),
+                                 ("corrected", track.heading_rad, HDE)):
+        err = np.abs(_wrap_deg(heading[ref.rows] - ref.heading_rad))
+        ax.plot(d, err, color=color, lw=1.0, label=f"{name}: mean {err.mean():.1f} deg")
+    ax.set_ylim(bottom=0.0)
+    ax.set_ylabel("|heading error|, deg")
+    ax.set_title(f"Heading error against the {ref.label}", fontsize=10)
+    _distance_axis(ax)
+
+
+def _correction(ax: Axes, dist: np.ndarray, track: Track) -> None:
+    corr = np.degrees(track.heading_rad - track.raw_heading_rad)
+    ax.plot(dist, corr, color=HDE, lw=1.0, label=f"final {corr[-1]:+.1f} deg")
+    ax.axhline(0.0, color="black", lw=0.6)
+    ax.set_ylabel("corrected - raw, deg")
+    ax.set_title("Correction applied (drift removed; no reference beside the input)",
+                 fontsize=10)
+    _distance_axis(ax)
+
+
+def _distance_axis(ax: Axes) -> None:
+    ax.set_xlabel("distance travelled, m (raw)")
+    ax.grid(alpha=0.3)
+    ax.legend(loc="upper left", fontsize=9)

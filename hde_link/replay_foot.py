@@ -1,0 +1,97 @@
+"""Offline replay of a foot-mounted IMU recording: IMU CSV -> PDR footfalls -> HDE -> track.
+
+One row per footfall: `index` = stride number (0 = the standstill before the first stride),
+`extra["sample"]` = the IMU sample of that footfall. Headings are stride headings (direction
+of travel over the stride that ends at the footfall) in the PDR's navigation frame; row 0
+takes stride 1's heading, the frame the first stride defines. Positions are rebuilt from
+stride lengths and headings (eq. 15): corrected ones with the core's headings, raw ones with
+the PDR's own.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from hde_link.adapters.foot_pdr import DEFAULTS as PDR_DEFAULTS
+from hde_link.adapters.foot_pdr import (
+    PdrSettings,
+    footfalls_to_intervals,
+    rebuild_trajectory,
+    run_pdr,
+)
+from hde_link.core import Settings, run
+from hde_link.io.errors import InputError
+from hde_link.io.imu_csv import REPAIR_KEYS, read_imu_csv
+from hde_link.replay import Progress, Track
+from hde_link.tracker import Health
+
+
+@dataclass(frozen=True)
+class ImuCsvOptions:
+    """How to read the CSV (see `read_imu_csv`) and what to do to it before the PDR.
+
+    drift_deg_h: gyro bias drift to inject, deg/h (0 = none; `adapters.gyro_drift`).
+    seed: seed of the injected drift.
+    """
+
+    column_map: str | None = None
+    time_unit: str = "s"
+    gyro_unit: str = "rad/s"
+    accel_unit: str = "m/s2"
+    max_gap_s: float = 0.05
+    drift_deg_h: float = 0.0
+    seed: int = 0
+
+
+def replay_imu_csv(path: str | Path, settings: Settings, pdr: PdrSettings = PDR_DEFAULTS,
+                   options: ImuCsvOptions | None = None, *, lenient: bool = False,
+                   progress: Progress | None = None) -> Track:
+    """Replay a foot IMU CSV; one row per footfall (see the module docstring).
+
+    Raises:
+        ValueError: a bad file (naming the line and column), no standstill at the start.
+        InputError: the walk has no footfall.
+    """
+    o = options or ImuCsvOptions()
+    rec = read_imu_csv(path, o.column_map, o.time_unit, o.gyro_unit, o.accel_unit,
+                       lenient=lenient, max_gap_s=o.max_gap_s)
+    notes = _repair_notes(rec.repairs)
+    if o.drift_deg_h:
+        from hde_link.adapters.gyro_drift import inject_gyro_drift
+
+        rec = inject_gyro_drift(rec, o.drift_deg_h, o.seed)
+        notes.append(f"injected gyro bias drift {o.drift_deg_h:g} deg/h (seed {o.seed})")
+    _tick(progress, 1)
+    ff = run_pdr(rec, pdr).footfalls
+    if not len(ff):
+        raise InputError(str(path), 0, "no footfall found (no stance phase after the start)")
+    _tick(progress, 2)
+    intervals, psi0 = footfalls_to_intervals(ff, pdr.min_stride_m)
+    corr = run(settings, intervals, psi0)
+    raw = psi0 + np.cumsum([iv.dpsi_rad for iv in intervals])
+    heading = np.array([c.heading_rad for c in corr])
+    x, y = rebuild_trajectory(ff, heading)
+    raw_x, raw_y = rebuild_trajectory(ff, raw)
+    health = Health(records=len(rec), intervals=len(corr),
+                    suspended_intervals=sum(c.suspended for c in corr),
+                    compliant_intervals=sum(c.compliant for c in corr),
+                    last=corr[-1] if corr else None)
+    if int(ff.saturated.sum()):
+        strides = int(np.count_nonzero(ff.saturated))
+        notes.append(f"{strides} stride(s) hold saturated IMU samples: they may be wrong")
+    _tick(progress, 3)
+    return Track(ff.stride, ff.t_s, np.r_[psi0, heading], np.r_[psi0, raw], x, y, raw_x, raw_y,
+                 extra={"sample": ff.sample}, health=health, notes=notes)
+
+
+def _tick(progress: Progress | None, done: int) -> None:
+    if progress is not None:
+        progress(done, 3)
+
+
+def _repair_notes(repairs: dict[str, int]) -> list[str]:
+    found = [f"{repairs[k]} x {k.replace('_', ' ')}" for k in REPAIR_KEYS if repairs.get(k)]
+    return [f"IMU samples repaired or found: {'; '.join(found)}"] if found else []

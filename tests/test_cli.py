@@ -1,0 +1,258 @@
+"""The `hde-link` command: help, replay and its output contract, bad files, demo, eval, bench."""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from hde_link.cli import main
+
+DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data"
+ROBOT, FOOT = DATA / "robot", DATA / "foot"
+needs_robot = pytest.mark.skipif(not ROBOT.is_dir(), reason=f"no robot logs at {ROBOT}")
+needs_foot = pytest.mark.skipif(not FOOT.is_dir(), reason=f"no foot IMU walks at {FOOT}")
+CONTRACT = ["index", "t_s", "heading_deg", "raw_heading_deg", "x_m", "y_m"]
+
+
+def odom_lines(n_side: int = 60, step_m: float = 0.25, drift_deg_m: float = 1.0) -> list[str]:
+    """ODOM lines of a robot driving squares whose odometry heading drifts with distance."""
+    lines, x, y, th, t = [], 0.0, 0.0, 0.3, 100.0
+    for k in range(4 * 3 * n_side):
+        if k and k % n_side == 0:
+            th += math.pi / 2
+        th += math.radians(drift_deg_m) * step_m
+        x, y, t = x + step_m * math.cos(th), y + step_m * math.sin(th), t + 0.5
+        wrapped = math.remainder(th, math.tau)
+        lines.append(f"ODOM {x:.6f} {y:.6f} {wrapped:.6f} 0.5 0 0 {t:.3f} host {t:.3f}")
+    return lines
+
+
+def write_log(tmp_path: Path, lines: list[str], name: str = "run.odom.log") -> Path:
+    path = tmp_path / name
+    path.write_text("# a CARMEN log\n" + "\n".join(lines) + "\n", encoding="utf-8")
+    return path
+
+
+def read_csv(path: Path) -> tuple[list[str], list[dict[str, str]]]:
+    with open(path, encoding="utf-8") as fh:
+        rows = list(csv.DictReader(fh))
+    with open(path, encoding="utf-8") as fh:
+        return fh.readline().strip().split(","), rows
+
+
+def test_help_of_every_command_exits_zero(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["--help"]) == 0
+    top = capsys.readouterr().out
+    for command in ("replay", "demo", "eval", "bench", "sitl"):
+        assert command in top
+    for argv in (["replay"], ["demo"], ["eval", "robot"], ["eval", "foot"], ["eval", "sitl"],
+                 ["bench", "core"], ["bench", "pdr"], ["sitl", "run"]):
+        assert main([*argv, "--help"]) == 0, argv
+        assert "usage: hde-link " + " ".join(argv) in capsys.readouterr().out
+
+
+def test_module_runs_as_a_program() -> None:
+    done = subprocess.run([sys.executable, "-m", "hde_link.cli", "--help"], capture_output=True,
+                          text=True, timeout=120, check=False)
+    assert done.returncode == 0 and "replay" in done.stdout
+
+
+def test_no_command_or_unknown_option_is_a_usage_error() -> None:
+    assert main([]) == 2
+    assert main(["replay", "x.log", "--no-such-option"]) == 2
+
+
+@needs_robot
+def test_replay_of_a_real_log_keeps_the_output_contract(tmp_path: Path) -> None:
+    log = ROBOT / "csail.odom.log"
+    odom = [ln.split() for ln in log.read_text().splitlines() if ln.startswith("ODOM ")]
+    out = tmp_path / "out" / "csail.csv"
+    assert main(["replay", str(log), "--out", str(out)]) == 0
+    header, rows = read_csv(out)
+    assert header[:6] == CONTRACT
+    assert len(rows) == len(odom)
+    assert [int(r["index"]) for r in rows] == list(range(len(odom)))
+    assert float(rows[0]["heading_deg"]) == pytest.approx(math.degrees(float(odom[0][3])),
+                                                          abs=1e-5)
+    assert float(rows[0]["raw_heading_deg"]) == float(rows[0]["heading_deg"])
+    raw = [float(r["raw_heading_deg"]) for r in rows]
+    assert max(abs(b - a) for a, b in zip(raw, raw[1:], strict=False)) < 180  # not wrapped
+
+
+def test_replay_summary_without_out(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    log = write_log(tmp_path, odom_lines())
+    assert main(["replay", str(log)]) == 0
+    out = capsys.readouterr().out
+    assert "carmen, profile robot" in out and "720 ODOM lines" in out
+    assert "skipped   nothing" in out and "final raw" in out
+
+
+def test_method_none_passes_the_input_through(tmp_path: Path) -> None:
+    log, out = write_log(tmp_path, odom_lines()), tmp_path / "none.csv"
+    assert main(["replay", str(log), "--method", "none", "--out", str(out)]) == 0
+    _, rows = read_csv(out)
+    assert all(r["heading_deg"] == r["raw_heading_deg"] and r["x_m"] == r["raw_x_m"]
+               for r in rows)
+
+
+def test_format_is_guessed_from_the_content(tmp_path: Path,
+                                            capsys: pytest.CaptureFixture[str]) -> None:
+    log = write_log(tmp_path, odom_lines(), name="no_suffix.txt")
+    assert main(["replay", str(log)]) == 0
+    assert "no_suffix.txt: carmen" in capsys.readouterr().out
+    imu = tmp_path / "walk.log"
+    imu.write_text("t_s,gx_rad_s,gy_rad_s,gz_rad_s,ax_m_s2,ay_m_s2,az_m_s2\n0,0,0,0,0,0,9.8\n")
+    assert main(["replay", str(imu)]) == 2  # read as imu-csv: too short to be a walk
+    assert "fewer than 2 usable samples" in capsys.readouterr().err
+    unknown = tmp_path / "notes.txt"
+    unknown.write_text("hello,world\n1,2\n")
+    assert main(["replay", str(unknown)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("hde-link: error: ") and "carmen" in err and "imu-csv" in err
+
+
+@pytest.mark.parametrize(("bad", "reason"), [
+    ("ODOM 1.0 2.0", "fields"),
+    ("ODOM nan 0 0 0 0 0 500 host 500", "not finite"),
+    ("ODOM 1.0 two 0 0 0 0 500 host 500", "not a number"),
+])
+def test_a_bad_line_is_an_error_naming_it(tmp_path: Path, capsys: pytest.CaptureFixture[str],
+                                          bad: str, reason: str) -> None:
+    lines = odom_lines()
+    lines.insert(50, bad)
+    log = write_log(tmp_path, lines)
+    assert main(["replay", str(log), "--out", str(tmp_path / "o.csv")]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"hde-link: error: {log}:52: ") and reason in err  # comment = line 1
+    assert "Traceback" not in err and not (tmp_path / "o.csv").exists()
+
+
+def test_missing_file_is_an_error(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["replay", str(tmp_path / "nope.log")]) == 2
+    assert "nope.log" in capsys.readouterr().err
+
+
+def test_lenient_skips_are_counted_and_reported(tmp_path: Path,
+                                                capsys: pytest.CaptureFixture[str]) -> None:
+    lines = odom_lines()
+    lines[100] = "ODOM 1.0 2.0"
+    lines[200] = "ODOM nan 0 0 0 0 0 500 host 500"
+    log, out = write_log(tmp_path, lines), tmp_path / "o.csv"
+    assert main(["replay", str(log), "--lenient"]) == 0
+    summary = capsys.readouterr().out
+    assert "skipped   2 record(s)" in summary and "[102, 202]" in summary
+    assert main(["replay", str(log), "--lenient", "--out", str(out)]) == 0
+    assert "skipped 2 record(s)" in capsys.readouterr().out
+    _, rows = read_csv(out)
+    index = [int(r["index"]) for r in rows]
+    assert len(rows) == len(lines) - 2 and 100 not in index and 200 not in index
+    assert index[-1] == len(lines) - 1  # still the ODOM line number
+
+
+def test_strict_time_turns_a_frozen_clock_into_an_error(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    lines = odom_lines()
+    lines[10] = " ".join(lines[10].split()[:7] + lines[9].split()[7:])
+    log = write_log(tmp_path, lines)
+    assert main(["replay", str(log)]) == 0
+    assert "timestamp stands still" in capsys.readouterr().out
+    assert main(["replay", str(log), "--strict-time"]) == 2
+    assert f"{log}:12: timestamp stands still" in capsys.readouterr().err
+
+
+def test_imu_options_on_a_carmen_log_are_an_error(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    log = write_log(tmp_path, odom_lines())
+    assert main(["replay", str(log), "--inject-gyro-drift-deg-h", "100"]) == 2
+    assert "only for --format imu-csv" in capsys.readouterr().err
+
+
+def test_plot_with_and_without_a_reference(tmp_path: Path) -> None:
+    log = write_log(tmp_path, odom_lines())
+    assert main(["replay", str(log), "--plot", str(tmp_path / "a.png")]) == 0
+    ref = tmp_path / "run.reference.csv"
+    ref.write_text("odom_index,x_m,y_m,theta_rad\n" + "".join(
+        f"{i},{i * 0.25:.3f},0,0\n" for i in range(0, 60, 5)))
+    assert main(["replay", str(log), "--plot", str(tmp_path / "b.png")]) == 0
+    for name in ("a.png", "b.png"):
+        assert (tmp_path / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+@needs_foot
+def test_replay_of_a_foot_walk_keeps_the_output_contract(tmp_path: Path) -> None:
+    walk = FOOT / "xio-short.imu.csv"
+    out, again = tmp_path / "a.csv", tmp_path / "b.csv"
+    assert main(["replay", str(walk), "--out", str(out), "--inject-gyro-drift-deg-h", "300",
+                 "--seed", "3"]) == 0
+    assert main(["replay", str(walk), "--format", "imu-csv", "--out", str(again),
+                 "--inject-gyro-drift-deg-h", "300", "--seed", "3"]) == 0
+    header, rows = read_csv(out)
+    assert header[:6] == CONTRACT and "sample" in header
+    assert [int(r["index"]) for r in rows] == list(range(len(rows))) and len(rows) > 5
+    samples = [int(r["sample"]) for r in rows]
+    assert samples == sorted(samples)
+    assert rows[0]["heading_deg"] == rows[1]["raw_heading_deg"]  # standstill: stride 1's
+    assert out.read_text() == again.read_text()  # same seed, same drift
+
+
+def test_demo_writes_its_files_and_scores(tmp_path: Path,
+                                         capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["demo", "--out", str(tmp_path), "--duration-s", "120"]) == 0
+    out = capsys.readouterr().out
+    assert "mean |heading error|" in out and "final position error" in out
+    for name in ("demo_robot.odom.log", "demo_robot.hde.csv", "demo_robot.png"):
+        assert (tmp_path / name).is_file(), name
+    header, rows = read_csv(tmp_path / "demo_robot.hde.csv")
+    assert header[:6] == CONTRACT and len(rows) > 1000
+
+
+@needs_robot
+def test_eval_robot_shows_the_baselines(tmp_path: Path,
+                                        capsys: pytest.CaptureFixture[str]) -> None:
+    for name in ("csail.odom.log", "csail.reference.csv"):
+        shutil.copy(ROBOT / name, tmp_path / name)
+    assert main(["eval", "robot", str(tmp_path), "--json", str(tmp_path / "r.json")]) == 0
+    out = capsys.readouterr().out
+    assert "method none" in out and "method paper" in out and "(default)" in out
+    res = json.loads((tmp_path / "r.json").read_text())["results"]
+    assert {"none", "paper"} < set(res) and res["none"][0]["log"] == "csail"
+    assert res["none"][0]["hde_heading_deg"] == res["none"][0]["raw_heading_deg"]
+
+
+def test_eval_of_an_empty_folder_is_an_error(tmp_path: Path,
+                                             capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["eval", "robot", str(tmp_path)]) == 2
+    assert main(["eval", "foot", str(tmp_path)]) == 2
+    assert "no *.imu.csv" in capsys.readouterr().err
+
+
+@needs_foot
+def test_eval_foot_one_method_to_json(tmp_path: Path) -> None:
+    shutil.copy(FOOT / "xio-short.imu.csv", tmp_path)
+    assert main(["eval", "foot", str(tmp_path), "--method", "none", "--json",
+                 str(tmp_path / "f.json")]) == 0
+    res = json.loads((tmp_path / "f.json").read_text())["results"]
+    assert list(res) == ["none"] and res["none"][0]["walk"] == "xio-short"
+    assert res["none"][0]["kind"] == "loop" and res["none"][0]["mean_error_m"] is None
+
+
+def test_bench_core_prints_ratios_for_every_method(capsys: pytest.CaptureFixture[str]) -> None:
+    from hde_link.core import METHODS
+
+    argv = ["bench", "core", "--intervals", "2000", "--step-intervals", "200", "--repeat", "1"]
+    assert main(argv) == 0
+    out = capsys.readouterr().out
+    assert "x none" in out and "JIT" in out
+    assert all(any(line.startswith(m + " ") for line in out.splitlines()) for m in METHODS)
+
+
+def test_sitl_run_is_reachable(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["sitl", "run", "--list"]) == 0
+    assert "office_robot" in capsys.readouterr().out
