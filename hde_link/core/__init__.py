@@ -64,17 +64,9 @@ def initial_state(settings: Settings, psi0_rad: float = 0.0) -> State:
 
 
 def _correction(index: int, row: np.ndarray) -> Correction:
-    return Correction(
-        index=index,
-        heading_rad=float(row[_l.O_HEADING]),
-        raw_heading_rad=float(row[_l.O_RAW]),
-        dpsi_rad=float(row[_l.O_DPSI]),
-        drift_rad_per_unit=float(row[_l.O_DRIFT]),
-        attenuation=float(row[_l.O_ATTEN]),
-        straight=bool(row[_l.O_STRAIGHT]),
-        compliant=bool(row[_l.O_COMPLIANT]),
-        suspended=bool(row[_l.O_SUSPENDED]),
-    )
+    heading, raw, dpsi, drift, atten, straight, compliant, suspended = row.tolist()
+    return Correction(index, heading, raw, dpsi, drift, atten, straight > 0, compliant > 0,
+                      suspended > 0)
 
 
 def step(settings: Settings, state: State, interval: Interval) -> tuple[State, Correction]:

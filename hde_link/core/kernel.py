@@ -77,7 +77,7 @@ def update(p: np.ndarray, s: np.ndarray, duration_s: float, dpsi_rad: float, len
     if method == M_PAPER:
         dpsi_c = paper_update(p, s, u, dpsi_rad, length_m, straight, out)
     elif method == M_PF:
-        dpsi_c = pf_update(p, s, u, dpsi_rad, epoch, out)
+        dpsi_c = pf_update(p, s, u, dpsi_rad, straight, epoch, out)
     else:
         dpsi_c = dpsi_rad
     s[S_PSI] += dpsi_c

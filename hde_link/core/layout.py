@@ -21,7 +21,7 @@ U_SECONDS = 0
  # paper
  S_W1, S_W2, S_OMEGA_PREV, S_OMEGA_STAR_PREV, S_PSI_LOOP,
  # straight window (raw track)
- S_WIN_PSI, S_WIN_TURN, S_WIN_U, S_WIN_ROT, S_RUN_M, S_UNUSED,
+ S_WIN_PSI, S_WIN_TURN, S_WIN_U, S_WIN_ROT, S_RUN_M, S_OFFSET_VAR,
  # pf: travel since the last epoch, mixture weights, output frame
  S_GAP_U, S_GAP_ROT, S_GAP_ABS_ROT, S_P_ON, S_P_DIAG, S_P_STRAIGHT, S_FRAME, S_EPOCHS,
  S_MODE_WEIGHT, S_RING_HEAD) = range(30)

@@ -54,6 +54,7 @@ from hde_link.core.layout import (
     S_GRID,
     S_LOCKED,
     S_MODE_WEIGHT,
+    S_OFFSET_VAR,
     S_P_DIAG,
     S_P_ON,
     S_P_STRAIGHT,
@@ -270,7 +271,7 @@ def _mode(p: np.ndarray, s: np.ndarray) -> tuple[float, float]:
         if _particle(s, i)[X_W] > _particle(s, best)[X_W]:
             best = i
     a0 = _particle(s, best)[X_A]
-    w_sum = a_sum = b_sum = k_sum = b_sq = k_sq = 0.0
+    w_sum = a_sum = a_sq = b_sum = k_sum = b_sq = k_sq = 0.0
     for i in range(N):
         x = _particle(s, i)
         da = wrap_rad(x[X_A] - a0, QUARTER)
@@ -278,6 +279,7 @@ def _mode(p: np.ndarray, s: np.ndarray) -> tuple[float, float]:
             w = x[X_W]
             w_sum += w
             a_sum += w * da
+            a_sq += w * (x[C_AA] + da * da)
             b_sum += w * x[X_B]
             k_sum += w * x[X_K]
             b_sq += w * (x[C_BB] + x[X_B] ** 2)
@@ -286,7 +288,9 @@ def _mode(p: np.ndarray, s: np.ndarray) -> tuple[float, float]:
     # a drift or scale that the data do not yet tell from zero is not applied (shrinkage)
     s[S_DRIFT] = b_mean * _shrink(b_mean, b_sq / w_sum - b_mean ** 2)
     s[S_SCALE] = k_mean * _shrink(k_mean, k_sq / w_sum - k_mean ** 2)
-    return wrap_rad(a0 + a_sum / w_sum, QUARTER), w_sum
+    a_mean = a_sum / w_sum
+    s[S_OFFSET_VAR] = a_sq / w_sum - a_mean ** 2
+    return wrap_rad(a0 + a_mean, QUARTER), w_sum
 
 
 @njit(cache=True)
@@ -297,38 +301,48 @@ def _shrink(mean: float, var: float) -> float:
 
 
 @njit(cache=True)
-def pf_update(p: np.ndarray, s: np.ndarray, u: float, dpsi: float, epoch: bool,
-              out: np.ndarray) -> float:
-    """One interval; returns the corrected heading change, rad.
-
-    Between epochs the heading moves with the raw increments less the leading hypothesis'
-    drift and scale. At an epoch, once one hypothesis holds most of the weight, the heading
-    is set from its grid offset: to the direction it implies, modulo the grid spacing,
-    nearest to where the heading would otherwise be (the absolute heading is kept by
-    continuity, from the input's first heading on).
-    """
-    s[S_GAP_U] += u
-    s[S_GAP_ROT] += dpsi
-    s[S_GAP_ABS_ROT] += abs(dpsi)
-    dpsi_c = dpsi - s[S_DRIFT] * u - s[S_SCALE] * dpsi
-    if not epoch:
-        return dpsi_c
+def _at_epoch(p: np.ndarray, s: np.ndarray, psi: float, raw: float, out: np.ndarray) -> float:
+    """The filter meets the straight window that ends where the heading is `psi` (raw
+    heading `raw`); returns the fix to apply to the heading there, rad."""
     out[O_ATTEN] = _epoch(p, s)
     offset, weight = _mode(p, s)
     s[S_MODE_WEIGHT] = weight
     _resample(p, s)
     s[S_EPOCHS] += 1.0
     s[S_SUSPENDED] = 1.0 if s[S_P_ON] < p[P_ON_MIN] or not s[S_LOCKED] else 0.0
-    psi_now = s[S_PSI] + dpsi_c
     if weight < LEAD_WEIGHT:
-        return dpsi_c
+        return 0.0
     if not s[S_LOCKED] and s[S_P_ON] >= p[P_ON_MIN]:
         s[S_LOCKED] = 1.0
         s[S_SUSPENDED] = 0.0
-        s[S_FRAME] = psi_now - s[S_RAW] + offset
+        s[S_FRAME] = psi - raw + offset
         s[S_GRID] = wrap_rad(s[S_FRAME], QUARTER)
     if not s[S_LOCKED] or s[S_SUSPENDED]:
-        return dpsi_c
-    target = s[S_RAW] - offset + s[S_FRAME]
-    fix = wrap_rad(target - psi_now, QUARTER)
-    return dpsi_c + max(-p[P_FIX_MAX], min(p[P_FIX_MAX], fix))
+        return 0.0
+    fix = wrap_rad(raw - offset + s[S_FRAME] - psi, QUARTER)
+    fix *= _shrink(fix, s[S_OFFSET_VAR])  # a fix within the offset's own spread is noise
+    return max(-p[P_FIX_MAX], min(p[P_FIX_MAX], fix))
+
+
+@njit(cache=True)
+def pf_update(p: np.ndarray, s: np.ndarray, u: float, dpsi: float, straight: bool,
+              epoch: bool, out: np.ndarray) -> float:
+    """One interval; returns the corrected heading change, rad.
+
+    Between epochs the heading moves with the raw increments less the leading hypothesis'
+    drift and scale. At an epoch, once one hypothesis holds most of the weight, the heading
+    is moved towards the direction its grid offset implies, modulo the grid spacing, nearest
+    to where the heading is (the absolute heading is kept by continuity, from the input's
+    first heading on), by at most fix_max_deg. An epoch that ends a run (this interval is
+    no longer straight) is about the heading before this interval.
+    """
+    fix = 0.0
+    if epoch and not straight:
+        fix = _at_epoch(p, s, s[S_PSI], s[S_RAW] - dpsi, out)
+    s[S_GAP_U] += u
+    s[S_GAP_ROT] += dpsi
+    s[S_GAP_ABS_ROT] += abs(dpsi)
+    dpsi_c = dpsi - s[S_DRIFT] * u - s[S_SCALE] * dpsi
+    if epoch and straight:
+        fix = _at_epoch(p, s, s[S_PSI] + dpsi_c, s[S_RAW], out)
+    return fix + dpsi_c

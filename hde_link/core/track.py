@@ -99,7 +99,8 @@ def track_straight(p: np.ndarray, s: np.ndarray, length_m: float) -> tuple[bool,
     curving corridor from passing for drift.
     """
     if _window(p, s, p[P_WINDOW], True):
-        s[S_RUN_M] = max(s[S_RUN_M], p[P_WINDOW]) + length_m
+        # the first straight window of a run covers window_m of it; each interval adds
+        s[S_RUN_M] = s[S_RUN_M] + length_m if s[S_RUN_M] > 0.0 else p[P_WINDOW]
         whole = min(s[S_RUN_M], p[P_RUN_MAX])
         _window(p, s, whole, False)
         if s[S_RUN_M] < p[P_RUN_MAX]:
