@@ -10,8 +10,8 @@ from __future__ import annotations
 (P_METHOD, P_UNIT, P_NDIRS, P_GRID, P_STRAIGHT_TURN, P_STRAIGHT_RATIO, P_WINDOW,
  P_RUN_MAX, P_ACQUIRE, P_IC, P_TAU, P_STEP_THR,
  P_SIGMA_Z, P_SIGMA_TURN, P_Q_HEAD, P_Q_TURN, P_DRIFT0, P_Q_DRIFT, P_SCALE0, P_Q_SCALE,
- P_ON0, P_ON_MIN, P_MIX_WINDOWS, P_MODE_RAD, P_SEED, P_FIX_MAX) = range(26)
-N_PARAMS = 26
+ P_ON0, P_MIX_WINDOWS, P_MODE_RAD, P_SEED, P_FIX_MAX, P_WANDER, P_EVIDENCE_MIN) = range(27)
+N_PARAMS = 27
 
 M_NONE, M_PAPER, M_PF = 0, 1, 2
 U_SECONDS = 0
@@ -24,8 +24,8 @@ U_SECONDS = 0
  S_WIN_PSI, S_WIN_TURN, S_WIN_U, S_WIN_ROT, S_RUN_M, S_OFFSET_VAR,
  # pf: travel since the last epoch, mixture weights, output frame
  S_GAP_U, S_GAP_ROT, S_GAP_ABS_ROT, S_P_ON, S_P_DIAG, S_P_STRAIGHT, S_FRAME, S_EPOCHS,
- S_MODE_WEIGHT, S_RING_HEAD) = range(30)
-N_SCALARS = 30
+ S_MODE_WEIGHT, S_RING_HEAD, S_WIN_M, S_EVIDENCE, S_RUN_EPOCHS, S_IN_RUN, S_RUN_COUNT) = range(35)
+N_SCALARS = 35
 
 RING = 64  # recent interval ends of the raw track: path (m), progress (u), heading, position
 S_RING_PATH = N_SCALARS
@@ -36,7 +36,7 @@ S_RING_Y = S_RING_X + RING
 
 # pf: each particle is a Kalman filter on x = (grid offset a, drift b, turn scale k): its
 # mean, its covariance (upper triangle: aa, ab, ak, bb, bk, kk) and its weight
-N_PARTICLES = 256
+N_PARTICLES = 512
 PARTICLE = 10
 (X_A, X_B, X_K, C_AA, C_AB, C_AK, C_BB, C_BK, C_KK, X_W) = range(PARTICLE)
 S_PARTICLES = S_RING_Y + RING

@@ -28,13 +28,13 @@ from hde_link.core.layout import (
     N_PARTICLES,
     O_ATTEN,
     P_DRIFT0,
+    P_EVIDENCE_MIN,
     P_FIX_MAX,
     P_GRID,
     P_MIX_WINDOWS,
     P_MODE_RAD,
     P_NDIRS,
     P_ON0,
-    P_ON_MIN,
     P_Q_DRIFT,
     P_Q_HEAD,
     P_Q_SCALE,
@@ -44,9 +44,12 @@ from hde_link.core.layout import (
     P_SIGMA_TURN,
     P_SIGMA_Z,
     P_STRAIGHT_TURN,
+    P_WANDER,
     PARTICLE,
     S_DRIFT,
     S_EPOCHS,
+    S_EVIDENCE,
+    S_RUN_EPOCHS,
     S_FRAME,
     S_GAP_ABS_ROT,
     S_GAP_ROT,
@@ -66,6 +69,7 @@ from hde_link.core.layout import (
     S_WIN_PSI,
     S_WIN_ROT,
     S_WIN_TURN,
+    S_WIN_M,
     S_WIN_U,
     X_A,
     X_B,
@@ -79,6 +83,7 @@ QUARTER = 0.5 * math.pi
 EIGHTH = 0.25 * math.pi
 LOG_SQRT_2PI = 0.5 * math.log(2.0 * math.pi)
 LEAD_WEIGHT = 0.5  # weight the leading hypothesis needs before it sets the heading
+ON_TO_FIX = 0.7  # on-grid probability a window needs before it moves the heading
 
 
 # --- counter-based random numbers: the state stays a plain vector, runs are reproducible ---
@@ -173,10 +178,10 @@ def pf_init(p: np.ndarray, s: np.ndarray) -> None:
 
 @njit(cache=True)
 def _weigh(p: np.ndarray, s: np.ndarray, x: np.ndarray, draw: float,
-           draw_turn: float) -> tuple[float, float, float, float]:
+           draw_turn: float) -> tuple[float, float, float, float, float]:
     """One particle meets the window: picks an explanation for it in proportion to its
-    likelihood and updates its filter by that. Returns (likelihood, and the shares of it
-    that were on the grid, on a diagonal, and straight)."""
+    likelihood and updates its filter by that. Returns (likelihood, the shares of it that
+    were on the grid, on a diagonal, and straight, and the likelihood of the chord alone)."""
     half_u, half_rot = 0.5 * s[S_WIN_U], 0.5 * s[S_WIN_ROT]
     # straight: the halves turn by the drift over half the window
     var_t = half_u * half_u * x[C_BB] + p[P_SIGMA_TURN] ** 2
@@ -187,7 +192,9 @@ def _weigh(p: np.ndarray, s: np.ndarray, x: np.ndarray, draw: float,
     # grid: the chord, the heading at mid-window, is a multiple of the spacing off a
     h1, h2 = -half_u, -half_rot
     pa, pb, pk = _ph(x, 1.0, h1, h2)
-    var = pa + h1 * pb + h2 * pk + p[P_SIGMA_Z] ** 2
+    # a short run (crossing a room, dodging) follows a corridor less well than a long one
+    var_z = p[P_SIGMA_Z] ** 2 + (p[P_WANDER] / max(s[S_WIN_M], 1e-3)) ** 2
+    var = pa + h1 * pb + h2 * pk + var_z
     r = s[S_WIN_PSI] - (x[X_A] + h1 * x[X_B] + h2 * x[X_K])
     axis, diag = wrap_rad(r, QUARTER), wrap_rad(r - EIGHTH, QUARTER)
     p_on, p_diag = s[S_P_ON], s[S_P_DIAG]
@@ -203,10 +210,10 @@ def _weigh(p: np.ndarray, s: np.ndarray, x: np.ndarray, draw: float,
         acc += liks[n]
         if pick < acc:
             resid = (axis if n < 3 else diag) + (n % 3 - 1) * QUARTER
-            _correct(x, 1.0, h1, h2, resid, p[P_SIGMA_Z] ** 2)
+            _correct(x, 1.0, h1, h2, resid, var_z)
             break
     l_diag = liks[3] + liks[4] + liks[5]
-    return l_turn * l_grid, l_on / l_grid, l_diag / l_grid, l_st / l_turn
+    return l_turn * l_grid, l_on / l_grid, l_diag / l_grid, l_st / l_turn, l_grid
 
 
 @njit(cache=True)
@@ -232,14 +239,17 @@ def _resample(p: np.ndarray, s: np.ndarray) -> None:
 
 @njit(cache=True)
 def _epoch(p: np.ndarray, s: np.ndarray) -> float:
-    """All particles move, meet the window and are reweighed; the shares are learnt.
-    Returns the probability that the window ran along the grid."""
-    total = on = diag = straight = 0.0
+    """All particles move, meet the window and are reweighed; the shares are learnt, and
+    so is the evidence for the grid: how much better the filter predicted the window's
+    direction than a building with corridors every way would (log Bayes factor, with
+    forgetting). Returns the probability that the window ran along the grid."""
+    total = on = diag = straight = chord = 0.0
     for i in range(N):
         x = _particle(s, i)
         _predict(p, x, s[S_GAP_U], s[S_GAP_ROT], s[S_GAP_ABS_ROT])
-        lik, l_on, l_diag, l_st = _weigh(p, s, x, _uniform(p[P_SEED], s[S_EPOCHS], i),
-                                         _uniform(p[P_SEED], s[S_EPOCHS], N + i))
+        lik, l_on, l_diag, l_st, l_grid = _weigh(p, s, x, _uniform(p[P_SEED], s[S_EPOCHS], i),
+                                                 _uniform(p[P_SEED], s[S_EPOCHS], N + i))
+        chord += x[X_W] * l_grid
         x[X_W] *= lik
         total += x[X_W]
         on += x[X_W] * l_on
@@ -254,6 +264,8 @@ def _epoch(p: np.ndarray, s: np.ndarray) -> float:
         _particle(s, i)[X_W] /= total
     on, diag, straight = on / total, diag / total, straight / total
     rate = 1.0 / p[P_MIX_WINDOWS]
+    if s[S_RUN_EPOCHS] == 0.0:  # later windows of a run go the way any model expects
+        s[S_EVIDENCE] = (1.0 - rate) * s[S_EVIDENCE] + math.log(max(chord * QUARTER, 1e-300))
     s[S_P_ON] = min(0.95, max(0.05, s[S_P_ON] + rate * (on - s[S_P_ON])))
     s[S_P_STRAIGHT] = min(0.95, max(0.05, s[S_P_STRAIGHT] + rate * (straight - s[S_P_STRAIGHT])))
     if p[P_NDIRS] == 0 and on > 0.0:
@@ -264,8 +276,9 @@ def _epoch(p: np.ndarray, s: np.ndarray) -> float:
 @njit(cache=True)
 def _mode(p: np.ndarray, s: np.ndarray) -> tuple[float, float]:
     """The leading hypothesis: the particles whose grid offset (modulo the grid spacing)
-    is near the heaviest one's. Puts their mean drift and scale in S_DRIFT, S_SCALE;
-    returns (their mean offset, wrapped to the grid spacing, and their weight)."""
+    is near the heaviest one's. Puts their mean drift and scale in S_DRIFT, S_SCALE and
+    the spread of their offset in S_OFFSET_VAR; returns (their mean offset, wrapped to the
+    grid spacing, and their weight)."""
     best = 0
     for i in range(1, N):
         if _particle(s, i)[X_W] > _particle(s, best)[X_W]:
@@ -303,21 +316,27 @@ def _shrink(mean: float, var: float) -> float:
 @njit(cache=True)
 def _at_epoch(p: np.ndarray, s: np.ndarray, psi: float, raw: float, out: np.ndarray) -> float:
     """The filter meets the straight window that ends where the heading is `psi` (raw
-    heading `raw`); returns the fix to apply to the heading there, rad."""
-    out[O_ATTEN] = _epoch(p, s)
+    heading `raw`); returns the fix to apply to the heading there, rad. The heading is
+    only moved by a window the data say ran along the grid (on-grid probability at least
+    ON_TO_FIX): where the filter cannot tell, it leaves the heading alone."""
+    on = _epoch(p, s)
+    out[O_ATTEN] = on
     offset, weight = _mode(p, s)
     s[S_MODE_WEIGHT] = weight
     _resample(p, s)
     s[S_EPOCHS] += 1.0
-    s[S_SUSPENDED] = 1.0 if s[S_P_ON] < p[P_ON_MIN] or not s[S_LOCKED] else 0.0
+    no_grid = s[S_EVIDENCE] < p[P_EVIDENCE_MIN]
+    s[S_SUSPENDED] = 1.0 if no_grid or not s[S_LOCKED] else 0.0
     if weight < LEAD_WEIGHT:
         return 0.0
-    if not s[S_LOCKED] and s[S_P_ON] >= p[P_ON_MIN]:
+    if not s[S_LOCKED] and not no_grid:
         s[S_LOCKED] = 1.0
         s[S_SUSPENDED] = 0.0
+        # the heading does not jump at the lock: drift before it stays in the frame (a
+        # start-anchored frame was tried: it turns unexplained early drift into errors)
         s[S_FRAME] = psi - raw + offset
         s[S_GRID] = wrap_rad(s[S_FRAME], QUARTER)
-    if not s[S_LOCKED] or s[S_SUSPENDED]:
+    if not s[S_LOCKED] or s[S_SUSPENDED] or on < ON_TO_FIX:
         return 0.0
     fix = wrap_rad(raw - offset + s[S_FRAME] - psi, QUARTER)
     fix *= _shrink(fix, s[S_OFFSET_VAR])  # a fix within the offset's own spread is noise
@@ -330,7 +349,7 @@ def pf_update(p: np.ndarray, s: np.ndarray, u: float, dpsi: float, straight: boo
     """One interval; returns the corrected heading change, rad.
 
     Between epochs the heading moves with the raw increments less the leading hypothesis'
-    drift and scale. At an epoch, once one hypothesis holds most of the weight, the heading
+    drift and scale (the raw increments alone while suspended). At an epoch, once one hypothesis holds most of the weight, the heading
     is moved towards the direction its grid offset implies, modulo the grid spacing, nearest
     to where the heading is (the absolute heading is kept by continuity, from the input's
     first heading on), by at most fix_max_deg. An epoch that ends a run (this interval is
@@ -342,7 +361,9 @@ def pf_update(p: np.ndarray, s: np.ndarray, u: float, dpsi: float, straight: boo
     s[S_GAP_U] += u
     s[S_GAP_ROT] += dpsi
     s[S_GAP_ABS_ROT] += abs(dpsi)
-    dpsi_c = dpsi - s[S_DRIFT] * u - s[S_SCALE] * dpsi
+    dpsi_c = dpsi
+    if not s[S_SUSPENDED]:  # where the grid does not hold, neither do its drift and scale
+        dpsi_c -= s[S_DRIFT] * u + s[S_SCALE] * dpsi
     if epoch and straight:
         fix = _at_epoch(p, s, s[S_PSI] + dpsi_c, s[S_RAW], out)
     return fix + dpsi_c

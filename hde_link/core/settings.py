@@ -47,9 +47,9 @@ class Settings:
     step_threshold_m: float = 0.3
     """paper: travel-size attenuator threshold theta_s (eq. 12), m; 0 disables it."""
     # --- pf ---
-    heading_sigma_deg: float = 4.0
-    """pf: how well a straight window follows a corridor, deg (1 sigma)."""
-    turn_sigma_deg: float = 4.0
+    heading_sigma_deg: float = 2.0
+    """pf: how well a long straight run follows its corridor, deg (1 sigma)."""
+    turn_sigma_deg: float = 6.0
     """pf: turn between the halves of a straight window when truly straight, deg."""
     heading_walk_deg_per_sqrt_u: float = 0.3
     """pf: random walk of the heading error, deg/sqrt(u)."""
@@ -65,8 +65,9 @@ class Settings:
     """pf: random walk of the turn scale error, 1/sqrt(rad turned)."""
     on_grid_prior: float = 0.5
     """pf: prior share of straight windows that run along the grid, 0..1."""
-    on_grid_min: float = 0.2
-    """pf: below this learnt share the surroundings are not a grid: corrections hold, 0..1."""
+    evidence_min: float = 0.0
+    """pf: corrections hold while the grid explains the recent straight runs worse than
+    corridors every way would, by this log Bayes factor (with mixture_windows forgetting)."""
     mixture_windows: float = 30.0
     """pf: windows over which the shares (on grid, diagonal, straight) are learnt, 1."""
     mode_deg: float = 10.0
@@ -76,6 +77,10 @@ class Settings:
     fix_max_deg: float = 10.0
     """pf: largest heading correction at one epoch, deg: a grid direction is never jumped
     to, it is approached, so an ambiguous window cannot throw the heading a quarter turn."""
+    wander_m: float = 0.6
+    """pf: sideways wander of the path within a corridor, m: a straight run of length L
+    follows its corridor to within sqrt(heading_sigma^2 + (wander/L)^2), so short runs
+    (crossing a room, dodging) count for less than long ones."""
 
     def __post_init__(self) -> None:
         if self.method not in METHODS:
@@ -87,11 +92,12 @@ class Settings:
             raise ValueError(f"dominant_directions: {self.dominant_directions} is not 0, 4 or 8")
         for f in fields(self):
             value = getattr(self, f.name)
-            if f.name in ("method", "progress_unit", "grid_offset_deg", "dominant_directions"):
+            if f.name in ("method", "progress_unit", "grid_offset_deg", "dominant_directions",
+                          "evidence_min"):
                 continue
             if not (isinstance(value, int | float) and math.isfinite(value) and value >= 0):
                 raise ValueError(f"{f.name}: {value!r} must be a finite number >= 0")
-        for name in ("straight_ratio", "on_grid_prior", "on_grid_min"):
+        for name in ("straight_ratio", "on_grid_prior"):
             if getattr(self, name) > 1:
                 raise ValueError(f"{name}: {getattr(self, name)} must be <= 1")
         for name in ("window_m", "run_max_m", "heading_sigma_deg", "turn_sigma_deg",
@@ -110,6 +116,8 @@ FOOT_DEFAULTS = replace(
     tau_u=10.0,
     step_threshold_m=1.0,
     heading_sigma_deg=3.0,
+    turn_sigma_deg=4.0,
+    wander_m=0.0,
     heading_walk_deg_per_sqrt_u=0.05,
     drift_sigma_deg_per_u=0.1,
     drift_walk_deg_per_u_sqrt_u=0.0005,
@@ -140,6 +148,6 @@ def pack(s: Settings) -> np.ndarray:
         d(s.heading_sigma_deg), d(s.turn_sigma_deg), d(s.heading_walk_deg_per_sqrt_u),
         math.sqrt(d(1.0)) * s.turn_walk_deg_per_sqrt_deg, d(s.drift_sigma_deg_per_u),
         d(s.drift_walk_deg_per_u_sqrt_u), s.scale_sigma, s.scale_walk_per_sqrt_rad,
-        s.on_grid_prior, s.on_grid_min, s.mixture_windows, d(s.mode_deg), s.seed,
-        d(s.fix_max_deg),
+        s.on_grid_prior, s.mixture_windows, d(s.mode_deg), s.seed,
+        d(s.fix_max_deg), s.wander_m, s.evidence_min,
     ], dtype=np.float64)

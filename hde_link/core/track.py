@@ -20,7 +20,11 @@ from hde_link.core.layout import (
     S_RING_U,
     S_RING_X,
     S_RING_Y,
+    S_IN_RUN,
+    S_RUN_COUNT,
+    S_RUN_EPOCHS,
     S_RUN_M,
+    S_WIN_M,
     S_WIN_PSI,
     S_WIN_ROT,
     S_WIN_TURN,
@@ -82,6 +86,7 @@ def _window(p: np.ndarray, s: np.ndarray, window_m: float, judge: bool) -> bool:
                           or abs(turn) > p[P_STRAIGHT_TURN]):
                 return False
             s[S_WIN_PSI] = psi
+            s[S_WIN_M] = travelled
             s[S_WIN_TURN] = turn
             s[S_WIN_U] = s[S_RING_U + head] - s[S_RING_U + j]
             s[S_WIN_ROT] = s[S_RING_PSI + head] - s[S_RING_PSI + j]
@@ -94,19 +99,31 @@ def track_straight(p: np.ndarray, s: np.ndarray, length_m: float) -> tuple[bool,
     """Judges this interval: (straight, epoch).
 
     Straight: the last window_m of the raw track went straight. A straight run is measured
-    as a whole, once: an epoch comes when it ends, or when it reaches run_max_m (a long
-    corridor then gives one epoch every run_max_m). One measurement per run keeps a gently
-    curving corridor from passing for drift.
+    as a whole: an epoch comes when it ends, or each time it has gone run_max_m further
+    (the window then holds the last run_max_m). S_RUN_EPOCHS says how many epochs of the
+    same run came before this one. One measurement per run keeps a gently curving corridor
+    from passing for drift.
     """
     if _window(p, s, p[P_WINDOW], True):
-        # the first straight window of a run covers window_m of it; each interval adds
-        s[S_RUN_M] = s[S_RUN_M] + length_m if s[S_RUN_M] > 0.0 else p[P_WINDOW]
-        whole = min(s[S_RUN_M], p[P_RUN_MAX])
-        _window(p, s, whole, False)
+        if s[S_IN_RUN]:
+            s[S_RUN_M] += length_m
+        else:  # the first straight window of a run covers window_m of it
+            s[S_IN_RUN] = 1.0
+            s[S_RUN_M] = p[P_WINDOW]
+            s[S_RUN_COUNT] = 0.0
+        _window(p, s, min(max(s[S_RUN_M], p[P_WINDOW]), p[P_RUN_MAX]), False)
         if s[S_RUN_M] < p[P_RUN_MAX]:
             return True, False
-        s[S_RUN_M] = 0.0
-        return True, True
-    ended = s[S_RUN_M] > 0.0
+        return True, _emit(s)
+    # a run that ends soon after an epoch has nothing new to say
+    ended = s[S_IN_RUN] > 0.0 and (s[S_RUN_COUNT] == 0.0 or s[S_RUN_M] >= 0.5 * p[P_WINDOW])
+    s[S_IN_RUN] = 0.0
+    return False, ended and _emit(s)
+
+
+@njit(cache=True)
+def _emit(s: np.ndarray) -> bool:
+    s[S_RUN_EPOCHS] = s[S_RUN_COUNT]
+    s[S_RUN_COUNT] += 1.0
     s[S_RUN_M] = 0.0
-    return False, ended
+    return True

@@ -1,0 +1,147 @@
+"""The HDE core as a user sees it: headings converge to corridors, bad intervals are refused."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from hde_link.core import Interval, Settings, initial_state, run, run_arrays, settings_for, step
+
+DEG = math.pi / 180.0
+
+
+def _walk(drift_rad_per_s: float, n: int, start_rad: float, turn_every: int = 0) -> list[Interval]:
+    """Footfall intervals along a grid: 1 s, 1.4 m each, a steady gyro drift, and a 90-degree
+    left turn every `turn_every` footfalls."""
+    out = []
+    for i in range(n):
+        turn = 90 * DEG if turn_every and i % turn_every == turn_every - 1 else 0.0
+        out.append(Interval(i + 1, 1.0, turn + drift_rad_per_s, 1.4))
+    return out
+
+
+def _true_heading(intervals: list[Interval], start_rad: float, drift: float) -> np.ndarray:
+    return start_rad + np.cumsum([iv.dpsi_rad - drift * iv.duration_s for iv in intervals])
+
+
+def _err_deg(heading: np.ndarray, truth: np.ndarray) -> np.ndarray:
+    return np.degrees(np.abs(np.angle(np.exp(1j * (heading - truth)))))
+
+
+@pytest.mark.parametrize("start_deg, nearest_deg", [(12.0, 0.0), (-30.0, 0.0), (60.0, 90.0)])
+def test_paper_method_pulls_towards_the_nearest_dominant_direction(start_deg, nearest_deg):
+    # NOTES 1: the nearest dominant direction attracts (the prose, not eq. 6 as printed)
+    s = replace(settings_for("foot", "paper"), grid_offset_deg=0.0, ic_deg_per_u=0.01)
+    ivs = _walk(0.0, 3000, 0.0)
+    heading = np.degrees([c.heading_rad for c in run(s, ivs, start_deg * DEG)])
+    late = heading[-1000:]
+    assert abs(np.mean(late) - nearest_deg) < 2.0
+    # NOTES 4: the binary integrator keeps its energy; the swing does not grow beyond the start
+    assert np.max(np.abs(late - nearest_deg)) < abs(start_deg - nearest_deg) + 2.0
+
+
+def test_paper_method_bounds_a_steady_drift_that_would_otherwise_grow():
+    drift = 0.022 * DEG  # the paper's MEMS gyro, 80 deg/h
+    s = replace(settings_for("foot", "paper"), grid_offset_deg=0.0)
+    ivs = _walk(drift, 4000, 0.0)
+    heading = np.array([c.heading_rad for c in run(s, ivs, 0.0)])
+    raw = np.array([c.raw_heading_rad for c in run(settings_for("foot", "none"), ivs, 0.0)])
+    truth = _true_heading(ivs, 0.0, drift)
+    assert _err_deg(raw, truth)[-1] > 80.0
+    # bounded, but it oscillates (NOTES 4): the binary I-controller keeps its energy
+    assert _err_deg(heading, truth)[-2000:].max() < 8.0
+
+
+def test_pf_removes_drift_and_scale_error_on_a_square_loop():
+    # a robot driving 20 m corridors around a square, drift 1 deg/m, turns 3 % too large
+    ivs, truth, psi = [], [], 0.0
+    for i in range(4 * 8 * 70):
+        if i % 70 == 69:
+            for _ in range(6):
+                psi += 15 * DEG
+                ivs.append(Interval(len(ivs) + 1, 0.0, 15 * DEG * 1.03, 0.0))
+                truth.append(psi)
+        ivs.append(Interval(len(ivs) + 1, 0.0, 1.0 * DEG * 0.3, 0.3))
+        truth.append(psi)
+    out = run(settings_for("robot"), ivs, 0.0)
+    heading = np.array([c.heading_rad for c in out])
+    raw = np.array([c.raw_heading_rad for c in out])
+    t = np.array(truth)
+    assert abs(np.degrees(raw[-1] - t[-1])) > 300.0
+    # what drifted before the grid was known stays as a constant offset of the frame
+    late = np.angle(np.exp(1j * (heading - t)))[len(t) // 2:]
+    offset = np.angle(np.mean(np.exp(1j * late)))
+    assert np.degrees(np.abs(np.angle(np.exp(1j * (late - offset))))).mean() < 2.0
+    assert abs(np.degrees(offset)) < 45.0
+    assert out[-1].drift_rad_per_unit == pytest.approx(1.0 * DEG, abs=0.3 * DEG)
+
+
+def test_pf_does_no_harm_where_corridors_run_every_way():
+    rng = np.random.default_rng(3)
+    ivs, truth, psi = [], [], 0.0
+    for _ in range(60):  # straight runs in random directions, like a building with no grid
+        turn = rng.uniform(-math.pi, math.pi)
+        for _ in range(6):
+            psi += turn / 6
+            ivs.append(Interval(len(ivs) + 1, 0.0, turn / 6, 0.0))
+            truth.append(psi)
+        for _ in range(int(rng.uniform(15, 50))):
+            ivs.append(Interval(len(ivs) + 1, 0.0, 0.2 * DEG * 0.3, 0.3))
+            truth.append(psi)
+    out = run(settings_for("robot"), ivs, 0.0)
+    t = np.array(truth)
+    raw = np.array([c.raw_heading_rad for c in out])
+    hde = np.array([c.heading_rad for c in out])
+    # the grid explains nothing here: the core holds its corrections (suspended) and the
+    # heading follows the raw increments, keeping at most the small offset it had by then
+    assert np.mean([c.suspended for c in out]) > 0.8
+    late_offset = np.degrees(np.abs(np.diff(hde - raw)[len(t) // 4:])).max()
+    assert late_offset < 1e-6
+    assert _err_deg(hde, t).mean() <= _err_deg(raw, t).mean() + 6.0
+
+
+def test_none_passes_the_input_through():
+    ivs = _walk(0.01, 200, 0.0, turn_every=20)
+    out = run(settings_for("robot", "none"), ivs, 0.3)
+    expect = 0.3 + np.cumsum([iv.dpsi_rad for iv in ivs])
+    assert np.allclose([c.heading_rad for c in out], expect)
+
+
+@pytest.mark.parametrize("bad", [Interval(9, math.nan, 0.0, 1.0), Interval(9, 1.0, math.inf, 1.0),
+                                 Interval(9, 1.0, 0.0, -0.5), Interval(9, -1.0, 0.0, 1.0)])
+def test_a_bad_interval_is_refused_and_leaves_the_state_as_it_was(bad):
+    s = settings_for("foot")
+    state = initial_state(s, 0.0)
+    for iv in _walk(0.001, 30, 0.0):
+        state, _ = step(s, state, iv)
+    before = state.vector.copy()
+    with pytest.raises(ValueError, match="interval 9"):
+        step(s, state, bad)
+    assert np.array_equal(state.vector, before, equal_nan=True)
+    _, out, ok = run_arrays(s, np.array([1.0, bad.duration_s]), np.array([0.0, bad.dpsi_rad]),
+                            np.array([1.4, bad.length_m]))
+    assert ok.tolist() == [True, False] and np.isnan(out[1]).all()
+
+
+def test_step_and_run_agree_and_runs_repeat():
+    s = settings_for("robot")
+    ivs = _walk(0.002, 300, 0.0, turn_every=25)
+    state = initial_state(s, 0.1)
+    stepped = []
+    for iv in ivs:
+        state, c = step(s, state, iv)
+        stepped.append(c.heading_rad)
+    assert stepped == [c.heading_rad for c in run(s, ivs, 0.1)]
+    assert stepped == [c.heading_rad for c in run(s, ivs, 0.1)]
+
+
+def test_settings_name_the_bad_key():
+    with pytest.raises(ValueError, match="method"):
+        Settings(method="magic")
+    with pytest.raises(ValueError, match="window_m"):
+        Settings(window_m=-1.0)
+    with pytest.raises(ValueError, match="dominant_directions"):
+        Settings(dominant_directions=6)
