@@ -350,10 +350,11 @@ def pf_update(p: np.ndarray, s: np.ndarray, u: float, dpsi: float, straight: boo
 
     Between epochs the heading moves with the raw increments less the leading hypothesis'
     drift and scale (the raw increments alone while suspended). At an epoch, once one
-    hypothesis holds most of the weight, the heading is moved towards the direction its grid offset implies, modulo the grid spacing, nearest
-    to where the heading is (the absolute heading is kept by continuity, from the input's
-    first heading on), by at most fix_max_deg. An epoch that ends a run (this interval is
-    no longer straight) is about the heading before this interval.
+    hypothesis holds most of the weight, the heading is moved towards the direction its
+    grid offset implies, modulo the grid spacing, nearest to where the heading is (the
+    absolute heading is kept by continuity, from the input's first heading on), by at most
+    fix_max_deg. An epoch that ends a run (this interval is no longer straight) is about
+    the heading before this interval.
     """
     fix = 0.0
     if epoch and not straight:
