@@ -118,12 +118,16 @@ FOOT_DEFAULTS = replace(
     heading_sigma_deg=3.0,
     turn_sigma_deg=4.0,
     wander_m=0.0,
+    fix_max_deg=5.0,
+    evidence_min=-2.0,
     heading_walk_deg_per_sqrt_u=0.05,
     drift_sigma_deg_per_u=0.1,
     drift_walk_deg_per_u_sqrt_u=0.0005,
     scale_sigma=0.02,
 )
-"""Foot-mounted IMU at footfall level: gyro drift per second, the paper's tau of 10 s."""
+"""Foot-mounted IMU at footfall level: gyro drift per second, the paper's tau of 10 s; a
+gyro turns the heading in small steps (fixes of 5 deg at most), and walkers search rooms,
+so corrections hold only on clear evidence against the grid."""
 
 
 def settings_for(kind: str, method: str | None = None) -> Settings:
