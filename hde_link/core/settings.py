@@ -40,9 +40,9 @@ class Settings:
     # --- paper ---
     acquire_m: float = 8.0
     """paper: the first straight run this long defines the grid when none is given, m."""
-    ic_deg_per_u: float = 0.05
+    ic_deg_per_u: float = 0.02
     """paper: binary I-controller increment i_c, deg/u per interval (eq. 7)."""
-    tau_u: float = 2.0
+    tau_u: float = 1.0
     """paper: time constant of the double low-pass filter (eq. 11) and de-lagging (eq. 13), u."""
     step_threshold_m: float = 0.3
     """paper: travel-size attenuator threshold theta_s (eq. 12), m; 0 disables it."""
@@ -112,8 +112,8 @@ DEFAULTS = Settings()
 FOOT_DEFAULTS = replace(
     DEFAULTS,
     progress_unit="s",
-    ic_deg_per_u=0.002,
-    tau_u=10.0,
+    ic_deg_per_u=0.0005,  # i_c and tau: the search of docs/methods.md on the Table-3 walks
+    tau_u=5.0,
     step_threshold_m=1.0,
     heading_sigma_deg=3.0,
     turn_sigma_deg=4.0,
@@ -125,7 +125,7 @@ FOOT_DEFAULTS = replace(
     drift_walk_deg_per_u_sqrt_u=0.0005,
     scale_sigma=0.02,
 )
-"""Foot-mounted IMU at footfall level: gyro drift per second, the paper's tau of 10 s; a
+"""Foot-mounted IMU at footfall level: gyro drift per second; a
 gyro turns the heading in small steps (fixes of 5 deg at most), and walkers search rooms,
 so corrections hold only on clear evidence against the grid."""
 
