@@ -71,11 +71,8 @@ def test_pf_removes_drift_and_scale_error_on_a_square_loop():
     raw = np.array([c.raw_heading_rad for c in out])
     t = np.array(truth)
     assert abs(np.degrees(raw[-1] - t[-1])) > 300.0
-    # what drifted before the grid was known stays as a constant offset of the frame
-    late = np.angle(np.exp(1j * (heading - t)))[len(t) // 2:]
-    offset = np.angle(np.mean(np.exp(1j * late)))
-    assert np.degrees(np.abs(np.angle(np.exp(1j * (late - offset))))).mean() < 2.0
-    assert abs(np.degrees(offset)) < 45.0
+    # the drift before the grid was known is taken out too: the frame is the input's
+    assert _err_deg(heading, t)[len(t) // 2:].mean() < 3.0
     assert out[-1].drift_rad_per_unit == pytest.approx(1.0 * DEG, abs=0.3 * DEG)
 
 
@@ -91,16 +88,17 @@ def test_pf_does_no_harm_where_corridors_run_every_way():
         for _ in range(int(rng.uniform(15, 50))):
             ivs.append(Interval(len(ivs) + 1, 0.0, 0.2 * DEG * 0.3, 0.3))
             truth.append(psi)
-    out = run(settings_for("robot"), ivs, 0.0)
+    s = settings_for("robot")
+    out = run(s, ivs, 0.0)
     t = np.array(truth)
     raw = np.array([c.raw_heading_rad for c in out])
     hde = np.array([c.heading_rad for c in out])
     # the grid explains nothing here: the core holds its corrections (suspended) and the
-    # heading follows the raw increments, keeping at most the small offset it had by then
+    # heading follows the raw increments; a run that fits the grid by chance can let one
+    # bounded fix through, so the output stays within one fix of the input
     assert np.mean([c.suspended for c in out]) > 0.8
-    late_offset = np.degrees(np.abs(np.diff(hde - raw)[len(t) // 4:])).max()
-    assert late_offset < 1e-6
-    assert _err_deg(hde, t).mean() <= _err_deg(raw, t).mean() + 6.0
+    assert np.degrees(np.abs(hde - raw)).max() <= s.fix_max_deg
+    assert _err_deg(hde, t).mean() <= _err_deg(raw, t).mean() + s.fix_max_deg
 
 
 def test_none_passes_the_input_through():

@@ -24,8 +24,9 @@ U_SECONDS = 0
  S_WIN_PSI, S_WIN_TURN, S_WIN_U, S_WIN_ROT, S_RUN_M, S_OFFSET_VAR,
  # pf: travel since the last epoch, mixture weights, output frame
  S_GAP_U, S_GAP_ROT, S_GAP_ABS_ROT, S_P_ON, S_P_DIAG, S_P_STRAIGHT, S_FRAME, S_EPOCHS,
- S_MODE_WEIGHT, S_RING_HEAD, S_WIN_M, S_EVIDENCE, S_RUN_EPOCHS, S_IN_RUN, S_RUN_COUNT) = range(35)
-N_SCALARS = 35
+ S_MODE_WEIGHT, S_RING_HEAD, S_WIN_M, S_EVIDENCE, S_RUN_EPOCHS, S_IN_RUN, S_RUN_COUNT,
+ S_GRID0, S_GRID0_VAR) = range(37)
+N_SCALARS = 37
 
 RING = 64  # recent interval ends of the raw track: path (m), progress (u), heading, position
 S_RING_PATH = N_SCALARS
@@ -35,10 +36,11 @@ S_RING_X = S_RING_PSI + RING
 S_RING_Y = S_RING_X + RING
 
 # pf: each particle is a Kalman filter on x = (grid offset a, drift b, turn scale k): its
-# mean, its covariance (upper triangle: aa, ab, ak, bb, bk, kk) and its weight
+# mean, its covariance (upper triangle: aa, ab, ak, bb, bk, kk), its weight, and the offset
+# it started with (its guess of the grid direction in the input's frame)
 N_PARTICLES = 512
-PARTICLE = 10
-(X_A, X_B, X_K, C_AA, C_AB, C_AK, C_BB, C_BK, C_KK, X_W) = range(PARTICLE)
+PARTICLE = 11
+(X_A, X_B, X_K, C_AA, C_AB, C_AK, C_BB, C_BK, C_KK, X_W, X_A0) = range(PARTICLE)
 S_PARTICLES = S_RING_Y + RING
 STATE_SIZE = S_PARTICLES + N_PARTICLES * PARTICLE
 

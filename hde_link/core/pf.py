@@ -54,6 +54,8 @@ from hde_link.core.layout import (
     S_GAP_ROT,
     S_GAP_U,
     S_GRID,
+    S_GRID0,
+    S_GRID0_VAR,
     S_LOCKED,
     S_MODE_WEIGHT,
     S_OFFSET_VAR,
@@ -75,6 +77,7 @@ from hde_link.core.layout import (
     X_B,
     X_K,
     X_W,
+    X_A0,
 )
 from hde_link.core.track import wrap_rad
 
@@ -164,7 +167,7 @@ def pf_init(p: np.ndarray, s: np.ndarray) -> None:
     spacing = QUARTER / N
     for i in range(N):
         x = _particle(s, i)
-        x[X_A] = p[P_GRID] if given else -0.5 * QUARTER + (i + 0.5) * spacing
+        x[X_A] = x[X_A0] = p[P_GRID] if given else -0.5 * QUARTER + (i + 0.5) * spacing
         x[C_AA] = p[P_SIGMA_Z] ** 2 if given else spacing ** 2
         x[C_BB] = p[P_DRIFT0] ** 2
         x[C_KK] = p[P_SCALE0] ** 2
@@ -276,15 +279,15 @@ def _epoch(p: np.ndarray, s: np.ndarray) -> float:
 @njit(cache=True)
 def _mode(p: np.ndarray, s: np.ndarray) -> tuple[float, float]:
     """The leading hypothesis: the particles whose grid offset (modulo the grid spacing)
-    is near the heaviest one's. Puts their mean drift and scale in S_DRIFT, S_SCALE and
-    the spread of their offset in S_OFFSET_VAR; returns (their mean offset, wrapped to the
-    grid spacing, and their weight)."""
+    is near the heaviest one's. Puts their mean drift and scale in S_DRIFT, S_SCALE, the
+    spread of their offset in S_OFFSET_VAR and the grid direction they started from in
+    S_GRID0; returns (their mean offset, wrapped to the grid spacing, and their weight)."""
     best = 0
     for i in range(1, N):
         if _particle(s, i)[X_W] > _particle(s, best)[X_W]:
             best = i
-    a0 = _particle(s, best)[X_A]
-    w_sum = a_sum = a_sq = b_sum = k_sum = b_sq = k_sq = 0.0
+    a0, start0 = _particle(s, best)[X_A], _particle(s, best)[X_A0]
+    w_sum = a_sum = a_sq = b_sum = k_sum = b_sq = k_sq = start_sum = start_sq = 0.0
     for i in range(N):
         x = _particle(s, i)
         da = wrap_rad(x[X_A] - a0, QUARTER)
@@ -293,6 +296,9 @@ def _mode(p: np.ndarray, s: np.ndarray) -> tuple[float, float]:
             w_sum += w
             a_sum += w * da
             a_sq += w * (x[C_AA] + da * da)
+            d0 = wrap_rad(x[X_A0] - start0, QUARTER)
+            start_sum += w * d0
+            start_sq += w * d0 * d0
             b_sum += w * x[X_B]
             k_sum += w * x[X_K]
             b_sq += w * (x[C_BB] + x[X_B] ** 2)
@@ -303,6 +309,8 @@ def _mode(p: np.ndarray, s: np.ndarray) -> tuple[float, float]:
     s[S_SCALE] = k_mean * _shrink(k_mean, k_sq / w_sum - k_mean ** 2)
     a_mean = a_sum / w_sum
     s[S_OFFSET_VAR] = a_sq / w_sum - a_mean ** 2
+    s[S_GRID0] = wrap_rad(start0 + start_sum / w_sum, QUARTER)
+    s[S_GRID0_VAR] = start_sq / w_sum - (start_sum / w_sum) ** 2
     return wrap_rad(a0 + a_mean, QUARTER), w_sum
 
 
@@ -325,16 +333,22 @@ def _at_epoch(p: np.ndarray, s: np.ndarray, psi: float, raw: float, out: np.ndar
     s[S_MODE_WEIGHT] = weight
     _resample(p, s)
     s[S_EPOCHS] += 1.0
-    no_grid = s[S_EVIDENCE] < p[P_EVIDENCE_MIN]
+    no_grid = s[S_EVIDENCE] <= p[P_EVIDENCE_MIN]
     s[S_SUSPENDED] = 1.0 if no_grid or not s[S_LOCKED] else 0.0
     if weight < LEAD_WEIGHT:
         return 0.0
     if not s[S_LOCKED] and not no_grid:
         s[S_LOCKED] = 1.0
         s[S_SUSPENDED] = 0.0
-        # the heading does not jump at the lock: drift before it stays in the frame (a
-        # start-anchored frame was tried: it turns unexplained early drift into errors)
-        s[S_FRAME] = psi - raw + offset
+        # the frame is the input's, the grid direction the hypothesis started from, so that
+        # drift before the lock is taken out too (approached by bounded fixes); unless the
+        # start is ambiguous (the particles that agree now started so far apart that two
+        # sigma exceed half the spacing: drift no model explains), then the heading keeps
+        # its frame at the lock and does not jump
+        if 4.0 * s[S_GRID0_VAR] < (0.5 * QUARTER) ** 2:
+            s[S_FRAME] = s[S_GRID0]
+        else:
+            s[S_FRAME] = psi - raw + offset
         s[S_GRID] = wrap_rad(s[S_FRAME], QUARTER)
     if not s[S_LOCKED] or s[S_SUSPENDED] or on < ON_TO_FIX:
         return 0.0
