@@ -10,12 +10,12 @@ import argparse
 from dataclasses import replace
 
 import numpy as np
-
-from hde_link.core import run, settings_for
-from hde_link.core.types import Interval
 from hde_link.sitl.evaluate import score, table3_scenarios
 from hde_link.sitl.scenario import scenario_from_dict
 from hde_link.sitl.simulate import simulate
+
+from hde_link.core import run, settings_for
+from hde_link.core.types import Interval
 
 GAINS_DEG_S = (0.0002, 0.0003, 0.0005, 0.0007, 0.001, 0.002, 0.005)
 TAUS_S = (2.0, 5.0, 10.0, 20.0, 40.0)

@@ -67,4 +67,4 @@ def paper_update(p: np.ndarray, s: np.ndarray, u: float, dpsi: float, length_m: 
     s[S_OMEGA_PREV] = omega
     s[S_OMEGA_STAR_PREV] = omega_star
     s[S_PSI_LOOP] += omega * u  # the loop integrates the filtered, corrected rate (Fig. 1)
-    return omega_d * u  # eq. (14) read as psi_i = psi_{i-1} + omega_d T_i (NOTES 2)
+    return float(omega_d * u)  # eq. (14) read as psi_i = psi_{i-1} + omega_d T_i (NOTES 2)

@@ -74,10 +74,10 @@ from hde_link.core.layout import (
     S_WIN_TURN,
     S_WIN_U,
     X_A,
+    X_A0,
     X_B,
     X_K,
     X_W,
-    X_A0,
 )
 from hde_link.core.track import wrap_rad
 
@@ -354,7 +354,7 @@ def _at_epoch(p: np.ndarray, s: np.ndarray, psi: float, raw: float, out: np.ndar
         return 0.0
     fix = wrap_rad(raw - offset + s[S_FRAME] - psi, QUARTER)
     fix *= _shrink(fix, s[S_OFFSET_VAR])  # a fix within the offset's own spread is noise
-    return max(-p[P_FIX_MAX], min(p[P_FIX_MAX], fix))
+    return float(max(-p[P_FIX_MAX], min(p[P_FIX_MAX], fix)))
 
 
 @njit(cache=True)
