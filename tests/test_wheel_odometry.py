@@ -5,7 +5,6 @@ from __future__ import annotations
 import math
 
 import pytest
-
 from hde_link.adapters.wheel_odometry import (
     Increment,
     PoseOdometry,
