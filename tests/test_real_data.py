@@ -1,0 +1,46 @@
+"""On the recorded data, the default method does what a user would check first."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from hde_link.core import settings_for
+from hde_link.eval_foot import evaluate_walks, hde_corrector, identity
+from hde_link.eval_robot import evaluate_dir
+
+
+@pytest.fixture(scope="module")
+def robot_rows(request: pytest.FixtureRequest) -> dict[str, dict]:
+    data = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "robot"
+    if not data.is_dir():
+        pytest.skip(f"recorded data not found at {data}")
+    return {r["log"]: r for r in evaluate_dir(data, settings_for("robot"))}
+
+
+def test_robot_heading_improves_where_the_building_is_a_grid(robot_rows):
+    aces, fhw = robot_rows["aces"], robot_rows["fhw"]
+    assert aces["hde_heading_deg"] < 0.25 * aces["raw_heading_deg"]
+    assert fhw["hde_heading_deg"] < 0.3 * fhw["raw_heading_deg"]
+    for r in (aces, fhw):  # position error falls with heading error
+        assert r["hde_position_pct"] < 0.6 * r["raw_position_pct"]
+
+
+def test_robot_heading_is_no_worse_where_the_building_is_not_a_grid(robot_rows):
+    csail = robot_rows["csail"]
+    assert csail["hde_heading_deg"] <= csail["raw_heading_deg"]
+    assert csail["hde_position_pct"] <= csail["raw_position_pct"]
+
+
+def test_foot_walks_keep_or_gain_accuracy(data_dir):
+    walks = data_dir / "foot"
+    pdr = {r["walk"]: r for r in evaluate_walks(walks, identity)}
+    hde = {r["walk"]: r for r in evaluate_walks(walks, hde_corrector())}
+    # the makers of the xio data report 82 mm and 421 mm with their own tracker
+    assert hde["xio-short"]["final_error_m"] < 0.082
+    assert hde["xio-long"]["final_error_m"] < 0.421
+    # gdinav-33's short standstill leaves a gyro bias: HDE removes the heading drift
+    assert hde["gdinav-33"]["final_error_pct"] < 0.5 * pdr["gdinav-33"]["final_error_pct"]
+    for name, row in hde.items():
+        assert row["final_error_pct"] <= pdr[name]["final_error_pct"] + 0.1, name
