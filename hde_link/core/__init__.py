@@ -48,6 +48,10 @@ class State:
 
     @property
     def dominant_directions(self) -> int:
+        """4 or 8: as given, or (method pf, found from the data) 8 once diagonal corridors
+        hold a quarter of the on-grid runs."""
+        if self.params[_l.P_METHOD] == _l.M_PF and self.params[_l.P_NDIRS] == 0:
+            return 8 if self.vector[_l.S_P_DIAG] > 0.25 else 4
         return int(self.vector[_l.S_NDIRS])
 
 
