@@ -6,7 +6,7 @@ import math
 from dataclasses import dataclass, field
 
 from hde_link.adapters.wheel_odometry import Increment, TravelIntervals
-from hde_link.core import Correction, Settings, initial_state, step
+from hde_link.core import Correction, Interval, Settings, State, initial_state, step
 
 
 @dataclass(frozen=True, slots=True)
@@ -56,7 +56,7 @@ class Tracker:
         return self._pose
 
     @property
-    def state(self):  # noqa: ANN201 - hde_link.core.State
+    def state(self) -> State:
         return self._state
 
     def push(self, inc: Increment, index: int) -> Pose:
@@ -84,7 +84,7 @@ class Tracker:
                               self._pose.y_m, self._pose.raw_x_m, self._pose.raw_y_m)
         return self._pose
 
-    def _apply(self, interval) -> None:  # noqa: ANN001 - hde_link.core.Interval
+    def _apply(self, interval: Interval) -> None:
         try:
             self._state, corr = step(self.settings, self._state, interval)
         except ValueError:
