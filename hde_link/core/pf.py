@@ -20,10 +20,7 @@ from numba import njit
 
 from hde_link.core.layout import (
     C_AA,
-    C_AB,
-    C_AK,
     C_BB,
-    C_BK,
     C_KK,
     N_PARTICLES,
     O_ATTEN,
@@ -35,10 +32,6 @@ from hde_link.core.layout import (
     P_MODE_RAD,
     P_NDIRS,
     P_ON0,
-    P_Q_DRIFT,
-    P_Q_HEAD,
-    P_Q_SCALE,
-    P_Q_TURN,
     P_SCALE0,
     P_SEED,
     P_SIGMA_TURN,
@@ -79,77 +72,14 @@ from hde_link.core.layout import (
     X_K,
     X_W,
 )
+from hde_link.core.pkf import correct, gauss, ph, predict, uniform
 from hde_link.core.track import wrap_rad
 
 N = N_PARTICLES
 QUARTER = 0.5 * math.pi
 EIGHTH = 0.25 * math.pi
-LOG_SQRT_2PI = 0.5 * math.log(2.0 * math.pi)
 LEAD_WEIGHT = 0.5  # weight the leading hypothesis needs before it sets the heading
 ON_TO_FIX = 0.7  # on-grid probability a window needs before it moves the heading
-
-
-# --- counter-based random numbers: the state stays a plain vector, runs are reproducible ---
-
-@njit(cache=True)
-def _mix64(x: np.uint64) -> np.uint64:
-    x = (x ^ (x >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
-    x = (x ^ (x >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
-    return x ^ (x >> np.uint64(31))
-
-
-@njit(cache=True)
-def _uniform(seed: float, epoch: float, i: int) -> float:
-    """A number in (0, 1) that depends only on (seed, epoch, i)."""
-    x = (np.uint64(int(seed)) * np.uint64(0x9E3779B97F4A7C15)
-         + np.uint64(int(epoch)) * np.uint64(0xD1B54A32D192ED03) + np.uint64(i))
-    return (float(_mix64(x) >> np.uint64(11)) + 0.5) / 9007199254740992.0
-
-
-# --- one particle's Kalman filter -------------------------------------------------------------
-
-@njit(cache=True)
-def _predict(p: np.ndarray, x: np.ndarray, gu: float, grot: float, gabs: float) -> None:
-    """x moves by the travel since the last epoch: a += b U + k R (F = [[1,U,R],I])."""
-    x[X_A] += x[X_B] * gu + x[X_K] * grot
-    ab = x[C_AB] + gu * x[C_BB] + grot * x[C_BK]
-    ak = x[C_AK] + gu * x[C_BK] + grot * x[C_KK]
-    x[C_AA] += (2.0 * gu * x[C_AB] + 2.0 * grot * x[C_AK] + gu * gu * x[C_BB]
-                + 2.0 * gu * grot * x[C_BK] + grot * grot * x[C_KK]
-                + p[P_Q_HEAD] ** 2 * gu + p[P_Q_TURN] ** 2 * gabs)
-    x[C_AB], x[C_AK] = ab, ak
-    x[C_BB] += p[P_Q_DRIFT] ** 2 * gu
-    x[C_KK] += p[P_Q_SCALE] ** 2 * gabs
-
-
-@njit(cache=True)
-def _ph(x: np.ndarray, h0: float, h1: float, h2: float) -> tuple[float, float, float]:
-    """P H^T for a measurement row H = (h0, h1, h2)."""
-    return (x[C_AA] * h0 + x[C_AB] * h1 + x[C_AK] * h2,
-            x[C_AB] * h0 + x[C_BB] * h1 + x[C_BK] * h2,
-            x[C_AK] * h0 + x[C_BK] * h1 + x[C_KK] * h2)
-
-
-@njit(cache=True)
-def _correct(x: np.ndarray, h0: float, h1: float, h2: float, resid: float,
-             var: float) -> None:
-    """Kalman update by one scalar measurement with residual `resid` and noise `var`."""
-    pa, pb, pk = _ph(x, h0, h1, h2)
-    innov = h0 * pa + h1 * pb + h2 * pk + var
-    x[X_A] += pa / innov * resid
-    x[X_B] += pb / innov * resid
-    x[X_K] += pk / innov * resid
-    x[C_AA] -= pa * pa / innov
-    x[C_AB] -= pa * pb / innov
-    x[C_AK] -= pa * pk / innov
-    x[C_BB] -= pb * pb / innov
-    x[C_BK] -= pb * pk / innov
-    x[C_KK] -= pk * pk / innov
-
-
-@njit(cache=True)
-def _gauss(resid: float, var: float) -> float:
-    return math.exp(-0.5 * resid * resid / var - 0.5 * math.log(var) - LOG_SQRT_2PI)
 
 
 # --- the filter ------------------------------------------------------------------------------
@@ -188,13 +118,13 @@ def _weigh(p: np.ndarray, s: np.ndarray, x: np.ndarray, draw: float,
     half_u, half_rot = 0.5 * s[S_WIN_U], 0.5 * s[S_WIN_ROT]
     # straight: the halves turn by the drift over half the window
     var_t = half_u * half_u * x[C_BB] + p[P_SIGMA_TURN] ** 2
-    l_st = s[S_P_STRAIGHT] * _gauss(s[S_WIN_TURN] - x[X_B] * half_u, var_t)
+    l_st = s[S_P_STRAIGHT] * gauss(s[S_WIN_TURN] - x[X_B] * half_u, var_t)
     l_turn = l_st + (1.0 - s[S_P_STRAIGHT]) / (2.0 * p[P_STRAIGHT_TURN])
     if draw_turn * l_turn < l_st:
-        _correct(x, 0.0, half_u, 0.0, s[S_WIN_TURN] - x[X_B] * half_u, p[P_SIGMA_TURN] ** 2)
+        correct(x, 0.0, half_u, 0.0, s[S_WIN_TURN] - x[X_B] * half_u, p[P_SIGMA_TURN] ** 2)
     # grid: the chord, the heading at mid-window, is a multiple of the spacing off a
     h1, h2 = -half_u, -half_rot
-    pa, pb, pk = _ph(x, 1.0, h1, h2)
+    pa, pb, pk = ph(x, 1.0, h1, h2)
     # a short run (crossing a room, dodging) follows a corridor less well than a long one
     var_z = p[P_SIGMA_Z] ** 2 + (p[P_WANDER] / max(s[S_WIN_M], 1e-3)) ** 2
     var = pa + h1 * pb + h2 * pk + var_z
@@ -203,8 +133,8 @@ def _weigh(p: np.ndarray, s: np.ndarray, x: np.ndarray, draw: float,
     p_on, p_diag = s[S_P_ON], s[S_P_DIAG]
     liks = np.empty(6)
     for n in range(3):  # the nearest direction and its neighbours on either side
-        liks[n] = p_on * (1.0 - p_diag) * _gauss(axis + (n - 1) * QUARTER, var)
-        liks[3 + n] = p_on * p_diag * _gauss(diag + (n - 1) * QUARTER, var)
+        liks[n] = p_on * (1.0 - p_diag) * gauss(axis + (n - 1) * QUARTER, var)
+        liks[3 + n] = p_on * p_diag * gauss(diag + (n - 1) * QUARTER, var)
     l_on = liks.sum()
     l_grid = l_on + (1.0 - p_on) / QUARTER
     pick = draw * l_grid
@@ -213,7 +143,7 @@ def _weigh(p: np.ndarray, s: np.ndarray, x: np.ndarray, draw: float,
         acc += liks[n]
         if pick < acc:
             resid = (axis if n < 3 else diag) + (n % 3 - 1) * QUARTER
-            _correct(x, 1.0, h1, h2, resid, var_z)
+            correct(x, 1.0, h1, h2, resid, var_z)
             break
     l_diag = liks[3] + liks[4] + liks[5]
     return l_turn * l_grid, l_on / l_grid, l_diag / l_grid, l_st / l_turn, l_grid
@@ -228,7 +158,7 @@ def _resample(p: np.ndarray, s: np.ndarray) -> None:
     if sum_sq * N < 2.0:
         return
     old = s[S_PARTICLES:S_PARTICLES + N * PARTICLE].copy()
-    start = _uniform(p[P_SEED], s[S_EPOCHS], 3 * N) / N
+    start = uniform(p[P_SEED], s[S_EPOCHS], 3 * N) / N
     cum = old[X_W]
     j = 0
     for i in range(N):
@@ -249,9 +179,9 @@ def _epoch(p: np.ndarray, s: np.ndarray) -> float:
     total = on = diag = straight = chord = 0.0
     for i in range(N):
         x = _particle(s, i)
-        _predict(p, x, s[S_GAP_U], s[S_GAP_ROT], s[S_GAP_ABS_ROT])
-        lik, l_on, l_diag, l_st, l_grid = _weigh(p, s, x, _uniform(p[P_SEED], s[S_EPOCHS], i),
-                                                 _uniform(p[P_SEED], s[S_EPOCHS], N + i))
+        predict(p, x, s[S_GAP_U], s[S_GAP_ROT], s[S_GAP_ABS_ROT])
+        lik, l_on, l_diag, l_st, l_grid = _weigh(p, s, x, uniform(p[P_SEED], s[S_EPOCHS], i),
+                                                 uniform(p[P_SEED], s[S_EPOCHS], N + i))
         chord += x[X_W] * l_grid
         x[X_W] *= lik
         total += x[X_W]
