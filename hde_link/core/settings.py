@@ -23,8 +23,8 @@ class Settings:
     progress_unit: str = "m"
     """Unit drift accrues in: "s" (per second, gyros) or "m" (per metre, wheel odometry)."""
     dominant_directions: int = 0
-    """Number of dominant directions: 4, 8, or 0 = find from the data (4, or 8 when
-    diagonal corridors are frequent)."""
+    """Number of dominant directions: 4, 8, or 0 = find from the data (pf: 4, or 8 when
+    diagonal corridors are frequent; paper: 4)."""
     grid_offset_deg: float = math.nan
     """First dominant direction in the input frame, deg; NaN = find from the data."""
     window_m: float = 4.0
@@ -66,8 +66,8 @@ class Settings:
     on_grid_prior: float = 0.5
     """pf: prior share of straight windows that run along the grid, 0..1."""
     evidence_min: float = 0.0
-    """pf: corrections hold while the grid explains the recent straight runs worse than
-    corridors every way would, by this log Bayes factor (with mixture_windows forgetting)."""
+    """pf: corrections hold while the evidence for the grid (log Bayes factor of the recent
+    straight runs against corridors every way, mixture_windows forgetting) is at most this."""
     mixture_windows: float = 30.0
     """pf: windows over which the shares (on grid, diagonal, straight) are learnt, 1."""
     mode_deg: float = 10.0
