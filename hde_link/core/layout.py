@@ -10,8 +10,9 @@ from __future__ import annotations
 (P_METHOD, P_UNIT, P_NDIRS, P_GRID, P_STRAIGHT_TURN, P_STRAIGHT_RATIO, P_WINDOW,
  P_RUN_MAX, P_ACQUIRE, P_IC, P_TAU, P_STEP_THR,
  P_SIGMA_Z, P_SIGMA_TURN, P_Q_HEAD, P_Q_TURN, P_DRIFT0, P_Q_DRIFT, P_SCALE0, P_Q_SCALE,
- P_ON0, P_MIX_WINDOWS, P_MODE_RAD, P_SEED, P_FIX_MAX, P_WANDER, P_EVIDENCE_MIN) = range(27)
-N_PARAMS = 27
+ P_ON0, P_MIX_WINDOWS, P_MODE_RAD, P_SEED, P_FIX_MAX, P_WANDER, P_EVIDENCE_MIN,
+ P_NOISE_MIN, P_NOISE_MAX) = range(29)
+N_PARAMS = 29
 
 M_NONE, M_PAPER, M_PF = 0, 1, 2
 U_SECONDS = 0
@@ -39,8 +40,8 @@ S_RING_Y = S_RING_X + RING
 # mean, its covariance (upper triangle: aa, ab, ak, bb, bk, kk), its weight, and the offset
 # it started with (its guess of the grid direction in the input's frame)
 N_PARTICLES = 512
-PARTICLE = 11
-(X_A, X_B, X_K, C_AA, C_AB, C_AK, C_BB, C_BK, C_KK, X_W, X_A0) = range(PARTICLE)
+PARTICLE = 12
+(X_A, X_B, X_K, C_AA, C_AB, C_AK, C_BB, C_BK, C_KK, X_W, X_A0, X_NOISE) = range(PARTICLE)
 S_PARTICLES = S_RING_Y + RING
 STATE_SIZE = S_PARTICLES + N_PARTICLES * PARTICLE
 

@@ -30,6 +30,8 @@ from hde_link.core.layout import (
     P_GRID,
     P_MIX_WINDOWS,
     P_MODE_RAD,
+    P_NOISE_MAX,
+    P_NOISE_MIN,
     P_NDIRS,
     P_ON0,
     P_SCALE0,
@@ -70,6 +72,7 @@ from hde_link.core.layout import (
     X_A0,
     X_B,
     X_K,
+    X_NOISE,
     X_W,
 )
 from hde_link.core.pkf import correct, gauss, ph, predict, uniform
@@ -102,6 +105,9 @@ def pf_init(p: np.ndarray, s: np.ndarray) -> None:
         x[C_BB] = p[P_DRIFT0] ** 2
         x[C_KK] = p[P_SCALE0] ** 2
         x[X_W] = 1.0 / N
+        # noise scales spread log-evenly, out of step with the offsets (golden ratio)
+        x[X_NOISE] = p[P_NOISE_MIN] * (p[P_NOISE_MAX] / p[P_NOISE_MIN]) ** (
+            (i * 0.6180339887498949) % 1.0)
     s[S_P_ON] = s[S_P_STRAIGHT] = p[P_ON0]
     s[S_P_DIAG] = 0.5 if p[P_NDIRS] == 8 else (0.1 if p[P_NDIRS] == 0 else 0.0)
     if given:
@@ -126,7 +132,7 @@ def _weigh(p: np.ndarray, s: np.ndarray, x: np.ndarray, draw: float,
     h1, h2 = -half_u, -half_rot
     pa, pb, pk = ph(x, 1.0, h1, h2)
     # a short run (crossing a room, dodging) follows a corridor less well than a long one
-    var_z = p[P_SIGMA_Z] ** 2 + (p[P_WANDER] / max(s[S_WIN_M], 1e-3)) ** 2
+    var_z = x[X_NOISE] * (p[P_SIGMA_Z] ** 2 + (p[P_WANDER] / max(s[S_WIN_M], 1e-3)) ** 2)
     var = pa + h1 * pb + h2 * pk + var_z
     r = s[S_WIN_PSI] - (x[X_A] + h1 * x[X_B] + h2 * x[X_K])
     axis, diag = wrap_rad(r, QUARTER), wrap_rad(r - EIGHTH, QUARTER)

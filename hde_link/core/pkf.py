@@ -24,6 +24,7 @@ from hde_link.core.layout import (
     X_A,
     X_B,
     X_K,
+    X_NOISE,
 )
 
 LOG_SQRT_2PI = 0.5 * math.log(2.0 * math.pi)
@@ -50,16 +51,17 @@ def uniform(seed: float, epoch: float, i: int) -> float:
 
 @njit(cache=True)
 def predict(p: np.ndarray, x: np.ndarray, gu: float, grot: float, gabs: float) -> None:
-    """x moves by the travel since the last epoch: a += b U + k R (F = [[1,U,R],I])."""
+    """x moves by the travel since the last epoch: a += b U + k R (F = [[1,U,R],I]); the
+    random walks are scaled by the particle's noise scale."""
     x[X_A] += x[X_B] * gu + x[X_K] * grot
     ab = x[C_AB] + gu * x[C_BB] + grot * x[C_BK]
     ak = x[C_AK] + gu * x[C_BK] + grot * x[C_KK]
     x[C_AA] += (2.0 * gu * x[C_AB] + 2.0 * grot * x[C_AK] + gu * gu * x[C_BB]
                 + 2.0 * gu * grot * x[C_BK] + grot * grot * x[C_KK]
-                + p[P_Q_HEAD] ** 2 * gu + p[P_Q_TURN] ** 2 * gabs)
+                + x[X_NOISE] * (p[P_Q_HEAD] ** 2 * gu + p[P_Q_TURN] ** 2 * gabs))
     x[C_AB], x[C_AK] = ab, ak
-    x[C_BB] += p[P_Q_DRIFT] ** 2 * gu
-    x[C_KK] += p[P_Q_SCALE] ** 2 * gabs
+    x[C_BB] += x[X_NOISE] * p[P_Q_DRIFT] ** 2 * gu
+    x[C_KK] += x[X_NOISE] * p[P_Q_SCALE] ** 2 * gabs
 
 
 @njit(cache=True)

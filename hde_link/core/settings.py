@@ -82,6 +82,13 @@ class Settings:
     follows its corridor to within sqrt(heading_sigma^2 + (wander/L)^2), so short runs
     (crossing a room, dodging) count for less than long ones."""
 
+    noise_scale_min: float = 1.0
+    """pf: smallest factor on the noises above (heading_sigma, wander, the walks) that a
+    particle may carry; particles spread log-evenly from this to noise_scale_max, and the
+    data select the scale that predicts them best (1 and 1: the noises as set), 1."""
+    noise_scale_max: float = 1.0
+    """pf: largest factor on the noises, 1."""
+
     def __post_init__(self) -> None:
         if self.method not in METHODS:
             raise ValueError(f"method: {self.method!r} is not one of {METHODS}")
@@ -100,6 +107,9 @@ class Settings:
         for name in ("straight_ratio", "on_grid_prior"):
             if getattr(self, name) > 1:
                 raise ValueError(f"{name}: {getattr(self, name)} must be <= 1")
+        if not 0 < self.noise_scale_min <= self.noise_scale_max:
+            raise ValueError(f"noise_scale_min: {self.noise_scale_min} must be > 0 and at most "
+                             f"noise_scale_max ({self.noise_scale_max})")
         for name in ("window_m", "run_max_m", "heading_sigma_deg", "turn_sigma_deg",
                      "straight_turn_deg", "mixture_windows", "tau_u"):
             if getattr(self, name) <= 0:
@@ -124,6 +134,8 @@ FOOT_DEFAULTS = replace(
     drift_sigma_deg_per_u=0.1,
     drift_walk_deg_per_u_sqrt_u=0.0005,
     scale_sigma=0.02,
+    noise_scale_min=0.03,
+    noise_scale_max=2.0,
 )
 """Foot-mounted IMU at footfall level: gyro drift per second; a
 gyro turns the heading in small steps (fixes of 5 deg at most), and walkers search rooms,
@@ -153,5 +165,5 @@ def pack(s: Settings) -> np.ndarray:
         math.sqrt(d(1.0)) * s.turn_walk_deg_per_sqrt_deg, d(s.drift_sigma_deg_per_u),
         d(s.drift_walk_deg_per_u_sqrt_u), s.scale_sigma, s.scale_walk_per_sqrt_rad,
         s.on_grid_prior, s.mixture_windows, d(s.mode_deg), s.seed,
-        d(s.fix_max_deg), s.wander_m, s.evidence_min,
+        d(s.fix_max_deg), s.wander_m, s.evidence_min, s.noise_scale_min, s.noise_scale_max,
     ], dtype=np.float64)
