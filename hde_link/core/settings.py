@@ -134,7 +134,7 @@ FOOT_DEFAULTS = replace(
     drift_sigma_deg_per_u=0.1,
     drift_walk_deg_per_u_sqrt_u=0.0005,
     scale_sigma=0.02,
-    noise_scale_min=0.03,
+    noise_scale_min=0.25,
     noise_scale_max=2.0,
 )
 """Foot-mounted IMU at footfall level: gyro drift per second; a
