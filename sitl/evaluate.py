@@ -114,6 +114,67 @@ def score_scenario(scenario: str, methods: tuple[str, ...] | None = None) -> dic
     return out
 
 
+#: Robots for an hour in the office floor: the shipped scenario with these seeds.
+ROBOT_SCENARIO, ROBOT_SEEDS = "office_robot", (6, 7, 8, 9)
+
+
+def evaluate_robots(seeds: tuple[int, ...] = ROBOT_SEEDS, scenario: str = ROBOT_SCENARIO,
+                    methods: tuple[str, ...] | None = None,
+                    duration_s: float | None = None) -> dict[str, Any]:
+    """Wheeled robots through the replay path (CARMEN log, robot profile), one per seed.
+
+    Heading error = mean |corrected - true heading| over ODOM lines, the truth in the
+    odometry frame (the run starts at the true pose, so nothing is aligned).
+    """
+    import tempfile
+    import tomllib
+
+    from hde_link.sitl.record_io import write_recording
+    from hde_link.sitl.scenario import SCENARIOS_DIR
+
+    from hde_link.cli_replay import replay_file
+    from hde_link.demo import errors
+    from hde_link.io.carmen import read_reference
+
+    methods = methods or _methods()
+    base = tomllib.loads((SCENARIOS_DIR / f"{scenario}.toml").read_text(encoding="utf-8"))
+    robots = []
+    with tempfile.TemporaryDirectory(prefix="hde-link-robots-") as tmp:
+        for seed in seeds:
+            d = {**base, "name": f"{scenario}_s{seed}", "seed": seed}
+            if duration_s is not None:
+                d["duration_s"] = duration_s
+            rec = simulate(scenario_from_dict(d, d["name"]))
+            meta = write_recording(rec, Path(tmp))
+            truth = read_reference(meta["files"]["truth"])
+            r: dict[str, Any] = {"name": d["name"], "minutes": round(meta["duration_s"] / 60, 1),
+                                 "distance_m": round(rec.distance_m, 1)}
+            for m in methods:
+                track, _, _ = replay_file(Path(meta["files"]["odom"]), "carmen", "robot", m,
+                                          progress=False)
+                e = errors(track, truth)
+                r[m] = {"heading_err_deg": round(e["hde_heading_deg"], 3),
+                        "final_m": round(e["hde_final_m"], 3)}
+            robots.append(r)
+    avg: dict[str, Any] = {k: round(float(np.mean([r[k] for r in robots])), 1)
+                           for k in ("minutes", "distance_m")}
+    avg.update({m: {k: round(float(np.mean([r[m][k] for r in robots])), 3)
+                    for k in ("heading_err_deg", "final_m")} for m in methods})
+    return {"robots": robots, "average": avg, "methods": list(methods)}
+
+
+def format_robots(res: dict[str, Any]) -> str:
+    methods = res["methods"]
+    head = f"{'robot':<18}{'min':>6}{'dist m':>8}" + "".join(
+        f"{m + ' deg':>12}{m + ' m':>10}" for m in methods)
+    lines = [head, "-" * len(head)]
+    for r in [*res["robots"], {"name": "average", **res["average"]}]:
+        lines.append(f"{r['name']:<18}{r['minutes']:>6.1f}{r['distance_m']:>8.0f}" + "".join(
+            f"{r[m]['heading_err_deg']:>12.2f}{r[m]['final_m']:>10.2f}" for m in methods))
+    lines.append("heading error: mean over ODOM lines against the truth; m: final position error")
+    return "\n".join(lines)
+
+
 def format_table(res: dict[str, Any]) -> str:
     """The result as a text table like the paper's Table 3."""
     methods = res["methods"]
@@ -139,7 +200,17 @@ def main_eval(argv: list[str] | None = None) -> int:
     ap.add_argument("--sensor", default="nimu", help="IMU preset (default: nimu)")
     ap.add_argument("--seed", type=int, default=100, help="seed of the first walk")
     ap.add_argument("--scenario", help="score this footfall-level scenario instead")
+    ap.add_argument("--robots", action="store_true",
+                    help="score robots driving the office floor for an hour instead "
+                         f"({ROBOT_SCENARIO}, seeds {', '.join(map(str, ROBOT_SEEDS))})")
     args = ap.parse_args(argv)
+    if args.robots:
+        res = evaluate_robots()
+        print(format_robots(res))
+        if args.json_out:
+            Path(args.json_out).parent.mkdir(parents=True, exist_ok=True)
+            Path(args.json_out).write_text(json.dumps(res, indent=2) + "\n", encoding="utf-8")
+        return 0
     if args.scenario:
         try:
             print(json.dumps(score_scenario(args.scenario), indent=2))

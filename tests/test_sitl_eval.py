@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import json
 
-from hde_link.sitl.evaluate import evaluate_walks, main_eval, table3_scenarios
+from hde_link.sitl.evaluate import evaluate_robots, evaluate_walks, main_eval, table3_scenarios
 
 
 def test_table3_set_has_the_paper_shape():
@@ -33,3 +33,14 @@ def test_uncorrected_pdr_errors_are_of_the_papers_size(tmp_path):
 def test_ideal_gyro_gives_no_error_without_correction():
     res = evaluate_walks(table3_scenarios("ideal")[4:5], ("none",))
     assert res["average"]["none"]["heading_err_deg"] < 1e-6
+
+
+def test_a_robot_in_the_office_holds_its_heading_through_the_replay_path():
+    """Twenty minutes of the office robot: HDE keeps the heading near the truth while raw
+    odometry wanders off; the figures come through the CARMEN replay with the robot profile."""
+    res = evaluate_robots(seeds=(7,), methods=("none", "pf"), duration_s=1200.0)
+    robot = res["robots"][0]
+    assert robot["distance_m"] > 500
+    assert robot["none"]["heading_err_deg"] > 15
+    assert robot["pf"]["heading_err_deg"] < 0.25 * robot["none"]["heading_err_deg"]
+    assert robot["pf"]["final_m"] < robot["none"]["final_m"]
