@@ -1,4 +1,5 @@
-"""Benchmark of the HDE core: interval updates/s of `run_arrays` and of per-interval `step`.
+"""Benchmark of the HDE core: interval updates/s of `run_arrays`, of `Corrector.push` (the
+live path: one interval per call, state kept in place) and of the functional `step`.
 
 `hde-link bench core [--intervals N] [--step-intervals N] [--repeat R] [--seed S]`. The input
 is a synthetic robot stream (0.3 m intervals along a grid, 90-degree turns in place, odometry
@@ -56,6 +57,20 @@ def _time_step(settings: object, arrays: tuple[np.ndarray, ...], repeat: int) ->
     return _best(loop, repeat)
 
 
+def _time_push(settings: object, arrays: tuple[np.ndarray, ...], repeat: int) -> float:
+    from hde_link.core import Corrector, Interval
+
+    items = [Interval(i, float(d), float(a), float(L))
+             for i, (d, a, L) in enumerate(zip(*arrays, strict=True))]
+
+    def loop() -> None:
+        core = Corrector(settings)  # type: ignore[arg-type]
+        for iv in items:
+            core.push(iv)
+
+    return _best(loop, repeat)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Print updates/s per method for both APIs, with ratios against `none`."""
     from hde_link.core import METHODS, run_arrays, settings_for
@@ -65,7 +80,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--intervals", type=int, default=1_000_000,
                     help="intervals in the run_arrays stream (default: 1,000,000)")
     ap.add_argument("--step-intervals", type=int, default=100_000,
-                    help="intervals pushed one by one through step() (default: 100,000)")
+                    help="intervals pushed one by one through Corrector.push and step() "
+                         "(default: 100,000)")
     ap.add_argument("--repeat", type=int, default=3, help="timed runs per figure (best)")
     ap.add_argument("--seed", type=int, default=0, help="seed of the synthetic stream")
     args = ap.parse_args(argv)
@@ -78,22 +94,28 @@ def main(argv: list[str] | None = None) -> int:
     for m in METHODS:  # compiles (or loads from the cache) both entry points of the kernel
         run_arrays(settings_for("robot", m), *warm)
         _time_step(settings_for("robot", m), tuple(a[:10] for a in warm), 1)
+        _time_push(settings_for("robot", m), tuple(a[:10] for a in warm), 1)
     print(f"warm-up (JIT compile or cache load): {time.perf_counter() - t0:.2f} s, not timed")
     print(f"stream: {args.intervals:,} intervals for run_arrays, {args.step_intervals:,} for "
-          f"step(); best of {args.repeat}\n")
-    rows: list[tuple[str, float, float]] = []
+          f"push() and step(); best of {args.repeat}\n")
+    rows: list[tuple[str, float, float, float]] = []
     for m in METHODS:
         s = settings_for("robot", m)
         t_arr = _best(lambda s=s: run_arrays(s, *stream), args.repeat)
+        t_push = _time_push(s, short, args.repeat)
         t_step = _time_step(s, short, args.repeat)
-        rows.append((m, args.intervals / t_arr, args.step_intervals / t_step))
-    _, base_arr, base_step = next(r for r in rows if r[0] == "none")
-    print(f"{'method':<8}{'run_arrays /s':>16}{'x none':>8}{'step() /s':>14}{'x none':>8}")
-    for m, arr, stp in rows:
-        print(f"{m:<8}{arr:>16,.0f}{arr / base_arr:>8.2f}{stp:>14,.0f}{stp / base_step:>8.2f}")
+        rows.append((m, args.intervals / t_arr, args.step_intervals / t_push,
+                     args.step_intervals / t_step))
+    base = next(r for r in rows if r[0] == "none")
+    print(f"{'method':<8}{'run_arrays /s':>16}{'x none':>8}{'push() /s':>14}{'x none':>8}"
+          f"{'step() /s':>14}{'x none':>8}")
+    for row in rows:
+        print(f"{row[0]:<8}" + "".join(f"{v:>{w},.0f}{v / b:>8.2f}" for v, b, w in
+                                       zip(row[1:], base[1:], (16, 14, 14), strict=True)))
     print(f"\ntarget: {TARGET_PER_S:,} interval updates/s in one process, every method")
-    for api, rates in (("run_arrays", [r[1] for r in rows]), ("step()", [r[2] for r in rows])):
-        slowest = min(rates)
+    for k, api in enumerate(("run_arrays", "push()", "step()"), start=1):
+        rates = [r[k] for r in rows]
+        slowest = min(rates)  # type: ignore[type-var]
         verdict = "met" if slowest >= TARGET_PER_S else "NOT met"
         print(f"  {api:<11} {verdict} (slowest method {slowest:,.0f}/s)")
     return 0

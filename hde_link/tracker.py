@@ -6,7 +6,7 @@ import math
 from dataclasses import dataclass, field
 
 from hde_link.adapters.wheel_odometry import Increment, TravelIntervals
-from hde_link.core import Correction, Interval, Settings, State, initial_state, step
+from hde_link.core import Correction, Corrector, Interval, Settings, State
 
 
 @dataclass(frozen=True, slots=True)
@@ -45,7 +45,7 @@ class Tracker:
                  x0_m: float = 0.0, y0_m: float = 0.0) -> None:
         self.settings = settings
         self._intervals = intervals
-        self._state = initial_state(settings, psi0_rad)
+        self._core = Corrector(settings, psi0_rad)
         self._raw_rad = psi0_rad
         self._offset_rad = 0.0
         self._pose = Pose(psi0_rad, psi0_rad, x0_m, y0_m, x0_m, y0_m)
@@ -57,7 +57,8 @@ class Tracker:
 
     @property
     def state(self) -> State:
-        return self._state
+        """A copy of the core's state."""
+        return self._core.state
 
     def push(self, inc: Increment, index: int) -> Pose:
         """One source record's increment; returns the pose after it.
@@ -86,7 +87,7 @@ class Tracker:
 
     def _apply(self, interval: Interval) -> None:
         try:
-            self._state, corr = step(self.settings, self._state, interval)
+            corr = self._core.push(interval)
         except ValueError:
             self.health.rejected += 1
             return

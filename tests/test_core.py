@@ -8,7 +8,16 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from hde_link.core import Interval, Settings, initial_state, run, run_arrays, settings_for, step
+from hde_link.core import (
+    Corrector,
+    Interval,
+    Settings,
+    initial_state,
+    run,
+    run_arrays,
+    settings_for,
+    step,
+)
 
 DEG = math.pi / 180.0
 
@@ -119,12 +128,18 @@ def test_a_bad_interval_is_refused_and_leaves_the_state_as_it_was(bad):
     with pytest.raises(ValueError, match="interval 9"):
         step(s, state, bad)
     assert np.array_equal(state.vector, before, equal_nan=True)
+    core = Corrector(s, 0.0)
+    for iv in _walk(0.001, 30, 0.0):
+        core.push(iv)
+    with pytest.raises(ValueError, match="interval 9"):
+        core.push(bad)
+    assert np.array_equal(core.state.vector, before, equal_nan=True)
     _, out, ok = run_arrays(s, np.array([1.0, bad.duration_s]), np.array([0.0, bad.dpsi_rad]),
                             np.array([1.4, bad.length_m]))
     assert ok.tolist() == [True, False] and np.isnan(out[1]).all()
 
 
-def test_step_and_run_agree_and_runs_repeat():
+def test_step_run_and_corrector_agree_and_runs_repeat():
     s = settings_for("robot")
     ivs = _walk(0.002, 300, 0.0, turn_every=25)
     state = initial_state(s, 0.1)
@@ -134,6 +149,8 @@ def test_step_and_run_agree_and_runs_repeat():
         stepped.append(c.heading_rad)
     assert stepped == [c.heading_rad for c in run(s, ivs, 0.1)]
     assert stepped == [c.heading_rad for c in run(s, ivs, 0.1)]
+    core = Corrector(s, 0.1)
+    assert stepped == [core.push(iv).heading_rad for iv in ivs]
 
 
 def test_settings_name_the_bad_key():

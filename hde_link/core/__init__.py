@@ -1,4 +1,5 @@
-"""The HDE core: pure, per interval. `step` for one interval, `run` for many (same kernel).
+"""The HDE core: pure, per interval. `step` for one interval, `run` for many (same kernel);
+`Corrector` holds its own state for a live stream (the same update, without the copy).
 
 No I/O, no clock, no logging: time comes from the intervals.
 """
@@ -25,8 +26,8 @@ from hde_link.core.settings import (
 from hde_link.core.types import Correction, Interval
 
 __all__ = [
-    "DEFAULTS", "FOOT_DEFAULTS", "METHODS", "PROGRESS_UNITS", "Correction", "Interval",
-    "Settings", "State", "initial_state", "run", "run_arrays", "settings_for", "step",
+    "DEFAULTS", "FOOT_DEFAULTS", "METHODS", "PROGRESS_UNITS", "Correction", "Corrector",
+    "Interval", "Settings", "State", "initial_state", "run", "run_arrays", "settings_for", "step",
 ]
 
 
@@ -88,6 +89,40 @@ def step(settings: Settings, state: State, interval: Interval) -> tuple[State, C
                      interval.length_m, out):
         raise ValueError(f"interval {interval.index}: not finite or negative: {interval}")
     return State(state.params, vector), _correction(interval.index, out)
+
+
+class Corrector:
+    """The core for one live stream: owns its state and updates it in place.
+
+    `push` gives what `step` gives for the same intervals, without copying the state at
+    every interval (the service path; `step` keeps every state for whoever needs them).
+    """
+
+    __slots__ = ("_out", "_params", "_vector", "settings")
+
+    def __init__(self, settings: Settings, psi0_rad: float = 0.0) -> None:
+        st = initial_state(settings, psi0_rad)
+        self.settings = settings
+        self._params, self._vector = st.params, st.vector
+        self._out = np.full(_l.OUT_SIZE, np.nan)
+
+    @property
+    def state(self) -> State:
+        """A copy of the current state (for `step`, or to keep)."""
+        return State(self._params, self._vector.copy())
+
+    def push(self, interval: Interval) -> Correction:
+        """Advance by one interval.
+
+        Raises:
+            ValueError: the interval is not finite or has negative duration or length; the
+                state is then left as it was.
+        """
+        out = self._out
+        if not _k.update(self._params, self._vector, interval.duration_s, interval.dpsi_rad,
+                         interval.length_m, out):
+            raise ValueError(f"interval {interval.index}: not finite or negative: {interval}")
+        return _correction(interval.index, out)
 
 
 def run_arrays(settings: Settings, duration_s: np.ndarray, dpsi_rad: np.ndarray,

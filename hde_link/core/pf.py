@@ -137,21 +137,28 @@ def _weigh(p: np.ndarray, s: np.ndarray, x: np.ndarray, draw: float,
     r = s[S_WIN_PSI] - (x[X_A] + h1 * x[X_B] + h2 * x[X_K])
     axis, diag = wrap_rad(r, QUARTER), wrap_rad(r - EIGHTH, QUARTER)
     p_on, p_diag = s[S_P_ON], s[S_P_DIAG]
-    liks = np.empty(6)
-    for n in range(3):  # the nearest direction and its neighbours on either side
-        liks[n] = p_on * (1.0 - p_diag) * gauss(axis + (n - 1) * QUARTER, var)
-        liks[3 + n] = p_on * p_diag * gauss(diag + (n - 1) * QUARTER, var)
-    l_on = liks.sum()
+    # the nearest direction and its neighbours on either side, along an axis or a diagonal
+    k, norm = 0.5 / var, 1.0 / math.sqrt(2.0 * math.pi * var)
+    w_axis, w_diag = p_on * (1.0 - p_diag) * norm, p_on * p_diag * norm
+    a0 = w_axis * math.exp(-k * (axis - QUARTER) ** 2)
+    a1 = w_axis * math.exp(-k * axis * axis)
+    a2 = w_axis * math.exp(-k * (axis + QUARTER) ** 2)
+    d0 = d1 = d2 = 0.0
+    if w_diag > 0.0:
+        d0 = w_diag * math.exp(-k * (diag - QUARTER) ** 2)
+        d1 = w_diag * math.exp(-k * diag * diag)
+        d2 = w_diag * math.exp(-k * (diag + QUARTER) ** 2)
+    l_axis, l_diag = a0 + a1 + a2, d0 + d1 + d2
+    l_on = l_axis + l_diag
     l_grid = l_on + (1.0 - p_on) / QUARTER
     pick = draw * l_grid
-    acc = 0.0
-    for n in range(6):
-        acc += liks[n]
-        if pick < acc:
-            resid = (axis if n < 3 else diag) + (n % 3 - 1) * QUARTER
-            correct(x, 1.0, h1, h2, resid, var_z)
-            break
-    l_diag = liks[3] + liks[4] + liks[5]
+    if pick < l_axis:
+        resid = axis - QUARTER if pick < a0 else (axis if pick < a0 + a1 else axis + QUARTER)
+        correct(x, 1.0, h1, h2, resid, var_z)
+    elif pick < l_on:
+        pick -= l_axis
+        resid = diag - QUARTER if pick < d0 else (diag if pick < d0 + d1 else diag + QUARTER)
+        correct(x, 1.0, h1, h2, resid, var_z)
     return l_turn * l_grid, l_on / l_grid, l_diag / l_grid, l_st / l_turn, l_grid
 
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 
 @dataclass(frozen=True, slots=True)
@@ -21,9 +22,9 @@ class Interval:
     length_m: float
 
 
-@dataclass(frozen=True, slots=True)
-class Correction:
-    """What the core says about one interval.
+class Correction(NamedTuple):
+    """What the core says about one interval (an immutable record; a named tuple because
+    one is made per interval on the live path, where a frozen dataclass costs 1 us more).
 
     heading_rad: corrected heading at the end of the interval, rad (input frame, unwrapped).
     raw_heading_rad: heading from the measured increments alone, rad (unwrapped).
@@ -36,7 +37,7 @@ class Correction:
     suspended: the surroundings do not follow the grid (or the grid is not known yet).
     """
 
-    index: int
+    index: int  # type: ignore[assignment]  # the field shadows tuple.index on purpose
     heading_rad: float
     raw_heading_rad: float
     dpsi_rad: float
