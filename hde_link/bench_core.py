@@ -98,24 +98,23 @@ def main(argv: list[str] | None = None) -> int:
     print(f"warm-up (JIT compile or cache load): {time.perf_counter() - t0:.2f} s, not timed")
     print(f"stream: {args.intervals:,} intervals for run_arrays, {args.step_intervals:,} for "
           f"push() and step(); best of {args.repeat}\n")
-    rows: list[tuple[str, float, float, float]] = []
+    rows: list[tuple[str, tuple[float, float, float]]] = []
     for m in METHODS:
         s = settings_for("robot", m)
         t_arr = _best(lambda s=s: run_arrays(s, *stream), args.repeat)
         t_push = _time_push(s, short, args.repeat)
         t_step = _time_step(s, short, args.repeat)
-        rows.append((m, args.intervals / t_arr, args.step_intervals / t_push,
-                     args.step_intervals / t_step))
-    base = next(r for r in rows if r[0] == "none")
+        rows.append((m, (args.intervals / t_arr, args.step_intervals / t_push,
+                         args.step_intervals / t_step)))
+    base = next(rates for m, rates in rows if m == "none")
     print(f"{'method':<8}{'run_arrays /s':>16}{'x none':>8}{'push() /s':>14}{'x none':>8}"
           f"{'step() /s':>14}{'x none':>8}")
-    for row in rows:
-        print(f"{row[0]:<8}" + "".join(f"{v:>{w},.0f}{v / b:>8.2f}" for v, b, w in
-                                       zip(row[1:], base[1:], (16, 14, 14), strict=True)))
+    for m, rates in rows:
+        print(f"{m:<8}" + "".join(f"{v:>{w},.0f}{v / b:>8.2f}" for v, b, w in
+                                  zip(rates, base, (16, 14, 14), strict=True)))
     print(f"\ntarget: {TARGET_PER_S:,} interval updates/s in one process, every method")
-    for k, api in enumerate(("run_arrays", "push()", "step()"), start=1):
-        rates = [r[k] for r in rows]
-        slowest = min(rates)  # type: ignore[type-var]
+    for k, api in enumerate(("run_arrays", "push()", "step()")):
+        slowest = min(rates[k] for _, rates in rows)
         verdict = "met" if slowest >= TARGET_PER_S else "NOT met"
         print(f"  {api:<11} {verdict} (slowest method {slowest:,.0f}/s)")
     return 0

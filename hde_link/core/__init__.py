@@ -84,11 +84,17 @@ def step(settings: Settings, state: State, interval: Interval) -> tuple[State, C
             state is then left as it was (the caller keeps using `state`).
     """
     vector = state.vector.copy()
-    out = np.full(_l.OUT_SIZE, np.nan)
-    if not _k.update(state.params, vector, interval.duration_s, interval.dpsi_rad,
-                     interval.length_m, out):
+    return State(state.params, vector), _update(state.params, vector, interval,
+                                                np.full(_l.OUT_SIZE, np.nan))
+
+
+def _update(params: np.ndarray, vector: np.ndarray, interval: Interval,
+            out: np.ndarray) -> Correction:
+    """One interval on `vector` in place; raises ValueError (vector untouched) if bad."""
+    if not _k.update(params, vector, interval.duration_s, interval.dpsi_rad, interval.length_m,
+                     out):
         raise ValueError(f"interval {interval.index}: not finite or negative: {interval}")
-    return State(state.params, vector), _correction(interval.index, out)
+    return _correction(interval.index, out)
 
 
 class Corrector:
@@ -118,11 +124,7 @@ class Corrector:
             ValueError: the interval is not finite or has negative duration or length; the
                 state is then left as it was.
         """
-        out = self._out
-        if not _k.update(self._params, self._vector, interval.duration_s, interval.dpsi_rad,
-                         interval.length_m, out):
-            raise ValueError(f"interval {interval.index}: not finite or negative: {interval}")
-        return _correction(interval.index, out)
+        return _update(self._params, self._vector, interval, self._out)
 
 
 def run_arrays(settings: Settings, duration_s: np.ndarray, dpsi_rad: np.ndarray,

@@ -37,8 +37,8 @@ S_RING_X = S_RING_PSI + RING
 S_RING_Y = S_RING_X + RING
 
 # pf: each particle is a Kalman filter on x = (grid offset a, drift b, turn scale k): its
-# mean, its covariance (upper triangle: aa, ab, ak, bb, bk, kk), its weight, and the offset
-# it started with (its guess of the grid direction in the input's frame)
+# mean, its covariance (upper triangle: aa, ab, ak, bb, bk, kk), its weight, the offset it
+# started with (its guess of the grid direction in the input's frame) and its noise scale
 N_PARTICLES = 512
 PARTICLE = 12
 (X_A, X_B, X_K, C_AA, C_AB, C_AK, C_BB, C_BK, C_KK, X_W, X_A0, X_NOISE) = range(PARTICLE)
