@@ -134,6 +134,10 @@ FOOT_DEFAULTS = replace(
     drift_sigma_deg_per_u=0.1,
     drift_walk_deg_per_u_sqrt_u=0.0005,
     scale_sigma=0.02,
+    # a gyro's scale factor is a constant of the sensor (the default's walk is for wheels,
+    # whose track width changes with slip); room searches turn hundreds of degrees, and a
+    # loose walk let the scale estimate wander with every hypothesis change
+    scale_walk_per_sqrt_rad=0.0005,
     noise_scale_min=0.25,
     noise_scale_max=2.0,
 )
