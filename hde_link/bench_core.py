@@ -43,32 +43,25 @@ def _best(fn: object, repeat: int) -> float:
     return best
 
 
-def _time_step(settings: object, arrays: tuple[np.ndarray, ...], repeat: int) -> float:
-    from hde_link.core import Interval, initial_state, step
+def _time_api(api: str, settings: object, arrays: tuple[np.ndarray, ...], repeat: int) -> float:
+    """Seconds (best of `repeat`) to push the intervals one by one through `api`: "push"
+    (Corrector.push, state in place) or "step" (the functional step, a state per call)."""
+    from hde_link.core import Corrector, Interval, initial_state, step
 
     items = [Interval(i, float(d), float(a), float(L))
              for i, (d, a, L) in enumerate(zip(*arrays, strict=True))]
 
-    def loop() -> None:
-        state = initial_state(settings)  # type: ignore[arg-type]
-        for iv in items:
-            state, _ = step(settings, state, iv)  # type: ignore[arg-type]
-
-    return _best(loop, repeat)
-
-
-def _time_push(settings: object, arrays: tuple[np.ndarray, ...], repeat: int) -> float:
-    from hde_link.core import Corrector, Interval
-
-    items = [Interval(i, float(d), float(a), float(L))
-             for i, (d, a, L) in enumerate(zip(*arrays, strict=True))]
-
-    def loop() -> None:
+    def loop_push() -> None:
         core = Corrector(settings)  # type: ignore[arg-type]
         for iv in items:
             core.push(iv)
 
-    return _best(loop, repeat)
+    def loop_step() -> None:
+        state = initial_state(settings)  # type: ignore[arg-type]
+        for iv in items:
+            state, _ = step(settings, state, iv)  # type: ignore[arg-type]
+
+    return _best(loop_push if api == "push" else loop_step, repeat)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -93,8 +86,8 @@ def main(argv: list[str] | None = None) -> int:
     warm = (stream[0][:1000], stream[1][:1000], stream[2][:1000])
     for m in METHODS:  # compiles (or loads from the cache) both entry points of the kernel
         run_arrays(settings_for("robot", m), *warm)
-        _time_step(settings_for("robot", m), tuple(a[:10] for a in warm), 1)
-        _time_push(settings_for("robot", m), tuple(a[:10] for a in warm), 1)
+        for api in ("push", "step"):
+            _time_api(api, settings_for("robot", m), tuple(a[:10] for a in warm), 1)
     print(f"warm-up (JIT compile or cache load): {time.perf_counter() - t0:.2f} s, not timed")
     print(f"stream: {args.intervals:,} intervals for run_arrays, {args.step_intervals:,} for "
           f"push() and step(); best of {args.repeat}\n")
@@ -102,8 +95,8 @@ def main(argv: list[str] | None = None) -> int:
     for m in METHODS:
         s = settings_for("robot", m)
         t_arr = _best(lambda s=s: run_arrays(s, *stream), args.repeat)
-        t_push = _time_push(s, short, args.repeat)
-        t_step = _time_step(s, short, args.repeat)
+        t_push = _time_api("push", s, short, args.repeat)
+        t_step = _time_api("step", s, short, args.repeat)
         rows.append((m, (args.intervals / t_arr, args.step_intervals / t_push,
                          args.step_intervals / t_step)))
     base = next(rates for m, rates in rows if m == "none")

@@ -163,14 +163,22 @@ def evaluate_robots(seeds: tuple[int, ...] = ROBOT_SEEDS, scenario: str = ROBOT_
     return {"robots": robots, "average": avg, "methods": list(methods)}
 
 
-def format_robots(res: dict[str, Any]) -> str:
-    methods = res["methods"]
-    head = f"{'robot':<18}{'min':>6}{'dist m':>8}" + "".join(
+def _method_table(label: str, width: int, rows: list[dict[str, Any]], methods: list[str],
+                  second: str) -> list[str]:
+    """Lines of a table: name, minutes, distance, then per method heading error and `second`."""
+    head = f"{label:<{width}}{'min':>6}{'dist m':>8}" + "".join(
         f"{m + ' deg':>12}{m + ' m':>10}" for m in methods)
     lines = [head, "-" * len(head)]
-    for r in [*res["robots"], {"name": "average", **res["average"]}]:
-        lines.append(f"{r['name']:<18}{r['minutes']:>6.1f}{r['distance_m']:>8.0f}" + "".join(
-            f"{r[m]['heading_err_deg']:>12.2f}{r[m]['final_m']:>10.2f}" for m in methods))
+    for r in rows:
+        lines.append(f"{r['name']:<{width}}{r['minutes']:>6.1f}{r['distance_m']:>8.0f}" + "".join(
+            f"{r[m]['heading_err_deg']:>12.2f}{r[m][second]:>10.2f}" for m in methods))
+    return lines
+
+
+def format_robots(res: dict[str, Any]) -> str:
+    """The robots' result as a text table."""
+    lines = _method_table("robot", 18, [*res["robots"], {"name": "average", **res["average"]}],
+                          res["methods"], "final_m")
     lines.append("heading error: mean over ODOM lines against the truth; m: final position error")
     return "\n".join(lines)
 
@@ -178,13 +186,10 @@ def format_robots(res: dict[str, Any]) -> str:
 def format_table(res: dict[str, Any]) -> str:
     """The result as a text table like the paper's Table 3."""
     methods = res["methods"]
-    head = f"{'walk':<14}{'min':>6}{'dist m':>8}" + "".join(
-        f"{m + ' deg':>12}{m + ' m':>10}" for m in methods)
-    lines = [head, "-" * len(head)]
-    for w in [*res["walks"], {"name": "average", **res["average"]}]:
-        star = "*" if w.get("behaviour") == "challenge" else ""
-        lines.append(f"{w['name'] + star:<14}{w['minutes']:>6.1f}{w['distance_m']:>8.0f}" + "".join(
-            f"{w[m]['heading_err_deg']:>12.2f}{w[m]['rpe_m']:>10.2f}" for m in methods))
+    rows = [{**w, "name": w["name"] + ("*" if w.get("behaviour") == "challenge" else "")}
+            for w in res["walks"]]
+    lines = _method_table("walk", 14, [*rows, {"name": "average", **res["average"]}], methods,
+                          "rpe_m")
     avg = res["average"]
     lines.append("return error, % of distance: " + ", ".join(
         f"{m} {avg[m]['rpe_pct']:.3f} %" for m in methods))
