@@ -127,27 +127,26 @@ def evaluate_robots(seeds: tuple[int, ...] = ROBOT_SEEDS, scenario: str = ROBOT_
     odometry frame (the run starts at the true pose, so nothing is aligned).
     """
     import tempfile
-    import tomllib
+    from dataclasses import replace
 
     from hde_link.sitl.record_io import write_recording
-    from hde_link.sitl.scenario import SCENARIOS_DIR
+    from hde_link.sitl.scenario import load_scenario
 
     from hde_link.cli_replay import replay_file
     from hde_link.demo import errors
     from hde_link.io.carmen import read_reference
 
     methods = methods or _methods()
-    base = tomllib.loads((SCENARIOS_DIR / f"{scenario}.toml").read_text(encoding="utf-8"))
+    base = load_scenario(scenario)
     robots = []
     with tempfile.TemporaryDirectory(prefix="hde-link-robots-") as tmp:
         for seed in seeds:
-            d = {**base, "name": f"{scenario}_s{seed}", "seed": seed}
-            if duration_s is not None:
-                d["duration_s"] = duration_s
-            rec = simulate(scenario_from_dict(d, d["name"]))
+            sc = replace(base, name=f"{base.name}_s{seed}", seed=seed,
+                         duration_s=base.duration_s if duration_s is None else duration_s)
+            rec = simulate(sc)
             meta = write_recording(rec, Path(tmp))
             truth = read_reference(meta["files"]["truth"])
-            r: dict[str, Any] = {"name": d["name"], "minutes": round(meta["duration_s"] / 60, 1),
+            r: dict[str, Any] = {"name": sc.name, "minutes": round(meta["duration_s"] / 60, 1),
                                  "distance_m": round(rec.distance_m, 1)}
             for m in methods:
                 track, _, _ = replay_file(Path(meta["files"]["odom"]), "carmen", "robot", m,
@@ -212,9 +211,7 @@ def main_eval(argv: list[str] | None = None) -> int:
     if args.robots:
         res = evaluate_robots()
         print(format_robots(res))
-        if args.json_out:
-            Path(args.json_out).parent.mkdir(parents=True, exist_ok=True)
-            Path(args.json_out).write_text(json.dumps(res, indent=2) + "\n", encoding="utf-8")
+        _write_json(args.json_out, res)
         return 0
     if args.scenario:
         try:
@@ -229,10 +226,15 @@ def main_eval(argv: list[str] | None = None) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     print(format_table(res))
-    if args.json_out:
-        Path(args.json_out).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.json_out).write_text(json.dumps(res, indent=2) + "\n", encoding="utf-8")
+    _write_json(args.json_out, res)
     return 0
+
+
+def _write_json(path: str | None, res: dict[str, Any]) -> None:
+    """The figures as JSON at `path` (nothing when None)."""
+    if path:
+        Path(path).parent.mkdir(parents=True, exist_ok=True)
+        Path(path).write_text(json.dumps(res, indent=2) + "\n", encoding="utf-8")
 
 
 if __name__ == "__main__":
