@@ -10,14 +10,14 @@ from __future__ import annotations
 
 import argparse
 import math
-import tomllib
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 if TYPE_CHECKING:
     from hde_link.replay import Track
+    from hde_link.sitl.scenario import Scenario
 
 SCENARIO = "office_robot"
 NAME = "demo_robot"
@@ -38,13 +38,13 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
     p.set_defaults(run=run_demo)
 
 
-def scenario(seed: int, duration_s: float) -> dict[str, Any]:
+def scenario(seed: int, duration_s: float) -> Scenario:
     """The shipped office robot scenario, renamed, with this seed and duration."""
-    from hde_link.sitl.scenario import SCENARIOS_DIR
+    from dataclasses import replace
 
-    d = tomllib.loads((SCENARIOS_DIR / f"{SCENARIO}.toml").read_text(encoding="utf-8"))
-    d.update(name=NAME, seed=seed, duration_s=duration_s)
-    return d
+    from hde_link.sitl.scenario import load_scenario
+
+    return replace(load_scenario(SCENARIO), name=NAME, seed=seed, duration_s=duration_s)
 
 
 def errors(track: Track, truth: dict[str, np.ndarray]) -> dict[str, float]:
@@ -72,11 +72,10 @@ def run_demo(args: argparse.Namespace) -> int:
     from hde_link.io.carmen import read_reference
     from hde_link.io.track_csv import write_track_csv
     from hde_link.sitl.record_io import write_recording
-    from hde_link.sitl.scenario import scenario_from_dict
     from hde_link.sitl.simulate import simulate
 
     out: Path = args.out
-    rec = simulate(scenario_from_dict(scenario(args.seed, args.duration_s), SCENARIO))
+    rec = simulate(scenario(args.seed, args.duration_s))
     meta = write_recording(rec, out)
     log = Path(meta["files"]["odom"])
     track, fmt, prof = replay_file(log, "carmen", "robot", args.method)
