@@ -22,6 +22,9 @@ def add_parsers(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> Non
                     "score heading and position errors (data README rules: reference aligned "
                     "over the first 50 m, first 20 m not scored).")
     _common(robot, "robot")
+    robot.add_argument("--oracle-after-m", type=float, nargs="+", metavar="M",
+                       help="instead: score a perfect corrector that takes over only after M "
+                            "metres (raw before), to show what the first metres cost")
     robot.set_defaults(run=run_robot)
     foot = sub.add_parser(
         "foot", help="score the foot PDR + HDE on DIR/*.imu.csv",
@@ -54,6 +57,8 @@ def run_robot(args: argparse.Namespace) -> int:
     from hde_link.eval_robot import evaluate_dir, format_table
     from hde_link.profiles_load import load_profile
 
+    if args.oracle_after_m:
+        return run_oracles(args)
     prof = load_profile(args.profile)
     results: dict[str, list[dict[str, Any]]] = {}
     for m in _methods(args.method, prof.core.method):
@@ -67,6 +72,20 @@ def run_robot(args: argparse.Namespace) -> int:
         print(format_table(rows))
     _write_json(args.json_out, {"kind": "robot", "data_dir": str(args.data_dir),
                                 "profile": prof.name, "results": results})
+    return 0
+
+
+def run_oracles(args: argparse.Namespace) -> int:
+    from hde_link.eval_robot import evaluate_oracles, format_oracles
+
+    if any(not (math.isfinite(m) and m >= 0) for m in args.oracle_after_m):
+        raise ValueError(f"--oracle-after-m: {args.oracle_after_m} must be distances >= 0")
+    rows = evaluate_oracles(args.data_dir, args.oracle_after_m)
+    if not rows:
+        raise ValueError(f"{args.data_dir}: no NAME.odom.log with a NAME.reference.csv")
+    print(format_oracles(rows))
+    _write_json(args.json_out, {"kind": "robot_oracle", "data_dir": str(args.data_dir),
+                                "results": rows})
     return 0
 
 

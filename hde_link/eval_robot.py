@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -68,6 +69,57 @@ def score(track: Track, ref: dict[str, np.ndarray]) -> dict[str, float]:
         track.heading_rad[row], track.x_m[row], track.y_m[row], ref, frames["raw"], scored, dist)
     out["heading_ratio"] = out["hde_heading_deg"] / max(out["raw_heading_deg"], 1e-9)
     return out
+
+
+def oracle_after(track: Track, ref: dict[str, np.ndarray], start_m: float) -> Track:
+    """The track a perfect corrector would give if it took over only after `start_m` metres:
+    raw odometry before, from then on the reference heading in the odometry frame of the
+    start (anchored at the first reference pose, so the drift before `start_m` is taken out
+    too), positions rebuilt from the raw step lengths. Scored like any track, it shows what
+    the first metres alone cost under the own-frame rule of `score`.
+    """
+    row = np.clip(np.searchsorted(track.index, ref["odom_index"]), 0, len(track.index) - 1)
+    raw = np.unwrap(track.raw_heading_rad)
+    # the drift (raw - reference) changes slowly: unwrap it, not the sparse reference
+    drift = np.unwrap(_wrap(raw[row] - ref["theta_rad"]))
+    drift = np.interp(np.arange(len(raw)), row, drift - drift[0])
+    heading = np.where(track.distance_m >= start_m, raw - drift, raw)
+    step = np.hypot(np.diff(track.raw_x_m), np.diff(track.raw_y_m))
+    mid = 0.5 * (heading[1:] + heading[:-1])
+    x = track.raw_x_m[0] + np.concatenate([[0.0], np.cumsum(step * np.cos(mid))])
+    y = track.raw_y_m[0] + np.concatenate([[0.0], np.cumsum(step * np.sin(mid))])
+    return replace(track, heading_rad=heading, x_m=x, y_m=y)
+
+
+def evaluate_oracles(data_dir: str | Path, starts_m: list[float]) -> list[dict]:
+    """Per log: the heading error (deg) of `oracle_after` for each start distance."""
+    from hde_link.core import settings_for
+
+    rows = []
+    for log in sorted(Path(data_dir).glob("*.odom.log")):
+        name = log.name.removesuffix(".odom.log")
+        ref_path = log.with_name(f"{name}.reference.csv")
+        if not ref_path.exists():
+            continue
+        track, ref = replay_carmen(log, settings_for("robot", "none")), read_reference(ref_path)
+        row: dict = {"log": name, "raw_heading_deg": score(track, ref)["raw_heading_deg"]}
+        for start in starts_m:
+            row[f"after_{start:g}_m"] = score(oracle_after(track, ref, start), ref)[
+                "hde_heading_deg"]
+        rows.append(row)
+    return rows
+
+
+def format_oracles(rows: list[dict]) -> str:
+    keys = [k for k in rows[0] if k.startswith("after_")] if rows else []
+    head = f"{'log':<8} {'raw':>7}" + "".join(
+        f"{'from ' + k[6:-2] + ' m':>11}" for k in keys)
+    lines = ["heading error (deg) of a perfect corrector that takes over only after N m "
+             "(raw before)", head, "-" * len(head)]
+    for r in rows:
+        lines.append(f"{r['log']:<8} {r['raw_heading_deg']:7.1f}"
+                     + "".join(f"{r[k]:11.1f}" for k in keys))
+    return "\n".join(lines)
 
 
 def evaluate_dir(data_dir: str | Path, settings: Settings, **replay_opts: object) -> list[dict]:

@@ -1,0 +1,51 @@
+"""The late-start oracle of `hde-link eval robot --oracle-after-m`: a perfect corrector that
+takes over after N metres, on a synthetic log with known drift (no data files needed)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from hde_link.eval_robot import oracle_after, score
+from hde_link.replay import Track
+
+
+def _drifting_square(drift_deg_per_m: float) -> tuple[Track, dict[str, np.ndarray]]:
+    """A robot driving 0.1 m steps round a 10 m square six times (240 m), its odometry
+    heading drifting by drift_deg_per_m; the reference is the true pose at every row."""
+    steps = 2400
+    true_turn = np.where(np.arange(steps) % 100 == 99, np.pi / 2, 0.0)
+    true_h = np.concatenate([[0.0], np.cumsum(true_turn)])[:-1]
+    raw_h = true_h + np.radians(drift_deg_per_m) * 0.1 * np.arange(steps)
+    def path(h: np.ndarray) -> tuple[np.ndarray, np.ndarray]:  # along the mid-step heading
+        mid = 0.5 * (h[1:] + h[:-1])
+        return (np.concatenate([[0.0], np.cumsum(0.1 * np.cos(mid))]),
+                np.concatenate([[0.0], np.cumsum(0.1 * np.sin(mid))]))
+    rx, ry = path(raw_h)
+    tx, ty = path(true_h)
+    idx = np.arange(steps)
+    track = Track(idx, idx * 0.2, raw_h.copy(), raw_h, rx.copy(), ry.copy(), rx, ry)
+    ref = {"odom_index": idx, "x_m": tx, "y_m": ty, "theta_rad": true_h}
+    return track, ref
+
+
+def test_a_perfect_corrector_from_the_start_scores_zero_and_after_the_end_scores_raw():
+    track, ref = _drifting_square(0.5)
+    raw = score(track, ref)["raw_heading_deg"]
+    assert raw > 20.0
+    assert score(oracle_after(track, ref, 0.0), ref)["hde_heading_deg"] < 0.1
+    assert score(oracle_after(track, ref, 1e6), ref)["hde_heading_deg"] == raw
+
+
+def test_taking_over_late_costs_more_the_faster_the_drift():
+    slow, ref = _drifting_square(0.5)
+    fast, ref_fast = _drifting_square(3.0)
+    late = [score(oracle_after(t, r, 30.0), r)["hde_heading_deg"]
+            for t, r in ((slow, ref), (fast, ref_fast))]
+    assert 0.5 < late[0] < late[1]
+
+
+def test_the_command_rejects_a_negative_distance_and_a_folder_without_logs(tmp_path):
+    from hde_link.cli import main
+
+    assert main(["eval", "robot", str(tmp_path), "--oracle-after-m", "-3"]) == 2
+    assert main(["eval", "robot", str(tmp_path), "--oracle-after-m", "10"]) == 2
