@@ -85,6 +85,30 @@ def test_pf_removes_drift_and_scale_error_on_a_square_loop():
     assert out[-1].drift_rad_per_unit == pytest.approx(1.0 * DEG, abs=0.3 * DEG)
 
 
+def test_pf_with_eight_directions_locks_and_removes_drift_on_an_octagon_loop():
+    # corridors every 45 deg (a profile with dominant_directions = 8): the offsets a and
+    # a + 45 deg are one grid, so the filter must not split its weight between them
+    ivs, truth, psi = [], [], 0.0
+    for i in range(8 * 6 * 50):
+        if i % 50 == 49:
+            for _ in range(3):
+                psi += 15 * DEG
+                ivs.append(Interval(len(ivs) + 1, 0.0, 15 * DEG * 1.02, 0.0))
+                truth.append(psi)
+        ivs.append(Interval(len(ivs) + 1, 0.0, 0.3 * DEG * 0.3, 0.3))
+        truth.append(psi)
+    s = replace(settings_for("robot"), dominant_directions=8)
+    out = run(s, ivs, 0.0)
+    heading = np.array([c.heading_rad for c in out])
+    raw = np.array([c.raw_heading_rad for c in out])
+    t = np.array(truth)
+    assert _err_deg(raw, t)[len(t) // 2:].mean() > 60.0
+    travelled_m = np.cumsum([iv.length_m for iv in ivs])
+    first_fix = next(i for i, c in enumerate(out) if not c.suspended)
+    assert travelled_m[first_fix] < 40.0  # within the first three corridors
+    assert _err_deg(heading, t)[len(t) // 2:].mean() < 3.0
+
+
 def test_pf_does_no_harm_where_corridors_run_every_way():
     rng = np.random.default_rng(3)
     ivs, truth, psi = [], [], 0.0

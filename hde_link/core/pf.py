@@ -225,6 +225,7 @@ def _mode(p: np.ndarray, s: np.ndarray) -> tuple[float, float]:
     is near the heaviest one's. Puts their mean drift and scale in S_DRIFT, S_SCALE, the
     spread of their offset in S_OFFSET_VAR and the grid direction they started from in
     S_GRID0; returns (their mean offset, wrapped to the grid spacing, and their weight)."""
+    per = _spacing(p)
     best = 0
     for i in range(1, N):
         if _particle(s, i)[X_W] > _particle(s, best)[X_W]:
@@ -233,13 +234,13 @@ def _mode(p: np.ndarray, s: np.ndarray) -> tuple[float, float]:
     w_sum = a_sum = a_sq = b_sum = k_sum = b_sq = k_sq = start_sum = start_sq = 0.0
     for i in range(N):
         x = _particle(s, i)
-        da = wrap_rad(x[X_A] - a0, QUARTER)
+        da = wrap_rad(x[X_A] - a0, per)
         if abs(da) < p[P_MODE_RAD]:
             w = x[X_W]
             w_sum += w
             a_sum += w * da
             a_sq += w * (x[C_AA] + da * da)
-            d0 = wrap_rad(x[X_A0] - start0, QUARTER)
+            d0 = wrap_rad(x[X_A0] - start0, per)
             start_sum += w * d0
             start_sq += w * d0 * d0
             b_sum += w * x[X_B]
@@ -252,9 +253,16 @@ def _mode(p: np.ndarray, s: np.ndarray) -> tuple[float, float]:
     s[S_SCALE] = k_mean * _shrink(k_mean, k_sq / w_sum - k_mean ** 2)
     a_mean = a_sum / w_sum
     s[S_OFFSET_VAR] = a_sq / w_sum - a_mean ** 2
-    s[S_GRID0] = wrap_rad(start0 + start_sum / w_sum, QUARTER)
+    s[S_GRID0] = wrap_rad(start0 + start_sum / w_sum, per)
     s[S_GRID0_VAR] = start_sq / w_sum - (start_sum / w_sum) ** 2
-    return wrap_rad(a0 + a_mean, QUARTER), w_sum
+    return wrap_rad(a0 + a_mean, per), w_sum
+
+
+@njit(cache=True)
+def _spacing(p: np.ndarray) -> float:
+    """The grid's period: a quarter turn, or an eighth with eight dominant directions (the
+    particles at offsets a and a + 45 deg then stand for the same grid, one hypothesis)."""
+    return EIGHTH if p[P_NDIRS] == 8 else QUARTER
 
 
 @njit(cache=True)
@@ -272,6 +280,7 @@ def _at_epoch(p: np.ndarray, s: np.ndarray, psi: float, raw: float, out: np.ndar
     ON_TO_FIX): where the filter cannot tell, it leaves the heading alone."""
     on = _epoch(p, s)
     out[O_ATTEN] = on
+    per = _spacing(p)
     offset, weight = _mode(p, s)
     s[S_MODE_WEIGHT] = weight
     _resample(p, s)
@@ -288,14 +297,14 @@ def _at_epoch(p: np.ndarray, s: np.ndarray, psi: float, raw: float, out: np.ndar
         # start is ambiguous (the particles that agree now started so far apart that two
         # sigma exceed half the spacing: drift no model explains), then the heading keeps
         # its frame at the lock and does not jump
-        if 4.0 * s[S_GRID0_VAR] < (0.5 * QUARTER) ** 2:
+        if 4.0 * s[S_GRID0_VAR] < (0.5 * per) ** 2:
             s[S_FRAME] = s[S_GRID0]
         else:
             s[S_FRAME] = psi - raw + offset
-        s[S_GRID] = wrap_rad(s[S_FRAME], QUARTER)
+        s[S_GRID] = wrap_rad(s[S_FRAME], per)
     if not s[S_LOCKED] or s[S_SUSPENDED] or on < ON_TO_FIX:
         return 0.0
-    fix = wrap_rad(raw - offset + s[S_FRAME] - psi, QUARTER)
+    fix = wrap_rad(raw - offset + s[S_FRAME] - psi, per)
     fix *= _shrink(fix, s[S_OFFSET_VAR])  # a fix within the offset's own spread is noise
     return float(max(-p[P_FIX_MAX], min(p[P_FIX_MAX], fix)))
 
