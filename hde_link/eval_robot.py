@@ -71,6 +71,17 @@ def score(track: Track, ref: dict[str, np.ndarray]) -> dict[str, float]:
     return out
 
 
+def logs_with_references(data_dir: str | Path) -> list[tuple[str, Path, Path]]:
+    """(name, NAME.odom.log, NAME.reference.csv) for every log in data_dir with a reference."""
+    out = []
+    for log in sorted(Path(data_dir).glob("*.odom.log")):
+        name = log.name.removesuffix(".odom.log")
+        ref_path = log.with_name(f"{name}.reference.csv")
+        if ref_path.exists():
+            out.append((name, log, ref_path))
+    return out
+
+
 def oracle_after(track: Track, ref: dict[str, np.ndarray], start_m: float) -> Track:
     """The track a perfect corrector would give if it took over only after `start_m` metres:
     raw odometry before, from then on the reference heading in the odometry frame of the
@@ -96,11 +107,7 @@ def evaluate_oracles(data_dir: str | Path, starts_m: list[float]) -> list[dict]:
     from hde_link.core import settings_for
 
     rows = []
-    for log in sorted(Path(data_dir).glob("*.odom.log")):
-        name = log.name.removesuffix(".odom.log")
-        ref_path = log.with_name(f"{name}.reference.csv")
-        if not ref_path.exists():
-            continue
+    for name, log, ref_path in logs_with_references(data_dir):
         track, ref = replay_carmen(log, settings_for("robot", "none")), read_reference(ref_path)
         row: dict = {"log": name, "raw_heading_deg": score(track, ref)["raw_heading_deg"]}
         for start in starts_m:
@@ -125,11 +132,7 @@ def format_oracles(rows: list[dict]) -> str:
 def evaluate_dir(data_dir: str | Path, settings: Settings, **replay_opts: object) -> list[dict]:
     """Replay and score every NAME.odom.log that has a NAME.reference.csv beside it."""
     rows = []
-    for log in sorted(Path(data_dir).glob("*.odom.log")):
-        name = log.name.removesuffix(".odom.log")
-        ref_path = log.with_name(f"{name}.reference.csv")
-        if not ref_path.exists():
-            continue
+    for name, log, ref_path in logs_with_references(data_dir):
         track = replay_carmen(log, settings, **replay_opts)  # type: ignore[arg-type]
         rows.append({"log": name, **score(track, read_reference(ref_path))})
     return rows

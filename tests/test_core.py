@@ -40,6 +40,25 @@ def _err_deg(heading: np.ndarray, truth: np.ndarray) -> np.ndarray:
     return np.degrees(np.abs(np.angle(np.exp(1j * (heading - truth)))))
 
 
+def _loop(sides: int, side_intervals: int, turn_deg: float, turn_scale: float,
+          drift_deg_per_m: float) -> tuple[list[Interval], list[float]]:
+    """A robot driving straight 0.3 m intervals with drift, turning left in place in 15-deg
+    steps by turn_deg (reported turn_scale times too large) after every side; the intervals
+    and the true heading after each."""
+    ivs: list[Interval] = []
+    truth: list[float] = []
+    psi = 0.0
+    for i in range(sides * side_intervals):
+        if i % side_intervals == side_intervals - 1:
+            for _ in range(round(turn_deg / 15)):
+                psi += 15 * DEG
+                ivs.append(Interval(len(ivs) + 1, 0.0, 15 * DEG * turn_scale, 0.0))
+                truth.append(psi)
+        ivs.append(Interval(len(ivs) + 1, 0.0, drift_deg_per_m * DEG * 0.3, 0.3))
+        truth.append(psi)
+    return ivs, truth
+
+
 @pytest.mark.parametrize("start_deg, nearest_deg", [(12.0, 0.0), (-30.0, 0.0), (60.0, 90.0)])
 def test_paper_method_pulls_towards_the_nearest_dominant_direction(start_deg, nearest_deg):
     # NOTES 1: the nearest dominant direction attracts (the prose, not eq. 6 as printed)
@@ -66,15 +85,8 @@ def test_paper_method_bounds_a_steady_drift_that_would_otherwise_grow():
 
 def test_pf_removes_drift_and_scale_error_on_a_square_loop():
     # a robot driving 20 m corridors around a square, drift 1 deg/m, turns 3 % too large
-    ivs, truth, psi = [], [], 0.0
-    for i in range(4 * 8 * 70):
-        if i % 70 == 69:
-            for _ in range(6):
-                psi += 15 * DEG
-                ivs.append(Interval(len(ivs) + 1, 0.0, 15 * DEG * 1.03, 0.0))
-                truth.append(psi)
-        ivs.append(Interval(len(ivs) + 1, 0.0, 1.0 * DEG * 0.3, 0.3))
-        truth.append(psi)
+    ivs, truth = _loop(sides=4 * 8, side_intervals=70, turn_deg=90, turn_scale=1.03,
+                       drift_deg_per_m=1.0)
     out = run(settings_for("robot"), ivs, 0.0)
     heading = np.array([c.heading_rad for c in out])
     raw = np.array([c.raw_heading_rad for c in out])
@@ -88,15 +100,8 @@ def test_pf_removes_drift_and_scale_error_on_a_square_loop():
 def test_pf_with_eight_directions_locks_and_removes_drift_on_an_octagon_loop():
     # corridors every 45 deg (a profile with dominant_directions = 8): the offsets a and
     # a + 45 deg are one grid, so the filter must not split its weight between them
-    ivs, truth, psi = [], [], 0.0
-    for i in range(8 * 6 * 50):
-        if i % 50 == 49:
-            for _ in range(3):
-                psi += 15 * DEG
-                ivs.append(Interval(len(ivs) + 1, 0.0, 15 * DEG * 1.02, 0.0))
-                truth.append(psi)
-        ivs.append(Interval(len(ivs) + 1, 0.0, 0.3 * DEG * 0.3, 0.3))
-        truth.append(psi)
+    ivs, truth = _loop(sides=8 * 6, side_intervals=50, turn_deg=45, turn_scale=1.02,
+                       drift_deg_per_m=0.3)
     s = replace(settings_for("robot"), dominant_directions=8)
     out = run(s, ivs, 0.0)
     heading = np.array([c.heading_rad for c in out])
