@@ -138,6 +138,10 @@ FOOT_DEFAULTS = replace(
     # whose track width changes with slip); room searches turn hundreds of degrees, and a
     # loose walk let the scale estimate wander with every hypothesis change
     scale_walk_per_sqrt_rad=0.0005,
+    # measured on the gdinav walks (reference at every stride): across 90-180 deg turns the
+    # PDR heading error moves by 0.2-2 deg, 0.09 deg/sqrt(deg) rms over 11 turns; the
+    # default's 0.3 is for wheels, whose spins in place slip
+    turn_walk_deg_per_sqrt_deg=0.15,
     noise_scale_min=0.25,
     noise_scale_max=2.0,
 )
