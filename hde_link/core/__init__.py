@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterable, Sequence
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -31,9 +31,9 @@ __all__ = [
 ]
 
 
-@dataclass(frozen=True)
-class State:
-    """Private state of the core between intervals (a copy is made at every step)."""
+class State(NamedTuple):
+    """Private state of the core between intervals (a copy is made at every step; a
+    named tuple, as cheap to make as the step itself allows)."""
 
     params: np.ndarray
     vector: np.ndarray
@@ -84,8 +84,9 @@ def step(settings: Settings, state: State, interval: Interval) -> tuple[State, C
             state is then left as it was (the caller keeps using `state`).
     """
     vector = state.vector.copy()
+    # `out` is only read when the update succeeds, and then every field is written
     return State(state.params, vector), _update(state.params, vector, interval,
-                                                np.full(_l.OUT_SIZE, np.nan))
+                                                np.empty(_l.OUT_SIZE))
 
 
 def _update(params: np.ndarray, vector: np.ndarray, interval: Interval,
