@@ -116,15 +116,22 @@ def score_scenario(scenario: str, methods: tuple[str, ...] | None = None) -> dic
 
 #: Robots for an hour in the office floor: the shipped scenario with these seeds.
 ROBOT_SCENARIO, ROBOT_SEEDS = "office_robot", (6, 7, 8, 9)
+#: The profile each wheeled mover is replayed with unless one is given.
+MOVER_PROFILES = {"robot": "robot", "segway": "segway"}
 
 
 def evaluate_robots(seeds: tuple[int, ...] = ROBOT_SEEDS, scenario: str = ROBOT_SCENARIO,
                     methods: tuple[str, ...] | None = None,
-                    duration_s: float | None = None) -> dict[str, Any]:
-    """Wheeled robots through the replay path (CARMEN log, robot profile), one per seed.
+                    duration_s: float | None = None,
+                    profile: str | None = None) -> dict[str, Any]:
+    """Wheeled movers through the replay path (CARMEN log), one per seed, replayed with
+    `profile` (default: the mover's, MOVER_PROFILES).
 
     Heading error = mean |corrected - true heading| over ODOM lines, the truth in the
     odometry frame (the run starts at the true pose, so nothing is aligned).
+
+    Raises:
+        ValueError: the scenario's mover has no wheels (a walker).
     """
     import tempfile
     from dataclasses import replace
@@ -135,9 +142,15 @@ def evaluate_robots(seeds: tuple[int, ...] = ROBOT_SEEDS, scenario: str = ROBOT_
     from hde_link.cli_replay import replay_file
     from hde_link.demo import errors
     from hde_link.io.carmen import read_reference
+    from hde_link.profiles_load import load_profile
 
     methods = methods or _methods()
     base = load_scenario(scenario)
+    if base.mover not in MOVER_PROFILES:
+        raise ValueError(f"{scenario}: mover {base.mover!r} has no wheel odometry (robots: "
+                         f"{', '.join(MOVER_PROFILES)}); score walkers with --scenario alone")
+    profile = profile or MOVER_PROFILES[base.mover]
+    load_profile(profile)  # a bad name fails here, before any simulation
     robots = []
     with tempfile.TemporaryDirectory(prefix="hde-link-robots-") as tmp:
         for seed in seeds:
@@ -149,7 +162,7 @@ def evaluate_robots(seeds: tuple[int, ...] = ROBOT_SEEDS, scenario: str = ROBOT_
             r: dict[str, Any] = {"name": sc.name, "minutes": round(meta["duration_s"] / 60, 1),
                                  "distance_m": round(rec.distance_m, 1)}
             for m in methods:
-                track, _, _ = replay_file(Path(meta["files"]["odom"]), "carmen", "robot", m,
+                track, _, _ = replay_file(Path(meta["files"]["odom"]), "carmen", profile, m,
                                           progress=False)
                 e = errors(track, truth)
                 r[m] = {"heading_err_deg": round(e["hde_heading_deg"], 3),
@@ -159,7 +172,8 @@ def evaluate_robots(seeds: tuple[int, ...] = ROBOT_SEEDS, scenario: str = ROBOT_
                            for k in ("minutes", "distance_m")}
     avg.update({m: {k: round(float(np.mean([r[m][k] for r in robots])), 3)
                     for k in ("heading_err_deg", "final_m")} for m in methods})
-    return {"robots": robots, "average": avg, "methods": list(methods)}
+    return {"scenario": base.name, "profile": profile, "robots": robots, "average": avg,
+            "methods": list(methods)}
 
 
 def _method_table(label: str, width: int, rows: list[dict[str, Any]], methods: list[str],
@@ -176,7 +190,8 @@ def _method_table(label: str, width: int, rows: list[dict[str, Any]], methods: l
 
 def format_robots(res: dict[str, Any]) -> str:
     """The robots' result as a text table."""
-    lines = _method_table("robot", 18, [*res["robots"], {"name": "average", **res["average"]}],
+    lines = [f"scenario {res['scenario']}, replayed with profile {res['profile']}"]
+    lines += _method_table("robot", 18, [*res["robots"], {"name": "average", **res["average"]}],
                           res["methods"], "final_m")
     lines.append("heading error: mean over ODOM lines against the truth; m: final position error")
     return "\n".join(lines)
@@ -203,13 +218,21 @@ def main_eval(argv: list[str] | None = None) -> int:
     ap.add_argument("--json", dest="json_out", help="write the figures to this JSON file")
     ap.add_argument("--sensor", default="nimu", help="IMU preset (default: nimu)")
     ap.add_argument("--seed", type=int, default=100, help="seed of the first walk")
-    ap.add_argument("--scenario", help="score this footfall-level scenario instead")
+    ap.add_argument("--scenario", help="score this footfall-level scenario instead (with "
+                    "--robots: this wheeled scenario instead of the office robots)")
     ap.add_argument("--robots", action="store_true",
                     help="score robots driving the office floor for an hour instead "
                          f"({ROBOT_SCENARIO}, seeds {', '.join(map(str, ROBOT_SEEDS))})")
+    ap.add_argument("--profile", help="with --robots: replay with this profile (default: "
+                    "the mover's: " + ", ".join(f"{k} -> {v}" for k, v in MOVER_PROFILES.items())
+                    + ")")
     args = ap.parse_args(argv)
     if args.robots:
-        res = evaluate_robots()
+        try:
+            res = evaluate_robots(scenario=args.scenario or ROBOT_SCENARIO, profile=args.profile)
+        except ValueError as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            return 2
         print(format_robots(res))
         _write_json(args.json_out, res)
         return 0

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 
+import pytest
 from hde_link.sitl.evaluate import evaluate_robots, evaluate_walks, main_eval, table3_scenarios
 
 
@@ -44,3 +45,13 @@ def test_a_robot_in_the_office_holds_its_heading_through_the_replay_path():
     assert robot["none"]["heading_err_deg"] > 15
     assert robot["pf"]["heading_err_deg"] < 0.25 * robot["none"]["heading_err_deg"]
     assert robot["pf"]["final_m"] < robot["none"]["final_m"]
+
+
+def test_a_segway_scenario_is_replayed_with_the_segway_profile_and_a_walker_is_refused():
+    res = evaluate_robots(seeds=(7,), scenario="campus_segway", methods=("none",),
+                          duration_s=60.0)
+    assert res["profile"] == "segway" and res["robots"][0]["distance_m"] > 30
+    with pytest.raises(ValueError, match="no wheel odometry"):
+        evaluate_robots(seeds=(7,), scenario="campus_walk", methods=("none",), duration_s=60.0)
+    with pytest.raises(ValueError, match="unknown profile"):
+        evaluate_robots(seeds=(7,), scenario="campus_segway", profile="nosuch", duration_s=60.0)
