@@ -227,28 +227,20 @@ def main_eval(argv: list[str] | None = None) -> int:
                     "the mover's: " + ", ".join(f"{k} -> {v}" for k, v in MOVER_PROFILES.items())
                     + ")")
     args = ap.parse_args(argv)
-    if args.robots:
-        try:
-            res = evaluate_robots(scenario=args.scenario or ROBOT_SCENARIO, profile=args.profile)
-        except ValueError as exc:
-            print(f"error: {exc}", file=sys.stderr)
-            return 2
-        print(format_robots(res))
-        _write_json(args.json_out, res)
-        return 0
-    if args.scenario:
-        try:
-            print(json.dumps(score_scenario(args.scenario), indent=2))
-        except ValueError as exc:
-            print(f"error: {exc}", file=sys.stderr)
-            return 2
-        return 0
     try:
-        res = evaluate_walks(table3_scenarios(args.sensor, args.seed))
+        if args.robots:
+            res = evaluate_robots(scenario=args.scenario or ROBOT_SCENARIO, profile=args.profile)
+            text = format_robots(res)
+        elif args.scenario:  # one walk: its figures as JSON on stdout
+            print(json.dumps(score_scenario(args.scenario), indent=2))
+            return 0
+        else:
+            res = evaluate_walks(table3_scenarios(args.sensor, args.seed))
+            text = format_table(res)
     except ValueError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    print(format_table(res))
+    print(text)
     _write_json(args.json_out, res)
     return 0
 
