@@ -131,7 +131,7 @@ def evaluate_robots(seeds: tuple[int, ...] = ROBOT_SEEDS, scenario: str = ROBOT_
     odometry frame (the run starts at the true pose, so nothing is aligned).
 
     Raises:
-        ValueError: the scenario's mover has no wheels (a walker).
+        ValueError: the scenario's mover has no wheels (a walker), or the profile is unknown.
     """
     import tempfile
     from dataclasses import replace
@@ -227,6 +227,8 @@ def main_eval(argv: list[str] | None = None) -> int:
                     "the mover's: " + ", ".join(f"{k} -> {v}" for k, v in MOVER_PROFILES.items())
                     + ")")
     args = ap.parse_args(argv)
+    if args.profile and not args.robots:
+        ap.error("--profile goes with --robots (walkers are scored with the foot settings)")
     try:
         if args.robots:
             res = evaluate_robots(scenario=args.scenario or ROBOT_SCENARIO, profile=args.profile)
