@@ -22,6 +22,9 @@ def add_parsers(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> Non
                     "score heading and position errors (data README rules: reference aligned "
                     "over the first 50 m, first 20 m not scored).")
     _common(robot, "robot")
+    robot.add_argument("--filter-seeds", type=int, default=0, metavar="N",
+                       help="also score pf with seeds 0..N-1 of its random numbers: per log "
+                            "the mean and the worst heading error (how much luck is in one run)")
     robot.add_argument("--oracle-after-m", type=float, nargs="+", metavar="M",
                        help="instead: score a perfect corrector that takes over only after M "
                             "metres (raw before), to show what the first metres cost")
@@ -59,8 +62,10 @@ def run_robot(args: argparse.Namespace) -> int:
 
     if args.oracle_after_m:
         return run_oracles(args)
+    if args.filter_seeds < 0:
+        raise ValueError(f"--filter-seeds: {args.filter_seeds} must be >= 0")
     prof = load_profile(args.profile)
-    results: dict[str, list[dict[str, Any]]] = {}
+    results: dict[str, Any] = {}
     for m in _methods(args.method, prof.core.method):
         p = prof.with_method(m)
         rows = evaluate_dir(args.data_dir, p.core, interval_m=p.intervals.interval_m,
@@ -70,9 +75,32 @@ def run_robot(args: argparse.Namespace) -> int:
         results[m] = rows
         print(f"\nmethod {m}" + (" (default)" if m == prof.core.method else ""))
         print(format_table(rows))
+    if args.filter_seeds:
+        results["pf_seeds"] = _pf_seeds(args, prof)
     _write_json(args.json_out, {"kind": "robot", "data_dir": str(args.data_dir),
                                 "profile": prof.name, "results": results})
     return 0
+
+
+def _pf_seeds(args: argparse.Namespace, prof: Any) -> dict[str, list[float]]:
+    """pf's heading error per log for seeds 0..N-1 of its random numbers; prints a table."""
+    from dataclasses import replace
+
+    from hde_link.eval_robot import evaluate_dir
+
+    p = prof.with_method("pf")
+    per_log: dict[str, list[float]] = {}
+    for seed in range(args.filter_seeds):
+        for r in evaluate_dir(args.data_dir, replace(p.core, seed=seed),
+                              interval_m=p.intervals.interval_m,
+                              interval_deg=p.intervals.interval_deg):
+            per_log.setdefault(r["log"], []).append(round(r["hde_heading_deg"], 2))
+    print(f"\nmethod pf, seeds 0..{args.filter_seeds - 1}: heading error (deg)")
+    print(f"{'log':<8} {'mean':>7} {'worst':>7}  per seed")
+    for log, errs in per_log.items():
+        print(f"{log:<8} {sum(errs) / len(errs):7.1f} {max(errs):7.1f}  "
+              + " ".join(f"{e:.1f}" for e in errs))
+    return per_log
 
 
 def run_oracles(args: argparse.Namespace) -> int:

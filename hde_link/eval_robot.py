@@ -94,11 +94,16 @@ def oracle_after(track: Track, ref: dict[str, np.ndarray], start_m: float) -> Tr
     # the drift (raw - reference) changes slowly: unwrap it, not the sparse reference
     drift = np.unwrap(_wrap(raw[row] - ref["theta_rad"]))
     drift = np.interp(np.arange(len(raw)), row, drift - drift[0])
-    heading = np.where(track.distance_m >= start_m, raw - drift, raw)
-    step = np.hypot(np.diff(track.raw_x_m), np.diff(track.raw_y_m))
-    mid = 0.5 * (heading[1:] + heading[:-1])
-    x = track.raw_x_m[0] + np.concatenate([[0.0], np.cumsum(step * np.cos(mid))])
-    y = track.raw_y_m[0] + np.concatenate([[0.0], np.cumsum(step * np.sin(mid))])
+    late = track.distance_m >= start_m
+    heading = np.where(late, raw - drift, raw)
+    # positions: raw odometry's own up to start_m, then on from there along the new heading
+    first = int(np.argmax(late)) if late.any() else len(raw)
+    x, y = track.raw_x_m.copy(), track.raw_y_m.copy()
+    if first < len(raw):
+        step = np.hypot(np.diff(track.raw_x_m), np.diff(track.raw_y_m))[first:]
+        mid = 0.5 * (heading[first + 1:] + heading[first:-1])
+        x[first + 1:] = x[first] + np.cumsum(step * np.cos(mid))
+        y[first + 1:] = y[first] + np.cumsum(step * np.sin(mid))
     return replace(track, heading_rad=heading, x_m=x, y_m=y)
 
 

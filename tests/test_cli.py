@@ -256,3 +256,36 @@ def test_bench_core_prints_ratios_for_every_method(capsys: pytest.CaptureFixture
 def test_sitl_run_is_reachable(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["sitl", "run", "--list"]) == 0
     assert "office_robot" in capsys.readouterr().out
+
+
+def _log_with_reference(tmp_path: Path) -> Path:
+    """The drifting squares of `odom_lines` and their truth as NAME.reference.csv."""
+    lines, ref = odom_lines(), ["odom_index,x_m,y_m,theta_rad"]
+    x = y = 0.0
+    th = 0.3
+    for k in range(len(lines)):
+        if k and k % 60 == 0:
+            th += math.pi / 2
+        x, y = x + 0.25 * math.cos(th), y + 0.25 * math.sin(th)
+        ref.append(f"{k},{x:.6f},{y:.6f},{math.remainder(th, math.tau):.6f}")
+    write_log(tmp_path, lines)
+    (tmp_path / "run.reference.csv").write_text("\n".join(ref) + "\n", encoding="utf-8")
+    return tmp_path
+
+
+def test_eval_robot_scores_filter_seeds_and_a_late_start(tmp_path: Path,
+                                                        capsys: pytest.CaptureFixture[str]):
+    folder = _log_with_reference(tmp_path)
+    out = tmp_path / "seeds.json"
+    assert main(["eval", "robot", str(folder), "--method", "pf", "--filter-seeds", "2",
+                 "--json", str(out)]) == 0
+    seeds = json.loads(out.read_text())["results"]["pf_seeds"]["run"]
+    assert len(seeds) == 2 and all(0 <= e < 180 for e in seeds)
+    assert "seeds 0..1" in capsys.readouterr().out
+    oracle = tmp_path / "oracle.json"
+    assert main(["eval", "robot", str(folder), "--oracle-after-m", "0", "1e6",
+                 "--json", str(oracle)]) == 0
+    row = json.loads(oracle.read_text())["results"][0]
+    assert row["raw_heading_deg"] > 20.0
+    assert row["after_0_m"] < 0.05 * row["raw_heading_deg"]
+    assert row["after_1e+06_m"] == row["raw_heading_deg"]
