@@ -44,8 +44,9 @@ def test_taking_over_late_costs_more_the_faster_the_drift():
     assert 0.5 < late[0] < late[1]
 
 
-def test_the_command_rejects_a_negative_distance_and_a_folder_without_logs(tmp_path):
+def test_the_command_rejects_negative_numbers_and_a_folder_without_logs(tmp_path):
     from hde_link.cli import main
 
     assert main(["eval", "robot", str(tmp_path), "--oracle-after-m", "-3"]) == 2
     assert main(["eval", "robot", str(tmp_path), "--oracle-after-m", "10"]) == 2
+    assert main(["eval", "robot", str(tmp_path), "--filter-seeds", "-1"]) == 2
