@@ -10,7 +10,10 @@ import argparse
 import json
 import math
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from hde_link.profiles_load import Profile
 
 BASELINES = ("none", "paper")
 
@@ -82,7 +85,7 @@ def run_robot(args: argparse.Namespace) -> int:
     return 0
 
 
-def _pf_seeds(args: argparse.Namespace, prof: Any) -> dict[str, list[float]]:
+def _pf_seeds(args: argparse.Namespace, prof: Profile) -> dict[str, list[float]]:
     """pf's heading error per log for seeds 0..N-1 of its random numbers; prints a table."""
     from dataclasses import replace
 
