@@ -60,7 +60,7 @@ def _methods(method: str | None, default: str) -> list[str]:
 
 
 def run_robot(args: argparse.Namespace) -> int:
-    from hde_link.eval_robot import evaluate_dir, format_table
+    from hde_link.eval_robot import format_table
     from hde_link.profiles_load import load_profile
 
     if args.oracle_after_m:
@@ -70,9 +70,7 @@ def run_robot(args: argparse.Namespace) -> int:
     prof = load_profile(args.profile)
     results: dict[str, Any] = {}
     for m in _methods(args.method, prof.core.method):
-        p = prof.with_method(m)
-        rows = evaluate_dir(args.data_dir, p.core, interval_m=p.intervals.interval_m,
-                            interval_deg=p.intervals.interval_deg)
+        rows = _evaluate(args.data_dir, prof.with_method(m))
         if not rows:
             raise ValueError(f"{args.data_dir}: no NAME.odom.log with a NAME.reference.csv")
         results[m] = rows
@@ -85,18 +83,24 @@ def run_robot(args: argparse.Namespace) -> int:
     return 0
 
 
-def _pf_seeds(args: argparse.Namespace, prof: Profile) -> dict[str, list[float]]:
-    """pf's heading error per log for seeds 0..N-1 of its random numbers; prints a table."""
+def _evaluate(data_dir: Path, prof: Profile, seed: int | None = None) -> list[dict[str, Any]]:
+    """Every log in data_dir scored with the profile's core and intervals (another seed of
+    the core's random numbers when given)."""
     from dataclasses import replace
 
     from hde_link.eval_robot import evaluate_dir
 
+    core = prof.core if seed is None else replace(prof.core, seed=seed)
+    return evaluate_dir(data_dir, core, interval_m=prof.intervals.interval_m,
+                        interval_deg=prof.intervals.interval_deg)
+
+
+def _pf_seeds(args: argparse.Namespace, prof: Profile) -> dict[str, list[float]]:
+    """pf's heading error per log for seeds 0..N-1 of its random numbers; prints a table."""
     p = prof.with_method("pf")
     per_log: dict[str, list[float]] = {}
     for seed in range(args.filter_seeds):
-        for r in evaluate_dir(args.data_dir, replace(p.core, seed=seed),
-                              interval_m=p.intervals.interval_m,
-                              interval_deg=p.intervals.interval_deg):
+        for r in _evaluate(args.data_dir, p, seed):
             per_log.setdefault(r["log"], []).append(round(r["hde_heading_deg"], 2))
     print(f"\nmethod pf, seeds 0..{args.filter_seeds - 1}: heading error (deg)")
     print(f"{'log':<8} {'mean':>7} {'worst':>7}  per seed")
