@@ -153,16 +153,18 @@ def test_a_bad_interval_is_refused_and_leaves_the_state_as_it_was(bad):
     state = initial_state(s, 0.0)
     for iv in _walk(0.001, 30, 0.0):
         state, _ = step(s, state, iv)
-    before = state.vector.copy()
+    before = state.vector.copy(), state.particles.copy()
     with pytest.raises(ValueError, match="interval 9"):
         step(s, state, bad)
-    assert np.array_equal(state.vector, before, equal_nan=True)
+    assert np.array_equal(state.vector, before[0], equal_nan=True)
+    assert np.array_equal(state.particles, before[1], equal_nan=True)
     core = Corrector(s, 0.0)
     for iv in _walk(0.001, 30, 0.0):
         core.push(iv)
     with pytest.raises(ValueError, match="interval 9"):
         core.push(bad)
-    assert np.array_equal(core.state.vector, before, equal_nan=True)
+    assert np.array_equal(core.state.vector, before[0], equal_nan=True)
+    assert np.array_equal(core.state.particles, before[1], equal_nan=True)
     _, out, ok = run_arrays(s, np.array([1.0, bad.duration_s]), np.array([0.0, bad.dpsi_rad]),
                             np.array([1.4, bad.length_m]))
     assert ok.tolist() == [True, False] and np.isnan(out[1]).all()
@@ -180,6 +182,25 @@ def test_step_run_and_corrector_agree_and_runs_repeat():
     assert stepped == [c.heading_rad for c in run(s, ivs, 0.1)]
     core = Corrector(s, 0.1)
     assert stepped == [core.push(iv).heading_rad for iv in ivs]
+
+
+def test_a_kept_state_goes_on_the_same_way_however_far_the_stream_went_since():
+    """`step` never writes a state it was given, though states share unchanged particles."""
+    s = settings_for("robot")
+    ivs = _walk(0.002, 300, 0.0, turn_every=25)
+    states = [initial_state(s, 0.1)]
+    headings = []
+    for iv in ivs:
+        state, c = step(s, states[-1], iv)
+        states.append(state)
+        headings.append(c.heading_rad)
+    assert len({id(st.particles) for st in states}) > 10  # the epochs made new particles
+    for k in (0, 40, 150):  # rerun from a kept state: the same headings as the first time
+        state, again = states[k], []
+        for iv in ivs[k:]:
+            state, c = step(s, state, iv)
+            again.append(c.heading_rad)
+        assert again == headings[k:]
 
 
 def test_settings_name_the_bad_key():

@@ -1,5 +1,5 @@
 """The HDE core: pure, per interval. `step` for one interval, `run` for many (same kernel);
-`Corrector` holds its own state for a live stream (the same update, without the copy).
+`Corrector` holds its own state for a live stream (the same update, without copies).
 
 No I/O, no clock, no logging: time comes from the intervals.
 """
@@ -32,11 +32,13 @@ __all__ = [
 
 
 class State(NamedTuple):
-    """Private state of the core between intervals (a copy is made at every step; a
-    named tuple, as cheap to make as the step itself allows)."""
+    """Private state of the core between intervals, never written once made: `step` copies
+    the vector at every interval and the particles (method pf) only when it changes them;
+    an unchanged particle vector is shared between states."""
 
     params: np.ndarray
     vector: np.ndarray
+    particles: np.ndarray
 
     @property
     def heading_rad(self) -> float:
@@ -65,7 +67,7 @@ def initial_state(settings: Settings, psi0_rad: float = 0.0) -> State:
     if not math.isfinite(psi0_rad):
         raise ValueError(f"psi0_rad: {psi0_rad!r} is not finite")
     params = pack(settings)
-    return State(params, _k.init_state(params, float(psi0_rad)))
+    return State(params, *_k.init_state(params, float(psi0_rad)))
 
 
 def _correction(index: int, row: np.ndarray) -> Correction:
@@ -85,17 +87,16 @@ def step(settings: Settings, state: State, interval: Interval) -> tuple[State, C
     """
     vector = state.vector.copy()
     # `out` is only read when the update succeeds, and then every field is written
-    return State(state.params, vector), _update(state.params, vector, interval,
-                                                np.empty(_l.OUT_SIZE))
+    out = np.empty(_l.OUT_SIZE)
+    particles = _k.update_copying(state.params, vector, state.particles, interval.duration_s,
+                                  interval.dpsi_rad, interval.length_m, out)
+    if particles is None:
+        raise _refused(interval)
+    return State(state.params, vector, particles), _correction(interval.index, out)
 
 
-def _update(params: np.ndarray, vector: np.ndarray, interval: Interval,
-            out: np.ndarray) -> Correction:
-    """One interval on `vector` in place; raises ValueError (vector untouched) if bad."""
-    if not _k.update(params, vector, interval.duration_s, interval.dpsi_rad, interval.length_m,
-                     out):
-        raise ValueError(f"interval {interval.index}: not finite or negative: {interval}")
-    return _correction(interval.index, out)
+def _refused(interval: Interval) -> ValueError:
+    return ValueError(f"interval {interval.index}: not finite or negative: {interval}")
 
 
 class Corrector:
@@ -105,18 +106,18 @@ class Corrector:
     every interval (the service path; `step` keeps every state for whoever needs them).
     """
 
-    __slots__ = ("_out", "_params", "_vector", "settings")
+    __slots__ = ("_out", "_params", "_particles", "_vector", "settings")
 
     def __init__(self, settings: Settings, psi0_rad: float = 0.0) -> None:
         st = initial_state(settings, psi0_rad)
         self.settings = settings
-        self._params, self._vector = st.params, st.vector
+        self._params, self._vector, self._particles = st.params, st.vector, st.particles
         self._out = np.full(_l.OUT_SIZE, np.nan)
 
     @property
     def state(self) -> State:
         """A copy of the current state (for `step`, or to keep)."""
-        return State(self._params, self._vector.copy())
+        return State(self._params, self._vector.copy(), self._particles.copy())
 
     def push(self, interval: Interval) -> Correction:
         """Advance by one interval.
@@ -125,7 +126,10 @@ class Corrector:
             ValueError: the interval is not finite or has negative duration or length; the
                 state is then left as it was.
         """
-        return _update(self._params, self._vector, interval, self._out)
+        if not _k.update(self._params, self._vector, self._particles, interval.duration_s,
+                         interval.dpsi_rad, interval.length_m, self._out):
+            raise _refused(interval)
+        return _correction(interval.index, self._out)
 
 
 def run_arrays(settings: Settings, duration_s: np.ndarray, dpsi_rad: np.ndarray,
@@ -138,10 +142,10 @@ def run_arrays(settings: Settings, duration_s: np.ndarray, dpsi_rad: np.ndarray,
     was and have NaN outputs.
     """
     st = state or initial_state(settings, psi0_rad)
-    vector = st.vector.copy()
+    vector, particles = st.vector.copy(), st.particles.copy()
     arrays = [np.ascontiguousarray(a, dtype=np.float64) for a in (duration_s, dpsi_rad, length_m)]
-    out, ok = _k.run_arrays(st.params, vector, *arrays)
-    return State(st.params, vector), out, ok
+    out, ok = _k.run_arrays(st.params, vector, particles, *arrays)
+    return State(st.params, vector, particles), out, ok
 
 
 OUTPUT_COLUMNS = ("heading_rad", "raw_heading_rad", "dpsi_rad", "drift_rad_per_unit",
@@ -161,6 +165,5 @@ def run(settings: Settings, intervals: Iterable[Interval],
     length = np.array([i.length_m for i in items], dtype=np.float64)
     _, out, ok = run_arrays(settings, dur, dpsi, length, psi0_rad)
     if not ok.all():
-        bad = items[int(np.argmin(ok))]
-        raise ValueError(f"interval {bad.index}: not finite or negative: {bad}")
+        raise _refused(items[int(np.argmin(ok))])
     return [_correction(it.index, row) for it, row in zip(items, out, strict=True)]

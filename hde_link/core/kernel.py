@@ -27,6 +27,7 @@ from hde_link.core.layout import (
     P_METHOD,
     P_NDIRS,
     P_UNIT,
+    PARTICLES_SIZE,
     S_COUNT,
     S_DRIFT,
     S_GRID,
@@ -46,8 +47,10 @@ from hde_link.core.track import push_ring, track_straight
 
 
 @njit(cache=True)
-def init_state(p: np.ndarray, psi0_rad: float) -> np.ndarray:
+def init_state(p: np.ndarray, psi0_rad: float) -> tuple[np.ndarray, np.ndarray]:
+    """(state vector, particles): the particles are empty unless the method is pf."""
     s = np.zeros(STATE_SIZE)
+    q = np.zeros(PARTICLES_SIZE if int(p[P_METHOD]) == M_PF else 0)
     s[S_PSI] = s[S_RAW] = s[S_PSI_LOOP] = s[S_RING_PSI] = psi0_rad
     s[S_NDIRS] = 4.0 if p[P_NDIRS] == 0 else p[P_NDIRS]
     if not math.isnan(p[P_GRID]):
@@ -55,19 +58,21 @@ def init_state(p: np.ndarray, psi0_rad: float) -> np.ndarray:
         s[S_GRID] = p[P_GRID]
     s[S_SUSPENDED] = 0.0 if s[S_LOCKED] else 1.0  # until the grid is known
     if int(p[P_METHOD]) == M_PF:
-        pf_init(p, s)
-    return s
+        pf_init(p, s, q)
+    return s, q
 
 
 @njit(cache=True)
-def update(p: np.ndarray, s: np.ndarray, duration_s: float, dpsi_rad: float, length_m: float,
-           out: np.ndarray) -> bool:
-    """One interval: updates `s` in place and fills `out`; False (s untouched) if the
-    interval is not finite or negative."""
+def _advance(p: np.ndarray, s: np.ndarray, q: np.ndarray, duration_s: float, dpsi_rad: float,
+             length_m: float, out: np.ndarray, copy_on_write: bool) -> tuple[bool, np.ndarray]:
+    """One interval: updates `s` and the particles `q` in place and fills `out`. Returns
+    (accepted, particles): False, with `s` and `q` untouched, if the interval is not finite
+    or negative. With `copy_on_write` the particles are copied before an epoch writes them
+    (`q` itself is never written) and the copy is returned; else `q` is."""
     if not (math.isfinite(duration_s) and math.isfinite(dpsi_rad) and math.isfinite(length_m)):
-        return False
+        return False, q
     if duration_s < 0.0 or length_m < 0.0:
-        return False
+        return False, q
     method = int(p[P_METHOD])
     u = duration_s if int(p[P_UNIT]) == U_SECONDS else length_m
     out[O_ATTEN] = 0.0
@@ -77,7 +82,9 @@ def update(p: np.ndarray, s: np.ndarray, duration_s: float, dpsi_rad: float, len
     if method == M_PAPER:
         dpsi_c = paper_update(p, s, u, dpsi_rad, length_m, straight, out)
     elif method == M_PF:
-        dpsi_c = pf_update(p, s, u, dpsi_rad, straight, epoch, out)
+        if epoch and copy_on_write:
+            q = q.copy()
+        dpsi_c = pf_update(p, s, q, u, dpsi_rad, straight, epoch, out)
     else:
         dpsi_c = dpsi_rad
     s[S_PSI] += dpsi_c
@@ -89,16 +96,33 @@ def update(p: np.ndarray, s: np.ndarray, duration_s: float, dpsi_rad: float, len
     out[O_STRAIGHT] = 1.0 if straight else 0.0
     out[O_COMPLIANT] = 1.0 if out[O_ATTEN] > 0.5 else 0.0
     out[O_SUSPENDED] = s[S_SUSPENDED] if method != M_NONE else 0.0
-    return True
+    return True, q
 
 
 @njit(cache=True)
-def run_arrays(p: np.ndarray, s: np.ndarray, duration_s: np.ndarray, dpsi_rad: np.ndarray,
-               length_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def update(p: np.ndarray, s: np.ndarray, q: np.ndarray, duration_s: float, dpsi_rad: float,
+           length_m: float, out: np.ndarray) -> bool:
+    """One interval on `s` and `q` in place (`Corrector.push`, `run_arrays`); False, nothing
+    written, if the interval is not finite or negative."""
+    return _advance(p, s, q, duration_s, dpsi_rad, length_m, out, False)[0]
+
+
+@njit(cache=True)
+def update_copying(p: np.ndarray, s: np.ndarray, q: np.ndarray, duration_s: float,
+                   dpsi_rad: float, length_m: float, out: np.ndarray) -> np.ndarray | None:
+    """One interval on `s` in place, `q` never written (`step`): returns the particles
+    after it (`q` itself unless an epoch changed them), None if the interval is refused."""
+    ok, q_after = _advance(p, s, q, duration_s, dpsi_rad, length_m, out, True)
+    return q_after if ok else None
+
+
+@njit(cache=True)
+def run_arrays(p: np.ndarray, s: np.ndarray, q: np.ndarray, duration_s: np.ndarray,
+               dpsi_rad: np.ndarray, length_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Runs `update` over arrays; returns (outputs (n, OUT_SIZE), accepted (n,) bools)."""
     n = duration_s.shape[0]
     out = np.full((n, OUT_SIZE), np.nan)
     ok = np.zeros(n, dtype=np.bool_)
     for i in range(n):
-        ok[i] = update(p, s, duration_s[i], dpsi_rad[i], length_m[i], out[i])
+        ok[i] = update(p, s, q, duration_s[i], dpsi_rad[i], length_m[i], out[i])
     return out, ok

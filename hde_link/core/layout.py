@@ -1,4 +1,4 @@
-"""Where each number lives in the settings vector and in the state vector.
+"""Where each number lives in the settings vector and in the state vectors.
 
 The core runs compiled (numba) over plain float vectors so that one loop can run a whole
 log; these names are the only way to read them. Angles rad, distances m, progress u (s or m).
@@ -36,14 +36,16 @@ S_RING_PSI = S_RING_U + RING
 S_RING_X = S_RING_PSI + RING
 S_RING_Y = S_RING_X + RING
 
-# pf: each particle is a Kalman filter on x = (grid offset a, drift b, turn scale k): its
+STATE_SIZE = S_RING_Y + RING
+
+# pf: the particles, a vector of their own (only an epoch writes it, so `step` copies it only
+# then). Each particle is a Kalman filter on x = (grid offset a, drift b, turn scale k): its
 # mean, its covariance (upper triangle: aa, ab, ak, bb, bk, kk), its weight, the offset it
 # started with (its guess of the grid direction in the input's frame) and its noise scale
 N_PARTICLES = 512
 PARTICLE = 12
 (X_A, X_B, X_K, C_AA, C_AB, C_AK, C_BB, C_BK, C_KK, X_W, X_A0, X_NOISE) = range(PARTICLE)
-S_PARTICLES = S_RING_Y + RING
-STATE_SIZE = S_PARTICLES + N_PARTICLES * PARTICLE
+PARTICLES_SIZE = N_PARTICLES * PARTICLE
 
 # output vector per interval
 (O_HEADING, O_RAW, O_DPSI, O_DRIFT, O_ATTEN, O_STRAIGHT, O_COMPLIANT, O_SUSPENDED) = range(8)

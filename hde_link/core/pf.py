@@ -57,7 +57,6 @@ from hde_link.core.layout import (
     S_P_DIAG,
     S_P_ON,
     S_P_STRAIGHT,
-    S_PARTICLES,
     S_PSI,
     S_RAW,
     S_RUN_EPOCHS,
@@ -88,18 +87,18 @@ ON_TO_FIX = 0.7  # on-grid probability a window needs before it moves the headin
 # --- the filter ------------------------------------------------------------------------------
 
 @njit(cache=True)
-def _particle(s: np.ndarray, i: int) -> np.ndarray:
-    return s[S_PARTICLES + i * PARTICLE:S_PARTICLES + (i + 1) * PARTICLE]
+def _particle(q: np.ndarray, i: int) -> np.ndarray:
+    return q[i * PARTICLE:(i + 1) * PARTICLE]
 
 
 @njit(cache=True)
-def pf_init(p: np.ndarray, s: np.ndarray) -> None:
+def pf_init(p: np.ndarray, s: np.ndarray, q: np.ndarray) -> None:
     """Offsets spread evenly over one grid period (or at the given grid: raw = true at the
     start, so a = the grid direction), drift and scale at 0 with their priors."""
     given = not math.isnan(p[P_GRID])
     spacing = QUARTER / N
     for i in range(N):
-        x = _particle(s, i)
+        x = _particle(q, i)
         x[X_A] = x[X_A0] = p[P_GRID] if given else -0.5 * QUARTER + (i + 0.5) * spacing
         x[C_AA] = p[P_SIGMA_Z] ** 2 if given else spacing ** 2
         x[C_BB] = p[P_DRIFT0] ** 2
@@ -163,14 +162,14 @@ def _weigh(p: np.ndarray, s: np.ndarray, x: np.ndarray, draw: float,
 
 
 @njit(cache=True)
-def _resample(p: np.ndarray, s: np.ndarray) -> None:
+def _resample(p: np.ndarray, s: np.ndarray, q: np.ndarray) -> None:
     """Systematic resampling when the effective sample size falls below N / 2."""
     sum_sq = 0.0
     for i in range(N):
-        sum_sq += _particle(s, i)[X_W] ** 2
+        sum_sq += _particle(q, i)[X_W] ** 2
     if sum_sq * N < 2.0:
         return
-    old = s[S_PARTICLES:S_PARTICLES + N * PARTICLE].copy()
+    old = q.copy()
     start = uniform(p[P_SEED], s[S_EPOCHS], 3 * N) / N
     cum = old[X_W]
     j = 0
@@ -178,20 +177,20 @@ def _resample(p: np.ndarray, s: np.ndarray) -> None:
         while cum < start + i / N and j < N - 1:
             j += 1
             cum += old[j * PARTICLE + X_W]
-        x = _particle(s, i)
+        x = _particle(q, i)
         x[:] = old[j * PARTICLE:(j + 1) * PARTICLE]
         x[X_W] = 1.0 / N
 
 
 @njit(cache=True)
-def _epoch(p: np.ndarray, s: np.ndarray) -> float:
+def _epoch(p: np.ndarray, s: np.ndarray, q: np.ndarray) -> float:
     """All particles move, meet the window and are reweighed; the shares are learnt, and
     so is the evidence for the grid: how much better the filter predicted the window's
     direction than a building with corridors every way would (log Bayes factor, with
     forgetting). Returns the probability that the window ran along the grid."""
     total = on = diag = straight = chord = 0.0
     for i in range(N):
-        x = _particle(s, i)
+        x = _particle(q, i)
         predict(p, x, s[S_GAP_U], s[S_GAP_ROT], s[S_GAP_ABS_ROT])
         lik, l_on, l_diag, l_st, l_grid = _weigh(p, s, x, uniform(p[P_SEED], s[S_EPOCHS], i),
                                                  uniform(p[P_SEED], s[S_EPOCHS], N + i))
@@ -204,10 +203,10 @@ def _epoch(p: np.ndarray, s: np.ndarray) -> float:
     s[S_GAP_U] = s[S_GAP_ROT] = s[S_GAP_ABS_ROT] = 0.0
     if not (total > 0.0 and math.isfinite(total)):
         for i in range(N):
-            _particle(s, i)[X_W] = 1.0 / N
+            _particle(q, i)[X_W] = 1.0 / N
         return 0.0
     for i in range(N):
-        _particle(s, i)[X_W] /= total
+        _particle(q, i)[X_W] /= total
     on, diag, straight = on / total, diag / total, straight / total
     rate = 1.0 / p[P_MIX_WINDOWS]
     if s[S_RUN_EPOCHS] == 0.0:  # later windows of a run go the way any model expects
@@ -220,7 +219,7 @@ def _epoch(p: np.ndarray, s: np.ndarray) -> float:
 
 
 @njit(cache=True)
-def _mode(p: np.ndarray, s: np.ndarray) -> tuple[float, float]:
+def _mode(p: np.ndarray, s: np.ndarray, q: np.ndarray) -> tuple[float, float]:
     """The leading hypothesis: the particles whose grid offset (modulo the grid spacing)
     is near the heaviest one's. Puts their mean drift and scale in S_DRIFT, S_SCALE, the
     spread of their offset in S_OFFSET_VAR and the grid direction they started from in
@@ -228,12 +227,12 @@ def _mode(p: np.ndarray, s: np.ndarray) -> tuple[float, float]:
     per = _spacing(p)
     best = 0
     for i in range(1, N):
-        if _particle(s, i)[X_W] > _particle(s, best)[X_W]:
+        if _particle(q, i)[X_W] > _particle(q, best)[X_W]:
             best = i
-    a0, start0 = _particle(s, best)[X_A], _particle(s, best)[X_A0]
+    a0, start0 = _particle(q, best)[X_A], _particle(q, best)[X_A0]
     w_sum = a_sum = a_sq = b_sum = k_sum = b_sq = k_sq = start_sum = start_sq = 0.0
     for i in range(N):
-        x = _particle(s, i)
+        x = _particle(q, i)
         da = wrap_rad(x[X_A] - a0, per)
         if abs(da) < p[P_MODE_RAD]:
             w = x[X_W]
@@ -273,17 +272,18 @@ def _shrink(mean: float, var: float) -> float:
 
 
 @njit(cache=True)
-def _at_epoch(p: np.ndarray, s: np.ndarray, psi: float, raw: float, out: np.ndarray) -> float:
+def _at_epoch(p: np.ndarray, s: np.ndarray, q: np.ndarray, psi: float, raw: float,
+              out: np.ndarray) -> float:
     """The filter meets the straight window that ends where the heading is `psi` (raw
     heading `raw`); returns the fix to apply to the heading there, rad. The heading is
     only moved by a window the data say ran along the grid (on-grid probability at least
     ON_TO_FIX): where the filter cannot tell, it leaves the heading alone."""
-    on = _epoch(p, s)
+    on = _epoch(p, s, q)
     out[O_ATTEN] = on
     per = _spacing(p)
-    offset, weight = _mode(p, s)
+    offset, weight = _mode(p, s, q)
     s[S_MODE_WEIGHT] = weight
-    _resample(p, s)
+    _resample(p, s, q)
     s[S_EPOCHS] += 1.0
     no_grid = s[S_EVIDENCE] <= p[P_EVIDENCE_MIN]
     s[S_SUSPENDED] = 1.0 if no_grid or not s[S_LOCKED] else 0.0
@@ -310,8 +310,8 @@ def _at_epoch(p: np.ndarray, s: np.ndarray, psi: float, raw: float, out: np.ndar
 
 
 @njit(cache=True)
-def pf_update(p: np.ndarray, s: np.ndarray, u: float, dpsi: float, straight: bool,
-              epoch: bool, out: np.ndarray) -> float:
+def pf_update(p: np.ndarray, s: np.ndarray, q: np.ndarray, u: float, dpsi: float,
+              straight: bool, epoch: bool, out: np.ndarray) -> float:
     """One interval; returns the corrected heading change, rad.
 
     Between epochs the heading moves with the raw increments less the leading hypothesis'
@@ -324,7 +324,7 @@ def pf_update(p: np.ndarray, s: np.ndarray, u: float, dpsi: float, straight: boo
     """
     fix = 0.0
     if epoch and not straight:
-        fix = _at_epoch(p, s, s[S_PSI], s[S_RAW] - dpsi, out)
+        fix = _at_epoch(p, s, q, s[S_PSI], s[S_RAW] - dpsi, out)
     s[S_GAP_U] += u
     s[S_GAP_ROT] += dpsi
     s[S_GAP_ABS_ROT] += abs(dpsi)
@@ -332,5 +332,5 @@ def pf_update(p: np.ndarray, s: np.ndarray, u: float, dpsi: float, straight: boo
     if not s[S_SUSPENDED]:  # where the grid does not hold, neither do its drift and scale
         dpsi_c -= s[S_DRIFT] * u + s[S_SCALE] * dpsi
     if epoch and straight:
-        fix = _at_epoch(p, s, s[S_PSI] + dpsi_c, s[S_RAW], out)
+        fix = _at_epoch(p, s, q, s[S_PSI] + dpsi_c, s[S_RAW], out)
     return fix + dpsi_c
