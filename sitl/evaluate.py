@@ -18,7 +18,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from hde_link.sitl.scenario import scenario_from_dict
+from hde_link.sitl.scenario import Scenario, scenario_from_dict
 from hde_link.sitl.simulate import Recording, simulate
 
 #: The paper's walk durations (Table 3), minutes; walks 1-4 are challenge walks.
@@ -82,13 +82,35 @@ def score(rec: Recording, heading_rad: np.ndarray) -> dict[str, float]:
 
 def evaluate_walks(scenarios: list[dict[str, Any]], methods: tuple[str, ...] | None = None,
                    ) -> dict[str, Any]:
-    """Run and score walks; returns {"walks": [...], "average": {...}}."""
+    """Run and score walks given as scenario dicts; returns {"walks": [...], "average": {...}}."""
+    return _evaluate([scenario_from_dict(d, d["name"]) for d in scenarios], methods)
+
+
+def evaluate_seeds(scenario: str, seeds: list[int], methods: tuple[str, ...] | None = None,
+                   ) -> dict[str, Any]:
+    """One footfall-level scenario (name or path) once per seed, scored like `evaluate_walks`.
+
+    Raises:
+        ValueError: unknown scenario, or its mover is not a walker at footfall level.
+    """
+    from dataclasses import replace
+
+    from hde_link.sitl.scenario import load_scenario
+
+    base = load_scenario(scenario)
+    if base.mover != "walker":
+        raise ValueError(f"{scenario}: mover {base.mover!r}; only footfall-level walkers "
+                         "(mover = 'walker') are scored here, wheeled movers with --robots")
+    return _evaluate([replace(base, name=f"{base.name}_s{s}", seed=s) for s in seeds], methods)
+
+
+def _evaluate(scenarios: list[Scenario], methods: tuple[str, ...] | None) -> dict[str, Any]:
     methods = methods or _methods()
     walks = []
-    for d in scenarios:
-        rec = simulate(scenario_from_dict(d, d["name"]))
+    for sc in scenarios:
+        rec = simulate(sc)
         assert rec.footfalls is not None
-        w: dict[str, Any] = {"name": d["name"], "behaviour": d["behaviour"],
+        w: dict[str, Any] = {"name": sc.name, "behaviour": sc.behaviour_name,
                              "minutes": round(float(rec.footfalls.t_s[-1]) / 60, 2),
                              "distance_m": round(rec.distance_m, 1)}
         for m in methods:
@@ -202,17 +224,20 @@ def format_table(res: dict[str, Any]) -> str:
     methods = res["methods"]
     rows = [{**w, "name": w["name"] + ("*" if w.get("behaviour") == "challenge" else "")}
             for w in res["walks"]]
-    lines = _method_table("walk", 14, [*rows, {"name": "average", **res["average"]}], methods,
+    width = max(14, *(len(r["name"]) + 2 for r in rows))
+    lines = _method_table("walk", width, [*rows, {"name": "average", **res["average"]}], methods,
                           "rpe_m")
     avg = res["average"]
     lines.append("return error, % of distance: " + ", ".join(
         f"{m} {avg[m]['rpe_pct']:.3f} %" for m in methods))
-    lines.append("* challenge walk (rooms searched around furniture)")
+    if any(w.get("behaviour") == "challenge" for w in res["walks"]):
+        lines.append("* challenge walk (rooms searched around furniture)")
     return "\n".join(lines)
 
 
 def main_eval(argv: list[str] | None = None) -> int:
-    """`hde-link eval sitl [--json OUT] [--sensor PRESET] [--seed N]`: returns the exit code."""
+    """`hde-link eval sitl [--json OUT] [--sensor PRESET] [--seed N] [--scenario S [--seeds ..]]
+    [--robots [--profile P]]`: returns the exit code."""
     ap = argparse.ArgumentParser(prog="hde-link eval sitl",
                                  description="Table-3-like evaluation on simulated walks.")
     ap.add_argument("--json", dest="json_out", help="write the figures to this JSON file")
@@ -226,13 +251,22 @@ def main_eval(argv: list[str] | None = None) -> int:
     ap.add_argument("--profile", help="with --robots: replay with this profile (default: "
                     "the mover's: " + ", ".join(f"{k} -> {v}" for k, v in MOVER_PROFILES.items())
                     + ")")
+    ap.add_argument("--seeds", type=int, nargs="+", metavar="S",
+                    help="with --scenario or --robots: run at each of these seeds and print a "
+                         "table (a walker's scenario: one row per seed and the average)")
     args = ap.parse_args(argv)
     if args.profile and not args.robots:
         ap.error("--profile goes with --robots (walkers are scored with the foot settings)")
+    if args.seeds and not (args.scenario or args.robots):
+        ap.error("--seeds goes with --scenario or --robots (the Table-3 set has --seed)")
     try:
         if args.robots:
-            res = evaluate_robots(scenario=args.scenario or ROBOT_SCENARIO, profile=args.profile)
+            res = evaluate_robots(seeds=tuple(args.seeds or ROBOT_SEEDS),
+                                  scenario=args.scenario or ROBOT_SCENARIO, profile=args.profile)
             text = format_robots(res)
+        elif args.seeds:
+            res = evaluate_seeds(args.scenario, args.seeds)
+            text = format_table(res)
         elif args.scenario:  # one walk: its figures as JSON on stdout
             print(json.dumps(score_scenario(args.scenario), indent=2))
             return 0

@@ -5,7 +5,13 @@ from __future__ import annotations
 import json
 
 import pytest
-from hde_link.sitl.evaluate import evaluate_robots, evaluate_walks, main_eval, table3_scenarios
+from hde_link.sitl.evaluate import (
+    evaluate_robots,
+    evaluate_seeds,
+    evaluate_walks,
+    main_eval,
+    table3_scenarios,
+)
 
 
 def test_table3_set_has_the_paper_shape():
@@ -55,3 +61,16 @@ def test_a_segway_scenario_is_replayed_with_the_segway_profile_and_a_walker_is_r
         evaluate_robots(seeds=(7,), scenario="campus_walk", methods=("none",), duration_s=60.0)
     with pytest.raises(ValueError, match="unknown profile"):
         evaluate_robots(seeds=(7,), scenario="campus_segway", profile="nosuch", duration_s=60.0)
+
+
+def test_a_walker_scenario_over_seeds_gives_one_walk_per_seed_and_wheels_are_refused(capsys):
+    res = evaluate_seeds("office_walk", [3, 4], ("none",))
+    names = [w["name"] for w in res["walks"]]
+    assert names == ["office_walk_s3", "office_walk_s4"]
+    assert res["walks"][0]["none"] != res["walks"][1]["none"]  # another seed, another walk
+    with pytest.raises(ValueError, match="only footfall-level walkers"):
+        evaluate_seeds("campus_segway", [3])
+    with pytest.raises(SystemExit):  # --seeds without a scenario: a usage error
+        main_eval(["--seeds", "3"])
+    assert main_eval(["--scenario", "office_robot", "--seeds", "3"]) == 2
+    assert "only footfall-level walkers" in capsys.readouterr().err
