@@ -139,6 +139,48 @@ def test_pf_does_no_harm_where_corridors_run_every_way():
     assert _err_deg(hde, t).mean() <= _err_deg(raw, t).mean() + s.fix_max_deg
 
 
+def _campus_walk(turn_b_deg: float, drift_rad_per_s: float) -> tuple[list[Interval], np.ndarray,
+                                                                     np.ndarray]:
+    """A walker (1 s, 1.4 m footfalls, a steady gyro drift) doing six 20-m legs around a
+    block of building A, then walking into building B turned by `turn_b_deg` and doing
+    six legs around one of its blocks there. Returns the intervals, the true heading after
+    each and whether each is in B."""
+    legs = [0.0, 90.0, 90.0, 90.0, 90.0, 90.0, turn_b_deg - 90.0 * 5 % 360]
+    legs += [90.0] * 5
+    ivs: list[Interval] = []
+    truth: list[float] = []
+    in_b: list[bool] = []
+    psi = 0.0
+    for k, turn in enumerate(legs):
+        for j in range(14):
+            step_turn = turn * DEG if j == 0 else 0.0
+            psi += step_turn
+            ivs.append(Interval(len(ivs) + 1, 1.0, step_turn + drift_rad_per_s, 1.4))
+            truth.append(psi)
+            in_b.append(k >= 6)
+    return ivs, np.array(truth), np.array(in_b)
+
+
+@pytest.mark.parametrize("turn_deg", [17.0, 35.0])
+def test_pf_finds_a_building_turned_by_any_angle_and_is_not_dragged_by_it(turn_deg):
+    """Entering a building turned by 17 or 35 deg, the heading keeps its error small (the
+    runs there are not taken for a drift on the first grid: with one grid, 10-19 deg) and
+    the state reports that building's grid from 35 m into it."""
+    s = settings_for("foot")
+    drift = 0.01 * DEG  # 36 deg/h
+    ivs, truth, in_b = _campus_walk(turn_deg, drift)
+    core = Corrector(s, 0.0)
+    heading, grids = [], []
+    for iv in ivs:
+        heading.append(core.push(iv).heading_rad)
+        grids.append(core.state.grid_rad)
+    err = _err_deg(np.array(heading), truth)
+    assert err[in_b].max() < 4.0
+    first_b = int(np.argmax(in_b))
+    later = [g for g in grids[first_b + 25:] if g is not None]  # 35 m into B and on
+    assert later and all(abs(math.degrees(g) - turn_deg) < 4.0 for g in later)
+
+
 def test_none_passes_the_input_through():
     ivs = _walk(0.01, 200, 0.0, turn_every=20)
     out = run(settings_for("robot", "none"), ivs, 0.3)

@@ -46,8 +46,15 @@ class State(NamedTuple):
 
     @property
     def grid_rad(self) -> float | None:
-        """First dominant direction in the input frame, rad; None until it is known."""
-        return float(self.vector[_l.S_GRID]) if self.vector[_l.S_LOCKED] else None
+        """First dominant direction in the input frame, rad; None until it is known. In
+        another building than the first (method pf), that building's."""
+        if not self.vector[_l.S_LOCKED]:
+            return None
+        grid, turn = float(self.vector[_l.S_GRID]), float(self.vector[_l.S_GRID_TURN])
+        if math.isnan(turn):
+            return grid
+        quarter = 0.5 * math.pi
+        return grid + turn - quarter * math.floor((grid + turn) / quarter + 0.5)
 
     @property
     def dominant_directions(self) -> int:

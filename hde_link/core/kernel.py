@@ -31,6 +31,7 @@ from hde_link.core.layout import (
     S_COUNT,
     S_DRIFT,
     S_GRID,
+    S_GRID_TURN,
     S_LOCKED,
     S_NDIRS,
     S_PSI,
@@ -53,6 +54,7 @@ def init_state(p: np.ndarray, psi0_rad: float) -> tuple[np.ndarray, np.ndarray]:
     q = np.zeros(PARTICLES_SIZE if int(p[P_METHOD]) == M_PF else 0)
     s[S_PSI] = s[S_RAW] = s[S_PSI_LOOP] = s[S_RING_PSI] = psi0_rad
     s[S_NDIRS] = 4.0 if p[P_NDIRS] == 0 else p[P_NDIRS]
+    s[S_GRID_TURN] = math.nan  # the first building's grid (pf: until another one's)
     if not math.isnan(p[P_GRID]):
         s[S_LOCKED] = 1.0
         s[S_GRID] = p[P_GRID]

@@ -11,8 +11,8 @@ from __future__ import annotations
  P_RUN_MAX, P_ACQUIRE, P_IC, P_TAU, P_STEP_THR,
  P_SIGMA_Z, P_SIGMA_TURN, P_Q_HEAD, P_Q_TURN, P_DRIFT0, P_Q_DRIFT, P_SCALE0, P_Q_SCALE,
  P_ON0, P_MIX_WINDOWS, P_MODE_RAD, P_SEED, P_FIX_MAX, P_WANDER, P_EVIDENCE_MIN,
- P_NOISE_MIN, P_NOISE_MAX) = range(29)
-N_PARAMS = 29
+ P_NOISE_MIN, P_NOISE_MAX, P_MOVE) = range(30)
+N_PARAMS = 30
 
 M_NONE, M_PAPER, M_PF = 0, 1, 2
 U_SECONDS = 0
@@ -26,8 +26,10 @@ U_SECONDS = 0
  # pf: travel since the last epoch, mixture weights, output frame
  S_GAP_U, S_GAP_ROT, S_GAP_ABS_ROT, S_P_ON, S_P_DIAG, S_P_STRAIGHT, S_FRAME, S_EPOCHS,
  S_MODE_WEIGHT, S_RING_HEAD, S_WIN_M, S_EVIDENCE, S_RUN_EPOCHS, S_IN_RUN, S_RUN_COUNT,
- S_GRID0, S_GRID0_VAR) = range(37)
-N_SCALARS = 37
+ S_GRID0, S_GRID0_VAR,
+ # pf: the leading particle's building: its grid's turn against the first, NaN on the first
+ S_GRID_TURN) = range(38)
+N_SCALARS = 38
 
 RING = 64  # recent interval ends of the raw track: path (m), progress (u), heading, position
 S_RING_PATH = N_SCALARS
@@ -41,10 +43,13 @@ STATE_SIZE = S_RING_Y + RING
 # pf: the particles, a vector of their own (only an epoch writes it, so `step` copies it only
 # then). Each particle is a Kalman filter on x = (grid offset a, drift b, turn scale k): its
 # mean, its covariance (upper triangle: aa, ab, ak, bb, bk, kk), its weight, the offset it
-# started with (its guess of the grid direction in the input's frame) and its noise scale
+# started with (its guess of the grid direction in the input's frame), its noise scale, and
+# the building it is in: NaN on the first grid, else that building's grid turned against the
+# first (X_G, rad, as its runs are seen from the offset a) and the variance of that (X_GV)
 N_PARTICLES = 512
-PARTICLE = 12
-(X_A, X_B, X_K, C_AA, C_AB, C_AK, C_BB, C_BK, C_KK, X_W, X_A0, X_NOISE) = range(PARTICLE)
+PARTICLE = 14
+(X_A, X_B, X_K, C_AA, C_AB, C_AK, C_BB, C_BK, C_KK, X_W, X_A0, X_NOISE, X_G,
+ X_GV) = range(PARTICLE)
 PARTICLES_SIZE = N_PARTICLES * PARTICLE
 
 # output vector per interval

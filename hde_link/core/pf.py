@@ -30,6 +30,7 @@ from hde_link.core.layout import (
     P_GRID,
     P_MIX_WINDOWS,
     P_MODE_RAD,
+    P_MOVE,
     P_NDIRS,
     P_NOISE_MAX,
     P_NOISE_MIN,
@@ -51,6 +52,7 @@ from hde_link.core.layout import (
     S_GRID,
     S_GRID0,
     S_GRID0_VAR,
+    S_GRID_TURN,
     S_LOCKED,
     S_MODE_WEIGHT,
     S_OFFSET_VAR,
@@ -70,6 +72,8 @@ from hde_link.core.layout import (
     X_A,
     X_A0,
     X_B,
+    X_G,
+    X_GV,
     X_K,
     X_NOISE,
     X_W,
@@ -104,6 +108,7 @@ def pf_init(p: np.ndarray, s: np.ndarray, q: np.ndarray) -> None:
         x[C_BB] = p[P_DRIFT0] ** 2
         x[C_KK] = p[P_SCALE0] ** 2
         x[X_W] = 1.0 / N
+        x[X_G], x[X_GV] = math.nan, 0.0
         # noise scales spread log-evenly, out of step with the offsets (golden ratio)
         x[X_NOISE] = p[P_NOISE_MIN] * (p[P_NOISE_MAX] / p[P_NOISE_MIN]) ** (
             (i * 0.6180339887498949) % 1.0)
@@ -116,10 +121,11 @@ def pf_init(p: np.ndarray, s: np.ndarray, q: np.ndarray) -> None:
 
 @njit(cache=True)
 def _weigh(p: np.ndarray, s: np.ndarray, x: np.ndarray, draw: float,
-           draw_turn: float) -> tuple[float, float, float, float, float]:
+           draw_turn: float) -> tuple[float, float, float, float, float, float]:
     """One particle meets the window: picks an explanation for it in proportion to its
     likelihood and updates its filter by that. Returns (likelihood, the shares of it that
-    were on the grid, on a diagonal, and straight, and the likelihood of the chord alone)."""
+    were on the first grid, on its diagonal, and straight, the likelihood of the chord
+    alone, and the share on any building's grid)."""
     half_u, half_rot = 0.5 * s[S_WIN_U], 0.5 * s[S_WIN_ROT]
     # straight: the halves turn by the drift over half the window
     var_t = half_u * half_u * x[C_BB] + p[P_SIGMA_TURN] ** 2
@@ -148,17 +154,42 @@ def _weigh(p: np.ndarray, s: np.ndarray, x: np.ndarray, draw: float,
         d1 = w_diag * math.exp(-k * diag * diag)
         d2 = w_diag * math.exp(-k * (diag + QUARTER) ** 2)
     l_axis, l_diag = a0 + a1 + a2, d0 + d1 + d2
+    # or along another building's grid, turned by any angle (campus): where the particle
+    # is, or entered with this run (building_change_per_run; the first run there sets that
+    # grid); its runs tell the turn of that grid, not the heading: only the first grid does
+    in_other = not math.isnan(x[X_G])
+    move = p[P_MOVE]
+    if in_other:
+        resid_g = wrap_rad(r - x[X_G], QUARTER)
+        var_g = var + x[X_GV]
+        l_other = (1.0 - move) * p_on * gauss(resid_g, var_g)
+        first = move
+    else:
+        resid_g, var_g = axis, var_z
+        l_other = move * p_on / QUARTER
+        first = 1.0 - move
+    l_axis, l_diag = first * l_axis, first * l_diag
     l_on = l_axis + l_diag
-    l_grid = l_on + (1.0 - p_on) / QUARTER
+    l_grid = l_on + l_other + (1.0 - p_on) / QUARTER
     pick = draw * l_grid
-    if pick < l_axis:
-        resid = axis - QUARTER if pick < a0 else (axis if pick < a0 + a1 else axis + QUARTER)
+    if pick < l_on:
+        pick /= first
+        if pick < a0 + a1 + a2:
+            resid = axis - QUARTER if pick < a0 else (axis if pick < a0 + a1 else axis + QUARTER)
+        else:
+            pick -= a0 + a1 + a2
+            resid = diag - QUARTER if pick < d0 else (diag if pick < d0 + d1 else diag + QUARTER)
         correct(x, 1.0, h1, h2, resid, var_z)
-    elif pick < l_on:
-        pick -= l_axis
-        resid = diag - QUARTER if pick < d0 else (diag if pick < d0 + d1 else diag + QUARTER)
-        correct(x, 1.0, h1, h2, resid, var_z)
-    return l_turn * l_grid, l_on / l_grid, l_diag / l_grid, l_st / l_turn, l_grid
+        x[X_G] = math.nan
+    elif pick < l_on + l_other:
+        if in_other:  # the turn of this building's grid, learnt from its runs
+            gain = x[X_GV] / var_g
+            x[X_G] = wrap_rad(x[X_G] + gain * resid_g, QUARTER)
+            x[X_GV] *= 1.0 - gain
+        else:
+            x[X_G], x[X_GV] = resid_g, var_g
+    return (l_turn * l_grid, l_on / l_grid, l_diag / l_grid, l_st / l_turn, l_grid,
+            (l_on + l_other) / l_grid)
 
 
 @njit(cache=True)
@@ -188,16 +219,17 @@ def _epoch(p: np.ndarray, s: np.ndarray, q: np.ndarray) -> float:
     so is the evidence for the grid: how much better the filter predicted the window's
     direction than a building with corridors every way would (log Bayes factor, with
     forgetting). Returns the probability that the window ran along the grid."""
-    total = on = diag = straight = chord = 0.0
+    total = on = diag = straight = chord = any_grid = 0.0
     for i in range(N):
         x = _particle(q, i)
         predict(p, x, s[S_GAP_U], s[S_GAP_ROT], s[S_GAP_ABS_ROT])
-        lik, l_on, l_diag, l_st, l_grid = _weigh(p, s, x, uniform(p[P_SEED], s[S_EPOCHS], i),
-                                                 uniform(p[P_SEED], s[S_EPOCHS], N + i))
+        lik, l_on, l_diag, l_st, l_grid, l_any = _weigh(
+            p, s, x, uniform(p[P_SEED], s[S_EPOCHS], i), uniform(p[P_SEED], s[S_EPOCHS], N + i))
         chord += x[X_W] * l_grid
         x[X_W] *= lik
         total += x[X_W]
         on += x[X_W] * l_on
+        any_grid += x[X_W] * l_any
         diag += x[X_W] * l_diag
         straight += x[X_W] * l_st
     s[S_GAP_U] = s[S_GAP_ROT] = s[S_GAP_ABS_ROT] = 0.0
@@ -207,11 +239,11 @@ def _epoch(p: np.ndarray, s: np.ndarray, q: np.ndarray) -> float:
         return 0.0
     for i in range(N):
         _particle(q, i)[X_W] /= total
-    on, diag, straight = on / total, diag / total, straight / total
+    on, diag, straight, any_grid = on / total, diag / total, straight / total, any_grid / total
     rate = 1.0 / p[P_MIX_WINDOWS]
     if s[S_RUN_EPOCHS] == 0.0:  # later windows of a run go the way any model expects
         s[S_EVIDENCE] = (1.0 - rate) * s[S_EVIDENCE] + math.log(max(chord * QUARTER, 1e-300))
-    s[S_P_ON] = min(0.95, max(0.05, s[S_P_ON] + rate * (on - s[S_P_ON])))
+    s[S_P_ON] = min(0.95, max(0.05, s[S_P_ON] + rate * (any_grid - s[S_P_ON])))
     s[S_P_STRAIGHT] = min(0.95, max(0.05, s[S_P_STRAIGHT] + rate * (straight - s[S_P_STRAIGHT])))
     if p[P_NDIRS] == 0 and on > 0.0:
         s[S_P_DIAG] = min(0.5, max(0.02, s[S_P_DIAG] + rate * (diag / on - s[S_P_DIAG])))
@@ -222,8 +254,9 @@ def _epoch(p: np.ndarray, s: np.ndarray, q: np.ndarray) -> float:
 def _mode(p: np.ndarray, s: np.ndarray, q: np.ndarray) -> tuple[float, float]:
     """The leading hypothesis: the particles whose grid offset (modulo the grid spacing)
     is near the heaviest one's. Puts their mean drift and scale in S_DRIFT, S_SCALE, the
-    spread of their offset in S_OFFSET_VAR and the grid direction they started from in
-    S_GRID0; returns (their mean offset, wrapped to the grid spacing, and their weight)."""
+    spread of their offset in S_OFFSET_VAR, the grid direction they started from in
+    S_GRID0 and the heaviest one's building (S_GRID_TURN); returns (their mean offset,
+    wrapped to the grid spacing, and their weight)."""
     per = _spacing(p)
     best = 0
     for i in range(1, N):
@@ -254,6 +287,7 @@ def _mode(p: np.ndarray, s: np.ndarray, q: np.ndarray) -> tuple[float, float]:
     s[S_OFFSET_VAR] = a_sq / w_sum - a_mean ** 2
     s[S_GRID0] = wrap_rad(start0 + start_sum / w_sum, per)
     s[S_GRID0_VAR] = start_sq / w_sum - (start_sum / w_sum) ** 2
+    s[S_GRID_TURN] = _particle(q, best)[X_G]
     return wrap_rad(a0 + a_mean, per), w_sum
 
 

@@ -88,6 +88,11 @@ class Settings:
     data select the scale that predicts them best (1 and 1: the noises as set), 1."""
     noise_scale_max: float = 1.0
     """pf: largest factor on the noises, 1."""
+    building_change_per_run: float = 0.02
+    """pf: chance that a straight run is in another building than the run before, whose
+    grid may be turned by any angle (a campus; 0.02: a change every fifty runs, about half
+    a kilometre of corridors); runs along such a grid tell its turn, never the heading; 0:
+    one building (taking a turned building for drift is the worse mistake), 0..1."""
 
     def __post_init__(self) -> None:
         if self.method not in METHODS:
@@ -104,7 +109,7 @@ class Settings:
                 continue
             if not (isinstance(value, int | float) and math.isfinite(value) and value >= 0):
                 raise ValueError(f"{f.name}: {value!r} must be a finite number >= 0")
-        for name in ("straight_ratio", "on_grid_prior"):
+        for name in ("straight_ratio", "on_grid_prior", "building_change_per_run"):
             if getattr(self, name) > 1:
                 raise ValueError(f"{name}: {getattr(self, name)} must be <= 1")
         if not 0 < self.noise_scale_min <= self.noise_scale_max:
@@ -174,4 +179,5 @@ def pack(s: Settings) -> np.ndarray:
         d(s.drift_walk_deg_per_u_sqrt_u), s.scale_sigma, s.scale_walk_per_sqrt_rad,
         s.on_grid_prior, s.mixture_windows, d(s.mode_deg), s.seed,
         d(s.fix_max_deg), s.wander_m, s.evidence_min, s.noise_scale_min, s.noise_scale_max,
+        s.building_change_per_run,
     ], dtype=np.float64)
