@@ -104,6 +104,58 @@ def evaluate_seeds(scenario: str, seeds: list[int], methods: tuple[str, ...] | N
     return _evaluate([replace(base, name=f"{base.name}_s{s}", seed=s) for s in seeds], methods)
 
 
+def turned_entries(rec: Recording, after_m: float = 30.0, tol_deg: float = 3.0,
+                   ) -> tuple[int, int]:
+    """Entries into a building turned against the one the walk starts in (its grid differs
+    by more than `tol_deg` modulo 45 deg) that go on for `after_m`, and of those, how many
+    have that building's grid reported by the core (`State.grid_rad`, default foot settings)
+    `after_m` in, as another building's: within `tol_deg` of the true grid as seen through
+    the heading at that moment (its error taken out: the grid is found, the heading is
+    another matter; a first grid seen through a heading dragged by the turn does not count).
+    Returns (found, entries); (0, 0) on a plan with one grid."""
+    from hde_link.core import Corrector, Interval, settings_for
+    from hde_link.core.layout import S_GRID_TURN
+
+    ff, vg = rec.footfalls, rec.virtual
+    assert ff is not None and vg is not None
+    regions = [rec.building.region_at((x, y)) for x, y in zip(ff.x_m, ff.y_m, strict=True)]
+    start = regions[0]
+    eighth = math.pi / 4
+
+    def off45(a_rad: float) -> float:
+        return abs((a_rad + eighth / 2) % eighth - eighth / 2)
+
+    def turned(r: Any) -> bool:
+        return (r is not None and r.grid_spacing_deg > 0 and start is not None and off45(
+            math.radians(r.grid_offset_deg - start.grid_offset_deg)) > math.radians(tol_deg))
+
+    if not any(turned(r) for r in rec.building.regions):
+        return 0, 0
+    core = Corrector(settings_for("foot"), vg.psi0_rad)
+    dur = np.diff(ff.t_s)
+    path = np.concatenate([[0.0], np.cumsum(vg.length_m)])
+    entered: list[tuple[int, Any]] = []  # (footfall, region) of entries still to be judged
+    found = entries = 0
+    for i in range(len(dur)):
+        c = core.push(Interval(i + 1, float(dur[i]), float(vg.dpsi_rad[i]), float(vg.length_m[i])))
+        k = i + 1  # footfall after this interval
+        if turned(regions[k]) and regions[k] is not regions[k - 1]:
+            entered.append((k, regions[k]))
+        for j, r in list(entered):
+            if regions[k] is not r:
+                entered.remove((j, r))  # left before after_m: not judged
+            elif path[k] - path[j] >= after_m:
+                entered.remove((j, r))
+                entries += 1
+                state = core.state
+                grid, err = state.grid_rad, c.heading_rad - ff.heading_rad[i]
+                if (grid is not None and math.isfinite(state.vector[S_GRID_TURN])
+                        and off45(grid - err - math.radians(r.grid_offset_deg))
+                        <= math.radians(tol_deg)):
+                    found += 1
+    return found, entries
+
+
 def _evaluate(scenarios: list[Scenario], methods: tuple[str, ...] | None) -> dict[str, Any]:
     methods = methods or _methods()
     walks = []
@@ -115,6 +167,9 @@ def _evaluate(scenarios: list[Scenario], methods: tuple[str, ...] | None) -> dic
                              "distance_m": round(rec.distance_m, 1)}
         for m in methods:
             w[m] = score(rec, corrected_headings(rec, m))
+        found, entries = turned_entries(rec) if "pf" in methods else (0, 0)
+        if entries:
+            w["pf"].update(turned_entries=entries, grids_found_30m=found)
         walks.append(w)
     avg: dict[str, Any] = {k: round(float(np.mean([w[k] for w in walks])), 2)
                            for k in ("minutes", "distance_m")}
@@ -230,6 +285,11 @@ def format_table(res: dict[str, Any]) -> str:
     avg = res["average"]
     lines.append("return error, % of distance: " + ", ".join(
         f"{m} {avg[m]['rpe_pct']:.3f} %" for m in methods))
+    entries = sum(w["pf"].get("turned_entries", 0) for w in res["walks"] if "pf" in w)
+    if entries:
+        found = sum(w["pf"].get("grids_found_30m", 0) for w in res["walks"])
+        lines.append(f"turned buildings: pf reports the grid of one 30 m after entering on "
+                     f"{found} of {entries} entries (within 3 deg, seen through the heading)")
     if any(w.get("behaviour") == "challenge" for w in res["walks"]):
         lines.append("* challenge walk (rooms searched around furniture)")
     return "\n".join(lines)

@@ -74,3 +74,13 @@ def test_a_walker_scenario_over_seeds_gives_one_walk_per_seed_and_wheels_are_ref
         main_eval(["--seeds", "3"])
     assert main_eval(["--scenario", "office_robot", "--seeds", "3"]) == 2
     assert "only footfall-level walkers" in capsys.readouterr().err
+
+
+def test_campus_walks_count_the_turned_buildings_entered_and_their_grids_found():
+    """An hour on the campus: the walker enters the 17- and 62-degree buildings several
+    times and pf reports their grid on some of those entries; a one-grid plan has none."""
+    campus = evaluate_seeds("campus_walk", [8], ("none", "pf"))["walks"][0]["pf"]
+    assert campus["turned_entries"] >= 5
+    assert 1 <= campus["grids_found_30m"] <= campus["turned_entries"]
+    office = evaluate_seeds("office_walk", [3], ("pf",))["walks"][0]["pf"]
+    assert "turned_entries" not in office
