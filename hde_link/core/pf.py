@@ -86,6 +86,10 @@ QUARTER = 0.5 * math.pi
 EIGHTH = 0.25 * math.pi
 LEAD_WEIGHT = 0.5  # weight the leading hypothesis needs before it sets the heading
 ON_TO_FIX = 0.7  # on-grid probability a window needs before it moves the heading
+# in another building, the chance that the next run is on the first grid: far above that of
+# entering another building, for the first grid is known and the other one only a guess
+# from a few runs (runs in a room can agree by chance), so a wrong guess is given up soon
+BACK = 0.25
 
 
 # --- the filter ------------------------------------------------------------------------------
@@ -155,15 +159,16 @@ def _weigh(p: np.ndarray, s: np.ndarray, x: np.ndarray, draw: float,
         d2 = w_diag * math.exp(-k * (diag + QUARTER) ** 2)
     l_axis, l_diag = a0 + a1 + a2, d0 + d1 + d2
     # or along another building's grid, turned by any angle (campus): where the particle
-    # is, or entered with this run (building_change_per_run; the first run there sets that
-    # grid); its runs tell the turn of that grid, not the heading: only the first grid does
+    # is (or back on the first grid, BACK), or entered with this run (building_change_per_run;
+    # the first run there sets that grid); its runs tell the turn of that grid, not the
+    # heading: only the first grid does
     in_other = not math.isnan(x[X_G])
     move = p[P_MOVE]
     if in_other:
         resid_g = wrap_rad(r - x[X_G], QUARTER)
         var_g = var + x[X_GV]
-        l_other = (1.0 - move) * p_on * gauss(resid_g, var_g)
-        first = move
+        l_other = (1.0 - BACK) * p_on * gauss(resid_g, var_g)
+        first = BACK
     else:
         resid_g, var_g = axis, var_z
         l_other = move * p_on / QUARTER
