@@ -6,9 +6,10 @@ chord minus a is a multiple of the grid spacing. b is the drift (rad per progres
 k the turn scale error. Between epochs nothing is touched; at an epoch (a straight window)
 every particle moves by the travel since the last epoch, then guesses, in proportion to how
 well each explains the window, whether the window ran along an axis, along a diagonal or
-off the grid, and whether it was truly straight, and updates its filter by that guess. The
-share of windows on the grid is learnt, so a building that is no grid counts for little.
-Reasoning and alternatives: docs/methods.md.
+off the grid, or along the grid of another building turned by any angle (which teaches
+that building's grid, never a, b or k), and whether it was truly straight, and updates its
+filter by that guess. The share of windows on a grid is learnt, so a building that is no
+grid counts for little. Reasoning and alternatives: docs/methods.md.
 """
 
 from __future__ import annotations
@@ -102,7 +103,8 @@ def _particle(q: np.ndarray, i: int) -> np.ndarray:
 @njit(cache=True)
 def pf_init(p: np.ndarray, s: np.ndarray, q: np.ndarray) -> None:
     """Offsets spread evenly over one grid period (or at the given grid: raw = true at the
-    start, so a = the grid direction), drift and scale at 0 with their priors."""
+    start, so a = the grid direction), drift and scale at 0 with their priors, every
+    particle in the first building."""
     given = not math.isnan(p[P_GRID])
     spacing = QUARTER / N
     for i in range(N):
