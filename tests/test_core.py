@@ -252,3 +252,5 @@ def test_settings_name_the_bad_key():
         Settings(window_m=-1.0)
     with pytest.raises(ValueError, match="dominant_directions"):
         Settings(dominant_directions=6)
+    with pytest.raises(ValueError, match="building_change_per_run"):
+        Settings(building_change_per_run=1.5)
