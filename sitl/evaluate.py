@@ -105,14 +105,15 @@ def evaluate_seeds(scenario: str, seeds: list[int], methods: tuple[str, ...] | N
 
 
 def turned_entries(rec: Recording, after_m: float = 30.0, tol_deg: float = 3.0,
-                   ) -> tuple[int, int]:
+                   ) -> dict[str, int]:
     """Entries into a building turned against the one the walk starts in (its grid differs
     by more than `tol_deg` modulo 45 deg) that go on for `after_m`, and of those, how many
     have that building's grid reported by the core (`State.grid_rad`, default foot settings)
     `after_m` in, as another building's: within `tol_deg` of the true grid as seen through
     the heading at that moment (its error taken out: the grid is found, the heading is
     another matter; a first grid seen through a heading dragged by the turn does not count).
-    Returns (found, entries); (0, 0) on a plan with one grid."""
+    Returns {"turned_entries", "in_other_building_30m" (the core there takes itself to be in
+    another building than the first), "grids_found_30m"}; all 0 on a plan with one grid."""
     from hde_link.core import Corrector, Interval, settings_for
     from hde_link.core.layout import S_GRID_TURN
 
@@ -129,13 +130,13 @@ def turned_entries(rec: Recording, after_m: float = 30.0, tol_deg: float = 3.0,
         return (r is not None and r.grid_spacing_deg > 0 and start is not None and off45(
             math.radians(r.grid_offset_deg - start.grid_offset_deg)) > math.radians(tol_deg))
 
+    counts = {"turned_entries": 0, "in_other_building_30m": 0, "grids_found_30m": 0}
     if not any(turned(r) for r in rec.building.regions):
-        return 0, 0
+        return counts
     core = Corrector(settings_for("foot"), vg.psi0_rad)
     dur = np.diff(ff.t_s)
     path = np.concatenate([[0.0], np.cumsum(vg.length_m)])
     entered: list[tuple[int, Any]] = []  # (footfall, region) of entries still to be judged
-    found = entries = 0
     for i in range(len(dur)):
         c = core.push(Interval(i + 1, float(dur[i]), float(vg.dpsi_rad[i]), float(vg.length_m[i])))
         k = i + 1  # footfall after this interval
@@ -146,14 +147,16 @@ def turned_entries(rec: Recording, after_m: float = 30.0, tol_deg: float = 3.0,
                 entered.remove((j, r))  # left before after_m: not judged
             elif path[k] - path[j] >= after_m:
                 entered.remove((j, r))
-                entries += 1
+                counts["turned_entries"] += 1
                 state = core.state
+                if not math.isfinite(state.vector[S_GRID_TURN]):
+                    continue
+                counts["in_other_building_30m"] += 1
                 grid, err = state.grid_rad, c.heading_rad - ff.heading_rad[i]
-                if (grid is not None and math.isfinite(state.vector[S_GRID_TURN])
-                        and off45(grid - err - math.radians(r.grid_offset_deg))
-                        <= math.radians(tol_deg)):
-                    found += 1
-    return found, entries
+                if grid is not None and off45(grid - err - math.radians(r.grid_offset_deg)) \
+                        <= math.radians(tol_deg):
+                    counts["grids_found_30m"] += 1
+    return counts
 
 
 def _evaluate(scenarios: list[Scenario], methods: tuple[str, ...] | None) -> dict[str, Any]:
@@ -167,9 +170,9 @@ def _evaluate(scenarios: list[Scenario], methods: tuple[str, ...] | None) -> dic
                              "distance_m": round(rec.distance_m, 1)}
         for m in methods:
             w[m] = score(rec, corrected_headings(rec, m))
-        found, entries = turned_entries(rec) if "pf" in methods else (0, 0)
-        if entries:
-            w["pf"].update(turned_entries=entries, grids_found_30m=found)
+        counts = turned_entries(rec) if "pf" in methods else {}
+        if counts.get("turned_entries"):
+            w["pf"].update(counts)
         walks.append(w)
     avg: dict[str, Any] = {k: round(float(np.mean([w[k] for w in walks])), 2)
                            for k in ("minutes", "distance_m")}
@@ -287,9 +290,11 @@ def format_table(res: dict[str, Any]) -> str:
         f"{m} {avg[m]['rpe_pct']:.3f} %" for m in methods))
     entries = sum(w["pf"].get("turned_entries", 0) for w in res["walks"] if "pf" in w)
     if entries:
-        found = sum(w["pf"].get("grids_found_30m", 0) for w in res["walks"])
-        lines.append(f"turned buildings: pf reports the grid of one 30 m after entering on "
-                     f"{found} of {entries} entries (within 3 deg, seen through the heading)")
+        other, found = (sum(w["pf"].get(k, 0) for w in res["walks"])
+                        for k in ("in_other_building_30m", "grids_found_30m"))
+        lines.append(f"turned buildings, {entries} entries: 30 m in, pf takes itself to be in "
+                     f"another building on {other}, with that building's grid (within 3 deg, "
+                     f"seen through the heading) on {found}")
     if any(w.get("behaviour") == "challenge" for w in res["walks"]):
         lines.append("* challenge walk (rooms searched around furniture)")
     return "\n".join(lines)

@@ -81,6 +81,7 @@ def test_campus_walks_count_the_turned_buildings_entered_and_their_grids_found()
     times and pf reports their grid on some of those entries; a one-grid plan has none."""
     campus = evaluate_seeds("campus_walk", [8], ("none", "pf"))["walks"][0]["pf"]
     assert campus["turned_entries"] >= 5
-    assert 1 <= campus["grids_found_30m"] <= campus["turned_entries"]
+    assert 1 <= campus["grids_found_30m"] <= campus["in_other_building_30m"]
+    assert campus["in_other_building_30m"] <= campus["turned_entries"]
     office = evaluate_seeds("office_walk", [3], ("pf",))["walks"][0]["pf"]
     assert "turned_entries" not in office
