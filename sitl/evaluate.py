@@ -56,16 +56,23 @@ def corrected_headings(rec: Recording, method: str, kind: str = "foot") -> np.nd
     assert vg is not None and ff is not None
     try:
         from hde_link.core import run, settings_for
-        from hde_link.core.types import Interval
     except ImportError:
         if method != "none":
             raise
         return vg.psi0_rad + np.cumsum(vg.dpsi_rad)
-    dur = np.diff(ff.t_s)
-    intervals = [Interval(i + 1, float(dur[i]), float(vg.dpsi_rad[i]), float(vg.length_m[i]))
-                 for i in range(len(dur))]
-    corr = run(settings_for(kind, method=method), intervals, vg.psi0_rad)
+    corr = run(settings_for(kind, method=method), _intervals(rec), vg.psi0_rad)
     return np.array([c.heading_rad for c in corr])
+
+
+def _intervals(rec: Recording) -> list[Any]:
+    """The core's intervals of a footfall-level walk, one per stride (index from 1)."""
+    from hde_link.core.types import Interval
+
+    vg, ff = rec.virtual, rec.footfalls
+    assert vg is not None and ff is not None
+    dur = np.diff(ff.t_s)
+    return [Interval(i + 1, float(dur[i]), float(vg.dpsi_rad[i]), float(vg.length_m[i]))
+            for i in range(len(dur))]
 
 
 def score(rec: Recording, heading_rad: np.ndarray) -> dict[str, float]:
@@ -114,7 +121,7 @@ def turned_entries(rec: Recording, after_m: float = 30.0, tol_deg: float = 3.0,
     another matter; a first grid seen through a heading dragged by the turn does not count).
     Returns {"turned_entries", "in_other_building_30m" (the core there takes itself to be in
     another building than the first), "grids_found_30m"}; all 0 on a plan with one grid."""
-    from hde_link.core import Corrector, Interval, settings_for
+    from hde_link.core import Corrector, settings_for
     from hde_link.core.layout import S_GRID_TURN
 
     ff, vg = rec.footfalls, rec.virtual
@@ -134,11 +141,10 @@ def turned_entries(rec: Recording, after_m: float = 30.0, tol_deg: float = 3.0,
     if not any(turned(r) for r in rec.building.regions):
         return counts
     core = Corrector(settings_for("foot"), vg.psi0_rad)
-    dur = np.diff(ff.t_s)
     path = np.concatenate([[0.0], np.cumsum(vg.length_m)])
     entered: list[tuple[int, Any]] = []  # (footfall, region) of entries still to be judged
-    for i in range(len(dur)):
-        c = core.push(Interval(i + 1, float(dur[i]), float(vg.dpsi_rad[i]), float(vg.length_m[i])))
+    for i, interval in enumerate(_intervals(rec)):
+        c = core.push(interval)
         k = i + 1  # footfall after this interval
         if turned(regions[k]) and regions[k] is not regions[k - 1]:
             entered.append((k, regions[k]))

@@ -23,6 +23,7 @@ from hde_link.core.settings import (
     pack,
     settings_for,
 )
+from hde_link.core.track import wrap_rad
 from hde_link.core.types import Correction, Interval
 
 __all__ = [
@@ -51,10 +52,7 @@ class State(NamedTuple):
         if not self.vector[_l.S_LOCKED]:
             return None
         grid, turn = float(self.vector[_l.S_GRID]), float(self.vector[_l.S_GRID_TURN])
-        if math.isnan(turn):
-            return grid
-        quarter = 0.5 * math.pi
-        return grid + turn - quarter * math.floor((grid + turn) / quarter + 0.5)
+        return grid if math.isnan(turn) else wrap_rad(grid + turn, 0.5 * math.pi)
 
     @property
     def dominant_directions(self) -> int:
