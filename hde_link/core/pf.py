@@ -175,16 +175,15 @@ def _weigh(p: np.ndarray, s: np.ndarray, x: np.ndarray, draw: float,
         resid_g, var_g = axis, var_z
         l_other = move * p_on / QUARTER
         first = 1.0 - move
-    l_axis, l_diag = first * l_axis, first * l_diag
-    l_on = l_axis + l_diag
+    l_on = first * (l_axis + l_diag)
     l_grid = l_on + l_other + (1.0 - p_on) / QUARTER
     pick = draw * l_grid
     if pick < l_on:
         pick /= first
-        if pick < a0 + a1 + a2:
+        if pick < l_axis:
             resid = axis - QUARTER if pick < a0 else (axis if pick < a0 + a1 else axis + QUARTER)
         else:
-            pick -= a0 + a1 + a2
+            pick -= l_axis
             resid = diag - QUARTER if pick < d0 else (diag if pick < d0 + d1 else diag + QUARTER)
         correct(x, 1.0, h1, h2, resid, var_z)
         x[X_G] = math.nan
@@ -195,7 +194,7 @@ def _weigh(p: np.ndarray, s: np.ndarray, x: np.ndarray, draw: float,
             x[X_GV] *= 1.0 - gain
         else:
             x[X_G], x[X_GV] = resid_g, var_g
-    return (l_turn * l_grid, l_on / l_grid, l_diag / l_grid, l_st / l_turn, l_grid,
+    return (l_turn * l_grid, l_on / l_grid, first * l_diag / l_grid, l_st / l_turn, l_grid,
             (l_on + l_other) / l_grid)
 
 
