@@ -42,6 +42,18 @@ def test_ideal_gyro_gives_no_error_without_correction():
     assert res["average"]["none"]["heading_err_deg"] < 1e-6
 
 
+def test_pf_costs_a_perfect_pdr_at_most_a_degree_or_so():
+    """An exact PDR heading (ideal gyro) on the eight Table-3-like walks: what pf adds is
+    its own noise (fixes on the runs' wander, the frame found from the first runs), about
+    0.9 deg on average (2.5 on the walk whose first runs are in rooms); it must stay that
+    small, and the return error far below the paper's 0.34 %."""
+    res = evaluate_walks(table3_scenarios("ideal"), ("pf",))
+    assert res["average"]["pf"]["heading_err_deg"] < 1.5
+    for w in res["walks"]:
+        assert w["pf"]["heading_err_deg"] < 4.0, w["name"]
+        assert w["pf"]["rpe_pct"] < 0.5, w["name"]
+
+
 def test_a_robot_in_the_office_holds_its_heading_through_the_replay_path():
     """Twenty minutes of the office robot: HDE keeps the heading near the truth while raw
     odometry wanders off; the figures come through the CARMEN replay with the robot profile."""
