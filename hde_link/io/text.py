@@ -1,0 +1,24 @@
+"""Reading a text input file: UTF-8 with or without a byte-order mark, or a clear error."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from hde_link.io.errors import InputError
+
+
+def read_text(path: str | Path) -> str:
+    """The whole file as text (UTF-8; a leading byte-order mark, as spreadsheet programs
+    write it, is dropped).
+
+    Raises:
+        InputError: the file is not UTF-8 text (names the line of the first bad byte).
+        OSError: the file cannot be read.
+    """
+    data = Path(path).read_bytes()
+    try:
+        return data.decode("utf-8-sig")
+    except UnicodeDecodeError as e:
+        line = data.count(b"\n", 0, e.start) + 1
+        raise InputError(str(path), line, f"not UTF-8 text (byte 0x{data[e.start]:02x} at "
+                                          f"offset {e.start})") from None
