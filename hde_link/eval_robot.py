@@ -50,6 +50,10 @@ def score(track: Track, ref: dict[str, np.ndarray]) -> dict[str, float]:
     |error| / distance travelled at that point, averaged, %. `hde_heading_deg_raw_frame`
     scores the corrected track in raw odometry's frame instead, which charges it with the
     drift raw odometry had over the first ALIGN_M metres.
+
+    Raises:
+        ValueError: fewer than 3 reference poses at ODOM lines of the track in its first
+            ALIGN_M metres, or none after IGNORE_M (a reference for another log, a short log).
     """
     row = np.clip(np.searchsorted(track.index, ref["odom_index"]), 0, len(track.index) - 1)
     keep = track.index[row] == ref["odom_index"]
@@ -57,6 +61,12 @@ def score(track: Track, ref: dict[str, np.ndarray]) -> dict[str, float]:
     ref = {k: v[keep] for k, v in ref.items()}
     dist = track.distance_m[row]
     first, scored = dist <= ALIGN_M, dist > IGNORE_M
+    if first.sum() < 3 or not scored.any():
+        raise ValueError(
+            f"cannot score: {keep.sum()} of {len(keep)} reference poses are at ODOM lines of "
+            f"the log ({first.sum()} in its first {ALIGN_M:g} m, {scored.sum()} after "
+            f"{IGNORE_M:g} m; the log is {track.distance_m[-1]:.1f} m long): the score needs "
+            f"3 poses to align on and one to score")
     out = {"km": float(track.distance_m[-1] / 1000.0)}
     frames = {}
     for name, heading, x, y in (("raw", track.raw_heading_rad, track.raw_x_m, track.raw_y_m),
@@ -114,7 +124,8 @@ def evaluate_oracles(data_dir: str | Path, starts_m: list[float]) -> list[dict]:
     rows = []
     for name, log, ref_path in logs_with_references(data_dir):
         track, ref = replay_carmen(log, settings_for("robot", "none")), read_reference(ref_path)
-        row: dict = {"log": name, "raw_heading_deg": score(track, ref)["raw_heading_deg"]}
+        row: dict = {"log": name,
+                     "raw_heading_deg": _score_named(track, ref, ref_path)["raw_heading_deg"]}
         for start in starts_m:
             row[f"after_{start:g}_m"] = score(oracle_after(track, ref, start), ref)[
                 "hde_heading_deg"]
@@ -139,8 +150,16 @@ def evaluate_dir(data_dir: str | Path, settings: Settings, **replay_opts: object
     rows = []
     for name, log, ref_path in logs_with_references(data_dir):
         track = replay_carmen(log, settings, **replay_opts)  # type: ignore[arg-type]
-        rows.append({"log": name, **score(track, read_reference(ref_path))})
+        rows.append({"log": name, **_score_named(track, read_reference(ref_path), ref_path)})
     return rows
+
+
+def _score_named(track: Track, ref: dict[str, np.ndarray], ref_path: Path) -> dict[str, float]:
+    """`score`, its error naming the reference file."""
+    try:
+        return score(track, ref)
+    except ValueError as exc:
+        raise ValueError(f"{ref_path}: {exc}") from None
 
 
 def format_table(rows: list[dict]) -> str:

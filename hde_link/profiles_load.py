@@ -18,6 +18,7 @@ from typing import Any
 
 from hde_link.adapters.foot_pdr import PdrSettings
 from hde_link.core import Settings, settings_for
+from hde_link.io.text import read_text
 
 BASES = ("robot", "foot")
 _TOP = {"description": str, "base": str}
@@ -80,7 +81,7 @@ def load_profile(name_or_path: str | Path) -> Profile:
 def _locate(arg: str) -> tuple[str, str, str]:
     path = Path(arg)
     if path.is_file():
-        return path.read_text(encoding="utf-8"), str(path), path.name.removesuffix(".toml")
+        return read_text(path), str(path), path.name.removesuffix(".toml")
     if arg in profile_names():
         shipped = resources.files("hde_link.profiles") / f"{arg}.toml"
         return shipped.read_text(encoding="utf-8"), f"profile {arg} ({shipped})", arg

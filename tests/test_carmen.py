@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from hde_link.io.carmen import read_carmen
+from hde_link.io.carmen import read_carmen, read_reference
 from hde_link.io.errors import InputError
 
 
@@ -48,3 +48,52 @@ def test_other_messages_do_not_shift_the_odom_numbering(tmp_path):
     lines = [_odom(0, 0, 0), "FLASER 180 1 2 3", _odom(1, 0.1, 1), _odom(2, 0.2, 2)]
     log = read_carmen(_log(tmp_path, lines))
     assert log.line_index.tolist() == [0, 1, 2] and log.file_line.tolist() == [2, 4, 5]
+
+
+def test_a_byte_order_mark_does_not_hide_the_first_odom_line(tmp_path):
+    path = tmp_path / "x.odom.log"
+    path.write_bytes(("\ufeff" + _odom(0, 0, 0) + "\n" + _odom(1, 0.1, 1) + "\n").encode())
+    assert read_carmen(path).line_index.tolist() == [0, 1]
+
+
+@pytest.mark.parametrize(("bad", "pattern"), [
+    ("ODOM\x00 0.2 0 0 0 0 0 2 host 2", r"x.odom.log:4: message name is not ODOM"),
+    ("ODOM 1e20 0 0 0 0 0 2 host 2", r"x.odom.log:4: ODOM x is out of range"),
+    ("ODOM 0.2 0 1e17 0 0 0 2 host 2", r"x.odom.log:4: ODOM theta is out of range"),
+    ("ODOM 0.2 0 0 0 0 0 -1e308 host 2", r"x.odom.log:4: ODOM timestamp is out of range"),
+    ("ODOM 0_2 0 0 0 0 0 2 host 2", r"x.odom.log:4: ODOM x is not a number"),
+])
+def test_a_damaged_or_impossible_odom_line_is_named_or_skipped_in_its_place(tmp_path, bad,
+                                                                           pattern):
+    lines = [_odom(0, 0, 0), _odom(1, 0.1, 1), bad, _odom(3, 0.3, 3)]
+    with pytest.raises(InputError, match=pattern):
+        read_carmen(_log(tmp_path, lines))
+    log = read_carmen(_log(tmp_path, lines), lenient=True)
+    assert log.skips.total == 1 and log.line_index.tolist() == [0, 1, 3]
+
+
+def test_a_log_whose_every_odom_line_is_bad_says_what_was_skipped(tmp_path):
+    with pytest.raises(InputError, match=r"no usable ODOM line .*2 x ODOM x is not a number"):
+        read_carmen(_log(tmp_path, ["ODOM a 0 0 0 0 0 1 h 1", "ODOM b 0 0 0 0 0 2 h 2"]),
+                    lenient=True)
+
+
+@pytest.mark.parametrize(("rows", "pattern"), [
+    ([], "no reference pose"),
+    (["0,0,0,0", "5,1,0,0", "3,2,0,0"], r"ref.csv:4: odom_index 3 is not an ODOM line"),
+    (["-5,0,0,0"], r"ref.csv:2: odom_index -5"),
+    (["0.5,0,0,0"], r"ref.csv:2: odom_index 0.5"),
+])
+def test_a_reference_out_of_order_or_empty_is_an_error_naming_the_line(tmp_path, rows,
+                                                                        pattern):
+    path = tmp_path / "ref.csv"
+    path.write_text("\n".join(["odom_index,x_m,y_m,theta_rad", *rows]) + "\n")
+    with pytest.raises(InputError, match=pattern):
+        read_reference(path)
+
+
+def test_a_reference_that_is_not_utf8_is_named_with_its_line(tmp_path):
+    path = tmp_path / "ref.csv"
+    path.write_bytes(b"odom_index,x_m,y_m,theta_rad\n0,0,0,0\n1,0\xff,0,0\n")
+    with pytest.raises(InputError, match=r"ref.csv:3: not UTF-8 text"):
+        read_reference(path)

@@ -13,6 +13,7 @@ from pathlib import Path
 import pytest
 
 from hde_link.cli import main
+from hde_link.io.sniff import guess_format
 
 DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data"
 ROBOT, FOOT = DATA / "robot", DATA / "foot"
@@ -111,6 +112,9 @@ def test_format_is_guessed_from_the_content(tmp_path: Path,
     imu.write_text("t_s,gx_rad_s,gy_rad_s,gz_rad_s,ax_m_s2,ay_m_s2,az_m_s2\n0,0,0,0,0,0,9.8\n")
     assert main(["replay", str(imu)]) == 2  # read as imu-csv: too short to be a walk
     assert "fewer than 2 usable samples" in capsys.readouterr().err
+    bom = tmp_path / "excel.csv"  # a spreadsheet's CSV starts with a byte-order mark
+    bom.write_bytes(b"\xef\xbb\xbft_s,gx_rad_s,gy_rad_s,gz_rad_s,ax_m_s2,ay_m_s2,az_m_s2\n")
+    assert guess_format(bom) == "imu-csv"
     unknown = tmp_path / "notes.txt"
     unknown.write_text("hello,world\n1,2\n")
     assert main(["replay", str(unknown)]) == 2

@@ -4,6 +4,7 @@ takes over after N metres, on a synthetic log with known drift (no data files ne
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from hde_link.eval_robot import oracle_after, score
 from hde_link.replay import Track
@@ -50,3 +51,15 @@ def test_the_command_rejects_negative_numbers_and_a_folder_without_logs(tmp_path
     assert main(["eval", "robot", str(tmp_path), "--oracle-after-m", "-3"]) == 2
     assert main(["eval", "robot", str(tmp_path), "--oracle-after-m", "10"]) == 2
     assert main(["eval", "robot", str(tmp_path), "--filter-seeds", "-1"]) == 2
+
+
+def test_a_reference_that_does_not_fit_the_log_is_refused_not_scored_as_nan():
+    """A reference for another log (no pose at the log's ODOM lines) or a log shorter than
+    the 20 m that are not scored: an error, not a table of NaN."""
+    track, ref = _drifting_square(0.5)
+    other = {**ref, "odom_index": ref["odom_index"] + 10_000}
+    with pytest.raises(ValueError, match=r"0 of 2400 reference poses are at ODOM lines"):
+        score(track, other)
+    short = {k: v[:150] for k, v in ref.items()}  # 15 m
+    with pytest.raises(ValueError, match=r"0 after 20 m"):
+        score(track, short)

@@ -61,6 +61,7 @@ def test_a_file_overrides_only_what_it_names(tmp_path: Path) -> None:
     ("base = 'boat'\n", "base: 'boat' is not one of"),
     ("core = 3\n", "[core] must be a table"),
     ("[core\n", "not valid TOML"),
+    ("[core]\nmode_deg = 0\n", "[core] mode_deg: 0.0 must be > 0"),
 ])
 def test_a_wrong_key_or_value_names_the_file_and_the_key(tmp_path: Path, text: str,
                                                          named: str) -> None:
@@ -68,6 +69,13 @@ def test_a_wrong_key_or_value_names_the_file_and_the_key(tmp_path: Path, text: s
     with pytest.raises(ValueError) as err:
         load_profile(path)
     assert str(path) in str(err.value) and named in str(err.value)
+
+
+def test_a_profile_that_is_not_utf8_is_named_with_its_line(tmp_path: Path) -> None:
+    path = tmp_path / "latin1.toml"
+    path.write_bytes("[core]\n# caf\u00e9\n".encode("latin-1"))
+    with pytest.raises(ValueError, match=r"latin1.toml:2: not UTF-8 text"):
+        load_profile(path)
 
 
 def test_unknown_name_or_missing_file(tmp_path: Path) -> None:

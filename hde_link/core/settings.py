@@ -116,7 +116,7 @@ class Settings:
             raise ValueError(f"noise_scale_min: {self.noise_scale_min} must be > 0 and at most "
                              f"noise_scale_max ({self.noise_scale_max})")
         for name in ("window_m", "run_max_m", "heading_sigma_deg", "turn_sigma_deg",
-                     "straight_turn_deg", "mixture_windows", "tau_u"):
+                     "straight_turn_deg", "mixture_windows", "tau_u", "mode_deg"):
             if getattr(self, name) <= 0:
                 raise ValueError(f"{name}: {getattr(self, name)} must be > 0")
 

@@ -14,11 +14,15 @@ from pathlib import Path
 import numpy as np
 
 from hde_link.io.errors import InputError, SkipCounter
+from hde_link.io.text import read_text
 
 #: A pose jump larger than this between two ODOM lines is not wheel odometry, m.
 MAX_STEP_M = 5.0
 #: A heading jump larger than this between two ODOM lines is not wheel odometry, rad.
 MAX_TURN_RAD = math.radians(150.0)
+#: Largest |x|, |y| (m), |theta| (rad) and |timestamp| (s) taken for a pose: beyond them a
+#: float has lost the millimetres (or the sum of two overflows); not a robot's odometry.
+MAX_ABS = {"x": 1e7, "y": 1e7, "theta": 1e4, "timestamp": 1e12}
 
 
 @dataclass
@@ -43,13 +47,22 @@ class OdomLog:
 def _parse_odom(fields: list[str], lineno: int, path: str) -> tuple[float, float, float, float]:
     if len(fields) < 8:
         raise InputError(path, lineno, f"ODOM line has {len(fields)} fields, expected at least 8")
-    try:
-        x, y, th = float(fields[1]), float(fields[2]), float(fields[3])
-        t = float(fields[7])
-    except ValueError as exc:
-        raise InputError(path, lineno, f"ODOM field is not a number ({exc})") from None
-    if not all(math.isfinite(v) for v in (x, y, th, t)):
-        raise InputError(path, lineno, "ODOM pose or timestamp is not finite")
+    cells = dict(zip(MAX_ABS, (fields[1], fields[2], fields[3], fields[7]), strict=True))
+    values = []
+    for name, cell in cells.items():
+        try:
+            if "_" in cell:  # float() reads "1_0" as 10; a log does not write that
+                raise ValueError
+            v = float(cell)
+        except ValueError:
+            raise InputError(path, lineno, f"ODOM {name} is not a number ({cell!r})") from None
+        if not math.isfinite(v):
+            raise InputError(path, lineno, "ODOM pose or timestamp is not finite")
+        if abs(v) > MAX_ABS[name]:
+            raise InputError(path, lineno, f"ODOM {name} is out of range ({v:g}; |{name}| "
+                                           f"<= {MAX_ABS[name]:g})")
+        values.append(v)
+    x, y, th, t = values
     return x, y, th, t
 
 
@@ -81,13 +94,17 @@ def read_carmen(path: str | Path, *, lenient: bool = False, strict_time: bool = 
     file_lines: list[int] = []
     skips = SkipCounter()
     odom_no = -1
-    with open(path, encoding="utf-8", errors="replace") as fh:
+    # utf-8-sig: a byte-order mark is not part of the first message name; odd bytes in
+    # other messages do not matter, and in an ODOM line they fail as numbers
+    with open(path, encoding="utf-8-sig", errors="replace") as fh:
         for lineno, line in enumerate(fh, start=1):
             fields = line.split()
-            if not fields or fields[0].startswith("#") or fields[0] != "ODOM":
-                continue
-            odom_no += 1
+            if not fields or not fields[0].startswith("ODOM"):
+                continue  # comments and other message types
+            odom_no += 1  # a damaged ODOM line still counts as one
             try:
+                if fields[0] != "ODOM":
+                    raise InputError(name, lineno, f"message name is not ODOM ({fields[0]!r})")
                 cur = _parse_odom(fields, lineno, name)
                 if rows:
                     _check_step(rows[-1], cur, lineno, name)
@@ -100,7 +117,8 @@ def read_carmen(path: str | Path, *, lenient: bool = False, strict_time: bool = 
             index.append(odom_no)
             file_lines.append(lineno)
     if not rows:
-        raise InputError(name, 0, "no ODOM line in the file")
+        raise InputError(name, 0, f"no usable ODOM line in the file ({skips.report()})"
+                         if skips.total else "no ODOM line in the file")
     arr = np.asarray(rows, dtype=float)
     log = OdomLog(np.asarray(index, dtype=np.int64), arr[:, 0], arr[:, 1], arr[:, 2], arr[:, 3],
                   skips, np.asarray(file_lines, dtype=np.int64))
@@ -129,25 +147,32 @@ def read_reference(path: str | Path) -> dict[str, np.ndarray]:
     """Read `odom_index,x_m,y_m,theta_rad` (a SLAM reference) into arrays.
 
     Raises:
-        InputError: a missing column or a cell that is not a finite number.
+        InputError: a missing column, a cell that is not a finite number, an odom_index
+            that is not a line number after the previous row's, no row at all, or a file
+            that is not UTF-8 text.
     """
     name = str(path)
-    with open(path, encoding="utf-8") as fh:
-        header = fh.readline().strip().split(",")
-        want = ["odom_index", "x_m", "y_m", "theta_rad"]
-        if header[:4] != want:
-            raise InputError(name, 1, f"header {header} is not {want}")
-        vals: list[list[float]] = []
-        for lineno, line in enumerate(fh, start=2):
-            if not line.strip():
-                continue
-            try:
-                row = [float(c) for c in line.split(",")[:4]]
-            except ValueError:
-                raise InputError(name, lineno, "cell is not a number") from None
-            if len(row) < 4 or not all(math.isfinite(v) for v in row):
-                raise InputError(name, lineno, "row is short or not finite")
-            vals.append(row)
+    lines = read_text(path).splitlines()
+    header = lines[0].strip().split(",") if lines else []
+    want = ["odom_index", "x_m", "y_m", "theta_rad"]
+    if header[:4] != want:
+        raise InputError(name, 1, f"header {header} is not {want}")
+    vals: list[list[float]] = []
+    for lineno, line in enumerate(lines[1:], start=2):
+        if not line.strip():
+            continue
+        try:
+            row = [float(c) for c in line.split(",")[:4]]
+        except ValueError:
+            raise InputError(name, lineno, "cell is not a number") from None
+        if len(row) < 4 or not all(math.isfinite(v) for v in row):
+            raise InputError(name, lineno, "row is short or not finite")
+        if row[0] != int(row[0]) or row[0] < 0 or (vals and row[0] <= vals[-1][0]):
+            raise InputError(name, lineno, f"odom_index {row[0]:g} is not an ODOM line number "
+                                           "after the previous row's (0, 1, ... increasing)")
+        vals.append(row)
+    if not vals:
+        raise InputError(name, 0, "no reference pose in the file")
     arr = np.asarray(vals, dtype=float).reshape(-1, 4)
     return {"odom_index": arr[:, 0].astype(np.int64), "x_m": arr[:, 1], "y_m": arr[:, 2],
             "theta_rad": arr[:, 3]}

@@ -29,7 +29,7 @@ def guess_format(path: str | Path, column_map: str | None = None) -> str:
     cmap = dict(DEFAULT_COLUMNS)
     cmap.update(parse_column_map(column_map or ""))
     first = ""
-    with open(path, encoding="utf-8", errors="replace") as fh:
+    with open(path, encoding="utf-8-sig", errors="replace") as fh:  # a BOM is not text
         for _, line in zip(range(SNIFF_LINES), fh, strict=False):
             text = line.strip()
             if text.startswith("ODOM ") or text == "ODOM":
