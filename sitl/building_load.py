@@ -18,10 +18,13 @@ from hde_link.sitl.geometry import (
     Point,
     arc_points,
     point_in_polygon,
+    polygon_area_m2,
     project,
     segment_enters_polygon,
     segments_cross,
 )
+
+from hde_link.io.text import read_text
 
 BUILDINGS_DIR = Path(__file__).parent / "buildings"
 
@@ -39,13 +42,21 @@ _KEYS = {
 }
 #: A door farther than this from a corridor's edge is an error, m.
 DOOR_REACH_M = 1.5
+#: Most rooms in a room_row, and most segments of an arc.
+MAX_COUNT = 1000
+
+
+def _finite(v: Any) -> bool:
+    return not isinstance(v, bool) and isinstance(v, int | float) and math.isfinite(v)
 
 
 class _Ctx:
-    """Where we are, for error messages."""
+    """Where we are, for error messages; `chain`: the files being read, to refuse a part
+    that includes itself."""
 
-    def __init__(self, source: str) -> None:
+    def __init__(self, source: str, parents: tuple[Path, ...] = ()) -> None:
         self.source = source
+        self.chain = (*parents, Path(source).resolve())
 
     def fail(self, where: str, msg: str) -> ValueError:
         return ValueError(f"{self.source}: {where}: {msg}")
@@ -62,7 +73,7 @@ class _Ctx:
                 raise self.fail(where, f"missing key {key!r}")
             return default
         v = table[key]
-        if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+        if not _finite(v):
             raise self.fail(where, f"key {key!r} must be a finite number, got {v!r}")
         if positive and v <= 0:
             raise self.fail(where, f"key {key!r} must be > 0, got {v!r}")
@@ -70,16 +81,52 @@ class _Ctx:
             raise self.fail(where, f"key {key!r} must be >= 0, got {v!r}")
         return float(v)
 
+    def count(self, table: dict[str, Any], key: str, where: str, default: int | None = None,
+              ) -> int:
+        v = table.get(key, default)
+        if v is None:
+            raise self.fail(where, f"missing key {key!r}")
+        if isinstance(v, bool) or not isinstance(v, int) or not 1 <= v <= MAX_COUNT:
+            raise self.fail(where, f"key {key!r} must be an integer from 1 to {MAX_COUNT}, "
+                                   f"got {v!r}")
+        return v
+
+    def table(self, table: dict[str, Any], key: str, where: str) -> dict[str, Any]:
+        v = table[key]
+        if not isinstance(v, dict):
+            raise self.fail(where, f"key {key!r} must be a table, got {v!r}")
+        return v
+
+    def tables(self, d: dict[str, Any], key: str) -> list[dict[str, Any]]:
+        v = d.get(key, [])
+        if not isinstance(v, list) or not all(isinstance(t, dict) for t in v):
+            raise self.fail("top level", f"key {key!r} must be a list of tables ([[{key}]]), "
+                                         f"got {v!r}")
+        return v
+
     def points(self, table: dict[str, Any], key: str, where: str, minimum: int) -> list[Point]:
         v = table.get(key)
         if v is None:
             raise self.fail(where, f"missing key {key!r}")
-        try:
-            pts = [(float(p[0]), float(p[1])) for p in v if len(p) == 2]
-        except (TypeError, ValueError, IndexError):
-            pts = []
-        if len(pts) != len(v) or len(pts) < minimum:
+        ok = isinstance(v, list) and len(v) >= minimum and all(
+            isinstance(p, list) and len(p) == 2 and all(_finite(c) for c in p) for p in v)
+        if not ok:
             raise self.fail(where, f"key {key!r} must be a list of at least {minimum} [x, y] pairs")
+        return [(float(p[0]), float(p[1])) for p in v]
+
+    def point(self, table: dict[str, Any], key: str, where: str,
+              default: Point | None = None) -> Point:
+        if key not in table and default is not None:
+            return default
+        v = table.get(key)
+        if not (isinstance(v, list) and len(v) == 2 and all(_finite(c) for c in v)):
+            raise self.fail(where, f"key {key!r} must be an [x, y] pair, got {v!r}")
+        return float(v[0]), float(v[1])
+
+    def polygon(self, table: dict[str, Any], key: str, where: str) -> tuple[Point, ...]:
+        pts = tuple(self.points(table, key, where, 3))
+        if abs(polygon_area_m2(pts)) < 1e-6:
+            raise self.fail(where, f"key {key!r} encloses no area (a degenerate polygon)")
         return pts
 
 
@@ -92,12 +139,12 @@ def _corridor(ctx: _Ctx, t: dict[str, Any], i: int, kind: str) -> Corridor:
     ctx.keys(t, _KEYS["corridor"], where)
     width = ctx.num(t, "width_m", where, positive=True)
     if "arc" in t:
-        a = t["arc"]
+        a = ctx.table(t, "arc", where)
         ctx.keys(a, _KEYS["arc"], where + " arc")
-        c = ctx.points({"c": [a.get("center_m")]}, "c", where + " arc center_m", 1)[0]
-        pts = arc_points(c, ctx.num(a, "radius_m", where, positive=True),
+        pts = arc_points(ctx.point(a, "center_m", where + " arc"),
+                         ctx.num(a, "radius_m", where, positive=True),
                          ctx.num(a, "start_deg", where), ctx.num(a, "end_deg", where),
-                         int(ctx.num(a, "segments", where, default=24, positive=True)))
+                         ctx.count(a, "segments", where, default=24))
     else:
         pts = ctx.points(t, "points_m", where, 2)
     return Corridor(_name(t, kind, i), width, tuple(pts), kind)
@@ -108,7 +155,7 @@ def _room_row(ctx: _Ctx, t: dict[str, Any], i: int) -> list[Room]:
     ctx.keys(t, _KEYS["room_row"], where)
     x0, y = ctx.num(t, "x0_m", where), ctx.num(t, "y_m", where)
     w, d = ctx.num(t, "width_m", where, positive=True), ctx.num(t, "depth_m", where, positive=True)
-    count = int(ctx.num(t, "count", where, positive=True))
+    count = ctx.count(t, "count", where)
     side = t.get("side", "+y")
     if side not in ("+y", "-y"):
         raise ctx.fail(where, f"key 'side' must be '+y' or '-y', got {side!r}")
@@ -132,46 +179,50 @@ def _parse(ctx: _Ctx, d: dict[str, Any]) -> Building:
     name = str(d.get("name", Path(ctx.source).stem))
     b = Building(name, ctx.source)
     for kind in ("corridor", "walkway"):
-        b.corridors += [_corridor(ctx, t, i, kind) for i, t in enumerate(d.get(kind, []))]
-    for i, t in enumerate(d.get("room", [])):
+        b.corridors += [_corridor(ctx, t, i, kind) for i, t in enumerate(ctx.tables(d, kind))]
+    for i, t in enumerate(ctx.tables(d, "room")):
         where = f"room {_name(t, 'room', i)!r}"
         ctx.keys(t, _KEYS["room"], where)
-        furn = tuple(tuple(ctx.points({"f": f}, "f", where + " furniture_m", 3))
-                     for f in t.get("furniture_m", []))
-        door = ctx.points({"d": [t.get("door_m")]}, "d", where + " door_m", 1)[0]
-        b.rooms.append(Room(_name(t, "room", i), tuple(ctx.points(t, "polygon_m", where, 3)),
-                            door, furn))
-    for i, t in enumerate(d.get("room_row", [])):
+        furn = t.get("furniture_m", [])
+        if not isinstance(furn, list):
+            raise ctx.fail(where, f"key 'furniture_m' must be a list of polygons, got {furn!r}")
+        b.rooms.append(Room(_name(t, "room", i), ctx.polygon(t, "polygon_m", where),
+                            ctx.point(t, "door_m", where),
+                            tuple(ctx.polygon({"furniture_m": f}, "furniture_m", where)
+                                  for f in furn)))
+    for i, t in enumerate(ctx.tables(d, "room_row")):
         b.rooms += _room_row(ctx, t, i)
-    for i, t in enumerate(d.get("hall", [])):
+    for i, t in enumerate(ctx.tables(d, "hall")):
         where = f"hall {_name(t, 'hall', i)!r}"
         ctx.keys(t, _KEYS["hall"], where)
-        b.halls.append(Hall(_name(t, "hall", i), tuple(ctx.points(t, "polygon_m", where, 3)),
+        b.halls.append(Hall(_name(t, "hall", i), ctx.polygon(t, "polygon_m", where),
                             tuple(ctx.points(t, "doors_m", where, 2))))
-    for i, t in enumerate(d.get("wall", [])):
+    for i, t in enumerate(ctx.tables(d, "wall")):
         where = f"wall {_name(t, 'wall', i)!r}"
         ctx.keys(t, _KEYS["wall"], where)
         b.walls.append(Wall(_name(t, "wall", i), tuple(ctx.points(t, "points_m", where, 2))))
     if "footprint_m" in d:
         spacing = ctx.num(d, "grid_spacing_deg", "top level", default=90.0, nonneg=True)
-        if spacing and abs(360.0 / spacing - round(360.0 / spacing)) > 1e-9:
-            raise ctx.fail("top level", f"grid_spacing_deg {spacing} does not divide 360")
-        b.regions.append(Region(name, tuple(ctx.points(d, "footprint_m", "top level", 3)),
+        if spacing and (spacing < 1 or abs(360.0 / spacing - round(360.0 / spacing)) > 1e-9):
+            raise ctx.fail("top level", f"grid_spacing_deg must be 0 (no grid) or divide 360 "
+                                        f"(at least 1 deg), got {spacing:g}")
+        b.regions.append(Region(name, ctx.polygon(d, "footprint_m", "top level"),
                                 spacing, ctx.num(d, "grid_offset_deg", "top level", default=0.0)))
-    for i, t in enumerate(d.get("part", [])):
+    for i, t in enumerate(ctx.tables(d, "part")):
         where = f"part {_name(t, 'part', i)!r}"
         ctx.keys(t, _KEYS["part"], where)
-        if "building" not in t:
-            raise ctx.fail(where, "missing key 'building'")
-        sub = _load_named(str(t["building"]), ctx.source)
-        org = ctx.points({"o": [t.get("origin_m", [0.0, 0.0])]}, "o", where + " origin_m", 1)[0]
-        merge(b, transformed(sub, org, ctx.num(t, "rotation_deg", where, default=0.0),
-                               _name(t, "part", i) + "/"))
+        if not isinstance(t.get("building"), str):
+            raise ctx.fail(where, "key 'building' must be a plan name or path, got "
+                                  f"{t.get('building')!r}")
+        sub = _load_part(ctx, t["building"], where)
+        merge(b, transformed(sub, ctx.point(t, "origin_m", where, (0.0, 0.0)),
+                             ctx.num(t, "rotation_deg", where, default=0.0),
+                             _name(t, "part", i) + "/"))
     if "transform" in d:
-        t = d["transform"]
+        t = ctx.table(d, "transform", "top level")
         ctx.keys(t, _KEYS["transform"], "transform")
-        org = ctx.points({"o": [t.get("origin_m", [0.0, 0.0])]}, "o", "transform origin_m", 1)[0]
-        b = transformed(b, org, ctx.num(t, "rotation_deg", "transform", default=0.0), "")
+        b = transformed(b, ctx.point(t, "origin_m", "transform", (0.0, 0.0)),
+                        ctx.num(t, "rotation_deg", "transform", default=0.0), "")
     return b
 
 
@@ -183,8 +234,7 @@ def _nearest_corridor(b: Building, p: Point) -> tuple[Corridor, Point, float]:
             if best is None or dist - c.width_m / 2 < best[2]:
                 foot = (a[0] + t * (q[0] - a[0]), a[1] + t * (q[1] - a[1]))
                 best = (c, foot, dist - c.width_m / 2)
-    if best is None:
-        raise ValueError(f"{b.source}: the plan has no corridor")
+    assert best is not None, "building_from_dict checks there is a corridor"
     return best
 
 
@@ -228,6 +278,9 @@ def building_from_dict(d: dict[str, Any], source: str = "<dict>") -> Building:
     b = _parse(_Ctx(source), d)
     if not b.regions:
         raise ValueError(f"{source}: top level: missing key 'footprint_m' (or 'part')")
+    if not b.corridors:
+        raise ValueError(f"{source}: top level: no [[corridor]] or [[walkway]]: nothing to "
+                         "walk along")
     _add_door_links(b)
     _check(b)
     return b
@@ -235,12 +288,14 @@ def building_from_dict(d: dict[str, Any], source: str = "<dict>") -> Building:
 
 def load_building_file(path: str | Path) -> Building:
     """Load a plan from a TOML file. Raises ValueError (bad content), OSError (unreadable)."""
-    p = Path(path)
+    return building_from_dict(_read_toml(Path(path)), str(path))
+
+
+def _read_toml(p: Path) -> dict[str, Any]:
     try:
-        d = tomllib.loads(p.read_text(encoding="utf-8"))
+        return tomllib.loads(read_text(p))
     except tomllib.TOMLDecodeError as exc:
         raise ValueError(f"{p}: not valid TOML ({exc})") from None
-    return building_from_dict(d, str(p))
 
 
 def _raw_file(name: str, referrer: str) -> Path:
@@ -254,10 +309,13 @@ def _raw_file(name: str, referrer: str) -> Path:
     return cand
 
 
-def _load_named(name: str, referrer: str) -> Building:
+def _load_part(ctx: _Ctx, name: str, where: str) -> Building:
     """A sub-building for a part, without door links (added once on the whole plan)."""
-    p = _raw_file(name, referrer)
-    return _parse(_Ctx(str(p)), tomllib.loads(p.read_text(encoding="utf-8")))
+    p = _raw_file(name, ctx.source)
+    if p.resolve() in ctx.chain:
+        files = " -> ".join(str(f) for f in (*ctx.chain, p.resolve()))
+        raise ctx.fail(where, f"building {name!r} includes itself ({files})")
+    return _parse(_Ctx(str(p), ctx.chain), _read_toml(p))
 
 
 @lru_cache(maxsize=32)

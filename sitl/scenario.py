@@ -7,6 +7,7 @@ key; `scenario_from_dict` does the same for a dict (e.g. the eval set builds its
 from __future__ import annotations
 
 import math
+import re
 import tomllib
 from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
@@ -18,6 +19,8 @@ from hde_link.sitl.presets import ImuParams, OdometryParams, imu_preset, odom_pr
 from hde_link.sitl.robot import Drive
 from hde_link.sitl.walker_footfall import Gait
 from hde_link.sitl.walker_imu import SwingModel
+
+from hde_link.io.text import read_text
 
 SCENARIOS_DIR = Path(__file__).parent / "scenarios"
 MOVERS = ("walker", "imu_walker", "robot", "segway")
@@ -32,6 +35,32 @@ BEHAVIOURS: dict[str, dict[str, Any]] = {
 _TOP = {"name", "description", "building", "mover", "behaviour", "sensor", "odometry",
         "duration_s", "seed", "bias_time_s", "start", "behaviour_params", "sensor_params",
         "odometry_params", "gait", "drive", "swing", "temperature"}
+_STRINGS = ("name", "description", "building", "mover", "behaviour", "sensor", "odometry")
+#: A scenario's name is the stem of the files it writes: no path, no leading dot.
+_NAME = re.compile(r"[A-Za-z0-9_-][A-Za-z0-9_.-]*")
+#: The longest run, s (a week).
+MAX_DURATION_S = 7 * 24 * 3600.0
+#: Movers that keep every sample in memory: peak bytes per sample (simulate and write,
+#: measured with tracemalloc), and the most a run may take.
+BYTES_PER_SAMPLE = {"imu_walker": 160, "robot": 270, "segway": 270}
+MAX_MEMORY_BYTES = 2e9
+#: Allowed values (inclusive; of each element for a [low, high] range) of the keys that
+#: would divide by zero, hang or exhaust memory outside them, or are probabilities. Any
+#: other number must be >= 0; angles (`_deg`), temperatures (`_c`) and `start_m` any sign.
+LIMITS: dict[str, tuple[float, float]] = {
+    "duration_s": (1.0, MAX_DURATION_S), "bias_time_s": (0.0, 3600.0),
+    "behaviour_params.room_visit_prob": (0.0, 1.0), "behaviour_params.stand_prob": (0.0, 1.0),
+    "behaviour_params.room_search_s": (0.0, 3600.0), "behaviour_params.stand_s": (0.0, 3600.0),
+    "behaviour_params.speed_m_s": (0.05, 10.0), "behaviour_params.room_speed_m_s": (0.05, 10.0),
+    "behaviour_params.straight_weight": (0.01, 100.0),
+    "gait.stride_m": (0.1, 3.0), "gait.room_stride_m": (0.1, 3.0),
+    "gait.stride_s": (0.3, 5.0), "gait.room_stride_s": (0.3, 5.0),
+    "drive.speed_m_s": (0.05, 10.0), "drive.turn_rate_rad_s": (0.05, 20.0),
+    "drive.max_lateral_m_s2": (0.1, 20.0), "swing.tail_s": (0.0, 3600.0),
+    "temperature.settle_s": (1.0, 1e7),
+    "sensor_params.rate_hz": (1.0, 10000.0), "sensor_params.bias_corr_time_s": (1.0, 1e7),
+    "odometry_params.rate_hz": (1.0, 10000.0), "odometry_params.track_width_m": (0.05, 5.0),
+}
 
 
 @dataclass(frozen=True)
@@ -59,19 +88,29 @@ def _fail(source: str, where: str, msg: str) -> ValueError:
     return ValueError(f"{source}: {where}: {msg}")
 
 
-def _number(source: str, key: str, v: Any, nonneg: bool = True) -> float:
+def _number(source: str, where: str, v: Any) -> float:
+    """`v` checked against the rules for key `where` (`LIMITS`, else >= 0 or any sign)."""
     if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
-        raise _fail(source, key, f"must be a finite number, got {v!r}")
-    if nonneg and v < 0:
-        raise _fail(source, key, f"must be >= 0, got {v!r}")
+        raise _fail(source, where, f"must be a finite number, got {v!r}")
+    signed = where.endswith(("_deg", "_c", "start_m"))
+    lo, hi = LIMITS.get(where, (-math.inf if signed else 0.0, math.inf))
+    if not lo <= v <= hi:
+        bound = f">= {lo:g}" if hi == math.inf else f"between {lo:g} and {hi:g}"
+        raise _fail(source, where, f"must be {bound}, got {v!r}")
     return float(v)
 
 
-def _apply(source: str, table: str, obj: Any, values: dict[str, Any]) -> Any:
+def _table(source: str, key: str, v: Any) -> dict[str, Any]:
+    if not isinstance(v, dict):
+        raise _fail(source, key, f"must be a table, got {v!r}")
+    return v
+
+
+def _apply(source: str, table: str, obj: Any, values: Any) -> Any:
     """A copy of dataclass `obj` with `values`, every key and value checked."""
-    known = {f.name: f for f in fields(obj)}
+    known = {f.name for f in fields(obj) if not isinstance(getattr(obj, f.name), str)}
     out: dict[str, Any] = {}
-    for k, v in values.items():
+    for k, v in _table(source, table, values).items():
         if k not in known:
             raise _fail(source, table, f"unknown key {k!r} (allowed: {', '.join(sorted(known))})")
         cur = getattr(obj, k)
@@ -79,15 +118,15 @@ def _apply(source: str, table: str, obj: Any, values: dict[str, Any]) -> Any:
         if isinstance(cur, tuple):
             if not isinstance(v, list | tuple) or len(v) != len(cur):
                 raise _fail(source, where, f"must be a list of {len(cur)} numbers")
-            nonneg = table != "start"
-            out[k] = tuple(_number(source, where, x, nonneg) for x in v)
+            out[k] = tuple(_number(source, where, x) for x in v)
+            if k != "start_m" and out[k][0] > out[k][1]:
+                raise _fail(source, where, f"must be [low, high] with low <= high, got {v!r}")
         elif isinstance(cur, bool):
             if not isinstance(v, bool):
                 raise _fail(source, where, f"must be true or false, got {v!r}")
             out[k] = v
         else:
-            nonneg = not k.endswith("_deg") and not k.endswith("_c")
-            out[k] = _number(source, where, v, nonneg)
+            out[k] = _number(source, where, v)
     return replace(obj, **out)
 
 
@@ -100,6 +139,12 @@ def scenario_from_dict(d: dict[str, Any], source: str = "<dict>") -> Scenario:
     for k in ("building", "mover", "duration_s", "seed"):
         if k not in d:
             raise _fail(source, "top level", f"missing key {k!r}")
+    for k in _STRINGS:
+        if k in d and not isinstance(d[k], str):
+            raise _fail(source, k, f"must be a string, got {d[k]!r}")
+    if "name" in d and not _NAME.fullmatch(d["name"]):
+        raise _fail(source, "name", f"must be a plain file name (letters, digits, _ - ., not "
+                                    f"starting with a dot), got {d['name']!r}")
     mover = d["mover"]
     if mover not in MOVERS:
         raise _fail(source, "mover", f"unknown mover {mover!r} (known: {', '.join(MOVERS)})")
@@ -109,9 +154,8 @@ def scenario_from_dict(d: dict[str, Any], source: str = "<dict>") -> Scenario:
         raise _fail(source, "behaviour", f"unknown behaviour {beh_name!r} "
                                          f"(known: {', '.join(BEHAVIOURS)})")
     beh = replace(Behaviour(), **BEHAVIOURS[beh_name])
-    start = d.get("start", {})
     start_vals = {}
-    for k, v in start.items():
+    for k, v in _table(source, "start", d.get("start", {})).items():
         key = {"position_m": "start_m", "heading_deg": "start_heading_deg"}.get(k)
         if key is None:
             raise _fail(source, "start", f"unknown key {k!r} (allowed: heading_deg, position_m)")
@@ -119,24 +163,30 @@ def scenario_from_dict(d: dict[str, Any], source: str = "<dict>") -> Scenario:
     beh = _apply(source, "start", beh, start_vals)
     beh = _apply(source, "behaviour_params", beh, d.get("behaviour_params", {}))
     try:
-        imu = imu_preset(d.get("sensor", "nimu"), **d.get("sensor_params", {}))
-        odo = odom_preset(d.get("odometry", "segway" if mover == "segway" else "pioneer"),
-                          **d.get("odometry_params", {}))
+        imu = imu_preset(d.get("sensor", "nimu"))
+        odo = odom_preset(d.get("odometry", "segway" if mover == "segway" else "pioneer"))
     except ValueError as exc:
         raise ValueError(f"{source}: {exc}") from None
+    imu = _apply(source, "sensor_params", imu, d.get("sensor_params", {}))
+    odo = _apply(source, "odometry_params", odo, d.get("odometry_params", {}))
     seed = d["seed"]
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise _fail(source, "seed", f"must be an integer >= 0, got {seed!r}")
     drive = Drive(speed_m_s=1.5, turn_rate_rad_s=1.0, corner_radius_m=1.0) \
         if mover == "segway" else Drive()
     duration = _number(source, "duration_s", d["duration_s"])
-    if duration <= 0:
-        raise _fail(source, "duration_s", f"must be > 0, got {duration!r}")
+    bias_time = _number(source, "bias_time_s", d.get("bias_time_s", 25.0))
+    if mover in BYTES_PER_SAMPLE:
+        rate = imu.rate_hz if mover == "imu_walker" else odo.rate_hz
+        need = (bias_time + duration) * rate * BYTES_PER_SAMPLE[mover]
+        if need > MAX_MEMORY_BYTES:
+            raise _fail(source, "duration_s", f"{duration:g} s at {rate:g} Hz would take about "
+                        f"{need / 1e9:.1f} GB of memory (a {mover} keeps every sample; at "
+                        f"most {MAX_MEMORY_BYTES / 1e9:g} GB): shorten it or lower the rate")
     return Scenario(
-        name=str(d.get("name", Path(source).stem)), source=source, building=str(d["building"]),
+        name=d.get("name", Path(source).stem), source=source, building=d["building"],
         mover=mover, behaviour_name=beh_name, behaviour=beh, imu=imu, odometry=odo,
-        duration_s=duration, seed=seed,
-        bias_time_s=_number(source, "bias_time_s", d.get("bias_time_s", 25.0)),
+        duration_s=duration, seed=seed, bias_time_s=bias_time,
         gait=_apply(source, "gait", Gait(), d.get("gait", {})),
         drive=_apply(source, "drive", drive, d.get("drive", {})),
         swing=_apply(source, "swing", SwingModel(), d.get("swing", {})),
@@ -156,7 +206,7 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
             raise ValueError(f"unknown scenario {str(name_or_path)!r} "
                              f"(known: {', '.join(scenario_names())})")
     try:
-        d = tomllib.loads(p.read_text(encoding="utf-8"))
+        d = tomllib.loads(read_text(p))
     except tomllib.TOMLDecodeError as exc:
         raise ValueError(f"{p}: not valid TOML ({exc})") from None
     return scenario_from_dict(d, str(p))

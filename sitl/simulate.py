@@ -19,6 +19,9 @@ from hde_link.sitl.scenario import Scenario, load_scenario
 from hde_link.sitl.walker_footfall import Footfalls, VirtualGyro, footfalls_from_legs, virtual_gyro
 from hde_link.sitl.walker_imu import ImuRecording, imu_walker
 
+#: A start farther than this from every corridor, room and hall of the plan is refused, m.
+START_REACH_M = 2.0
+
 
 @dataclass
 class Recording:
@@ -51,6 +54,11 @@ def simulate(scenario: Scenario | str) -> Recording:
     """Simulate a scenario (object, name or path). Raises ValueError for a bad scenario."""
     sc = load_scenario(scenario) if isinstance(scenario, str) else scenario
     b = load_building(sc.building)
+    x, y = sc.behaviour.start_m
+    if b.element_at((x, y), margin_m=START_REACH_M) is None:
+        raise ValueError(f"{sc.source}: start.position_m: ({x:g}, {y:g}) m is outside building "
+                         f"{b.name!r} ({b.source}): more than {START_REACH_M:g} m from every "
+                         "corridor, room and hall")
     rng_plan, rng_gait, rng_err, rng_meas = (np.random.default_rng(s) for s in
                                              np.random.SeedSequence(sc.seed).spawn(4))
     g = build_graph(b)

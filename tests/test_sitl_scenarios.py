@@ -24,10 +24,11 @@ def test_every_packaged_scenario_parses():
 @pytest.mark.parametrize(("change", "pattern"), [
     ({"speed": 3}, "unknown key 'speed'"),
     ({"mover": "drone"}, "unknown mover 'drone'"),
-    ({"duration_s": -10}, "duration_s: must be >= 0"),
-    ({"sensor_params": {"arw_deg_rt_h": -1.0}}, "sensor key 'arw_deg_rt_h' must be a number >= 0"),
-    ({"sensor_params": {"arw": 1.0}}, "unknown sensor key 'arw'"),
-    ({"behaviour_params": {"stand_prob": -0.5}}, r"behaviour_params\.stand_prob: must be >= 0"),
+    ({"duration_s": -10}, "duration_s: must be between 1 and 604800"),
+    ({"sensor_params": {"arw_deg_rt_h": -1.0}}, r"sensor_params\.arw_deg_rt_h: must be >= 0"),
+    ({"sensor_params": {"arw": 1.0}}, "sensor_params: unknown key 'arw'"),
+    ({"behaviour_params": {"stand_prob": -0.5}},
+     r"behaviour_params\.stand_prob: must be between 0 and 1"),
     ({"gait": {"stride_m": "long"}}, r"gait\.stride_m: must be a finite number"),
     ({"sensor": "mystery"}, "unknown sensor preset 'mystery'"),
 ])

@@ -1,0 +1,132 @@
+"""Bad scenario and building files: a clear error naming the file and the key or element,
+never a traceback, a hang or a run that is impossible (found by fuzzing the loaders)."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import pytest
+from hde_link.sitl.building_load import building_from_dict, load_building
+from hde_link.sitl.run import main_run
+from hde_link.sitl.scenario import load_scenario, scenario_from_dict, scenario_names
+from hde_link.sitl.simulate import simulate
+
+BASE = {"name": "t", "building": "office", "mover": "walker", "duration_s": 60, "seed": 1}
+PLAN = {"footprint_m": [[-5, -5], [50, -5], [50, 20], [-5, 20]],
+        "corridor": [{"name": "main", "width_m": 2.0, "points_m": [[0, 0], [40, 0]]}]}
+
+
+@pytest.mark.parametrize(("change", "pattern"), [
+    # a value where a table or a string belongs
+    ({"start": 5}, "start: must be a table, got 5"),
+    ({"behaviour_params": 5}, "behaviour_params: must be a table"),
+    ({"gait": [1, 2]}, r"gait: must be a table, got \[1, 2\]"),
+    ({"temperature": 20}, "temperature: must be a table"),
+    ({"sensor_params": 5}, "sensor_params: must be a table"),
+    ({"odometry_params": "x"}, "odometry_params: must be a table"),
+    ({"behaviour": ["corridor"]}, r"behaviour: must be a string, got \['corridor'\]"),
+    # zero (or tiny) speeds, rates, strides: division by zero or no end
+    ({"behaviour_params": {"speed_m_s": 0}}, r"behaviour_params\.speed_m_s: must be between 0\.05"),
+    ({"mover": "robot", "drive": {"speed_m_s": 0}}, r"drive\.speed_m_s: must be between"),
+    ({"mover": "robot", "drive": {"turn_rate_rad_s": 0}}, r"drive\.turn_rate_rad_s: must be"),
+    ({"sensor_params": {"rate_hz": 0}}, r"sensor_params\.rate_hz: must be between 1 and 10000"),
+    ({"gait": {"stride_m": 0}}, r"gait\.stride_m: must be between 0\.1 and 3"),
+    ({"gait": {"stride_m": 1e-6}}, r"gait\.stride_m: must be between 0\.1 and 3, got 1e-06"),
+    ({"gait": {"stride_s": 0}}, r"gait\.stride_s: must be between 0\.3 and 5"),
+    ({"gait": {"room_stride_m": [0, 0.5]}}, r"gait\.room_stride_m: must be between"),
+    # sizes that exhaust memory
+    ({"duration_s": 1e9}, r"duration_s: must be between 1 and 604800, got 1000000000\.0"),
+    ({"mover": "imu_walker", "sensor_params": {"rate_hz": 1e9}}, r"sensor_params\.rate_hz"),
+    ({"mover": "imu_walker", "duration_s": 604800},
+     r"duration_s: 604800 s at 150 Hz would take about 14\.5 GB of memory .*at most 2 GB"),
+    ({"mover": "robot", "duration_s": 3600, "odometry_params": {"rate_hz": 10000}},
+     "a robot keeps every sample"),
+    # probabilities, ranges, NaN
+    ({"behaviour_params": {"stand_prob": 2.0}}, r"stand_prob: must be between 0 and 1, got 2\.0"),
+    ({"behaviour": "challenge", "behaviour_params": {"room_visit_prob": 2.0}},
+     r"behaviour_params\.room_visit_prob: must be between 0 and 1"),
+    ({"behaviour_params": {"stand_s": [10, 1]}},
+     r"behaviour_params\.stand_s: must be \[low, high\] with low <= high, got \[10, 1\]"),
+    ({"sensor_params": {"rate_hz": float("nan")}},
+     r"sensor_params\.rate_hz: must be a finite number, got nan"),
+    # a name that would write outside --out
+    ({"name": "../escaped"}, "name: must be a plain file name"),
+    ({"name": "a/b"}, "name: must be a plain file name"),
+])
+def test_bad_scenario_value_names_the_key(change, pattern):
+    with pytest.raises(ValueError, match=rf"^s\.toml: .*{pattern}"):
+        scenario_from_dict({**BASE, **change}, "s.toml")
+
+
+def test_limits_leave_the_ordinary_values_alone():
+    sc = scenario_from_dict({**BASE, "mover": "imu_walker", "duration_s": 3600,
+                             "name": "walk-2.v1", "gait": {"stride_m": 0.1, "stride_s": 5}})
+    assert (sc.name, sc.gait.stride_m, sc.gait.stride_s) == ("walk-2.v1", 0.1, 5.0)
+    b = building_from_dict({**PLAN, "grid_spacing_deg": 0}, "b.toml")
+    assert not b.regions[0].has_grid  # 0 = no grid (docs/sitl.md)
+
+
+@pytest.mark.parametrize(("mover", "position"), [("walker", [1000, 1000]), ("robot", [-500, 3])])
+def test_start_outside_the_building_is_refused(mover, position):
+    sc = scenario_from_dict({**BASE, "mover": mover, "start": {"position_m": position}}, "s.toml")
+    x, y = position
+    with pytest.raises(ValueError, match=rf"s\.toml: start\.position_m: \({x}, {y}\) m is outside "
+                                         r"building 'office' \(.*office\.toml\): more than 2 m"):
+        simulate(sc)
+
+
+def test_every_packaged_scenario_starts_inside_its_building_and_runs():
+    for n in scenario_names():
+        sc = load_scenario(n)
+        assert simulate(replace(sc, duration_s=min(sc.duration_s, 60.0))).legs
+
+
+def test_scenario_file_not_utf8_names_file_and_line_bom_is_fine(tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_bytes(b'building = "office"\nname = "\xff"\n')
+    with pytest.raises(ValueError, match=r"bad\.toml:2: not UTF-8 text"):
+        load_scenario(bad)
+    bom = tmp_path / "bom.toml"
+    bom.write_bytes(b"\xef\xbb\xbf" + b'building = "office"\nmover = "walker"\nduration_s = 60\n'
+                    b'seed = 1\n')
+    assert load_scenario(bom).building == "office"
+
+
+def test_cli_reports_a_bad_scenario_without_a_traceback(tmp_path, capsys):
+    p = tmp_path / "s.toml"
+    p.write_text('building = "office"\nmover = "walker"\nduration_s = 60\nseed = 1\nstart = 5\n')
+    assert main_run([str(p), "--out", str(tmp_path / "out")]) == 2
+    assert "s.toml: start: must be a table, got 5" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(("change", "pattern"), [
+    ({"corridor": []}, r"top level: no \[\[corridor\]\] or \[\[walkway\]\]"),
+    ({"corridor": 5}, r"top level: key 'corridor' must be a list of tables \(\[\[corridor\]\]\)"),
+    ({"room": [5]}, "key 'room' must be a list of tables"),
+    ({"footprint_m": [[0, 0], [0, 0], [0, 0]]}, "'footprint_m' encloses no area"),
+    ({"room_row": [{"name": "N", "x0_m": 2, "y_m": 1, "count": 2.5, "width_m": 7,
+                    "depth_m": 7}]}, r"room_row 'N': key 'count' must be an integer from 1"),
+    ({"grid_spacing_deg": 0.001}, "grid_spacing_deg must be 0 .no grid. or divide 360"),
+    ({"corridor": [{"name": "c", "width_m": 2, "points_m": [[0, 0], [1, float("nan")]]}]},
+     r"corridor 'c': key 'points_m' must be a list of at least 2 \[x, y\] pairs"),
+    ({"corridor": [{"name": "c", "width_m": 2, "arc": 3}]}, "corridor 'c': key 'arc' must be"),
+    ({"room": [{"name": "r", "polygon_m": [[0, 1], [4, 1], [4, 5], [0, 5]], "door_m": 7}]},
+     r"room 'r': key 'door_m' must be an \[x, y\] pair, got 7"),
+])
+def test_bad_building_names_the_element(change, pattern):
+    with pytest.raises(ValueError, match=rf"^b\.toml: .*{pattern}"):
+        building_from_dict({**PLAN, **change}, "b.toml")
+
+
+def test_building_part_that_includes_itself_is_refused(tmp_path):
+    p = tmp_path / "selfref.toml"
+    p.write_text(f'[[part]]\nname = "A"\nbuilding = "{p}"\n')
+    with pytest.raises(ValueError, match=r"selfref\.toml: part 'A': building .* includes itself"):
+        load_building(str(p))
+
+
+def test_building_file_not_utf8_names_file_and_line(tmp_path):
+    p = tmp_path / "b.toml"
+    p.write_bytes(b'name = "\xff"\n')
+    with pytest.raises(ValueError, match=r"b\.toml:1: not UTF-8 text"):
+        load_building(str(p))
