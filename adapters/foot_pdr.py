@@ -10,8 +10,9 @@ Theory and defaults: docs/foot-pdr.md.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 
 import numpy as np
 
@@ -57,6 +58,20 @@ class PdrSettings:
     """Initial roll/pitch uncertainty, rad (yaw starts exact: it defines the frame)."""
     min_stride_m: float = 0.1
     """Strides shorter than this keep the previous stride heading (atan2 of ~0 is noise), m."""
+
+    def __post_init__(self) -> None:
+        """Every setting finite and > 0, except stance_min_s and min_stride_m (>= 0) and
+        zupt_fraction (in (0, 1]). Raises ValueError naming the setting."""
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if f.name in ("stance_min_s", "min_stride_m"):
+                ok, rule = value >= 0, "a finite number >= 0"
+            elif f.name == "zupt_fraction":
+                ok, rule = 0 < value <= 1, "in (0, 1]"
+            else:
+                ok, rule = value > 0, "a finite number > 0"
+            if not (ok and math.isfinite(value)):
+                raise ValueError(f"{f.name}: {value!r} must be {rule}")
 
 
 DEFAULTS = PdrSettings()

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
 
@@ -11,6 +12,8 @@ from hde_link.io.imu_csv import ImuRecording
 DEFAULT_CORRELATION_S = 300.0
 VERTICAL_WINDOW_S = 1.0
 MOVE_RAD_S = 1.0
+# 10 deg/s: a gyro whose bias wanders more is broken, not poor (MEMS: 1 to 100 deg/h).
+MAX_DRIFT_DEG_H = 36000.0
 
 
 def inject_gyro_drift(rec: ImuRecording, drift_deg_h: float, seed: int | None = 0,
@@ -29,11 +32,17 @@ def inject_gyro_drift(rec: ImuRecording, drift_deg_h: float, seed: int | None = 
     - x: first-order Gauss-Markov wander, standard deviation sigma, correlation time
       correlation_s, x(0) ~ N(0, sigma), sampled exactly at the recording's time steps:
       x_k = a x_{k-1} + sigma sqrt(1 - a^2) n_k, a = exp(-dt / correlation_s).
-    seed: seed of the numpy Generator (same seed, same drift). drift_deg_h = 0 returns an
-    unchanged copy. Raises ValueError for negative drift or correlation time.
+    seed: seed of the numpy Generator (same seed, same drift), None = fresh entropy.
+    drift_deg_h = 0 returns an unchanged copy. Raises ValueError unless 0 <= drift_deg_h <=
+    MAX_DRIFT_DEG_H, correlation_s is finite and > 0, and seed is None or >= 0.
     """
-    if drift_deg_h < 0 or correlation_s <= 0:
-        raise ValueError("drift_deg_h must be >= 0 and correlation_s > 0")
+    if not 0 <= drift_deg_h <= MAX_DRIFT_DEG_H:
+        raise ValueError(f"drift_deg_h: {drift_deg_h!r} must be between 0 and "
+                         f"{MAX_DRIFT_DEG_H:g} deg/h")
+    if not (math.isfinite(correlation_s) and correlation_s > 0):
+        raise ValueError(f"correlation_s: {correlation_s!r} must be a finite number > 0")
+    if seed is not None and seed < 0:
+        raise ValueError(f"seed: {seed!r} must be a whole number >= 0")
     sigma = np.radians(drift_deg_h) / 3600.0
     rng = np.random.default_rng(seed)
     t = rec.t_s

@@ -37,9 +37,14 @@ def add_parsers(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> Non
         description="Per walk: mean and final position error at the reference strides "
                     "(NAME.reference.csv) or the return error of a closed loop.")
     _common(foot, "foot")
-    foot.add_argument("--inject-gyro-drift-deg-h", type=float, default=0.0, metavar="R",
-                      help="add a wandering gyro bias of R deg/h to every walk")
-    foot.add_argument("--seed", type=int, default=0, help="seed of the injected drift")
+    from hde_link.adapters.gyro_drift import MAX_DRIFT_DEG_H
+    from hde_link.cli_replay import drift_deg_h, seed
+
+    foot.add_argument("--inject-gyro-drift-deg-h", type=drift_deg_h, default=0.0, metavar="R",
+                      help=f"add a wandering gyro bias of R deg/h (0 to {MAX_DRIFT_DEG_H:g}) "
+                           "to every walk")
+    foot.add_argument("--seed", type=seed, default=0,
+                      help="seed of the injected drift, a whole number >= 0")
     foot.set_defaults(run=run_foot)
 
 

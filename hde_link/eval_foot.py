@@ -4,11 +4,13 @@ gdinav-NN walks with `NN.reference.csv` (`stride,x_m,y_m`): the trajectory is ro
 start (least squares, a mirror allowed: the foot frame may be left-handed relative to the
 reference) onto the reference strides, then the mean and final position error at those
 strides are reported. Walks without a reference are closed loops: the error is the distance
-from the last footfall back to the first. Distances are the PDR's path length, m.
+from the last footfall back to the first. Distances are the PDR's path length, m. Walks are
+read leniently; what was repaired is noted under the table.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
@@ -22,9 +24,17 @@ from hde_link.adapters.foot_pdr import (
     run_pdr,
 )
 from hde_link.core.types import Interval
-from hde_link.io.imu_csv import ImuRecording, read_imu_csv
+from hde_link.io.imu_csv import (
+    ImuRecording,
+    csv_records,
+    parse_number,
+    read_imu_csv,
+    repair_note,
+)
+from hde_link.io.text import read_text
 
 Corrector = Callable[[list[Interval], float], Sequence[float]]
+REFERENCE_HEADER = ["stride", "x_m", "y_m"]
 
 
 def identity(intervals: list[Interval], psi0_rad: float) -> list[float]:
@@ -51,10 +61,54 @@ def fit_rotation(est: np.ndarray, ref: np.ndarray) -> tuple[np.ndarray, bool]:
     return best[1], best[2]
 
 
-def read_reference(path: Path) -> tuple[np.ndarray, np.ndarray]:
-    """(stride numbers, (n, 2) positions) of a `stride,x_m,y_m` file."""
-    d = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
-    return d[:, 0].astype(int), d[:, 1:3]
+def read_reference(path: Path, last_stride: int | None = None
+                   ) -> tuple[np.ndarray, np.ndarray]:
+    """(stride numbers, (n, 2) positions, m) of a `stride,x_m,y_m` file (header row first).
+
+    Strides are whole numbers >= 0, increasing, at least one after the start (0) and, when
+    last_stride (the walk's) is given, at most last_stride; positions are finite numbers.
+    Raises ValueError naming the file and the 1-based line of the first bad record.
+    """
+    records = csv_records(read_text(path), path)
+    line, header = next(records, (1, []))
+    if [h.strip() for h in header] != REFERENCE_HEADER:
+        raise ValueError(f"{path}: line {line}: expected the header "
+                         f"{','.join(REFERENCE_HEADER)}, got {','.join(header)!r}")
+    strides: list[int] = []
+    xy: list[list[float]] = []
+    for line, row in records:
+        cells = [c.strip() for c in row]
+        if not any(cells):
+            continue
+        where = f"{path}: line {line}"
+        if len(cells) != 3:
+            raise ValueError(f"{where}: {len(cells)} cell(s), expected 3 ("
+                             f"{','.join(REFERENCE_HEADER)}, comma-separated)")
+        if not (cells[0].isascii() and cells[0].isdigit()):
+            raise ValueError(f"{where}: stride {cells[0]!r} is not a whole number >= 0")
+        stride = int(cells[0])
+        if strides and stride <= strides[-1]:
+            raise ValueError(f"{where}: stride {stride} after stride {strides[-1]}: strides "
+                             "must increase")
+        if last_stride is not None and stride > last_stride:
+            raise ValueError(f"{where}: stride {stride} is beyond the walk (the PDR found "
+                             f"{last_stride} strides)")
+        strides.append(stride)
+        xy.append([_finite(cells[1], f"{where}, column x_m"),
+                   _finite(cells[2], f"{where}, column y_m")])
+    if not strides or strides[-1] == 0:
+        raise ValueError(f"{path}: line 2: no reference stride after the start (stride 0)")
+    return np.array(strides), np.array(xy)
+
+
+def _finite(cell: str, where: str) -> float:
+    try:
+        value = parse_number(cell)
+    except ValueError:
+        value = math.nan
+    if not math.isfinite(value):
+        raise ValueError(f"{where}: {cell!r} is not a finite number")
+    return value
 
 
 def evaluate_walk(imu_path: Path, correct: Corrector = identity,
@@ -65,23 +119,33 @@ def evaluate_walk(imu_path: Path, correct: Corrector = identity,
 
 def score_recording(imu_path: Path, rec: ImuRecording, correct: Corrector = identity,
                     settings: PdrSettings = DEFAULTS) -> dict[str, object]:
-    """Score one walk from a recording already read (and perhaps altered) from imu_path."""
-    ff = run_pdr(rec, settings).footfalls
+    """Score one walk from a recording already read (and perhaps altered) from imu_path.
+
+    Raises ValueError naming imu_path when the PDR finds no standstill at the start or no
+    stride, or naming the reference file and line for a bad reference.
+    """
+    try:
+        ff = run_pdr(rec, settings).footfalls
+    except ValueError as exc:
+        raise ValueError(f"{imu_path}: {exc}") from None
+    if len(ff) < 2:
+        raise ValueError(f"{imu_path}: no stride found (only the standstill at the start): "
+                         "nothing to score")
     intervals, psi0 = footfalls_to_intervals(ff, settings.min_stride_m)
     heads = np.asarray(correct(intervals, psi0), dtype=float)
     x, y = rebuild_trajectory(ff, heads)
     xy = np.column_stack([x - x[0], y - y[0]])
     lengths = np.array([iv.length_m for iv in intervals])
     name = imu_path.name.removesuffix(".imu.csv")
-    row: dict[str, object] = {"walk": name, "footfalls": len(ff)}
+    row: dict[str, object] = {"walk": name, "footfalls": len(ff),
+                              "note": repair_note(rec.repairs)}
     ref_path = imu_path.with_name(f"{name}.reference.csv")
     if ref_path.exists():
-        strides, ref = read_reference(ref_path)
+        strides, ref = read_reference(ref_path, len(ff) - 1)
         row["reference_strides"] = int(strides.max())
-        ok = strides < len(xy)
-        m, mirrored = fit_rotation(xy[strides[ok]], ref[ok])
-        err = np.linalg.norm(xy[strides[ok]] @ m.T - ref[ok], axis=1)
-        dist = float(lengths[: strides[ok].max()].sum())
+        m, mirrored = fit_rotation(xy[strides], ref)
+        err = np.linalg.norm(xy[strides] @ m.T - ref, axis=1)
+        dist = float(lengths[: strides.max()].sum())
         row.update(kind="reference", mirrored=mirrored, mean_error_m=float(err.mean()),
                    final_error_m=float(err[-1]), distance_m=dist)
     else:
@@ -106,7 +170,8 @@ def evaluate_walks(data_dir: str | Path, correct: Corrector = identity,
 
 
 def format_table(rows: list[dict[str, object]]) -> str:
-    """A plain text table: walk, footfalls (reference strides + 1), distance, mean/final error."""
+    """A plain text table: walk, footfalls (reference strides + 1), distance, mean/final error;
+    then a `note:` line for every walk whose IMU samples were repaired."""
     lines = [f"{'walk':<12}{'footfalls':>10}{'ref':>6}{'dist_m':>9}{'mean_m':>9}"
              f"{'final_m':>9}{'final_%':>9}"]
     for r in rows:
@@ -115,6 +180,7 @@ def format_table(rows: list[dict[str, object]]) -> str:
             f"{r['walk']!s:<12}{r['footfalls']!s:>10}{'' if ref is None else ref + 1!s:>6}"
             f"{r['distance_m']:>9.2f}{r['mean_error_m']:>9.3f}{r['final_error_m']:>9.3f}"
             f"{r['final_error_pct']:>9.2f}")
+    lines += [f"note: {r['walk']}: {r['note']}" for r in rows if r.get("note")]
     return "\n".join(lines)
 
 
@@ -131,12 +197,13 @@ def main(argv: list[str] | None = None) -> int:
     import argparse
 
     from hde_link.adapters import gyro_drift
+    from hde_link.cli_replay import drift_deg_h, seed
 
     ap = argparse.ArgumentParser(prog="hde-link eval foot")
     ap.add_argument("data_dir", type=Path)
     ap.add_argument("--method", default=None, help="'pdr' = PDR alone; else an HDE method")
-    ap.add_argument("--inject-gyro-drift-deg-h", type=float, default=0.0)
-    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--inject-gyro-drift-deg-h", type=drift_deg_h, default=0.0)
+    ap.add_argument("--seed", type=seed, default=0)
     args = ap.parse_args(argv)
     correct = identity if args.method == "pdr" else hde_corrector(args.method)
     rows = []

@@ -24,7 +24,7 @@ from hde_link.adapters.foot_pdr import (
 )
 from hde_link.core import Settings, run
 from hde_link.io.errors import InputError
-from hde_link.io.imu_csv import REPAIR_KEYS, read_imu_csv
+from hde_link.io.imu_csv import read_imu_csv, repair_note
 from hde_link.replay import Progress, Track
 from hde_link.tracker import Health
 
@@ -58,7 +58,8 @@ def replay_imu_csv(path: str | Path, settings: Settings, pdr: PdrSettings = PDR_
     o = options or ImuCsvOptions()
     rec = read_imu_csv(path, o.column_map, o.time_unit, o.gyro_unit, o.accel_unit,
                        lenient=lenient, max_gap_s=o.max_gap_s)
-    notes = _repair_notes(rec.repairs)
+    note = repair_note(rec.repairs)
+    notes = [note] if note else []
     if o.drift_deg_h:
         from hde_link.adapters.gyro_drift import inject_gyro_drift
 
@@ -90,8 +91,3 @@ def replay_imu_csv(path: str | Path, settings: Settings, pdr: PdrSettings = PDR_
 def _tick(progress: Progress | None, done: int) -> None:
     if progress is not None:
         progress(done, 3)
-
-
-def _repair_notes(repairs: dict[str, int]) -> list[str]:
-    found = [f"{repairs[k]} x {k.replace('_', ' ')}" for k in REPAIR_KEYS if repairs.get(k)]
-    return [f"IMU samples repaired or found: {'; '.join(found)}"] if found else []

@@ -8,10 +8,15 @@ arguments. Repairs and findings are counted in `ImuRecording.repairs`; see `read
 from __future__ import annotations
 
 import csv
+import io
+import math
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+
+from hde_link.io.text import read_text
 
 FIELDS = ("t", "gx", "gy", "gz", "ax", "ay", "az")
 DEFAULT_COLUMNS = {
@@ -25,12 +30,17 @@ ACCEL_UNITS_M_S2 = {"m/s2": 1.0, "g": 9.80665}
 # Smallest full scales sold (+-125 deg/s, +-2 g): a clipped extreme is at least this large.
 MIN_GYRO_RANGE_RAD_S = 2.0
 MIN_ACCEL_RANGE_M_S2 = 19.0
+# No sensor measures more (largest ranges sold: +-20000 deg/s = 349 rad/s, +-500 g = 4900 m/s^2):
+# a larger cell is a corrupt one and is treated like a NaN cell.
+MAX_GYRO_RAD_S = 1000.0
+MAX_ACCEL_M_S2 = 10000.0
 REPAIR_KEYS = (
     "duplicate_rows",        # exact copies of the previous row, dropped (always, lossless)
     "repeated_timestamps",   # same time as the previous sample, other values: dropped
     "backward_timestamps",   # earlier than the last kept sample: dropped
-    "nan_interpolated",      # isolated NaN / empty cells filled from their neighbours
-    "nan_rows_dropped",      # rows with a NaN that could not be interpolated
+    "invalid_values",        # inf or beyond MAX_GYRO_RAD_S / MAX_ACCEL_M_S2: treated as NaN
+    "nan_interpolated",      # isolated NaN / empty / invalid cells filled from their neighbours
+    "nan_rows_dropped",      # rows with a NaN / invalid cell that could not be interpolated
     "dropouts",              # steps longer than 2.5 median steps (missed samples), kept
     "gaps",                  # steps longer than max_gap_s, kept (lenient only)
     "saturated_samples",     # samples at a channel's clipping value (reported, kept)
@@ -76,8 +86,43 @@ def parse_column_map(text: str) -> dict[str, str]:
         if not sep or key not in FIELDS or not col.strip():
             raise ValueError(f"column map item {item!r}: expected FIELD=COLUMN with FIELD in "
                              f"{', '.join(FIELDS)}")
+        if key in out:
+            raise ValueError(f"column map: field {key} given twice")
         out[key] = col.strip()
     return out
+
+
+def repair_note(repairs: dict[str, int]) -> str:
+    """`IMU samples repaired or found: 2 x gaps; ...`, or "" when there is nothing to say."""
+    found = [f"{repairs[k]} x {k.replace('_', ' ')}" for k in REPAIR_KEYS if repairs.get(k)]
+    return f"IMU samples repaired or found: {'; '.join(found)}" if found else ""
+
+
+def parse_number(cell: str) -> float:
+    """A stripped CSV cell as a float ('' = NaN). Raises ValueError for anything else, also
+    for Python-only spellings such as `1_000`."""
+    if "_" in cell:
+        raise ValueError(cell)
+    return float(cell) if cell else float("nan")
+
+
+def csv_records(text: str, path: Path) -> Iterator[tuple[int, list[str]]]:
+    """(1-based file line where it starts, cells) of every CSV record in text.
+
+    Raises ValueError naming path and line for a record the csv module cannot read (a quote
+    left open or followed by more than a comma, a cell longer than the module's field limit).
+    """
+    reader = csv.reader(io.StringIO(text, newline=""), strict=True)
+    while True:
+        line = reader.line_num + 1
+        try:
+            row = next(reader)
+        except StopIteration:
+            return
+        except csv.Error as exc:
+            raise ValueError(f"{path}: line {line}: not a CSV record ({exc}; a quote left open "
+                             "runs on over the following lines)") from None
+        yield line, row
 
 
 def read_imu_csv(
@@ -98,24 +143,38 @@ def read_imu_csv(
     lenient: False = repeated/backward timestamps, NaN that cannot be filled and gaps longer
         than max_gap_s raise ValueError; True = they are repaired (dropped / interpolated) and
         counted in `repairs`. Exact duplicate rows are dropped and counted in both modes.
-    max_gap_s: longest step between samples accepted without a `gaps` count / error, s.
+        A cell that is inf or beyond any sensor (|gyro| > MAX_GYRO_RAD_S, |accel| >
+        MAX_ACCEL_M_S2, after unit conversion) counts as `invalid_values` and is then
+        treated as a NaN cell; so is an inf time (a missing time).
+    max_gap_s: longest step between samples accepted without a `gaps` count / error, s
+        (finite, > 0).
     gyro_range_rad_s, accel_range_m_s2: the sensor's full scale, when known; samples within
         0.5 % of it count as saturated. Without it, a run of >= 3 samples at exactly a
         channel's extreme value counts as clipping when that extreme is at least the smallest
         full scale sold (MIN_GYRO_RANGE_RAD_S, MIN_ACCEL_RANGE_M_S2).
 
     Raises ValueError naming the file line (1-based) and column for a missing column, a
-    non-numeric cell, or (not lenient) a bad timestamp / NaN / gap; ValueError for unknown
-    units or fewer than 2 samples.
+    non-numeric cell, a record the csv module cannot read, or (not lenient) a bad timestamp /
+    NaN / gap; InputError (a ValueError) for a file that is not UTF-8; ValueError for
+    unknown units, a column map reading one column twice, a bad max_gap_s or fewer than 2
+    samples.
     """
     cmap = dict(DEFAULT_COLUMNS)
     cmap.update(parse_column_map(column_map) if isinstance(column_map, str) else column_map or {})
+    read_by: dict[str, str] = {}
+    for f in FIELDS:
+        if cmap[f] in read_by:
+            raise ValueError(f"column map: {read_by[cmap[f]]} and {f} both read column "
+                             f"{cmap[f]!r} (each field needs its own column)")
+        read_by[cmap[f]] = f
+    if not (math.isfinite(max_gap_s) and max_gap_s > 0):
+        raise ValueError(f"max_gap_s: {max_gap_s!r} must be a finite number > 0")
     scales = _unit_scales(time_unit, gyro_unit, accel_unit)
     path = Path(path)
     data, lines = _read_table(path, cmap)
     data *= scales
     repairs = dict.fromkeys(REPAIR_KEYS, 0)
-    data, lines = _repair_nan(data, lines, cmap, lenient, repairs, path)
+    data, lines = _repair_invalid(data, lines, cmap, lenient, repairs, path)
     data, lines = _repair_time(data, lines, cmap["t"], lenient, repairs, path)
     if len(data) < 2:
         raise ValueError(f"{path}: fewer than 2 usable samples")
@@ -141,21 +200,20 @@ def _unit_scales(time_unit: str, gyro_unit: str, accel_unit: str) -> np.ndarray:
 
 def _read_table(path: Path, cmap: dict[str, str]) -> tuple[np.ndarray, np.ndarray]:
     """Rows of the 7 fields as floats (empty / 'nan' cells -> NaN) and their file line numbers."""
-    with path.open(newline="") as fh:
-        reader = csv.reader(fh)
-        header = [h.strip() for h in next(reader, [])]
-        missing = [cmap[f] for f in FIELDS if cmap[f] not in header]
-        if missing:
-            raise ValueError(f"{path}: line 1: missing column(s) {', '.join(missing)} "
-                             f"(header has: {', '.join(header)})")
-        idx = [header.index(cmap[f]) for f in FIELDS]
-        rows: list[list[float]] = []
-        lines: list[int] = []
-        for row in reader:
-            if not row or all(not c.strip() for c in row):
-                continue
-            rows.append(_parse_row(row, idx, reader.line_num, path, cmap))
-            lines.append(reader.line_num)
+    records = csv_records(read_text(path), path)
+    header = [h.strip() for h in next(records, (1, []))[1]]
+    missing = [cmap[f] for f in FIELDS if cmap[f] not in header]
+    if missing:
+        raise ValueError(f"{path}: line 1: missing column(s) {', '.join(missing)} "
+                         f"(header has: {', '.join(header)})")
+    idx = [header.index(cmap[f]) for f in FIELDS]
+    rows: list[list[float]] = []
+    lines: list[int] = []
+    for line, row in records:
+        if not row or all(not c.strip() for c in row):
+            continue
+        rows.append(_parse_row(row, idx, line, path, cmap))
+        lines.append(line)
     return np.array(rows, dtype=float).reshape(-1, 7), np.array(lines, dtype=int)
 
 
@@ -165,37 +223,52 @@ def _parse_row(row: list[str], idx: list[int], line: int, path: Path,
     for f, i in zip(FIELDS, idx, strict=True):
         cell = row[i].strip() if i < len(row) else ""
         try:
-            out.append(float(cell) if cell else float("nan"))
+            out.append(parse_number(cell))
         except ValueError:
             raise ValueError(f"{path}: line {line}, column {cmap[f]}: not a number: "
                              f"{cell!r}") from None
     return out
 
 
-def _repair_nan(data: np.ndarray, lines: np.ndarray, cmap: dict[str, str], lenient: bool,
-                repairs: dict[str, int], path: Path) -> tuple[np.ndarray, np.ndarray]:
-    bad = np.isnan(data)
+def _repair_invalid(data: np.ndarray, lines: np.ndarray, cmap: dict[str, str], lenient: bool,
+                    repairs: dict[str, int], path: Path) -> tuple[np.ndarray, np.ndarray]:
+    """Interpolate isolated NaN / invalid cells; refuse (or, lenient, drop) the others."""
+    limits = np.array([np.inf] + [MAX_GYRO_RAD_S] * 3 + [MAX_ACCEL_M_S2] * 3)
+    bad = ~np.isfinite(data) | (np.abs(data) > limits)
     if not bad.any():
         return data, lines
+    repairs["invalid_values"] = int((bad & ~np.isnan(data)).sum())
     if bad[:, 0].any() and not lenient:
-        line = lines[np.argmax(bad[:, 0])]
-        raise ValueError(f"{path}: line {line}, column {cmap['t']}: missing time "
-                         "(lenient=True drops the row)")
+        k = np.argmax(bad[:, 0])
+        raise ValueError(f"{path}: line {lines[k]}, column {cmap['t']}: missing time "
+                         f"({data[k, 0]}; lenient=True drops the row)")
     n = len(data)
+    left = bad.copy()
     for c in range(1, 7):
         for k in np.flatnonzero(bad[:, c]):
             single = 0 < k < n - 1 and not bad[k - 1, c] and not bad[k + 1, c]
             if single and not bad[k - 1:k + 2, 0].any():
                 w = (data[k, 0] - data[k - 1, 0]) / (data[k + 1, 0] - data[k - 1, 0] or 1.0)
                 data[k, c] = data[k - 1, c] + w * (data[k + 1, c] - data[k - 1, c])
+                left[k, c] = False
                 repairs["nan_interpolated"] += 1
             elif not lenient:
-                raise ValueError(f"{path}: line {lines[k]}, column {cmap[FIELDS[c]]}: NaN "
-                                 "that cannot be interpolated (not isolated; lenient=True "
-                                 "drops the row)")
-    keep = ~np.isnan(data).any(axis=1)
+                raise ValueError(f"{path}: line {lines[k]}, column {cmap[FIELDS[c]]}: "
+                                 f"{_describe(data[k, c], c)} that cannot be interpolated (not "
+                                 "isolated; lenient=True drops the row)")
+    keep = ~left.any(axis=1)
     repairs["nan_rows_dropped"] += int((~keep).sum())
     return data[keep], lines[keep]
+
+
+def _describe(value: float, column: int) -> str:
+    """Why a cell of FIELDS[column] (SI units) is unusable: NaN, not finite or beyond range."""
+    if math.isnan(value):
+        return "NaN"
+    if math.isinf(value):
+        return f"{value} (not finite)"
+    limit, unit = (MAX_GYRO_RAD_S, "rad/s") if column < 4 else (MAX_ACCEL_M_S2, "m/s^2")
+    return f"{value:g} {unit} (beyond any sensor: more than {limit:g} {unit})"
 
 
 def _repair_time(data: np.ndarray, lines: np.ndarray, t_col: str, lenient: bool,
@@ -216,7 +289,7 @@ def _repair_time(data: np.ndarray, lines: np.ndarray, t_col: str, lenient: bool,
         kind = "repeated" if t[k] == t[last] else "backward"
         if not lenient:
             raise ValueError(f"{path}: line {lines[k]}, column {t_col}: {kind} timestamp "
-                             f"{t[k]!r} after {t[last]!r} at line {lines[last]} "
+                             f"{float(t[k])!r} after {float(t[last])!r} at line {lines[last]} "
                              "(lenient=True drops such samples)")
         repairs[f"{kind}_timestamps"] += 1
     return data[keep], lines[keep]
