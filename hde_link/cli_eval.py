@@ -132,7 +132,7 @@ def run_oracles(args: argparse.Namespace) -> int:
 def run_foot(args: argparse.Namespace) -> int:
     from hde_link.adapters.gyro_drift import inject_gyro_drift
     from hde_link.core import Interval, run
-    from hde_link.eval_foot import format_table, score_recording
+    from hde_link.eval_foot import format_notes, format_table, score_recording
     from hde_link.io.imu_csv import read_imu_csv
     from hde_link.profiles_load import load_profile
 
@@ -155,6 +155,9 @@ def run_foot(args: argparse.Namespace) -> int:
         results[m] = rows
         print(f"\nmethod {m}" + (" (default)" if m == prof.core.method else ""))
         print(format_table(rows))
+    notes = format_notes(rows)  # about the recordings: the same for every method
+    if notes:
+        print("\n" + notes)
     _write_json(args.json_out, {"kind": "foot", "data_dir": str(args.data_dir),
                                 "profile": prof.name,
                                 "inject_gyro_drift_deg_h": args.inject_gyro_drift_deg_h,

@@ -170,8 +170,7 @@ def evaluate_walks(data_dir: str | Path, correct: Corrector = identity,
 
 
 def format_table(rows: list[dict[str, object]]) -> str:
-    """A plain text table: walk, footfalls (reference strides + 1), distance, mean/final error;
-    then a `note:` line for every walk whose IMU samples were repaired."""
+    """A plain text table: walk, footfalls (reference strides + 1), distance, mean/final error."""
     lines = [f"{'walk':<12}{'footfalls':>10}{'ref':>6}{'dist_m':>9}{'mean_m':>9}"
              f"{'final_m':>9}{'final_%':>9}"]
     for r in rows:
@@ -180,8 +179,12 @@ def format_table(rows: list[dict[str, object]]) -> str:
             f"{r['walk']!s:<12}{r['footfalls']!s:>10}{'' if ref is None else ref + 1!s:>6}"
             f"{r['distance_m']:>9.2f}{r['mean_error_m']:>9.3f}{r['final_error_m']:>9.3f}"
             f"{r['final_error_pct']:>9.2f}")
-    lines += [f"note: {r['walk']}: {r['note']}" for r in rows if r.get("note")]
     return "\n".join(lines)
+
+
+def format_notes(rows: list[dict[str, object]]) -> str:
+    """A `note:` line for every walk whose IMU samples were repaired ("" when none was)."""
+    return "\n".join(f"note: {r['walk']}: {r['note']}" for r in rows if r.get("note"))
 
 
 def hde_corrector(method: str | None = None) -> Corrector:
@@ -190,31 +193,3 @@ def hde_corrector(method: str | None = None) -> Corrector:
 
     settings = core.settings_for("foot", method)
     return lambda intervals, psi0: [c.heading_rad for c in core.run(settings, intervals, psi0)]
-
-
-def main(argv: list[str] | None = None) -> int:
-    """`python -m hde_link.eval_foot DIR [--method none|paper|...] [--drift-deg-h R --seed S]`."""
-    import argparse
-
-    from hde_link.adapters import gyro_drift
-    from hde_link.cli_replay import drift_deg_h, seed
-
-    ap = argparse.ArgumentParser(prog="hde-link eval foot")
-    ap.add_argument("data_dir", type=Path)
-    ap.add_argument("--method", default=None, help="'pdr' = PDR alone; else an HDE method")
-    ap.add_argument("--inject-gyro-drift-deg-h", type=drift_deg_h, default=0.0)
-    ap.add_argument("--seed", type=seed, default=0)
-    args = ap.parse_args(argv)
-    correct = identity if args.method == "pdr" else hde_corrector(args.method)
-    rows = []
-    for p in sorted(args.data_dir.glob("*.imu.csv")):
-        rec = read_imu_csv(p, lenient=True)
-        if args.inject_gyro_drift_deg_h:
-            rec = gyro_drift.inject_gyro_drift(rec, args.inject_gyro_drift_deg_h, args.seed)
-        rows.append(score_recording(p, rec, correct, DEFAULTS))
-    print(format_table(rows))
-    return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

@@ -11,7 +11,7 @@ from hde_link.adapters.foot_pdr import PdrSettings
 from hde_link.adapters.gyro_drift import inject_gyro_drift
 
 from hde_link.cli import main
-from hde_link.eval_foot import format_table, read_reference, score_recording
+from hde_link.eval_foot import format_notes, read_reference, score_recording
 from hde_link.io.errors import InputError
 from hde_link.io.imu_csv import ImuRecording, read_imu_csv
 from hde_link.profiles_load import load_profile
@@ -244,9 +244,8 @@ def test_eval_notes_the_repairs_of_each_walk(tmp_path: Path) -> None:
     p = _write(tmp_path / "g.imu.csv", rows)
     row = score_recording(p, read_imu_csv(p, lenient=True))
     assert row["footfalls"] == 5 and row["kind"] == "loop"
-    table = format_table([row])
-    assert table.splitlines()[-1] == ("note: g: IMU samples repaired or found: 1 x invalid "
-                                      "values; 1 x nan interpolated")
+    assert format_notes([row]) == ("note: g: IMU samples repaired or found: 1 x invalid "
+                                   "values; 1 x nan interpolated")
     _reference(tmp_path, "stride,x_m,y_m\n0,0,0\n5,1,0\n")
     with pytest.raises(ValueError, match=r"g\.reference\.csv: line 3: stride 5 is beyond the "
                                          r"walk \(the PDR found 4 strides\)"):
