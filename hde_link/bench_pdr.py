@@ -37,6 +37,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("data_dir", nargs="?", type=Path, default=DEFAULT_DIR)
     ap.add_argument("--repeat", type=int, default=3, help="timed runs of the kernel (best)")
     args = ap.parse_args(argv)
+    if args.repeat < 1:
+        ap.error("--repeat must be >= 1")
     paths = sorted(args.data_dir.glob("*.imu.csv"))
     if not paths:
         print(f"no *.imu.csv in {args.data_dir}")

@@ -55,7 +55,8 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
     p.set_defaults(run=run_replay)
 
 
-def _finite(text: str) -> float:
+def finite(text: str) -> float:
+    """argparse type: a finite number."""
     try:
         value = float(text)
     except ValueError:
@@ -67,7 +68,7 @@ def _finite(text: str) -> float:
 
 def positive_s(text: str) -> float:
     """argparse type: a duration in seconds, finite and > 0."""
-    value = _finite(text)
+    value = finite(text)
     if value <= 0:
         raise argparse.ArgumentTypeError(f"must be > 0 s, got {text!r}")
     return value
@@ -75,7 +76,7 @@ def positive_s(text: str) -> float:
 
 def drift_deg_h(text: str) -> float:
     """argparse type: a gyro drift rate in deg/h, 0 to MAX_DRIFT_DEG_H."""
-    value = _finite(text)
+    value = finite(text)
     if not 0 <= value <= MAX_DRIFT_DEG_H:
         raise argparse.ArgumentTypeError(f"must be between 0 and {MAX_DRIFT_DEG_H:g} deg/h, "
                                          f"got {text!r}")

@@ -15,6 +15,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from hde_link.cli_replay import finite, seed
+
 if TYPE_CHECKING:
     from hde_link.replay import Track
     from hde_link.sitl.scenario import Scenario
@@ -23,14 +25,30 @@ SCENARIO = "office_robot"
 NAME = "demo_robot"
 
 
+#: The demo drives at least a minute and at most a day (20 ODOM lines a second are kept in
+#: memory: a day is about 1.7 million).
+MIN_DURATION_S, MAX_DURATION_S = 60.0, 86400.0
+
+
+def duration_s(text: str) -> float:
+    """argparse type: the demo's driving time, s, MIN_DURATION_S to MAX_DURATION_S."""
+    value = finite(text)
+    if not MIN_DURATION_S <= value <= MAX_DURATION_S:
+        raise argparse.ArgumentTypeError(f"must be between {MIN_DURATION_S:g} and "
+                                         f"{MAX_DURATION_S:g} s, got {text!r}")
+    return value
+
+
 def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser("demo", help="simulate a robot with drifting odometry and correct it",
                        description=__doc__)
     p.add_argument("--out", type=Path, default=Path("hde-link-demo"),
                    help="folder for the recording, CSV and plot (default: ./hde-link-demo)")
-    p.add_argument("--seed", type=int, default=0, help="seed of route and odometry errors")
-    p.add_argument("--duration-s", type=float, default=600.0,
-                   help="simulated driving time, s (default: 600)")
+    p.add_argument("--seed", type=seed, default=0, help="seed of route and odometry errors "
+                   "(a whole number >= 0)")
+    p.add_argument("--duration-s", type=duration_s, default=600.0,
+                   help=f"simulated driving time, s (default: 600; {MIN_DURATION_S:g} to "
+                        f"{MAX_DURATION_S:g})")
     from hde_link.core import METHODS
 
     p.add_argument("--method", choices=METHODS, help="core method (default: the robot "

@@ -217,6 +217,18 @@ def test_demo_writes_its_files_and_scores(tmp_path: Path,
     assert header[:6] == CONTRACT and len(rows) > 1000
 
 
+@pytest.mark.parametrize(("argv", "named"), [
+    (["demo", "--seed", "-1"], "argument --seed: must be a whole number >= 0"),
+    (["demo", "--duration-s", "-5"], "argument --duration-s: must be between 60 and 86400 s"),
+    (["demo", "--duration-s", "1e9"], "argument --duration-s: must be between 60 and 86400 s"),
+    (["bench", "pdr", "--repeat", "0"], "--repeat must be >= 1"),
+])
+def test_a_bad_option_is_a_usage_error_naming_it(argv: list[str], named: str,
+                                                  capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(argv) == 2
+    assert named in capsys.readouterr().err
+
+
 @needs_robot
 def test_eval_robot_shows_the_baselines(tmp_path: Path,
                                         capsys: pytest.CaptureFixture[str]) -> None:
