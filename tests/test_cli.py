@@ -222,6 +222,7 @@ def test_demo_writes_its_files_and_scores(tmp_path: Path,
     (["demo", "--duration-s", "-5"], "argument --duration-s: must be between 60 and 86400 s"),
     (["demo", "--duration-s", "1e9"], "argument --duration-s: must be between 60 and 86400 s"),
     (["bench", "pdr", "--repeat", "0"], "--repeat must be >= 1"),
+    (["eval", "sitl", "--robots", "--seeds", "-1"], "argument --seeds: must be a whole number"),
 ])
 def test_a_bad_option_is_a_usage_error_naming_it(argv: list[str], named: str,
                                                   capsys: pytest.CaptureFixture[str]) -> None:
