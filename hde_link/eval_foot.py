@@ -27,11 +27,10 @@ from hde_link.core.types import Interval
 from hde_link.io.imu_csv import (
     ImuRecording,
     csv_records,
-    parse_number,
     read_imu_csv,
     repair_note,
 )
-from hde_link.io.text import read_text
+from hde_link.io.text import parse_number, read_text
 
 Corrector = Callable[[list[Interval], float], Sequence[float]]
 REFERENCE_HEADER = ["stride", "x_m", "y_m"]

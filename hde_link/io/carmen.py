@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from hde_link.io.errors import InputError, SkipCounter
-from hde_link.io.text import read_text
+from hde_link.io.text import parse_number, read_text
 
 #: A pose jump larger than this between two ODOM lines is not wheel odometry, m.
 MAX_STEP_M = 5.0
@@ -51,9 +51,7 @@ def _parse_odom(fields: list[str], lineno: int, path: str) -> tuple[float, float
     values = []
     for name, cell in cells.items():
         try:
-            if "_" in cell:  # float() reads "1_0" as 10; a log does not write that
-                raise ValueError
-            v = float(cell)
+            v = parse_number(cell)
         except ValueError:
             raise InputError(path, lineno, f"ODOM {name} is not a number ({cell!r})") from None
         if not math.isfinite(v):
@@ -162,7 +160,7 @@ def read_reference(path: str | Path) -> dict[str, np.ndarray]:
         if not line.strip():
             continue
         try:
-            row = [float(c) for c in line.split(",")[:4]]
+            row = [parse_number(c.strip()) for c in line.split(",")[:4]]
         except ValueError:
             raise InputError(name, lineno, "cell is not a number") from None
         if len(row) < 4 or not all(math.isfinite(v) for v in row):

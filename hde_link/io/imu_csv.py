@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from hde_link.io.text import read_text
+from hde_link.io.text import parse_number, read_text
 
 FIELDS = ("t", "gx", "gy", "gz", "ax", "ay", "az")
 DEFAULT_COLUMNS = {
@@ -96,14 +96,6 @@ def repair_note(repairs: dict[str, int]) -> str:
     """`IMU samples repaired or found: 2 x gaps; ...`, or "" when there is nothing to say."""
     found = [f"{repairs[k]} x {k.replace('_', ' ')}" for k in REPAIR_KEYS if repairs.get(k)]
     return f"IMU samples repaired or found: {'; '.join(found)}" if found else ""
-
-
-def parse_number(cell: str) -> float:
-    """A stripped CSV cell as a float ('' = NaN). Raises ValueError for anything else, also
-    for Python-only spellings such as `1_000`."""
-    if "_" in cell:
-        raise ValueError(cell)
-    return float(cell) if cell else float("nan")
 
 
 def csv_records(text: str, path: Path) -> Iterator[tuple[int, list[str]]]:

@@ -22,3 +22,15 @@ def read_text(path: str | Path) -> str:
         line = data.count(b"\n", 0, e.start) + 1
         raise InputError(str(path), line, f"not UTF-8 text (byte 0x{data[e.start]:02x} at "
                                           f"offset {e.start})") from None
+
+
+def parse_number(cell: str) -> float:
+    """A stripped cell of a text file as a float ('' = NaN).
+
+    Raises:
+        ValueError: anything float() would not read, and also Python-only spellings such
+            as `1_000`, which no instrument writes.
+    """
+    if "_" in cell:
+        raise ValueError(cell)
+    return float(cell) if cell else float("nan")
