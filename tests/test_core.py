@@ -189,7 +189,11 @@ def test_none_passes_the_input_through():
 
 
 @pytest.mark.parametrize("bad", [Interval(9, math.nan, 0.0, 1.0), Interval(9, 1.0, math.inf, 1.0),
-                                 Interval(9, 1.0, 0.0, -0.5), Interval(9, -1.0, 0.0, 1.0)])
+                                 Interval(9, 1.0, 0.0, -0.5), Interval(9, -1.0, 0.0, 1.0),
+                                 # finite but beyond any mover: a heading of 1e308 rad, or a
+                                 # drift times 1e308 s, would be kept for ever
+                                 Interval(9, 1.0, 1e308, 1.0), Interval(9, 1e308, 0.0, 1.0),
+                                 Interval(9, 1.0, 0.0, 2000.0)])
 def test_a_bad_interval_is_refused_and_leaves_the_state_as_it_was(bad):
     s = settings_for("foot")
     state = initial_state(s, 0.0)

@@ -14,6 +14,7 @@ import numpy as np
 
 from hde_link.core import kernel as _k
 from hde_link.core import layout as _l
+from hde_link.core import types as _t
 from hde_link.core.settings import (
     DEFAULTS,
     FOOT_DEFAULTS,
@@ -87,8 +88,9 @@ def step(settings: Settings, state: State, interval: Interval) -> tuple[State, C
     `settings` must be the settings `state` was made with.
 
     Raises:
-        ValueError: the interval is not finite or has negative duration or length; the
-            state is then left as it was (the caller keeps using `state`).
+        ValueError: the interval is not finite, has negative duration or length, or is
+            beyond the bounds of `Interval`; the state is then left as it was (the caller
+            keeps using `state`).
     """
     vector = state.vector.copy()
     # `out` is only read when the update succeeds, and then every field is written
@@ -101,7 +103,9 @@ def step(settings: Settings, state: State, interval: Interval) -> tuple[State, C
 
 
 def _refused(interval: Interval) -> ValueError:
-    return ValueError(f"interval {interval.index}: not finite or negative: {interval}")
+    return ValueError(f"interval {interval.index}: not finite, negative or too large (at most "
+                      f"{_t.MAX_DPSI_RAD:.1f} rad, {_t.MAX_LENGTH_M:g} m, "
+                      f"{_t.MAX_DURATION_S:g} s): {interval}")
 
 
 class Corrector:
@@ -128,8 +132,8 @@ class Corrector:
         """Advance by one interval.
 
         Raises:
-            ValueError: the interval is not finite or has negative duration or length; the
-                state is then left as it was.
+            ValueError: the interval is not finite, has negative duration or length, or
+                is beyond the bounds of `Interval`; the state is then left as it was.
         """
         if not _k.update(self._params, self._vector, self._particles, interval.duration_s,
                          interval.dpsi_rad, interval.length_m, self._out):
@@ -143,7 +147,7 @@ def run_arrays(settings: Settings, duration_s: np.ndarray, dpsi_rad: np.ndarray,
     """Run many intervals given as arrays; the fast path of replay.
 
     Returns (final state, outputs of shape (n, 8) in the order of `OUTPUT_COLUMNS`,
-    accepted flags (n,)). Rejected intervals (not finite, negative) leave the state as it
+    accepted flags (n,)). Rejected intervals (not finite, negative, too large) leave the state as it
     was and have NaN outputs.
     """
     st = state or initial_state(settings, psi0_rad)
@@ -162,7 +166,7 @@ def run(settings: Settings, intervals: Iterable[Interval],
     """Run a sequence of intervals from the start; one Correction per accepted interval.
 
     Raises:
-        ValueError: an interval is not finite or negative (naming its index).
+        ValueError: an interval is not finite, negative or too large (naming its index).
     """
     items: Sequence[Interval] = list(intervals)
     dur = np.array([i.duration_s for i in items], dtype=np.float64)

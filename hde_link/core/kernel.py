@@ -45,6 +45,7 @@ from hde_link.core.layout import (
 from hde_link.core.paper import paper_update
 from hde_link.core.pf import pf_init, pf_update
 from hde_link.core.track import push_ring, track_straight
+from hde_link.core.types import MAX_DPSI_RAD, MAX_DURATION_S, MAX_LENGTH_M
 
 
 @njit(cache=True)
@@ -68,12 +69,14 @@ def init_state(p: np.ndarray, psi0_rad: float) -> tuple[np.ndarray, np.ndarray]:
 def _advance(p: np.ndarray, s: np.ndarray, q: np.ndarray, duration_s: float, dpsi_rad: float,
              length_m: float, out: np.ndarray, copy_on_write: bool) -> tuple[bool, np.ndarray]:
     """One interval: updates `s` and the particles `q` in place and fills `out`. Returns
-    (accepted, particles): False, with `s` and `q` untouched, if the interval is not finite
-    or negative. With `copy_on_write` the particles are copied before an epoch writes them
-    (`q` itself is never written) and the copy is returned; else `q` is."""
+    (accepted, particles): False, with `s` and `q` untouched, if the interval is not finite,
+    negative or beyond the bounds of `types.Interval`. With `copy_on_write` the particles are
+    copied before an epoch writes them (`q` itself is never written) and the copy is
+    returned; else `q` is."""
     if not (math.isfinite(duration_s) and math.isfinite(dpsi_rad) and math.isfinite(length_m)):
         return False, q
-    if duration_s < 0.0 or length_m < 0.0:
+    if not (0.0 <= duration_s <= MAX_DURATION_S and 0.0 <= length_m <= MAX_LENGTH_M
+            and abs(dpsi_rad) <= MAX_DPSI_RAD):
         return False, q
     method = int(p[P_METHOD])
     u = duration_s if int(p[P_UNIT]) == U_SECONDS else length_m
@@ -105,7 +108,7 @@ def _advance(p: np.ndarray, s: np.ndarray, q: np.ndarray, duration_s: float, dps
 def update(p: np.ndarray, s: np.ndarray, q: np.ndarray, duration_s: float, dpsi_rad: float,
            length_m: float, out: np.ndarray) -> bool:
     """One interval on `s` and `q` in place (`Corrector.push`, `run_arrays`); False, nothing
-    written, if the interval is not finite or negative."""
+    written, if the interval is refused (not finite, negative, too large)."""
     return _advance(p, s, q, duration_s, dpsi_rad, length_m, out, False)[0]
 
 

@@ -2,8 +2,14 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import NamedTuple
+
+#: Largest accepted interval: heading change (ten turns), rad; travel, m; duration, s.
+MAX_DPSI_RAD = 20.0 * math.pi
+MAX_LENGTH_M = 1000.0
+MAX_DURATION_S = 7 * 24 * 3600.0
 
 
 @dataclass(frozen=True, slots=True)
@@ -11,9 +17,15 @@ class Interval:
     """One stretch of motion between two consecutive updates.
 
     index: the source's own record number of the interval's end (footfall, ODOM line).
-    duration_s: time the interval took, s (>= 0; 0 when the source has no usable clock).
-    dpsi_rad: measured heading change over the interval, rad, counter-clockwise positive.
-    length_m: distance travelled over the interval, m (>= 0).
+    duration_s: time the interval took, s (0 .. MAX_DURATION_S; 0 when the source has no
+        usable clock).
+    dpsi_rad: measured heading change over the interval, rad, counter-clockwise positive
+        (|dpsi_rad| <= MAX_DPSI_RAD).
+    length_m: distance travelled over the interval, m (0 .. MAX_LENGTH_M).
+
+    The core refuses an interval outside these bounds (or not finite) and keeps its state:
+    no mover turns ten times or travels a kilometre between two updates, and a stream
+    silent for more than a week is not one interval.
     """
 
     index: int
