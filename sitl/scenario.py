@@ -44,6 +44,9 @@ MAX_DURATION_S = 7 * 24 * 3600.0
 #: measured with tracemalloc), and the most a run may take.
 BYTES_PER_SAMPLE = {"imu_walker": 160, "robot": 270, "segway": 270}
 MAX_MEMORY_BYTES = 2e9
+#: Largest spread of a stride's length or duration, as a fraction of its mean (a normal
+#: draw is then negative once in about 3.5 million strides)
+MAX_SPREAD = 0.2
 #: Allowed values (inclusive; of each element for a [low, high] range) of the keys that
 #: would divide by zero, hang or exhaust memory outside them, or are probabilities. Any
 #: other number must be >= 0; angles (`_deg`), temperatures (`_c`) and `start_m` any sign.
@@ -183,11 +186,17 @@ def scenario_from_dict(d: dict[str, Any], source: str = "<dict>") -> Scenario:
             raise _fail(source, "duration_s", f"{duration:g} s at {rate:g} Hz would take about "
                         f"{need / 1e9:.1f} GB of memory (a {mover} keeps every sample; at "
                         f"most {MAX_MEMORY_BYTES / 1e9:g} GB): shorten it or lower the rate")
+    gait = _apply(source, "gait", Gait(), d.get("gait", {}))
+    for sd, mean in (("stride_sd_m", "stride_m"), ("stride_sd_s", "stride_s")):
+        if getattr(gait, sd) > MAX_SPREAD * getattr(gait, mean):
+            raise _fail(source, f"gait.{sd}", f"must be at most {MAX_SPREAD:g} x gait.{mean} "
+                        f"({getattr(gait, mean):g}), got {getattr(gait, sd):g}: a wider spread "
+                        "draws strides of negative length or duration")
     return Scenario(
         name=d.get("name", Path(source).stem), source=source, building=d["building"],
         mover=mover, behaviour_name=beh_name, behaviour=beh, imu=imu, odometry=odo,
         duration_s=duration, seed=seed, bias_time_s=bias_time,
-        gait=_apply(source, "gait", Gait(), d.get("gait", {})),
+        gait=gait,
         drive=_apply(source, "drive", drive, d.get("drive", {})),
         swing=_apply(source, "swing", SwingModel(), d.get("swing", {})),
         temperature=_apply(source, "temperature", Temperature(), d.get("temperature", {})))

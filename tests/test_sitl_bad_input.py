@@ -33,6 +33,7 @@ PLAN = {"footprint_m": [[-5, -5], [50, -5], [50, 20], [-5, 20]],
     ({"gait": {"stride_m": 0}}, r"gait\.stride_m: must be between 0\.1 and 3"),
     ({"gait": {"stride_m": 1e-6}}, r"gait\.stride_m: must be between 0\.1 and 3, got 1e-06"),
     ({"gait": {"stride_s": 0}}, r"gait\.stride_s: must be between 0\.3 and 5"),
+    ({"gait": {"stride_sd_s": 0.5}}, r"gait\.stride_sd_s: must be at most 0\.2 x gait\.stride_s"),
     ({"gait": {"room_stride_m": [0, 0.5]}}, r"gait\.room_stride_m: must be between"),
     # sizes that exhaust memory
     ({"duration_s": 1e9}, r"duration_s: must be between 1 and 604800, got 1000000000\.0"),
@@ -60,7 +61,8 @@ def test_bad_scenario_value_names_the_key(change, pattern):
 
 def test_limits_leave_the_ordinary_values_alone():
     sc = scenario_from_dict({**BASE, "mover": "imu_walker", "duration_s": 3600,
-                             "name": "walk-2.v1", "gait": {"stride_m": 0.1, "stride_s": 5}})
+                             "name": "walk-2.v1",
+                             "gait": {"stride_m": 0.1, "stride_sd_m": 0.02, "stride_s": 5}})
     assert (sc.name, sc.gait.stride_m, sc.gait.stride_s) == ("walk-2.v1", 0.1, 5.0)
     b = building_from_dict({**PLAN, "grid_spacing_deg": 0}, "b.toml")
     assert not b.regions[0].has_grid  # 0 = no grid (docs/sitl.md)
