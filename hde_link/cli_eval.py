@@ -12,6 +12,8 @@ import math
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from hde_link.cli_args import distance_m, drift_deg_h, whole_number
+
 if TYPE_CHECKING:
     from hde_link.profiles_load import Profile
 
@@ -25,10 +27,10 @@ def add_parsers(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> Non
                     "score heading and position errors (data README rules: reference aligned "
                     "over the first 50 m, first 20 m not scored).")
     _common(robot, "robot")
-    robot.add_argument("--filter-seeds", type=int, default=0, metavar="N",
+    robot.add_argument("--filter-seeds", type=whole_number, default=0, metavar="N",
                        help="also score pf with seeds 0..N-1 of its random numbers: per log "
                             "the mean and the worst heading error (how much luck is in one run)")
-    robot.add_argument("--oracle-after-m", type=float, nargs="+", metavar="M",
+    robot.add_argument("--oracle-after-m", type=distance_m, nargs="+", metavar="M",
                        help="instead: score a perfect corrector that takes over only after M "
                             "metres (raw before), to show what the first metres cost")
     robot.set_defaults(run=run_robot)
@@ -38,12 +40,11 @@ def add_parsers(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> Non
                     "(NAME.reference.csv) or the return error of a closed loop.")
     _common(foot, "foot")
     from hde_link.adapters.gyro_drift import MAX_DRIFT_DEG_H
-    from hde_link.cli_replay import drift_deg_h, seed
 
     foot.add_argument("--inject-gyro-drift-deg-h", type=drift_deg_h, default=0.0, metavar="R",
                       help=f"add a wandering gyro bias of R deg/h (0 to {MAX_DRIFT_DEG_H:g}) "
                            "to every walk")
-    foot.add_argument("--seed", type=seed, default=0,
+    foot.add_argument("--seed", type=whole_number, default=0,
                       help="seed of the injected drift, a whole number >= 0")
     foot.set_defaults(run=run_foot)
 
@@ -70,8 +71,6 @@ def run_robot(args: argparse.Namespace) -> int:
 
     if args.oracle_after_m:
         return run_oracles(args)
-    if args.filter_seeds < 0:
-        raise ValueError(f"--filter-seeds: {args.filter_seeds} must be >= 0")
     prof = load_profile(args.profile)
     results: dict[str, Any] = {}
     for m in _methods(args.method, prof.core.method):
@@ -118,8 +117,6 @@ def _pf_seeds(args: argparse.Namespace, prof: Profile) -> dict[str, list[float]]
 def run_oracles(args: argparse.Namespace) -> int:
     from hde_link.eval_robot import evaluate_oracles, format_oracles
 
-    if any(not (math.isfinite(m) and m >= 0) for m in args.oracle_after_m):
-        raise ValueError(f"--oracle-after-m: {args.oracle_after_m} must be distances >= 0")
     rows = evaluate_oracles(args.data_dir, args.oracle_after_m)
     if not rows:
         raise ValueError(f"{args.data_dir}: no NAME.odom.log with a NAME.reference.csv")

@@ -8,6 +8,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from hde_link.adapters.gyro_drift import MAX_DRIFT_DEG_H
+from hde_link.cli_args import drift_deg_h, positive_s, whole_number
 from hde_link.io.sniff import FORMATS, guess_format
 from hde_link.progress import ProgressBar
 
@@ -50,48 +51,9 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
     g.add_argument("--inject-gyro-drift-deg-h", type=drift_deg_h, metavar="R",
                    help=f"add a wandering gyro bias of R deg/h, 0 to {MAX_DRIFT_DEG_H:g} (a "
                         "poor gyro; docs/foot-pdr.md)")
-    g.add_argument("--seed", type=seed, metavar="S",
+    g.add_argument("--seed", type=whole_number, metavar="S",
                    help="seed of the injected drift, a whole number >= 0 (default: 0)")
     p.set_defaults(run=run_replay)
-
-
-def finite(text: str) -> float:
-    """argparse type: a finite number."""
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be a number, got {text!r}") from None
-    if not math.isfinite(value):
-        raise argparse.ArgumentTypeError(f"must be a finite number, got {text!r}")
-    return value
-
-
-def positive_s(text: str) -> float:
-    """argparse type: a duration in seconds, finite and > 0."""
-    value = finite(text)
-    if value <= 0:
-        raise argparse.ArgumentTypeError(f"must be > 0 s, got {text!r}")
-    return value
-
-
-def drift_deg_h(text: str) -> float:
-    """argparse type: a gyro drift rate in deg/h, 0 to MAX_DRIFT_DEG_H."""
-    value = finite(text)
-    if not 0 <= value <= MAX_DRIFT_DEG_H:
-        raise argparse.ArgumentTypeError(f"must be between 0 and {MAX_DRIFT_DEG_H:g} deg/h, "
-                                         f"got {text!r}")
-    return value
-
-
-def seed(text: str) -> int:
-    """argparse type: a random seed, a whole number >= 0."""
-    try:
-        value = int(text)
-    except ValueError:
-        value = -1
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"must be a whole number >= 0, got {text!r}")
-    return value
 
 
 def _methods() -> tuple[str, ...]:

@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from hde_link.cli_replay import finite, seed
+from hde_link.cli_args import finite, whole_number
 
 if TYPE_CHECKING:
     from hde_link.replay import Track
@@ -44,7 +44,7 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
                        description=__doc__)
     p.add_argument("--out", type=Path, default=Path("hde-link-demo"),
                    help="folder for the recording, CSV and plot (default: ./hde-link-demo)")
-    p.add_argument("--seed", type=seed, default=0, help="seed of route and odometry errors "
+    p.add_argument("--seed", type=whole_number, default=0, help="seed of route and odometry errors "
                    "(a whole number >= 0)")
     p.add_argument("--duration-s", type=duration_s, default=600.0,
                    help=f"simulated driving time, s (default: 600; {MIN_DURATION_S:g} to "

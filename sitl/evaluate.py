@@ -309,13 +309,13 @@ def format_table(res: dict[str, Any]) -> str:
 def main_eval(argv: list[str] | None = None) -> int:
     """`hde-link eval sitl [--json OUT] [--sensor PRESET] [--seed N] [--scenario S [--seeds ..]]
     [--robots [--profile P]]`: returns the exit code."""
-    from hde_link.cli_replay import seed
+    from hde_link.cli_args import whole_number
 
     ap = argparse.ArgumentParser(prog="hde-link eval sitl",
                                  description="Table-3-like evaluation on simulated walks.")
     ap.add_argument("--json", dest="json_out", help="write the figures to this JSON file")
     ap.add_argument("--sensor", default="nimu", help="IMU preset (default: nimu)")
-    ap.add_argument("--seed", type=seed, default=100, help="seed of the first walk")
+    ap.add_argument("--seed", type=whole_number, default=100, help="seed of the first walk")
     ap.add_argument("--scenario", help="score this footfall-level scenario instead (with "
                     "--robots: this wheeled scenario instead of the office robots)")
     ap.add_argument("--robots", action="store_true",
@@ -324,7 +324,7 @@ def main_eval(argv: list[str] | None = None) -> int:
     ap.add_argument("--profile", help="with --robots: replay with this profile (default: "
                     "the mover's: " + ", ".join(f"{k} -> {v}" for k, v in MOVER_PROFILES.items())
                     + ")")
-    ap.add_argument("--seeds", type=seed, nargs="+", metavar="S",
+    ap.add_argument("--seeds", type=whole_number, nargs="+", metavar="S",
                     help="with --scenario or --robots: run at each of these seeds and print a "
                          "table (a walker's scenario: one row per seed and the average)")
     args = ap.parse_args(argv)

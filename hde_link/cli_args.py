@@ -1,0 +1,56 @@
+"""argparse types of the command line: a value that is not what an option takes is a usage
+error naming the option (exit status 2), before anything runs."""
+
+from __future__ import annotations
+
+import argparse
+import math
+
+from hde_link.adapters.gyro_drift import MAX_DRIFT_DEG_H
+
+
+def finite(text: str) -> float:
+    """argparse type: a finite number."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a number, got {text!r}") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"must be a finite number, got {text!r}")
+    return value
+
+
+def positive_s(text: str) -> float:
+    """argparse type: a duration in seconds, finite and > 0."""
+    value = finite(text)
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f"must be > 0 s, got {text!r}")
+    return value
+
+
+def drift_deg_h(text: str) -> float:
+    """argparse type: a gyro drift rate in deg/h, 0 to MAX_DRIFT_DEG_H."""
+    value = finite(text)
+    if not 0 <= value <= MAX_DRIFT_DEG_H:
+        raise argparse.ArgumentTypeError(f"must be between 0 and {MAX_DRIFT_DEG_H:g} deg/h, "
+                                         f"got {text!r}")
+    return value
+
+
+def whole_number(text: str) -> int:
+    """argparse type: a whole number >= 0 (a seed, a count)."""
+    try:
+        value = int(text)
+    except ValueError:
+        value = -1
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be a whole number >= 0, got {text!r}")
+    return value
+
+
+def distance_m(text: str) -> float:
+    """argparse type: a distance, m, finite and >= 0."""
+    value = finite(text)
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be a distance >= 0 m, got {text!r}")
+    return value
