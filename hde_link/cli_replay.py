@@ -148,10 +148,10 @@ def run_replay(args: argparse.Namespace) -> int:
 
 def write_plot(track: Track, path: Path, fmt: str, profile: str, method: str,
                out_png: Path) -> Path:
-    """The replay's plot, with the reference beside a CARMEN log when there is one."""
+    """The replay's plot, with the reference beside the input when there is one."""
     from hde_link.plot import plot_track, reference_beside
 
-    ref = reference_beside(path, track) if fmt == "carmen" else None
+    ref = reference_beside(path, track, fmt)
     title = f"{path.name}: {fmt}, profile {profile}, method {method}"
     title += "".join(f"; {n}" for n in track.notes if n.startswith("injected"))
     return plot_track(track, out_png, title, ref)

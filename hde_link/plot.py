@@ -21,46 +21,97 @@ RAW, HDE, REF = "#d62728", "#1f77b4", "#444444"
 
 @dataclass
 class Reference:
-    """A reference at some rows of a track, in the track's frame (headings rad, x/y m)."""
+    """A reference at some rows of a track, in the track's frame (headings rad, x/y m), and
+    the errors of the raw and the corrected track there, as the error panel shows them."""
 
     rows: np.ndarray
-    heading_rad: np.ndarray
+    heading_rad: np.ndarray | None  # None: positions only (a foot walk's reference strides)
     x_m: np.ndarray
     y_m: np.ndarray
     label: str
+    error_axis: str  # y label of the error panel
+    errors: dict[str, tuple[np.ndarray, str]]  # "raw", "corrected": (error at rows, legend)
 
 
-def reference_beside(log: str | Path, track: Track) -> Reference | None:
-    """`NAME.truth.csv` (SITL: already in the odometry frame) or `NAME.reference.csv` (SLAM:
-    moved onto raw odometry over its first 50 m, the data README's rule) beside a CARMEN log
-    `NAME.odom.log`; None when there is neither.
+def reference_beside(path: str | Path, track: Track, fmt: str) -> Reference | None:
+    """The reference beside a replayed file, None when there is none.
+
+    CARMEN `NAME.odom.log`: `NAME.truth.csv` (SITL: already in the odometry frame) or
+    `NAME.reference.csv` (SLAM: moved onto raw odometry over its first 50 m, the data
+    README's rule; the legend gives the figures of `hde-link eval robot`). Foot
+    `NAME.imu.csv`: `NAME.reference.csv` (`stride,x_m,y_m`), turned about the start onto the
+    raw track; the legend gives the final errors of `hde-link eval foot`.
 
     Raises:
-        InputError: a reference file that cannot be read.
+        InputError: a reference file that cannot be read or does not fit the track.
     """
-    from hde_link.eval_robot import ALIGN_M, fit_rigid
+    path = Path(path)
+    if fmt == "carmen":
+        name = path.name.removesuffix(".odom.log") if path.name.endswith(".odom.log") \
+            else path.stem
+        for suffix, aligned in ((".truth.csv", False), (".reference.csv", True)):
+            ref = path.with_name(name + suffix)
+            if ref.is_file():
+                return _odometry_reference(ref, track, aligned)
+        return None
+    ref = path.with_name(path.name.removesuffix(".imu.csv") + ".reference.csv")
+    return _footprints(ref, track) if ref.is_file() else None
+
+
+def _odometry_reference(path: Path, track: Track, aligned: bool) -> Reference:
+    from hde_link.eval_robot import ALIGN_M, IGNORE_M, fit_rigid, score
     from hde_link.io.carmen import read_reference
 
-    log = Path(log)
-    name = log.name.removesuffix(".odom.log") if log.name.endswith(".odom.log") else log.stem
-    for suffix, aligned in ((".truth.csv", False), (".reference.csv", True)):
-        path = log.with_name(name + suffix)
-        if not path.is_file():
-            continue
-        ref = read_reference(path)
-        row = np.clip(np.searchsorted(track.index, ref["odom_index"]), 0, len(track.index) - 1)
-        keep = track.index[row] == ref["odom_index"]
-        row, x, y, th = row[keep], ref["x_m"][keep], ref["y_m"][keep], ref["theta_rad"][keep]
-        label = f"truth ({path.name})"
-        if aligned and len(row) >= 2:
-            first = track.distance_m[row] <= ALIGN_M
-            rot, tx, ty = fit_rigid(track.raw_x_m[row][first], track.raw_y_m[row][first],
-                                    x[first], y[first])
-            c, s = np.cos(rot), np.sin(rot)
-            x, y, th = c * x - s * y + tx, s * x + c * y + ty, th + rot
-            label = f"reference ({path.name}, aligned over the first {ALIGN_M:.0f} m)"
-        return Reference(row, th, x, y, label)
-    return None
+    ref = read_reference(path)
+    row = np.clip(np.searchsorted(track.index, ref["odom_index"]), 0, len(track.index) - 1)
+    keep = track.index[row] == ref["odom_index"]
+    row, x, y, th = row[keep], ref["x_m"][keep], ref["y_m"][keep], ref["theta_rad"][keep]
+    label = f"truth ({path.name})"
+    legends = {"raw": "", "corrected": ""}
+    first = track.distance_m[row] <= ALIGN_M
+    if aligned and first.sum() >= 2:
+        rot, tx, ty = fit_rigid(track.raw_x_m[row][first], track.raw_y_m[row][first],
+                                x[first], y[first])
+        c, sn = np.cos(rot), np.sin(rot)
+        x, y, th = c * x - sn * y + tx, sn * x + c * y + ty, th + rot
+        label = f"reference ({path.name}, aligned over the first {ALIGN_M:.0f} m)"
+        try:
+            s = score(track, ref)
+            legends = {
+                "raw": f"mean {s['raw_heading_deg']:.1f} deg after {IGNORE_M:.0f} m",
+                "corrected": f"mean {s['hde_heading_deg_raw_frame']:.1f} deg after "
+                             f"{IGNORE_M:.0f} m; {s['hde_heading_deg']:.1f} in its own "
+                             "frame (eval robot)"}
+        except ValueError:
+            pass  # too short to score: the legend gives the plain mean
+    errors: dict[str, tuple[np.ndarray, str]] = {}
+    for name, heading in (("raw", track.raw_heading_rad), ("corrected", track.heading_rad)):
+        err = np.abs(_wrap_deg(heading[row] - th))
+        errors[name] = (err, f"{name}: {legends[name] or f'mean {err.mean():.1f} deg'}")
+    return Reference(row, th, x, y, label, "|heading error|, deg", errors)
+
+
+def _footprints(path: Path, track: Track) -> Reference:
+    from hde_link.eval_foot import fit_rotation, read_reference
+    from hde_link.io.errors import InputError
+
+    try:
+        strides, ref = read_reference(path, int(track.index[-1]))
+    except ValueError as exc:
+        raise InputError(str(exc)) from None
+    rows = np.searchsorted(track.index, strides)
+    dist = track.distance_m[rows]
+    errors: dict[str, tuple[np.ndarray, str]] = {}
+    for name, x, y in (("raw", track.raw_x_m, track.raw_y_m), ("corrected", track.x_m, track.y_m)):
+        xy = np.column_stack([x[rows] - x[0], y[rows] - y[0]])
+        m, _ = fit_rotation(xy, ref)  # as eval foot: each track turned onto the reference
+        err = np.linalg.norm(xy @ m.T - ref, axis=1)
+        if name == "raw":
+            shown = ref @ m + [x[0], y[0]]  # the reference turned onto the raw track
+        errors[name] = (err, f"{name}: final {err[-1]:.2f} m, "
+                             f"{100 * err[-1] / max(dist[-1], 1e-9):.2f} % of distance")
+    label = f"reference ({path.name}, turned about the start)"
+    return Reference(rows, None, shown[:, 0], shown[:, 1], label, "position error, m", errors)
 
 
 #: wrapped headings run from here over 360 deg: the seam sits off the 45-degree directions a
@@ -99,7 +150,7 @@ def plot_track(track: Track, out_png: str | Path, title: str,
     _headings(ax_h, dist, track, reference)
     ax_e = fig.add_subplot(grid[1, 1], sharex=ax_h)
     if reference is not None:
-        _errors(ax_e, dist, track, reference)
+        _errors(ax_e, dist, reference)
     else:
         _correction(ax_e, dist, track)
     fig.suptitle(title, fontsize=13)
@@ -135,7 +186,7 @@ def _headings(ax: Axes, dist: np.ndarray, track: Track, ref: Reference | None) -
     style: dict[str, Any] = {"ls": "-", "lw": 0.9, "marker": ".", "ms": 3}
     if moved.sum() >= 1000:
         style = {"ls": "none", "marker": ".", "ms": 1.5}
-    if ref is not None:
+    if ref is not None and ref.heading_rad is not None:
         on = moved[ref.rows]
         ax.plot(dist[ref.rows][on], _broken(_wrap_deg(ref.heading_rad[on], SEAM_DEG)),
                 color=REF, ls="none",
@@ -154,15 +205,15 @@ def _headings(ax: Axes, dist: np.ndarray, track: Track, ref: Reference | None) -
     ax.tick_params(labelbottom=False)
 
 
-def _errors(ax: Axes, dist: np.ndarray, track: Track, ref: Reference) -> None:
-    d = dist[ref.rows]
-    for name, heading, color in (("raw", track.raw_heading_rad, RAW),
-                                 ("corrected", track.heading_rad, HDE)):
-        err = np.abs(_wrap_deg(heading[ref.rows] - ref.heading_rad))
-        ax.plot(d, err, color=color, lw=1.0, label=f"{name}: mean {err.mean():.1f} deg")
+def _errors(ax: Axes, dist: np.ndarray, ref: Reference) -> None:
+    style = {"marker": "o", "ms": 4} if len(ref.rows) < 200 else {}
+    for name, color in (("raw", RAW), ("corrected", HDE)):
+        err, legend = ref.errors[name]
+        ax.plot(dist[ref.rows], err, color=color, lw=1.0, label=legend, **style)
     ax.set_ylim(bottom=0.0)
-    ax.set_ylabel("|heading error|, deg")
-    ax.set_title(f"Heading error against the {ref.label}", fontsize=10)
+    ax.set_ylabel(ref.error_axis)
+    what = "Heading" if ref.heading_rad is not None else "Position"
+    ax.set_title(f"{what} error against the {ref.label}", fontsize=10)
     _distance_axis(ax)
 
 

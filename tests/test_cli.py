@@ -189,6 +189,40 @@ def test_plot_with_and_without_a_reference(tmp_path: Path) -> None:
         assert (tmp_path / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
+@needs_robot
+@needs_foot
+def test_the_plots_error_legend_gives_the_eval_figures(tmp_path: Path) -> None:
+    """The plot's error panel says what `eval robot` / `eval foot` say of the same input."""
+    from hde_link.cli_replay import replay_file
+    from hde_link.core import settings_for
+    from hde_link.eval_foot import evaluate_walk, hde_corrector
+    from hde_link.eval_robot import evaluate_dir
+    from hde_link.plot import reference_beside
+
+    log = ROBOT / "aces.odom.log"
+    track, fmt, _ = replay_file(log, progress=False)
+    ref = reference_beside(log, track, fmt)
+    assert ref is not None and ref.heading_rad is not None
+    copy = tmp_path / "logs"
+    copy.mkdir()
+    for name in ("aces.odom.log", "aces.reference.csv"):
+        shutil.copy(ROBOT / name, copy / name)
+    [scored] = evaluate_dir(copy, settings_for("robot"))
+    assert f"mean {scored['raw_heading_deg']:.1f} deg after 20 m" in ref.errors["raw"][1]
+    assert f"{scored['hde_heading_deg']:.1f} in its own frame" in ref.errors["corrected"][1]
+
+    walk = FOOT / "gdinav-33.imu.csv"
+    track, fmt, _ = replay_file(walk, progress=False)
+    ref = reference_beside(walk, track, fmt)
+    assert ref is not None and ref.heading_rad is None
+    for name, correct in (("raw", None), ("corrected", hde_corrector())):
+        row = evaluate_walk(walk) if correct is None else evaluate_walk(walk, correct)
+        assert f"{row['final_error_pct']:.2f} % of distance" in ref.errors[name][1]
+        assert ref.errors[name][0][-1] == pytest.approx(row["final_error_m"], abs=1e-6)
+    assert main(["replay", str(walk), "--plot", str(tmp_path / "walk.png")]) == 0
+    assert (tmp_path / "walk.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
 @needs_foot
 def test_replay_of_a_foot_walk_keeps_the_output_contract(tmp_path: Path) -> None:
     walk = FOOT / "xio-short.imu.csv"
