@@ -53,6 +53,24 @@ def test_missing_column_names_line_and_column(tmp_path: Path) -> None:
         read_imu_csv(p)
 
 
+def test_comment_lines_before_the_header_are_skipped(tmp_path: Path) -> None:
+    """A logger's `#` preamble: the format guess skips it, so the reader does too; line
+    numbers stay those of the file."""
+    from hde_link.io.sniff import guess_format
+
+    rows: list[list[object]] = list(_rows())
+    p = _write(tmp_path, rows, "# logger v2\n# rate 200 Hz\n\n" + HEADER)
+    assert guess_format(p) == "imu-csv"
+    assert read_imu_csv(p).t_s.shape == (10,)
+    rows[3][4] = "oops"
+    p = _write(tmp_path, rows, "# logger v2\n" + HEADER)
+    with pytest.raises(ValueError, match="line 6, column ax_m_s2: not a number"):
+        read_imu_csv(p)
+    p = _write(tmp_path, [], "# only a comment")
+    with pytest.raises(ValueError, match=r"line 1: missing column.*header has: \)"):
+        read_imu_csv(p)
+
+
 def test_non_numeric_cell_names_line_and_column(tmp_path: Path) -> None:
     rows: list[list[object]] = list(_rows())
     rows[3][4] = "oops"

@@ -1,8 +1,9 @@
 """Read a 6-axis IMU CSV into an `ImuRecording`, with counted repairs of bad samples.
 
 Default layout: a header row, then `t_s,gx_rad_s,gy_rad_s,gz_rad_s,ax_m_s2,ay_m_s2,az_m_s2`
-(extra columns are ignored). Other layouts and units map through `column_map` and the unit
-arguments. Repairs and findings are counted in `ImuRecording.repairs`; see `read_imu_csv`.
+(extra columns are ignored; blank and `#` comment lines before the header are skipped).
+Other layouts and units map through `column_map` and the unit arguments. Repairs and
+findings are counted in `ImuRecording.repairs`; see `read_imu_csv`.
 """
 
 from __future__ import annotations
@@ -193,10 +194,14 @@ def _unit_scales(time_unit: str, gyro_unit: str, accel_unit: str) -> np.ndarray:
 def _read_table(path: Path, cmap: dict[str, str]) -> tuple[np.ndarray, np.ndarray]:
     """Rows of the 7 fields as floats (empty / 'nan' cells -> NaN) and their file line numbers."""
     records = csv_records(read_text(path), path)
-    header = [h.strip() for h in next(records, (1, []))[1]]
+    head_line, header = 1, []
+    for line, row in records:  # the header: the first record that is not blank or `#`
+        if any(c.strip() for c in row) and not row[0].strip().startswith("#"):
+            head_line, header = line, [h.strip() for h in row]
+            break
     missing = [cmap[f] for f in FIELDS if cmap[f] not in header]
     if missing:
-        raise ValueError(f"{path}: line 1: missing column(s) {', '.join(missing)} "
+        raise ValueError(f"{path}: line {head_line}: missing column(s) {', '.join(missing)} "
                          f"(header has: {', '.join(header)})")
     idx = [header.index(cmap[f]) for f in FIELDS]
     rows: list[list[float]] = []
