@@ -43,7 +43,8 @@ def reference_beside(path: str | Path, track: Track, fmt: str) -> Reference | No
     raw track; the legend gives the final errors of `hde-link eval foot`.
 
     Raises:
-        InputError: a reference file that cannot be read or does not fit the track.
+        InputError, ValueError: a reference file that cannot be read or does not fit the
+            track (naming the file and line).
     """
     path = Path(path)
     if fmt == "carmen":
@@ -61,10 +62,14 @@ def reference_beside(path: str | Path, track: Track, fmt: str) -> Reference | No
 def _odometry_reference(path: Path, track: Track, aligned: bool) -> Reference:
     from hde_link.eval_robot import ALIGN_M, IGNORE_M, fit_rigid, score
     from hde_link.io.carmen import read_reference
+    from hde_link.io.errors import InputError
 
     ref = read_reference(path)
     row = np.clip(np.searchsorted(track.index, ref["odom_index"]), 0, len(track.index) - 1)
     keep = track.index[row] == ref["odom_index"]
+    if not keep.any():
+        raise InputError(str(path), 0, f"none of its {len(keep)} poses is at an ODOM line of "
+                         "the log (odom_index counts the log's ODOM lines from 0)")
     row, x, y, th = row[keep], ref["x_m"][keep], ref["y_m"][keep], ref["theta_rad"][keep]
     label = f"truth ({path.name})"
     legends = {"raw": "", "corrected": ""}
@@ -93,12 +98,8 @@ def _odometry_reference(path: Path, track: Track, aligned: bool) -> Reference:
 
 def _footprints(path: Path, track: Track) -> Reference:
     from hde_link.eval_foot import fit_rotation, read_reference
-    from hde_link.io.errors import InputError
 
-    try:
-        strides, ref = read_reference(path, int(track.index[-1]))
-    except ValueError as exc:
-        raise InputError(str(exc)) from None
+    strides, ref = read_reference(path, int(track.index[-1]))
     rows = np.searchsorted(track.index, strides)
     dist = track.distance_m[rows]
     errors: dict[str, tuple[np.ndarray, str]] = {}

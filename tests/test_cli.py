@@ -189,6 +189,26 @@ def test_plot_with_and_without_a_reference(tmp_path: Path) -> None:
         assert (tmp_path / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
+def test_a_reference_that_does_not_fit_is_an_error_naming_it(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    log = write_log(tmp_path, odom_lines())
+    ref = tmp_path / "run.reference.csv"
+    ref.write_text("odom_index,x_m,y_m,theta_rad\n100000,0,0,0\n")
+    assert main(["replay", str(log), "--plot", str(tmp_path / "b.png")]) == 2
+    assert f"{ref}: none of its 1 poses is at an ODOM line" in capsys.readouterr().err
+
+
+@needs_foot
+def test_a_bad_foot_reference_beside_a_walk_is_an_error_naming_it(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    walk = tmp_path / "w.imu.csv"
+    shutil.copy(FOOT / "xio-short.imu.csv", walk)
+    ref = tmp_path / "w.reference.csv"
+    ref.write_text("stride,x_m,y_m\n0,0,0\n999,1,0\n")
+    assert main(["replay", str(walk), "--plot", str(tmp_path / "w.png")]) == 2
+    assert f"{ref}: line 3: stride 999 is beyond the walk" in capsys.readouterr().err
+
+
 @needs_robot
 @needs_foot
 def test_the_plots_error_legend_gives_the_eval_figures(tmp_path: Path) -> None:
