@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from hde_link.adapters.wheel_odometry import PoseOdometry, TravelIntervals
+from hde_link.adapters.wheel_odometry import Increment, PoseOdometry, TravelIntervals
 from hde_link.core import Settings
 from hde_link.io.carmen import read_carmen
 from hde_link.tracker import Health, Tracker
@@ -59,9 +59,12 @@ def replay_carmen(path: str | Path, settings: Settings, *, interval_m: float = 0
     odom.push(float(log.x_m[0]), float(log.y_m[0]), psi0)
     xs, ys, ths, ts = log.x_m.tolist(), log.y_m.tolist(), log.theta_rad.tolist(), log.t_s.tolist()
     every = max(n // 100, 1)
+    restart = log.restart.tolist()
     for j in range(1, n):
         inc = odom.push(xs[j], ys[j], ths[j], max(ts[j] - ts[j - 1], 0.0))
         assert inc is not None
+        if restart[j]:  # odometry reset (lenient): the jump to the new pose is not travel
+            inc = Increment(inc.duration_s, 0.0, 0.0, 0.0)
         p = tracker.push(inc, int(log.line_index[j]))
         cols[:, j] = p.heading_rad, p.raw_heading_rad, p.x_m, p.y_m, p.raw_x_m, p.raw_y_m
         if progress is not None and j % every == 0:
@@ -69,5 +72,9 @@ def replay_carmen(path: str | Path, settings: Settings, *, interval_m: float = 0
     p = tracker.finish(int(log.line_index[-1]))
     cols[0, -1] = p.heading_rad
     notes = [log.skips.report()] if log.skips.total else []
+    if log.restart.any():
+        first = int(log.file_line[int(np.argmax(log.restart))])
+        notes.append(f"odometry taken up again after a jump at {int(log.restart.sum())} ODOM "
+                     f"line(s), first at line {first} (the track continues without the jump)")
     notes += log.time_notes
     return Track(log.line_index, log.t_s, *cols, health=tracker.health, notes=notes)

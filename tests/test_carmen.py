@@ -97,3 +97,27 @@ def test_a_reference_that_is_not_utf8_is_named_with_its_line(tmp_path):
     path.write_bytes(b"odom_index,x_m,y_m,theta_rad\n0,0,0,0\n1,0\xff,0,0\n")
     with pytest.raises(InputError, match=r"ref.csv:3: not UTF-8 text"):
         read_reference(path)
+
+
+def test_a_lenient_odometry_reset_costs_one_line_and_the_track_does_not_jump(tmp_path):
+    from hde_link.core import Settings
+    from hde_link.replay import replay_carmen
+
+    lines = [_odom(i, 0.1 * i + (20.0 if i >= 50 else 0.0), i) for i in range(200)]
+    path = _log(tmp_path, lines)
+    with pytest.raises(InputError, match=r"x.odom.log:52: pose jumps"):
+        read_carmen(path)
+    log = read_carmen(path, lenient=True)
+    assert log.skips.total == 1 and len(log.x_m) == 199
+    assert 50 not in log.line_index.tolist()
+    assert log.restart.tolist().count(True) == 1 and bool(log.restart[50])
+    track = replay_carmen(path, Settings(), lenient=True)
+    assert float(track.distance_m[-1]) == pytest.approx(0.1 * 197, abs=1e-6)  # not 20 m more
+    assert any("taken up again" in n and "line 53" in n for n in track.notes)
+
+
+def test_a_lenient_single_outlier_line_costs_one_line_and_is_no_restart(tmp_path):
+    lines = [_odom(i, 0.1 * i, i) for i in range(20)]
+    lines[5] = _odom(5, 40.0, 5)
+    log = read_carmen(_log(tmp_path, lines), lenient=True)
+    assert log.skips.total == 1 and len(log.x_m) == 19 and not log.restart.any()

@@ -32,6 +32,9 @@ class OdomLog:
     line_index: 0-based ODOM line number (counting ODOM lines only, as the reference does).
     x_m, y_m, theta_rad: raw odometry pose; t_s: the recorded timestamp, s (not trusted).
     skips: what was skipped in lenient mode, with the reasons.
+    restart: per pose, True where lenient reading took up the odometry again after a
+    skipped jump (a reset): this pose continues from the skipped line's, not the previous
+    accepted one's, so the step to it is not travel.
     """
 
     line_index: np.ndarray
@@ -42,6 +45,7 @@ class OdomLog:
     skips: SkipCounter = field(default_factory=SkipCounter)
     file_line: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
     time_notes: list[str] = field(default_factory=list)
+    restart: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool))
 
 
 def _parse_odom(fields: list[str], lineno: int, path: str) -> tuple[float, float, float, float]:
@@ -75,12 +79,23 @@ def _check_step(prev: tuple[float, float, float, float], cur: tuple[float, float
                          f"heading jumps {math.degrees(turn_rad):.1f} deg since the previous line")
 
 
+def _steps_on(prev: tuple[float, float, float, float],
+              cur: tuple[float, float, float, float]) -> bool:
+    """Whether `cur` follows `prev` as wheel odometry does (no pose or heading jump)."""
+    return (math.hypot(cur[0] - prev[0], cur[1] - prev[1]) <= MAX_STEP_M
+            and abs(math.remainder(cur[2] - prev[2], math.tau)) <= MAX_TURN_RAD)
+
+
 def read_carmen(path: str | Path, *, lenient: bool = False, strict_time: bool = False) -> OdomLog:
     """Read the ODOM lines of a CARMEN log.
 
-    A bad line (too few fields, not a number, not finite, a pose jump, a timestamp going
-    numbering still counts the skipped line). A timestamp that goes backwards or stands still
-    is counted in `time_notes`, or raises with `strict_time=True`.
+    A bad line (a damaged message name, too few fields, a cell that is not a number, not
+    finite or out of range, a pose or heading jump since the previous accepted line) raises
+    `InputError` naming it; with `lenient=True` it is skipped and counted in `skips`, and the
+    ODOM numbering (`line_index`) still counts it. After a line skipped for a jump, a line
+    that follows on from the skipped one (an odometry reset) is taken, marked in `restart`,
+    so a reset costs one line. A timestamp that goes backwards or stands still is counted in
+    `time_notes`, or raises with `strict_time=True`.
 
     Raises:
         InputError: a bad line (strict mode), or no ODOM line at all.
@@ -90,8 +105,12 @@ def read_carmen(path: str | Path, *, lenient: bool = False, strict_time: bool = 
     rows: list[tuple[float, float, float, float]] = []
     index: list[int] = []
     file_lines: list[int] = []
+    restart: list[bool] = []
     skips = SkipCounter()
     odom_no = -1
+    # lenient: the pose of the last line skipped for a jump; a line that follows on from it
+    # (an odometry reset) is taken as a restart, so one reset costs one line, not the rest
+    jumped: tuple[float, float, float, float] | None = None
     # utf-8-sig: a byte-order mark is not part of the first message name; odd bytes in
     # other messages do not matter, and in an ODOM line they fail as numbers
     with open(path, encoding="utf-8-sig", errors="replace") as fh:
@@ -104,14 +123,27 @@ def read_carmen(path: str | Path, *, lenient: bool = False, strict_time: bool = 
                 if fields[0] != "ODOM":
                     raise InputError(name, lineno, f"message name is not ODOM ({fields[0]!r})")
                 cur = _parse_odom(fields, lineno, name)
-                if rows:
-                    _check_step(rows[-1], cur, lineno, name)
             except InputError as err:
                 if not lenient:
                     raise
                 skips.add(err)
                 continue
+            is_restart = False
+            if rows:
+                try:
+                    _check_step(rows[-1], cur, lineno, name)
+                except InputError as err:
+                    if not lenient:
+                        raise
+                    if jumped is not None and _steps_on(jumped, cur):
+                        is_restart = True
+                    else:
+                        skips.add(err)
+                        jumped = cur
+                        continue
+            jumped = None
             rows.append(cur)
+            restart.append(is_restart)
             index.append(odom_no)
             file_lines.append(lineno)
     if not rows:
@@ -119,7 +151,8 @@ def read_carmen(path: str | Path, *, lenient: bool = False, strict_time: bool = 
                          if skips.total else "no ODOM line in the file")
     arr = np.asarray(rows, dtype=float)
     log = OdomLog(np.asarray(index, dtype=np.int64), arr[:, 0], arr[:, 1], arr[:, 2], arr[:, 3],
-                  skips, np.asarray(file_lines, dtype=np.int64))
+                  skips, np.asarray(file_lines, dtype=np.int64),
+                  restart=np.asarray(restart, dtype=bool))
     log.time_notes = _check_time(log, strict_time, name)
     return log
 
