@@ -121,3 +121,16 @@ def test_a_lenient_single_outlier_line_costs_one_line_and_is_no_restart(tmp_path
     lines[5] = _odom(5, 40.0, 5)
     log = read_carmen(_log(tmp_path, lines), lenient=True)
     assert log.skips.total == 1 and len(log.x_m) == 19 and not log.restart.any()
+
+
+def test_skips_of_one_kind_but_different_size_are_reported_as_one_reason(tmp_path):
+    lines = [_odom(i, 0.1 * i, i) for i in range(20)]
+    for k, at in enumerate((4, 9, 14)):  # single outliers of 20, 30 and 40 m
+        lines[at] = _odom(at, 10.0 * (k + 2), at)
+    lines[17] = "ODOM 1.7 0 0"
+    log = read_carmen(_log(tmp_path, lines), lenient=True)
+    report = log.skips.report()
+    assert "3 x pose jumps more than 5 m;" in report
+    assert "1 x ODOM line has too few fields (" in report
+    with pytest.raises(InputError, match=r"x.odom.log:6: pose jumps more than 5 m \(19.70 m "):
+        read_carmen(_log(tmp_path, lines))

@@ -50,7 +50,8 @@ class OdomLog:
 
 def _parse_odom(fields: list[str], lineno: int, path: str) -> tuple[float, float, float, float]:
     if len(fields) < 8:
-        raise InputError(path, lineno, f"ODOM line has {len(fields)} fields, expected at least 8")
+        raise InputError(path, lineno, f"ODOM line has too few fields ({len(fields)}, "
+                                       "expected at least 8)")
     cells = dict(zip(MAX_ABS, (fields[1], fields[2], fields[3], fields[7]), strict=True))
     values = []
     for name, cell in cells.items():
@@ -73,10 +74,12 @@ def _check_step(prev: tuple[float, float, float, float], cur: tuple[float, float
     step_m = math.hypot(cur[0] - prev[0], cur[1] - prev[1])
     turn_rad = abs(math.remainder(cur[2] - prev[2], math.tau))
     if step_m > MAX_STEP_M:
-        raise InputError(path, lineno, f"pose jumps {step_m:.2f} m since the previous ODOM line")
+        raise InputError(path, lineno, f"pose jumps more than {MAX_STEP_M:g} m ({step_m:.2f} m "
+                                       "since the previous ODOM line)")
     if turn_rad > MAX_TURN_RAD:
         raise InputError(path, lineno,
-                         f"heading jumps {math.degrees(turn_rad):.1f} deg since the previous line")
+                         f"heading jumps more than {math.degrees(MAX_TURN_RAD):g} deg "
+                         f"({math.degrees(turn_rad):.1f} deg since the previous line)")
 
 
 def _steps_on(prev: tuple[float, float, float, float],

@@ -25,6 +25,7 @@ class SkipCounter:
     first_lines: list[int] = field(default_factory=list)
 
     def add(self, err: InputError) -> None:
+        """Count `err` under its reason up to the first " (": what was measured goes after it."""
         self.by_reason[err.reason.split(" (")[0]] += 1
         if len(self.first_lines) < 10:
             self.first_lines.append(err.lineno)
