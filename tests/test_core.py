@@ -258,3 +258,14 @@ def test_settings_name_the_bad_key():
         Settings(dominant_directions=6)
     with pytest.raises(ValueError, match="building_change_per_run"):
         Settings(building_change_per_run=1.5)
+
+
+@pytest.mark.parametrize("kw", [{"grid_offset_deg": math.inf}, {"grid_offset_deg": -math.inf},
+                                {"grid_offset_deg": "0"}, {"evidence_min": math.nan},
+                                {"evidence_min": -math.inf}])
+def test_an_infinite_grid_offset_or_evidence_min_is_refused_naming_it(kw):
+    # grid_offset_deg=inf reached the compiled kernel and raised ZeroDivisionError there
+    with pytest.raises(ValueError, match=f"^{next(iter(kw))}: "):
+        Settings(**kw)
+    assert math.isnan(Settings(grid_offset_deg=math.nan).grid_offset_deg)
+    assert Settings(grid_offset_deg=-45.0, evidence_min=-2.0).evidence_min == -2.0

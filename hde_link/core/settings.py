@@ -109,6 +109,13 @@ class Settings:
                 continue
             if not (isinstance(value, int | float) and math.isfinite(value) and value >= 0):
                 raise ValueError(f"{f.name}: {value!r} must be a finite number >= 0")
+        offset = self.grid_offset_deg
+        if not (isinstance(offset, int | float) and (math.isnan(offset)
+                                                     or math.isfinite(offset))):
+            raise ValueError(f"grid_offset_deg: {offset!r} must be a finite number, or NaN "
+                             "(= find from the data)")
+        if not (isinstance(self.evidence_min, int | float) and math.isfinite(self.evidence_min)):
+            raise ValueError(f"evidence_min: {self.evidence_min!r} must be a finite number")
         for name in ("straight_ratio", "on_grid_prior", "building_change_per_run"):
             if getattr(self, name) > 1:
                 raise ValueError(f"{name}: {getattr(self, name)} must be <= 1")
