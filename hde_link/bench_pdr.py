@@ -22,11 +22,19 @@ from hde_link.io.imu_csv import read_imu_csv
 DEFAULT_DIR = Path(__file__).resolve().parents[1] / ".." / "shared" / "data" / "foot"
 
 
-def _time_all(recs: list, filter_fn, repeat: int) -> tuple[float, list]:
+def _pdr(path: Path, rec, filter_fn=zupt_filter):
+    """The PDR of one walk; a walk it refuses (no standstill at the start) is named."""
+    try:
+        return run_pdr(rec, filter_fn=filter_fn)
+    except ValueError as exc:
+        raise ValueError(f"{path}: {exc}") from None
+
+
+def _time_all(paths: list[Path], recs: list, filter_fn, repeat: int) -> tuple[float, list]:
     best, results = float("inf"), []
     for _ in range(repeat):
         t0 = time.perf_counter()
-        results = [run_pdr(r, filter_fn=filter_fn) for r in recs]
+        results = [_pdr(p, r, filter_fn) for p, r in zip(paths, recs, strict=True)]
         best = min(best, time.perf_counter() - t0)
     return best, results
 
@@ -46,10 +54,10 @@ def main(argv: list[str] | None = None) -> int:
     recs = [read_imu_csv(p, lenient=True) for p in paths]
     n = sum(len(r) for r in recs)
     t0 = time.perf_counter()
-    run_pdr(recs[0])
+    _pdr(paths[0], recs[0])
     print(f"kernel compile/cache load + first walk: {time.perf_counter() - t0:.2f} s (not timed)")
-    t_nb, res_nb = _time_all(recs, zupt_filter, args.repeat)
-    t_np, res_np = _time_all(recs, zupt_filter_numpy, 1)
+    t_nb, res_nb = _time_all(paths, recs, zupt_filter, args.repeat)
+    t_np, res_np = _time_all(paths, recs, zupt_filter_numpy, 1)
     diff = max(float(np.abs(a.pos_m - b.pos_m).max()) for a, b in zip(res_nb, res_np, strict=True))
     same_ff = all(np.array_equal(a.footfalls.sample, b.footfalls.sample)
                   for a, b in zip(res_nb, res_np, strict=True))

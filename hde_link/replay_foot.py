@@ -52,7 +52,8 @@ def replay_imu_csv(path: str | Path, settings: Settings, pdr: PdrSettings = PDR_
     """Replay a foot IMU CSV; one row per footfall (see the module docstring).
 
     Raises:
-        ValueError: a bad file (naming the line and column), no standstill at the start.
+        ValueError: a bad file (naming the line and column), no standstill at the start
+            (naming the file).
         InputError: the walk has no footfall.
     """
     o = options or ImuCsvOptions()
@@ -66,7 +67,10 @@ def replay_imu_csv(path: str | Path, settings: Settings, pdr: PdrSettings = PDR_
         rec = inject_gyro_drift(rec, o.drift_deg_h, o.seed)
         notes.append(f"injected gyro bias drift {o.drift_deg_h:g} deg/h (seed {o.seed})")
     _tick(progress, 1)
-    ff = run_pdr(rec, pdr).footfalls
+    try:
+        ff = run_pdr(rec, pdr).footfalls
+    except ValueError as exc:  # no standstill at the start: name the file, as eval foot does
+        raise ValueError(f"{path}: {exc}") from None
     if not len(ff):
         raise InputError(str(path), 0, "no footfall found (no stance phase after the start)")
     _tick(progress, 2)

@@ -264,3 +264,15 @@ def test_eval_refuses_a_walk_without_a_stride_and_names_each_walk(
     (tmp_path / "a.imu.csv").unlink()
     assert main(["eval", "foot", str(tmp_path), "--method", "none"]) == 2
     assert "b.imu.csv: no standstill at the start" in capsys.readouterr().err
+
+
+def test_replay_and_bench_pdr_name_the_walk_without_a_standstill(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    swinging = _walk(steps=0)
+    for r in swinging:
+        r[2] = 3.0 * np.sin(2 * np.pi * r[0])  # moving from the first sample
+    p = _write(tmp_path / "tiny.imu.csv", swinging)
+    assert main(["replay", str(p)]) == 2
+    assert f"hde-link: error: {p}: no standstill at the start" in capsys.readouterr().err
+    assert main(["bench", "pdr", str(tmp_path)]) == 2
+    assert f"hde-link: error: {p}: no standstill at the start" in capsys.readouterr().err
