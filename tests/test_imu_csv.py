@@ -150,3 +150,23 @@ def test_xio_long_repairs_are_reported() -> None:
     rec = read_imu_csv(DATA / "xio-long.imu.csv")
     assert rec.repairs["duplicate_rows"] > 0 and np.all(np.diff(rec.t_s) > 0)
     assert rec.repairs["saturated_samples"] == 0
+
+
+def test_refusals_name_the_command_line_option_lenient(tmp_path: Path) -> None:
+    def error(rows: list[list[object]]) -> str:
+        with pytest.raises(ValueError) as err:
+            read_imu_csv(_write(tmp_path, rows))
+        return str(err.value)
+
+    cases: list[list[list[object]]] = [list(_rows()) for _ in range(4)]
+    cases[0][4][0] = "nan"  # a missing time
+    cases[1][4][2] = cases[1][5][2] = "nan"  # a NaN run
+    cases[2][5][0] = cases[2][4][0]  # a repeated timestamp
+    cases[2][5][1] = 5.0
+    for r in cases[3][5:]:  # a gap
+        r[0] += 0.5
+    for rows, says in zip(cases, ("--lenient drops the row", "--lenient drops the row",
+                                  "--lenient drops such samples", "--lenient accepts and counts"),
+                          strict=True):
+        message = error(rows)
+        assert says in message and "lenient=True" not in message

@@ -135,7 +135,8 @@ def read_imu_csv(
     time_unit: s, ms or us. gyro_unit: rad/s or deg/s. accel_unit: m/s2 or g.
     lenient: False = repeated/backward timestamps, NaN that cannot be filled and gaps longer
         than max_gap_s raise ValueError; True = they are repaired (dropped / interpolated) and
-        counted in `repairs`. Exact duplicate rows are dropped and counted in both modes.
+        counted in `repairs` (the errors say `--lenient`, the command line's name for
+        it). Exact duplicate rows are dropped and counted in both modes.
         A cell that is inf or beyond any sensor (|gyro| > MAX_GYRO_RAD_S, |accel| >
         MAX_ACCEL_M_S2, after unit conversion) counts as `invalid_values` and is then
         treated as a NaN cell; so is an inf time (a missing time).
@@ -238,7 +239,7 @@ def _repair_invalid(data: np.ndarray, lines: np.ndarray, cmap: dict[str, str], l
     if bad[:, 0].any() and not lenient:
         k = np.argmax(bad[:, 0])
         raise ValueError(f"{path}: line {lines[k]}, column {cmap['t']}: missing time "
-                         f"({data[k, 0]}; lenient=True drops the row)")
+                         f"({data[k, 0]}; --lenient drops the row)")
     n = len(data)
     left = bad.copy()
     for c in range(1, 7):
@@ -252,7 +253,7 @@ def _repair_invalid(data: np.ndarray, lines: np.ndarray, cmap: dict[str, str], l
             elif not lenient:
                 raise ValueError(f"{path}: line {lines[k]}, column {cmap[FIELDS[c]]}: "
                                  f"{_describe(data[k, c], c)} that cannot be interpolated (not "
-                                 "isolated; lenient=True drops the row)")
+                                 "isolated; --lenient drops the row)")
     keep = ~left.any(axis=1)
     repairs["nan_rows_dropped"] += int((~keep).sum())
     return data[keep], lines[keep]
@@ -287,7 +288,7 @@ def _repair_time(data: np.ndarray, lines: np.ndarray, t_col: str, lenient: bool,
         if not lenient:
             raise ValueError(f"{path}: line {lines[k]}, column {t_col}: {kind} timestamp "
                              f"{float(t[k])!r} after {float(t[last])!r} at line {lines[last]} "
-                             "(lenient=True drops such samples)")
+                             "(--lenient drops such samples)")
         repairs[f"{kind}_timestamps"] += 1
     return data[keep], lines[keep]
 
@@ -300,7 +301,7 @@ def _check_gaps(t: np.ndarray, lines: np.ndarray, max_gap_s: float, lenient: boo
     if len(gaps) and not lenient:
         k = gaps[0] + 1
         raise ValueError(f"{path}: line {lines[k]}: gap of {dt[gaps[0]]:.3f} s in time "
-                         f"(more than max_gap_s={max_gap_s} s; lenient=True accepts and counts "
+                         f"(more than max_gap_s={max_gap_s} s; --lenient accepts and counts "
                          "gaps)")
     repairs["gaps"] = len(gaps)
 
