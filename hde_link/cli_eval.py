@@ -27,13 +27,14 @@ def add_parsers(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> Non
                     "score heading and position errors (data README rules: reference aligned "
                     "over the first 50 m, first 20 m not scored).")
     _common(robot, "robot")
-    robot.add_argument("--filter-seeds", type=whole_number, default=0, metavar="N",
+    robot.add_argument("--filter-seeds", type=whole_number, metavar="N",
                        help="also score pf with seeds 0..N-1 of its random numbers: per log "
                             "the mean and the worst heading error (how much luck is in one run)")
     robot.add_argument("--oracle-after-m", type=distance_m, nargs="+", metavar="M",
                        help="instead: score a perfect corrector that takes over only after M "
-                            "metres (raw before), to show what the first metres cost")
-    robot.set_defaults(run=run_robot)
+                            "metres (raw before), to show what the first metres cost; not with "
+                            "--profile, --method or --filter-seeds")
+    robot.set_defaults(run=run_robot, parser=robot)
     foot = sub.add_parser(
         "foot", help="score the foot PDR + HDE on DIR/*.imu.csv",
         description="Per walk: mean and final position error at the reference strides "
@@ -56,7 +57,8 @@ def _common(p: argparse.ArgumentParser, profile: str) -> None:
     p.add_argument("--json", dest="json_out", type=Path, metavar="OUT.json",
                    help="also write the figures here")
     p.add_argument("--method", choices=METHODS, help="score only this method")
-    p.add_argument("--profile", default=profile, help=f"profile (default: {profile})")
+    p.add_argument("--profile", help=f"profile (default: {profile})")
+    p.set_defaults(default_profile=profile)
 
 
 def _methods(method: str | None, default: str) -> list[str]:
@@ -70,8 +72,13 @@ def run_robot(args: argparse.Namespace) -> int:
     from hde_link.profiles_load import load_profile
 
     if args.oracle_after_m:
+        given = [name for name, value in (("--profile", args.profile), ("--method", args.method),
+                                          ("--filter-seeds", args.filter_seeds))
+                 if value is not None]
+        if given:  # the oracle corrects perfectly: no profile, method or seed of its own
+            args.parser.error(f"--oracle-after-m: not with {', '.join(given)}")
         return run_oracles(args)
-    prof = load_profile(args.profile)
+    prof = load_profile(args.profile or args.default_profile)
     results: dict[str, Any] = {}
     for m in _methods(args.method, prof.core.method):
         rows = _evaluate(args.data_dir, prof.with_method(m))
@@ -133,7 +140,7 @@ def run_foot(args: argparse.Namespace) -> int:
     from hde_link.io.imu_csv import read_imu_csv
     from hde_link.profiles_load import load_profile
 
-    prof = load_profile(args.profile)
+    prof = load_profile(args.profile or args.default_profile)
     paths = sorted(args.data_dir.glob("*.imu.csv"))
     if not paths:
         raise ValueError(f"{args.data_dir}: no *.imu.csv")

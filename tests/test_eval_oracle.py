@@ -63,3 +63,13 @@ def test_a_reference_that_does_not_fit_the_log_is_refused_not_scored_as_nan():
     short = {k: v[:150] for k, v in ref.items()}  # 15 m
     with pytest.raises(ValueError, match=r"0 after 20 m"):
         score(track, short)
+
+
+@pytest.mark.parametrize("extra", [["--method", "paper"], ["--profile", "segway"],
+                                   ["--filter-seeds", "3"]])
+def test_the_oracle_refuses_options_it_would_ignore(tmp_path, capsys, extra):
+    from hde_link.cli import main
+
+    assert main(["eval", "robot", str(tmp_path), "--oracle-after-m", "10", *extra]) == 2
+    err = capsys.readouterr().err
+    assert f"error: --oracle-after-m: not with {extra[0]}" in err and "usage:" in err
