@@ -95,8 +95,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (ValueError, OSError) as exc:  # InputError is a ValueError
         if os.environ.get("HDE_LINK_DEBUG"):
             raise
-        print(f"hde-link: error: {_message(exc)}", file=sys.stderr)
+        print_error(exc)
         return 2
+
+
+def print_error(exc: BaseException) -> None:
+    """`hde-link: error: MESSAGE` on stderr: how every command ends on bad input."""
+    print(f"hde-link: error: {_message(exc)}", file=sys.stderr)
 
 
 def _silence_stdout() -> None:

@@ -7,8 +7,6 @@ scored on the same data, in that order (the default method is the profile's).
 from __future__ import annotations
 
 import argparse
-import json
-import math
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -172,18 +170,7 @@ def run_foot(args: argparse.Namespace) -> int:
 def _write_json(path: Path | None, data: dict[str, Any]) -> None:
     if path is None:
         return
-    path.parent.mkdir(parents=True, exist_ok=True)
-    text = json.dumps(_plain(data), indent=2, allow_nan=False)
-    path.write_text(text + "\n", encoding="utf-8")
+    from hde_link.io.json_out import write_json
+
+    write_json(path, data)
     print(f"\nwrote {path}")
-
-
-def _plain(value: Any) -> Any:
-    """Plain JSON values: numpy scalars as Python ones, NaN (no such figure) as null."""
-    if isinstance(value, dict):
-        return {k: _plain(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [_plain(v) for v in value]
-    if hasattr(value, "item"):
-        value = value.item()
-    return None if isinstance(value, float) and math.isnan(value) else value

@@ -11,15 +11,16 @@ true one (the walks end where they start).
 from __future__ import annotations
 
 import argparse
-import json
 import math
-import sys
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 from hde_link.sitl.scenario import Scenario, scenario_from_dict
 from hde_link.sitl.simulate import Recording, simulate
+
+from hde_link.cli import print_error
+from hde_link.io.json_out import dumps, write_json
 
 #: The paper's walk durations (Table 3), minutes; walks 1-4 are challenge walks.
 TABLE3_MINUTES = (31.9, 29.7, 31.7, 32.7, 45.0, 53.4, 31.0, 32.2)
@@ -314,8 +315,9 @@ def main_eval(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="hde-link eval sitl",
                                  description="Table-3-like evaluation on simulated walks.")
     ap.add_argument("--json", dest="json_out", help="write the figures to this JSON file")
-    ap.add_argument("--sensor", default="nimu", help="IMU preset (default: nimu)")
-    ap.add_argument("--seed", type=whole_number, default=100, help="seed of the first walk")
+    ap.add_argument("--sensor", help="IMU preset of the Table-3 set (default: nimu)")
+    ap.add_argument("--seed", type=whole_number,
+                    help="seed of the Table-3 set's first walk (default: 100)")
     ap.add_argument("--scenario", help="score this footfall-level scenario instead (with "
                     "--robots: this wheeled scenario instead of the office robots)")
     ap.add_argument("--robots", action="store_true",
@@ -332,6 +334,10 @@ def main_eval(argv: list[str] | None = None) -> int:
         ap.error("--profile goes with --robots (walkers are scored with the foot settings)")
     if args.seeds and not (args.scenario or args.robots):
         ap.error("--seeds goes with --scenario or --robots (the Table-3 set has --seed)")
+    given = [f"--{k}" for k in ("sensor", "seed") if getattr(args, k) is not None]
+    if args.scenario and given:
+        ap.error(f"{' and '.join(given)}: not with --scenario (the scenario file sets its "
+                 "sensor and seed; --seeds runs it at other seeds)")
     try:
         if args.robots:
             res = evaluate_robots(seeds=tuple(args.seeds or ROBOT_SEEDS),
@@ -341,13 +347,14 @@ def main_eval(argv: list[str] | None = None) -> int:
             res = evaluate_seeds(args.scenario, args.seeds)
             text = format_table(res)
         elif args.scenario:  # one walk: its figures as JSON on stdout
-            print(json.dumps(score_scenario(args.scenario), indent=2))
-            return 0
+            res = score_scenario(args.scenario)
+            text = dumps(res)
         else:
-            res = evaluate_walks(table3_scenarios(args.sensor, args.seed))
+            res = evaluate_walks(table3_scenarios(args.sensor or "nimu",
+                                                  100 if args.seed is None else args.seed))
             text = format_table(res)
     except ValueError as exc:
-        print(f"error: {exc}", file=sys.stderr)
+        print_error(exc)
         return 2
     print(text)
     _write_json(args.json_out, res)
@@ -355,10 +362,9 @@ def main_eval(argv: list[str] | None = None) -> int:
 
 
 def _write_json(path: str | None, res: dict[str, Any]) -> None:
-    """The figures as JSON at `path` (nothing when None)."""
+    """The figures as JSON at `path` (nothing when None; NaN as null)."""
     if path:
-        Path(path).parent.mkdir(parents=True, exist_ok=True)
-        Path(path).write_text(json.dumps(res, indent=2) + "\n", encoding="utf-8")
+        write_json(path, res)
 
 
 if __name__ == "__main__":

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
 import time
 from pathlib import Path
 from typing import Any
@@ -37,13 +36,17 @@ def main_run(argv: list[str] | None = None) -> int:
     ap.add_argument("--out", default="out/sitl", help="output directory (default: out/sitl)")
     ap.add_argument("--list", action="store_true", help="list the packaged scenarios")
     args = ap.parse_args(argv)
-    if args.list or not args.scenario:
+    if args.list:
         print("\n".join(scenario_names()))
-        return 0 if args.list else 2
+        return 0
+    if not args.scenario:
+        ap.error("SCENARIO required (--list shows them)")
     try:
         meta = run_scenario(args.scenario, args.out)
     except (ValueError, OSError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
+        from hde_link.cli import print_error
+
+        print_error(exc)
         return 2
     print(json.dumps({k: meta[k] for k in ("name", "distance_m", "duration_s", "files",
                                            "elapsed_s")}, indent=2))

@@ -97,3 +97,50 @@ def test_campus_walks_count_the_turned_buildings_entered_and_their_grids_found()
     assert campus["in_other_building_30m"] <= campus["turned_entries"]
     office = evaluate_seeds("office_walk", [3], ("pf",))["walks"][0]["pf"]
     assert "turned_entries" not in office
+
+
+def _strict(text: str) -> object:
+    def refuse(word: str) -> None:
+        raise ValueError(f"not JSON: {word}")
+
+    return json.loads(text, parse_constant=refuse)
+
+
+def test_one_scenario_writes_its_json_too_and_refuses_the_table3_options(tmp_path, capsys):
+    p = tmp_path / "short.toml"
+    p.write_text('name = "short"\nbuilding = "office"\nmover = "walker"\nsensor = "nimu"\n'
+                 'duration_s = 120\nseed = 1\nstart = { position_m = [0, 5], heading_deg = 0 }\n')
+    out = tmp_path / "one.json"
+    assert main_eval(["--scenario", str(p), "--json", str(out)]) == 0
+    res = _strict(out.read_text())
+    assert isinstance(res, dict) and res["name"] == "short" and "heading_err_deg" in res["none"]
+    assert _strict(capsys.readouterr().out) == res
+    for extra in (["--sensor", "ideal"], ["--seed", "3"]):
+        with pytest.raises(SystemExit) as done:
+            main_eval(["--scenario", str(p), *extra])
+        assert done.value.code == 2
+        assert f"{extra[0]}: not with --scenario" in capsys.readouterr().err
+
+
+def test_figures_json_writes_nan_as_null_for_every_command(tmp_path):
+    import numpy as np
+    from hde_link.sitl.evaluate import _write_json as sitl_json
+
+    from hde_link.cli_eval import _write_json as eval_json
+
+    data = {"a": float("nan"), "b": [np.float64("nan"), 1.5], "c": np.int64(3)}
+    for write, name in ((eval_json, "eval.json"), (sitl_json, "sitl.json")):
+        write(tmp_path / name, data)
+        assert _strict((tmp_path / name).read_text()) == {"a": None, "b": [None, 1.5], "c": 3}
+
+
+def test_simulator_errors_carry_the_command_prefix(tmp_path, capsys):
+    from hde_link.cli import main
+
+    assert main_eval(["--scenario", "office_robot"]) == 2
+    assert capsys.readouterr().err.startswith("hde-link: error: office_robot: only footfall")
+    assert main(["sitl", "run", "no_such_scenario", "--out", str(tmp_path)]) == 2
+    assert capsys.readouterr().err.startswith("hde-link: error: ")
+    assert main(["sitl", "run", "--out", str(tmp_path)]) == 2
+    done = capsys.readouterr()
+    assert "error: SCENARIO required (--list shows them)" in done.err and not done.out
