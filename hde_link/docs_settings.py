@@ -60,9 +60,11 @@ def settings_table() -> str:
     lines = ["| setting | unit | robot default | foot default | meaning |",
              "|---|---|---|---|---|"]
     for f in fields(Settings):
-        doc = docs.get(f.name, "(no docstring)").replace("METHODS", ", ".join(METHODS))
+        raw = docs.get(f.name, "(no docstring)")
+        unit = unit_of(f.name, raw)  # before METHODS is spelt out: its last one is no unit
+        doc = raw.replace("METHODS", ", ".join(METHODS))
         robot, foot = getattr(DEFAULTS, f.name), getattr(FOOT_DEFAULTS, f.name)
-        lines.append(f"| `{f.name}` | {unit_of(f.name, doc)} | {_value(robot)} | "
+        lines.append(f"| `{f.name}` | {unit} | {_value(robot)} | "
                      f"{_value(foot)} | {doc.replace('|', '/')} |")
     return "\n".join(lines)
 

@@ -26,6 +26,11 @@ def test_units_come_from_the_doc_or_the_name() -> None:
     assert unit_of("method", "Correction method, one of these.") == "-"
 
 
+def test_the_method_row_has_no_unit() -> None:
+    row = next(r for r in settings_table().splitlines() if r.startswith("| `method` |"))
+    assert row.startswith("| `method` | - |"), row  # it read "pf", the last method
+
+
 def test_readme_table_is_current() -> None:
     assert main(["--check", str(README)]) == 0, (
         "README settings table is stale: python -m hde_link.docs_settings --write README.md")
