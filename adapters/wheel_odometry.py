@@ -2,8 +2,8 @@
 
 Three sources, one output: an `Increment` per record (time, heading change, displacement in
 the odometry frame). `TravelIntervals` groups increments into intervals of travel, closed
-after `interval_m` of distance or `interval_deg` of turn (NOTES 6: odometry heading error
-grows with distance and rotation, not with time).
+after `interval_m` of distance or `interval_deg` of turn (../shared/paper/NOTES.md item 6:
+odometry heading error grows with distance and rotation, not with time).
 """
 
 from __future__ import annotations

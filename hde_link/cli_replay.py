@@ -33,7 +33,8 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
                    "file (default: robot for carmen, foot for imu-csv)")
     p.add_argument("--method", choices=_methods(), help="core method (default: the profile's)")
     p.add_argument("--out", type=Path, metavar="OUT.csv",
-                   help="write the corrected track to this CSV (DESIGN.md output contract)")
+                   help="write the corrected track to this CSV (the output contract of "
+                        "../shared/DESIGN.md; README: Output CSV)")
     p.add_argument("--plot", type=Path, metavar="OUT.png",
                    help="write a plot of the track to this PNG")
     p.add_argument("--lenient", action="store_true",

@@ -360,3 +360,13 @@ def test_eval_robot_scores_filter_seeds_and_a_late_start(tmp_path: Path,
     assert row["raw_heading_deg"] > 20.0
     assert row["after_0_m"] < 0.05 * row["raw_heading_deg"]
     assert row["after_1e+06_m"] == row["raw_heading_deg"]
+
+
+def test_the_readme_synopsis_of_demo_lists_its_options() -> None:
+    from hde_link.cli import build_parser
+
+    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text(encoding="utf-8")
+    line = next(r for r in readme.splitlines() if r.startswith("hde-link demo "))
+    demo = build_parser()._subparsers._group_actions[0].choices["demo"]  # type: ignore[union-attr]
+    options = {o for a in demo._actions for o in a.option_strings if o.startswith("--")}
+    assert {o for o in options - {"--help"} if o not in line} == set()

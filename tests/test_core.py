@@ -61,13 +61,15 @@ def _loop(sides: int, side_intervals: int, turn_deg: float, turn_scale: float,
 
 @pytest.mark.parametrize("start_deg, nearest_deg", [(12.0, 0.0), (-30.0, 0.0), (60.0, 90.0)])
 def test_paper_method_pulls_towards_the_nearest_dominant_direction(start_deg, nearest_deg):
-    # NOTES 1: the nearest dominant direction attracts (the prose, not eq. 6 as printed)
+    # ../shared/paper/NOTES.md item 1: the nearest dominant direction attracts (the prose,
+    # not eq. 6 as printed)
     s = replace(settings_for("foot", "paper"), grid_offset_deg=0.0, ic_deg_per_u=0.01)
     ivs = _walk(0.0, 3000, 0.0)
     heading = np.degrees([c.heading_rad for c in run(s, ivs, start_deg * DEG)])
     late = heading[-1000:]
     assert abs(np.mean(late) - nearest_deg) < 2.0
-    # NOTES 4: the binary integrator keeps its energy; the swing does not grow beyond the start
+    # ../shared/paper/NOTES.md item 4: the binary integrator keeps its energy; the swing
+    # does not grow beyond the start
     assert np.max(np.abs(late - nearest_deg)) < abs(start_deg - nearest_deg) + 2.0
 
 
@@ -79,7 +81,8 @@ def test_paper_method_bounds_a_steady_drift_that_would_otherwise_grow():
     raw = np.array([c.raw_heading_rad for c in run(settings_for("foot", "none"), ivs, 0.0)])
     truth = _true_heading(ivs, 0.0, drift)
     assert _err_deg(raw, truth)[-1] > 80.0
-    # bounded, but it oscillates (NOTES 4): the binary I-controller keeps its energy
+    # bounded, but it oscillates (../shared/paper/NOTES.md item 4): the binary
+    # I-controller keeps its energy
     assert _err_deg(heading, truth)[-2000:].max() < 8.0
 
 

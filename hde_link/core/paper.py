@@ -54,8 +54,9 @@ def paper_update(p: np.ndarray, s: np.ndarray, u: float, dpsi: float, length_m: 
     if not s[S_LOCKED]:
         atten = 0.0
     out[O_ATTEN] = atten
-    # eqs. (5)-(7): the prose, not the printed set point (NOTES 1): the nearest dominant
-    # direction attracts, so e = wrap(psi - Psi_nearest) and I -= sign(e) i_c A.
+    # eqs. (5)-(7): the prose, not the printed set point (../shared/paper/NOTES.md item 1):
+    # the nearest dominant direction attracts, so e = wrap(psi - Psi_nearest) and
+    # I -= sign(e) i_c A.
     if s[S_LOCKED]:
         e = wrap_rad(s[S_PSI_LOOP] - s[S_GRID], 2.0 * math.pi / s[S_NDIRS])
         sign = 1.0 if e > 0.0 else (-1.0 if e < 0.0 else 0.0)
@@ -67,4 +68,5 @@ def paper_update(p: np.ndarray, s: np.ndarray, u: float, dpsi: float, length_m: 
     s[S_OMEGA_PREV] = omega
     s[S_OMEGA_STAR_PREV] = omega_star
     s[S_PSI_LOOP] += omega * u  # the loop integrates the filtered, corrected rate (Fig. 1)
-    return float(omega_d * u)  # eq. (14) read as psi_i = psi_{i-1} + omega_d T_i (NOTES 2)
+    # eq. (14) read as psi_i = psi_{i-1} + omega_d T_i (../shared/paper/NOTES.md item 2)
+    return float(omega_d * u)

@@ -1,4 +1,4 @@
-"""Write a replayed `Track` as the output CSV of DESIGN.md.
+"""Write a replayed `Track` as the output CSV of ../shared/DESIGN.md (README: Output CSV).
 
 Columns: `index,t_s,heading_deg,raw_heading_deg,x_m,y_m,raw_x_m,raw_y_m`, then the track's
 extra columns (for a foot IMU: `sample`). Headings are degrees, counter-clockwise positive,
