@@ -80,14 +80,6 @@ class Region:
         return sorted(math.radians((self.grid_offset_deg + k * self.grid_spacing_deg) % 360.0)
                       for k in range(n))
 
-    def grid_error_rad(self, heading_rad: float) -> float:
-        """Signed distance of a heading from the nearest dominant direction, rad (nan: no grid)."""
-        if not self.has_grid:
-            return math.nan
-        spacing = math.radians(self.grid_spacing_deg)
-        e = math.remainder(heading_rad - math.radians(self.grid_offset_deg), spacing)
-        return e
-
 
 @dataclass
 class Building:

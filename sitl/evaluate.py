@@ -44,10 +44,8 @@ def table3_scenarios(sensor: str = "nimu", seed0: int = 100,
 
 
 def _methods() -> tuple[str, ...]:
-    try:
-        from hde_link.core import METHODS
-    except ImportError:
-        return ("none",)
+    from hde_link.core import METHODS
+
     return tuple(METHODS)
 
 
@@ -55,12 +53,8 @@ def corrected_headings(rec: Recording, method: str, kind: str = "foot") -> np.nd
     """Headings after each interval from the core (method "none" without the core)."""
     vg, ff = rec.virtual, rec.footfalls
     assert vg is not None and ff is not None
-    try:
-        from hde_link.core import run, settings_for
-    except ImportError:
-        if method != "none":
-            raise
-        return vg.psi0_rad + np.cumsum(vg.dpsi_rad)
+    from hde_link.core import run, settings_for
+
     corr = run(settings_for(kind, method=method), _intervals(rec), vg.psi0_rad)
     return np.array([c.heading_rad for c in corr])
 

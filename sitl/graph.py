@@ -6,7 +6,6 @@ door links join rooms and halls; hall doors are joined pairwise by straight 'ope
 
 from __future__ import annotations
 
-import heapq
 import math
 from dataclasses import dataclass, field
 
@@ -41,29 +40,6 @@ class Graph:
         """(neighbour, edge id) pairs; the links into rooms only when `allow_rooms`."""
         return [(m, e) for m, e in self.adj.get(n, [])
                 if allow_rooms or not self.edges[e].element.startswith("door:room ")]
-
-    def shortest_path(self, src: int, dst: int) -> list[int]:
-        """Dijkstra over corridors, walkways and halls (never through rooms)."""
-        dist = {src: 0.0}
-        prev: dict[int, int] = {}
-        heap = [(0.0, src)]
-        while heap:
-            d, u = heapq.heappop(heap)
-            if u == dst:
-                break
-            if d > dist.get(u, math.inf):
-                continue
-            for v, e in self.neighbours(u):
-                nd = d + self.edges[e].length_m
-                if nd < dist.get(v, math.inf):
-                    dist[v], prev[v] = nd, u
-                    heapq.heappush(heap, (nd, v))
-        if dst not in dist:
-            raise ValueError(f"no path between nodes {src} and {dst}")
-        path = [dst]
-        while path[-1] != src:
-            path.append(prev[path[-1]])
-        return path[::-1]
 
     def edge_between(self, a: int, b: int) -> Edge:
         for m, e in self.adj[a]:

@@ -272,3 +272,13 @@ def test_an_infinite_grid_offset_or_evidence_min_is_refused_naming_it(kw):
         Settings(**kw)
     assert math.isnan(Settings(grid_offset_deg=math.nan).grid_offset_deg)
     assert Settings(grid_offset_deg=-45.0, evidence_min=-2.0).evidence_min == -2.0
+
+
+def test_the_settings_vector_has_one_number_per_layout_slot():
+    from hde_link.core import layout
+    from hde_link.core.settings import pack
+
+    slots = sorted(v for k, v in vars(layout).items() if k.startswith("P_"))
+    assert slots == list(range(layout.N_PARAMS))
+    for s in (Settings(), settings_for("foot")):
+        assert pack(s).shape == (layout.N_PARAMS,)

@@ -7,6 +7,8 @@ from dataclasses import dataclass, fields, replace
 
 import numpy as np
 
+from hde_link.core.layout import N_PARAMS
+
 #: "none" passes the input through; "paper" is Borenstein & Ojeda's binary I-controller;
 #: "pf" is our particle filter on grid offset, drift and turn scale (docs/methods.md).
 METHODS = ("none", "paper", "pf")
@@ -177,7 +179,7 @@ def settings_for(kind: str, method: str | None = None) -> Settings:
 def pack(s: Settings) -> np.ndarray:
     """Settings as the float vector the kernel reads (indices layout.P_*), SI units."""
     d = math.radians
-    return np.array([
+    vector = np.array([
         METHODS.index(s.method), PROGRESS_UNITS.index(s.progress_unit), s.dominant_directions,
         d(s.grid_offset_deg), d(s.straight_turn_deg), s.straight_ratio, s.window_m,
         s.run_max_m, s.acquire_m, d(s.ic_deg_per_u), s.tau_u, s.step_threshold_m,
@@ -188,3 +190,5 @@ def pack(s: Settings) -> np.ndarray:
         d(s.fix_max_deg), s.wander_m, s.evidence_min, s.noise_scale_min, s.noise_scale_max,
         s.building_change_per_run,
     ], dtype=np.float64)
+    assert len(vector) == N_PARAMS, "pack() and layout.P_* disagree"
+    return vector

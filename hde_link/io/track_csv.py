@@ -16,8 +16,6 @@ import numpy as np
 
 from hde_link.replay import Track
 
-COLUMNS = ("index", "t_s", "heading_deg", "raw_heading_deg", "x_m", "y_m", "raw_x_m", "raw_y_m")
-
 
 def track_columns(track: Track) -> dict[str, np.ndarray]:
     """The output columns in order, headings converted to degrees."""
