@@ -40,7 +40,8 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
     p.add_argument("--lenient", action="store_true",
                    help="skip (and count) bad records instead of stopping at the first")
     p.add_argument("--strict-time", action="store_true",
-                   help="carmen: a timestamp going backwards or standing still is an error")
+                   help="carmen only: a timestamp going backwards or standing still is an "
+                   "error (an IMU CSV's always is, unless --lenient)")
     g = p.add_argument_group("imu-csv options")
     g.add_argument("--column-map", metavar="MAP",
                    help="map other column names: t=time,gx=GyroX,...,az=AccZ")
@@ -82,6 +83,8 @@ def replay_file(path: Path, fmt: str | None = None, profile: str | None = None,
     if fmt != "imu-csv" and given:
         names = ", ".join("--" + k.replace("_", "-") for k in given)
         raise ValueError(f"{names}: only for --format imu-csv (this input is {fmt})")
+    if fmt != "carmen" and strict_time:  # an IMU CSV's clock is always checked
+        raise ValueError(f"--strict-time: only for --format carmen (this input is {fmt})")
     prof = load_profile(profile or DEFAULT_PROFILE[fmt]).with_method(method)
     with ProgressBar(f"replay {path.name}") as bar:
         callback = bar if progress else None

@@ -178,6 +178,15 @@ def test_imu_options_on_a_carmen_log_are_an_error(
     assert "only for --format imu-csv" in capsys.readouterr().err
 
 
+def test_strict_time_on_an_imu_csv_is_an_error(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    imu = tmp_path / "w.imu.csv"
+    imu.write_text("t_s,gx_rad_s,gy_rad_s,gz_rad_s,ax_m_s2,ay_m_s2,az_m_s2\n0,0,0,0,0,0,9.8\n")
+    assert main(["replay", str(imu), "--strict-time"]) == 2
+    assert ("hde-link: error: --strict-time: only for --format carmen (this input is imu-csv)"
+            in capsys.readouterr().err)
+
+
 def test_plot_with_and_without_a_reference(tmp_path: Path) -> None:
     log = write_log(tmp_path, odom_lines())
     assert main(["replay", str(log), "--plot", str(tmp_path / "a.png")]) == 0
