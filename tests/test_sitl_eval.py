@@ -65,6 +65,40 @@ def test_a_robot_in_the_office_holds_its_heading_through_the_replay_path():
     assert robot["pf"]["final_m"] < robot["none"]["final_m"]
 
 
+@pytest.mark.parametrize("seed", [11, 14, 17])
+def test_a_robot_that_drifts_past_half_a_quarter_turn_before_the_lock_ends_on_the_right_axis(
+        tmp_path, seed):
+    """Odometry that drifts 0.8 deg/m: the raw heading is 65-105 deg off within 100 m, before
+    the grid is known. The grid alone cannot tell a heading 90 deg off from a right one; the
+    filter's own history of the drift since the start can (before 2026-12-17 these runs ended
+    a quarter turn off, 75-78 deg mean error)."""
+    from dataclasses import replace
+    from pathlib import Path
+
+    import numpy as np
+    from hde_link.sitl.record_io import write_recording
+    from hde_link.sitl.scenario import load_scenario
+    from hde_link.sitl.simulate import simulate
+
+    from hde_link.cli_replay import replay_file
+    from hde_link.io.carmen import read_reference
+
+    rec = simulate(replace(load_scenario("office_robot"), seed=seed, duration_s=600.0))
+    meta = write_recording(rec, tmp_path)
+    truth = read_reference(meta["files"]["truth"])
+    track, _, _ = replay_file(Path(meta["files"]["odom"]), "carmen", "robot", "pf",
+                              progress=False)
+    row = np.searchsorted(track.index, truth["odom_index"])
+
+    def err_deg(heading):
+        return np.degrees(np.abs(np.angle(np.exp(1j * (heading[row] - truth["theta_rad"])))))
+
+    early = track.distance_m[row] < 100.0
+    assert err_deg(track.raw_heading_rad)[early].max() > 60.0
+    last = err_deg(track.heading_rad)[2 * len(row) // 3:]
+    assert last.mean() < 8.0
+
+
 def test_a_segway_scenario_is_replayed_with_the_segway_profile_and_a_walker_is_refused():
     res = evaluate_robots(seeds=(7,), scenario="campus_segway", methods=("none",),
                           duration_s=60.0)

@@ -28,8 +28,11 @@ U_SECONDS = 0
  S_MODE_WEIGHT, S_RING_HEAD, S_WIN_M, S_EVIDENCE, S_RUN_EPOCHS, S_IN_RUN, S_RUN_COUNT,
  S_GRID0, S_GRID0_VAR,
  # pf: the leading particle's building: its grid's turn against the first, NaN on the first
- S_GRID_TURN) = range(38)
-N_SCALARS = 38
+ S_GRID_TURN,
+ # pf: the leading hypothesis' drift of the raw heading since the start (unwrapped: a - a0)
+ # and its spread; 1 when the output frame is the start's (the lock took the start grid)
+ S_DRIFTED, S_DRIFTED_VAR, S_FRAME_START) = range(41)
+N_SCALARS = 41
 
 RING = 64  # recent interval ends of the raw track: path (m), progress (u), heading, position
 S_RING_PATH = N_SCALARS

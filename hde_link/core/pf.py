@@ -44,9 +44,12 @@ from hde_link.core.layout import (
     P_WANDER,
     PARTICLE,
     S_DRIFT,
+    S_DRIFTED,
+    S_DRIFTED_VAR,
     S_EPOCHS,
     S_EVIDENCE,
     S_FRAME,
+    S_FRAME_START,
     S_GAP_ABS_ROT,
     S_GAP_ROT,
     S_GAP_U,
@@ -121,7 +124,7 @@ def pf_init(p: np.ndarray, s: np.ndarray, q: np.ndarray) -> None:
     s[S_P_ON] = s[S_P_STRAIGHT] = p[P_ON0]
     s[S_P_DIAG] = 0.5 if p[P_NDIRS] == 8 else (0.1 if p[P_NDIRS] == 0 else 0.0)
     if given:
-        s[S_LOCKED] = 1.0
+        s[S_LOCKED] = s[S_FRAME_START] = 1.0
         s[S_FRAME] = p[P_GRID]
 
 
@@ -261,7 +264,9 @@ def _mode(p: np.ndarray, s: np.ndarray, q: np.ndarray) -> tuple[float, float]:
     """The leading hypothesis: the particles whose grid offset (modulo the grid spacing)
     is near the heaviest one's. Puts their mean drift and scale in S_DRIFT, S_SCALE, the
     spread of their offset in S_OFFSET_VAR, the grid direction they started from in
-    S_GRID0 and the heaviest one's building (S_GRID_TURN); returns (their mean offset,
+    S_GRID0, how far the raw heading has drifted since the start by their histories
+    (S_DRIFTED: a - a0, not wrapped) and the heaviest one's building (S_GRID_TURN);
+    returns (their mean offset,
     wrapped to the grid spacing, and their weight)."""
     per = _spacing(p)
     best = 0
@@ -270,6 +275,7 @@ def _mode(p: np.ndarray, s: np.ndarray, q: np.ndarray) -> tuple[float, float]:
             best = i
     a0, start0 = _particle(q, best)[X_A], _particle(q, best)[X_A0]
     w_sum = a_sum = a_sq = b_sum = k_sum = b_sq = k_sq = start_sum = start_sq = 0.0
+    t_sum = t_sq = 0.0
     for i in range(N):
         x = _particle(q, i)
         da = wrap_rad(x[X_A] - a0, per)
@@ -281,6 +287,9 @@ def _mode(p: np.ndarray, s: np.ndarray, q: np.ndarray) -> tuple[float, float]:
             d0 = wrap_rad(x[X_A0] - start0, per)
             start_sum += w * d0
             start_sq += w * d0 * d0
+            dt = (x[X_A] - x[X_A0]) - (a0 - start0)  # drift since the start, unwrapped
+            t_sum += w * dt
+            t_sq += w * (x[C_AA] + dt * dt)
             b_sum += w * x[X_B]
             k_sum += w * x[X_K]
             b_sq += w * (x[C_BB] + x[X_B] ** 2)
@@ -293,6 +302,8 @@ def _mode(p: np.ndarray, s: np.ndarray, q: np.ndarray) -> tuple[float, float]:
     s[S_OFFSET_VAR] = a_sq / w_sum - a_mean ** 2
     s[S_GRID0] = wrap_rad(start0 + start_sum / w_sum, per)
     s[S_GRID0_VAR] = start_sq / w_sum - (start_sum / w_sum) ** 2
+    s[S_DRIFTED] = a0 - start0 + t_sum / w_sum
+    s[S_DRIFTED_VAR] = t_sq / w_sum - (t_sum / w_sum) ** 2
     s[S_GRID_TURN] = _particle(q, best)[X_G]
     return wrap_rad(a0 + a_mean, per), w_sum
 
@@ -339,13 +350,21 @@ def _at_epoch(p: np.ndarray, s: np.ndarray, q: np.ndarray, psi: float, raw: floa
         # its frame at the lock and does not jump
         if 4.0 * s[S_GRID0_VAR] < (0.5 * per) ** 2:
             s[S_FRAME] = s[S_GRID0]
+            s[S_FRAME_START] = 1.0
         else:
             s[S_FRAME] = psi - raw + offset
         s[S_GRID] = wrap_rad(s[S_FRAME], per)
     if not s[S_LOCKED] or s[S_SUSPENDED] or on < ON_TO_FIX:
         return 0.0
     fix = wrap_rad(raw - offset + s[S_FRAME] - psi, per)
+    turns = 0.0
+    if s[S_FRAME_START] and 4.0 * s[S_DRIFTED_VAR] < (0.5 * per) ** 2:
+        # in the start's frame the heading is the raw one less the drift since the start:
+        # the hypothesis' history tells which of the grid directions that is, also when the
+        # drift before the lock passed half the spacing
+        turns = per * round((raw - s[S_DRIFTED] - psi - fix) / per)
     fix *= _shrink(fix, s[S_OFFSET_VAR])  # a fix within the offset's own spread is noise
+    fix += turns
     return float(max(-p[P_FIX_MAX], min(p[P_FIX_MAX], fix)))
 
 
