@@ -195,8 +195,9 @@ def score_scenario(scenario: str, methods: tuple[str, ...] | None = None) -> dic
     return out
 
 
-#: Robots for an hour in the office floor: the shipped scenario with these seeds.
-ROBOT_SCENARIO, ROBOT_SEEDS = "office_robot", (6, 7, 8, 9)
+#: Robots for an hour in the office floor: the shipped scenario with these seeds (24: the
+#: first four alone were kinder than the rest, 3.4 deg against 5.2 over all)
+ROBOT_SCENARIO, ROBOT_SEEDS = "office_robot", tuple(range(6, 30))
 #: The profile each wheeled mover is replayed with unless one is given.
 MOVER_PROFILES = {"robot": "robot", "segway": "segway"}
 
@@ -316,7 +317,8 @@ def main_eval(argv: list[str] | None = None) -> int:
                     "--robots: this wheeled scenario instead of the office robots)")
     ap.add_argument("--robots", action="store_true",
                     help="score robots driving the office floor for an hour instead "
-                         f"({ROBOT_SCENARIO}, seeds {', '.join(map(str, ROBOT_SEEDS))})")
+                         f"({ROBOT_SCENARIO}, seeds {ROBOT_SEEDS[0]}-{ROBOT_SEEDS[-1]}: "
+                         "about 3 minutes)")
     ap.add_argument("--profile", help="with --robots: replay with this profile (default: "
                     "the mover's: " + ", ".join(f"{k} -> {v}" for k, v in MOVER_PROFILES.items())
                     + ")")
