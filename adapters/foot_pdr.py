@@ -16,6 +16,7 @@ from dataclasses import dataclass, field, fields
 
 import numpy as np
 
+from hde_link.angles import wrap_rad_array
 from hde_link.core.types import Interval
 from hde_link.io.imu_csv import ImuRecording
 
@@ -189,7 +190,7 @@ def footfalls_to_intervals(footfalls: Footfalls, min_stride_m: float = DEFAULTS.
         return [], 0.0
     psi, length, dur = stride_geometry(footfalls, min_stride_m)
     dpsi = np.diff(psi, prepend=psi[0])
-    dpsi = (dpsi + np.pi) % (2 * np.pi) - np.pi
+    dpsi = wrap_rad_array(dpsi)
     return [Interval(int(footfalls.stride[i + 1]), float(dur[i]), float(dpsi[i]),
                      float(length[i])) for i in range(len(psi))], float(psi[0])
 

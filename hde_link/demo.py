@@ -15,6 +15,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from hde_link.angles import wrap_rad_array
 from hde_link.cli_args import finite, whole_number
 
 if TYPE_CHECKING:
@@ -79,7 +80,7 @@ def errors(track: Track, truth: dict[str, np.ndarray]) -> dict[str, float]:
     out = {}
     for name, h, x, y in (("raw", track.raw_heading_rad, track.raw_x_m, track.raw_y_m),
                           ("hde", track.heading_rad, track.x_m, track.y_m)):
-        err = np.abs(np.angle(np.exp(1j * (h[row] - th))))
+        err = np.abs(wrap_rad_array(h[row] - th))
         out[f"{name}_heading_deg"] = float(np.degrees(err.mean()))
         out[f"{name}_final_m"] = math.hypot(x[row][-1] - tx, y[row][-1] - ty)
     return out

@@ -7,16 +7,13 @@ from pathlib import Path
 
 import numpy as np
 
+from hde_link.angles import wrap_rad_array
 from hde_link.core import Settings
 from hde_link.io.carmen import read_reference
 from hde_link.replay import Track, replay_carmen
 
 ALIGN_M = 50.0  # the reference is turned onto raw odometry over this first stretch
 IGNORE_M = 20.0  # errors are not scored over this first stretch
-
-
-def _wrap(a: np.ndarray) -> np.ndarray:
-    return (a + np.pi) % (2 * np.pi) - np.pi
 
 
 def fit_rigid(px: np.ndarray, py: np.ndarray, qx: np.ndarray,
@@ -36,7 +33,7 @@ def _errors(heading: np.ndarray, x: np.ndarray, y: np.ndarray, ref: dict[str, np
     c, s = np.cos(rot), np.sin(rot)
     rx = c * ref["x_m"] - s * ref["y_m"] + tx
     ry = s * ref["x_m"] + c * ref["y_m"] + ty
-    err = np.abs(_wrap(heading - ref["theta_rad"] - rot))[scored]
+    err = np.abs(wrap_rad_array(heading - ref["theta_rad"] - rot))[scored]
     pos = np.hypot(x - rx, y - ry)[scored]
     return float(np.degrees(err.mean())), float(100.0 * np.mean(pos / dist[scored]))
 
@@ -102,7 +99,7 @@ def oracle_after(track: Track, ref: dict[str, np.ndarray], start_m: float) -> Tr
     row = np.clip(np.searchsorted(track.index, ref["odom_index"]), 0, len(track.index) - 1)
     raw = np.unwrap(track.raw_heading_rad)
     # the drift (raw - reference) changes slowly: unwrap it, not the sparse reference
-    drift = np.unwrap(_wrap(raw[row] - ref["theta_rad"]))
+    drift = np.unwrap(wrap_rad_array(raw[row] - ref["theta_rad"]))
     drift = np.interp(np.arange(len(raw)), row, drift - drift[0])
     late = track.distance_m >= start_m
     heading = np.where(late, raw - drift, raw)

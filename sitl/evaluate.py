@@ -19,6 +19,7 @@ import numpy as np
 from hde_link.sitl.scenario import Scenario, scenario_from_dict
 from hde_link.sitl.simulate import Recording, simulate
 
+from hde_link.angles import wrap_rad_array
 from hde_link.cli import print_error
 from hde_link.io.json_out import dumps, write_json
 
@@ -74,7 +75,7 @@ def score(rec: Recording, heading_rad: np.ndarray) -> dict[str, float]:
     """Heading error (deg) over strides and return position error (m, % of distance)."""
     ff, vg = rec.footfalls, rec.virtual
     assert ff is not None and vg is not None
-    err = np.angle(np.exp(1j * (heading_rad - ff.heading_rad)))
+    err = wrap_rad_array(heading_rad - ff.heading_rad)
     x = np.sum(vg.length_m * np.cos(heading_rad))
     y = np.sum(vg.length_m * np.sin(heading_rad))
     rpe = math.hypot(x - (ff.x_m[-1] - ff.x_m[0]), y - (ff.y_m[-1] - ff.y_m[0]))

@@ -8,6 +8,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+from hde_link.angles import wrap_rad_array
 from hde_link.core import (
     Corrector,
     Interval,
@@ -37,7 +38,7 @@ def _true_heading(intervals: list[Interval], start_rad: float, drift: float) -> 
 
 
 def _err_deg(heading: np.ndarray, truth: np.ndarray) -> np.ndarray:
-    return np.degrees(np.abs(np.angle(np.exp(1j * (heading - truth)))))
+    return np.degrees(np.abs(wrap_rad_array(heading - truth)))
 
 
 def _loop(sides: int, side_intervals: int, turn_deg: float, turn_scale: float,

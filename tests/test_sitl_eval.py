@@ -80,6 +80,7 @@ def test_a_robot_that_drifts_past_half_a_quarter_turn_before_the_lock_ends_on_th
     from hde_link.sitl.scenario import load_scenario
     from hde_link.sitl.simulate import simulate
 
+    from hde_link.angles import wrap_rad_array
     from hde_link.cli_replay import replay_file
     from hde_link.io.carmen import read_reference
 
@@ -91,7 +92,7 @@ def test_a_robot_that_drifts_past_half_a_quarter_turn_before_the_lock_ends_on_th
     row = np.searchsorted(track.index, truth["odom_index"])
 
     def err_deg(heading):
-        return np.degrees(np.abs(np.angle(np.exp(1j * (heading[row] - truth["theta_rad"])))))
+        return np.degrees(np.abs(wrap_rad_array(heading[row] - truth["theta_rad"])))
 
     early = track.distance_m[row] < 100.0
     assert err_deg(track.raw_heading_rad)[early].max() > 60.0
