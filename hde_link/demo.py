@@ -72,9 +72,9 @@ def errors(track: Track, truth: dict[str, np.ndarray]) -> dict[str, float]:
     The truth is in the odometry frame (its first pose is the raw odometry's 0 0 0), so no
     alignment is needed; rows are matched by ODOM line number.
     """
-    row = np.searchsorted(track.index, truth["odom_index"])
-    ok = (row < len(track.index)) & (track.index[np.minimum(row, len(track.index) - 1)]
-                                     == truth["odom_index"])
+    from hde_link.replay import rows_at
+
+    row, ok = rows_at(track, truth["odom_index"])
     row, th = row[ok], truth["theta_rad"][ok]
     tx, ty = truth["x_m"][ok][-1], truth["y_m"][ok][-1]
     out = {}

@@ -10,7 +10,7 @@ import numpy as np
 from hde_link.angles import wrap_rad_array
 from hde_link.core import Settings
 from hde_link.io.carmen import read_reference
-from hde_link.replay import Track, replay_carmen
+from hde_link.replay import Track, replay_carmen, rows_at
 
 ALIGN_M = 50.0  # the reference is turned onto raw odometry over this first stretch
 IGNORE_M = 20.0  # errors are not scored over this first stretch
@@ -52,8 +52,7 @@ def score(track: Track, ref: dict[str, np.ndarray]) -> dict[str, float]:
         ValueError: fewer than 3 reference poses at ODOM lines of the track in its first
             ALIGN_M metres, or none after IGNORE_M (a reference for another log, a short log).
     """
-    row = np.clip(np.searchsorted(track.index, ref["odom_index"]), 0, len(track.index) - 1)
-    keep = track.index[row] == ref["odom_index"]
+    row, keep = rows_at(track, ref["odom_index"])
     row = row[keep]
     ref = {k: v[keep] for k, v in ref.items()}
     dist = track.distance_m[row]
@@ -94,12 +93,20 @@ def oracle_after(track: Track, ref: dict[str, np.ndarray], start_m: float) -> Tr
     raw odometry before, from then on the reference heading in the odometry frame of the
     start (anchored at the first reference pose, so the drift before `start_m` is taken out
     too), positions rebuilt from the raw step lengths. Scored like any track, it shows what
-    the first metres alone cost under the own-frame rule of `score`.
+    the first metres alone cost under the own-frame rule of `score`. Reference poses at ODOM
+    lines the track does not have are left out, as in `score`.
+
+    Raises:
+        ValueError: no reference pose is at an ODOM line of the track.
     """
-    row = np.clip(np.searchsorted(track.index, ref["odom_index"]), 0, len(track.index) - 1)
+    row, keep = rows_at(track, ref["odom_index"])
+    if not keep.any():
+        raise ValueError(f"none of the {len(keep)} reference poses is at an ODOM line of the "
+                         "track")
+    row, theta = row[keep], ref["theta_rad"][keep]
     raw = np.unwrap(track.raw_heading_rad)
     # the drift (raw - reference) changes slowly: unwrap it, not the sparse reference
-    drift = np.unwrap(wrap_rad_array(raw[row] - ref["theta_rad"]))
+    drift = np.unwrap(wrap_rad_array(raw[row] - theta))
     drift = np.interp(np.arange(len(raw)), row, drift - drift[0])
     late = track.distance_m >= start_m
     heading = np.where(late, raw - drift, raw)

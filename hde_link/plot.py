@@ -11,7 +11,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from hde_link.replay import Track
+from hde_link.replay import Track, rows_at
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -65,8 +65,7 @@ def _odometry_reference(path: Path, track: Track, aligned: bool) -> Reference:
     from hde_link.io.errors import InputError
 
     ref = read_reference(path)
-    row = np.clip(np.searchsorted(track.index, ref["odom_index"]), 0, len(track.index) - 1)
-    keep = track.index[row] == ref["odom_index"]
+    row, keep = rows_at(track, ref["odom_index"])
     if not keep.any():
         raise InputError(str(path), 0, f"none of its {len(keep)} poses is at an ODOM line of "
                          "the log (odom_index counts the log's ODOM lines from 0)")

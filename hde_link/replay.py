@@ -39,6 +39,16 @@ class Track:
         return np.concatenate([[0.0], np.cumsum(step)])
 
 
+def rows_at(track: Track, index: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The track's rows at these record numbers (a reference's `odom_index`), and `keep`:
+    True where the track has a row with that number. Both are as long as `index`; where
+    `keep` is False the row is a neighbour's (the record was skipped or is past the end), so
+    callers use `rows[keep]` against `reference[keep]`. `track.index` must increase.
+    """
+    rows = np.clip(np.searchsorted(track.index, index), 0, len(track.index) - 1)
+    return rows, track.index[rows] == index
+
+
 def replay_carmen(path: str | Path, settings: Settings, *, interval_m: float = 0.3,
                   interval_deg: float = 15.0, lenient: bool = False,
                   strict_time: bool = False, progress: Progress | None = None) -> Track:

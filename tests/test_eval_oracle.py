@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from hde_link.angles import wrap_rad_array
 from hde_link.eval_robot import oracle_after, score
 from hde_link.replay import Track
 
@@ -35,6 +36,23 @@ def test_a_perfect_corrector_from_the_start_scores_zero_and_after_the_end_scores
     assert raw > 20.0
     assert score(oracle_after(track, ref, 0.0), ref)["hde_heading_deg"] < 0.1
     assert score(oracle_after(track, ref, 1e6), ref)["hde_heading_deg"] == raw
+
+
+def test_reference_poses_at_odom_lines_the_track_does_not_have_are_left_out():
+    """A reference pose at an ODOM line missing from the track (skipped, or past its end)
+    is not matched to a neighbouring row: the oracle from the start is the true heading at
+    every row (matched to the track's last row, the poses past its end, a corner later, put
+    that row a quarter turn off)."""
+    track, ref = _drifting_square(0.5)
+    have = (track.index < 550) | (track.index >= 650)  # a gap across a corner (line 599)
+    have[-100:] = False  # and the last 10 m, across the corner at line 2299
+    gappy = Track(*(getattr(track, f)[have] for f in ("index", "t_s", "heading_rad",
+                                                      "raw_heading_rad", "x_m", "y_m",
+                                                      "raw_x_m", "raw_y_m")))
+    oracle = oracle_after(gappy, ref, 0.0)
+    err = wrap_rad_array(oracle.heading_rad - ref["theta_rad"][gappy.index])
+    assert np.degrees(np.abs(err)).max() < 1e-6
+    assert score(oracle, ref)["hde_heading_deg"] < 1e-6
 
 
 def test_taking_over_late_costs_more_the_faster_the_drift():

@@ -83,13 +83,15 @@ def test_a_robot_that_drifts_past_half_a_quarter_turn_before_the_lock_ends_on_th
     from hde_link.angles import wrap_rad_array
     from hde_link.cli_replay import replay_file
     from hde_link.io.carmen import read_reference
+    from hde_link.replay import rows_at
 
     rec = simulate(replace(load_scenario("office_robot"), seed=seed, duration_s=600.0))
     meta = write_recording(rec, tmp_path)
     truth = read_reference(meta["files"]["truth"])
     track, _, _ = replay_file(Path(meta["files"]["odom"]), "carmen", "robot", "pf",
                               progress=False)
-    row = np.searchsorted(track.index, truth["odom_index"])
+    row, keep = rows_at(track, truth["odom_index"])
+    assert keep.all()  # the truth has a pose at every ODOM line
 
     def err_deg(heading):
         return np.degrees(np.abs(wrap_rad_array(heading[row] - truth["theta_rad"])))
