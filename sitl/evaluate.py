@@ -56,11 +56,11 @@ def corrected_headings(rec: Recording, method: str, kind: str = "foot") -> np.nd
     assert vg is not None and ff is not None
     from hde_link.core import run, settings_for
 
-    corr = run(settings_for(kind, method=method), _intervals(rec), vg.psi0_rad)
+    corr = run(settings_for(kind, method=method), walk_intervals(rec), vg.psi0_rad)
     return np.array([c.heading_rad for c in corr])
 
 
-def _intervals(rec: Recording) -> list[Any]:
+def walk_intervals(rec: Recording) -> list[Any]:
     """The core's intervals of a footfall-level walk, one per stride (index from 1)."""
     from hde_link.core.types import Interval
 
@@ -139,7 +139,7 @@ def turned_entries(rec: Recording, after_m: float = 30.0, tol_deg: float = 3.0,
     core = Corrector(settings_for("foot"), vg.psi0_rad)
     path = np.concatenate([[0.0], np.cumsum(vg.length_m)])
     entered: list[tuple[int, Any]] = []  # (footfall, region) of entries still to be judged
-    for i, interval in enumerate(_intervals(rec)):
+    for i, interval in enumerate(walk_intervals(rec)):
         c = core.push(interval)
         k = i + 1  # footfall after this interval
         if turned(regions[k]) and regions[k] is not regions[k - 1]:

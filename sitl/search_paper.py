@@ -10,12 +10,11 @@ import argparse
 from dataclasses import replace
 
 import numpy as np
-from hde_link.sitl.evaluate import score, table3_scenarios
+from hde_link.sitl.evaluate import score, table3_scenarios, walk_intervals
 from hde_link.sitl.scenario import scenario_from_dict
 from hde_link.sitl.simulate import simulate
 
 from hde_link.core import run, settings_for
-from hde_link.core.types import Interval
 
 GAINS_DEG_S = (0.0002, 0.0003, 0.0005, 0.0007, 0.001, 0.002, 0.005)
 TAUS_S = (2.0, 5.0, 10.0, 20.0, 40.0)
@@ -28,11 +27,8 @@ def main(argv: list[str] | None = None) -> int:
     recs = [simulate(scenario_from_dict(d, d["name"])) for d in table3_scenarios(seed0=args.seed)]
     walks = []
     for rec in recs:
-        vg, ff = rec.virtual, rec.footfalls
-        assert vg is not None and ff is not None
-        dur = np.diff(ff.t_s)
-        walks.append((rec, vg.psi0_rad, [Interval(i + 1, float(dur[i]), float(vg.dpsi_rad[i]),
-                                                  float(vg.length_m[i])) for i in range(len(dur))]))
+        assert rec.virtual is not None
+        walks.append((rec, rec.virtual.psi0_rad, walk_intervals(rec)))
     distance_m = np.mean([rec.distance_m for rec, _, _ in walks])
     print(f"{'i_c deg/s':>10} {'tau s':>6} {'heading deg':>12} {'return m':>9} {'return %':>9}")
     for gain in GAINS_DEG_S:
