@@ -32,7 +32,9 @@ from hde_link.io.imu_csv import (
 )
 from hde_link.io.text import parse_number, read_text
 
-Corrector = Callable[[list[Interval], float], Sequence[float]]
+#: correct(intervals, psi0_rad) -> the corrected heading of every stride, rad (one per
+#: interval); not the core's `Corrector` class, which it may wrap (`hde_corrector`)
+HeadingFn = Callable[[list[Interval], float], Sequence[float]]
 REFERENCE_HEADER = ["stride", "x_m", "y_m"]
 
 
@@ -60,7 +62,7 @@ def fit_rotation(est: np.ndarray, ref: np.ndarray) -> tuple[np.ndarray, bool]:
     return best[1], best[2]
 
 
-def read_reference(path: Path, last_stride: int | None = None
+def read_stride_reference(path: Path, last_stride: int | None = None
                    ) -> tuple[np.ndarray, np.ndarray]:
     """(stride numbers, (n, 2) positions, m) of a `stride,x_m,y_m` file (header row first).
 
@@ -110,13 +112,13 @@ def _finite(cell: str, where: str) -> float:
     return value
 
 
-def evaluate_walk(imu_path: Path, correct: Corrector = identity,
+def evaluate_walk(imu_path: Path, correct: HeadingFn = identity,
                   settings: PdrSettings = DEFAULTS) -> dict[str, object]:
     """Score one walk; see the module docstring. Keys are described in `format_table`."""
     return score_recording(imu_path, read_imu_csv(imu_path, lenient=True), correct, settings)
 
 
-def score_recording(imu_path: Path, rec: ImuRecording, correct: Corrector = identity,
+def score_recording(imu_path: Path, rec: ImuRecording, correct: HeadingFn = identity,
                     settings: PdrSettings = DEFAULTS) -> dict[str, object]:
     """Score one walk from a recording already read (and perhaps altered) from imu_path.
 
@@ -140,7 +142,7 @@ def score_recording(imu_path: Path, rec: ImuRecording, correct: Corrector = iden
                               "note": repair_note(rec.repairs)}
     ref_path = imu_path.with_name(f"{name}.reference.csv")
     if ref_path.exists():
-        strides, ref = read_reference(ref_path, len(ff) - 1)
+        strides, ref = read_stride_reference(ref_path, len(ff) - 1)
         row["reference_strides"] = int(strides.max())
         m, mirrored = fit_rotation(xy[strides], ref)
         err = np.linalg.norm(xy[strides] @ m.T - ref, axis=1)
@@ -155,7 +157,7 @@ def score_recording(imu_path: Path, rec: ImuRecording, correct: Corrector = iden
     return row
 
 
-def evaluate_walks(data_dir: str | Path, correct: Corrector = identity,
+def evaluate_walks(data_dir: str | Path, correct: HeadingFn = identity,
                    settings: PdrSettings = DEFAULTS) -> list[dict[str, object]]:
     """Score every `*.imu.csv` in data_dir (sorted by name); one dict per walk.
 
@@ -186,7 +188,7 @@ def format_notes(rows: list[dict[str, object]]) -> str:
     return "\n".join(f"note: {r['walk']}: {r['note']}" for r in rows if r.get("note"))
 
 
-def hde_corrector(method: str | None = None) -> Corrector:
+def hde_corrector(method: str | None = None) -> HeadingFn:
     """The HDE core with its foot settings (`method`: one of core.METHODS, None = default)."""
     from hde_link import core
 

@@ -96,9 +96,9 @@ def _odometry_reference(path: Path, track: Track, aligned: bool) -> Reference:
 
 
 def _footprints(path: Path, track: Track) -> Reference:
-    from hde_link.eval_foot import fit_rotation, read_reference
+    from hde_link.eval_foot import fit_rotation, read_stride_reference
 
-    strides, ref = read_reference(path, int(track.index[-1]))
+    strides, ref = read_stride_reference(path, int(track.index[-1]))
     rows = np.searchsorted(track.index, strides)
     dist = track.distance_m[rows]
     errors: dict[str, tuple[np.ndarray, str]] = {}

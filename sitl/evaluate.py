@@ -83,7 +83,7 @@ def score(rec: Recording, heading_rad: np.ndarray) -> dict[str, float]:
             "rpe_m": round(rpe, 3), "rpe_pct": round(100 * rpe / rec.distance_m, 4)}
 
 
-def evaluate_walks(scenarios: list[dict[str, Any]], methods: tuple[str, ...] | None = None,
+def evaluate_sim_walks(scenarios: list[dict[str, Any]], methods: tuple[str, ...] | None = None,
                    ) -> dict[str, Any]:
     """Run and score walks given as scenario dicts; returns {"walks": [...], "average": {...}}."""
     return _evaluate([scenario_from_dict(d, d["name"]) for d in scenarios], methods)
@@ -91,7 +91,7 @@ def evaluate_walks(scenarios: list[dict[str, Any]], methods: tuple[str, ...] | N
 
 def evaluate_seeds(scenario: str, seeds: list[int], methods: tuple[str, ...] | None = None,
                    ) -> dict[str, Any]:
-    """One footfall-level scenario (name or path) once per seed, scored like `evaluate_walks`.
+    """One footfall-level scenario (name or path) once per seed, scored like `evaluate_sim_walks`.
 
     Raises:
         ValueError: unknown scenario, or its mover is not a walker at footfall level.
@@ -347,7 +347,7 @@ def main_eval(argv: list[str] | None = None) -> int:
             res = score_scenario(args.scenario)
             text = dumps(res)
         else:
-            res = evaluate_walks(table3_scenarios(args.sensor or "nimu",
+            res = evaluate_sim_walks(table3_scenarios(args.sensor or "nimu",
                                                   100 if args.seed is None else args.seed))
             text = format_table(res)
     except ValueError as exc:

@@ -11,7 +11,7 @@ from hde_link.adapters.foot_pdr import PdrSettings
 from hde_link.adapters.gyro_drift import inject_gyro_drift
 
 from hde_link.cli import main
-from hde_link.eval_foot import format_notes, read_reference, score_recording
+from hde_link.eval_foot import format_notes, read_stride_reference, score_recording
 from hde_link.io.errors import InputError
 from hde_link.io.imu_csv import ImuRecording, read_imu_csv
 from hde_link.profiles_load import load_profile
@@ -228,14 +228,14 @@ def _reference(tmp_path: Path, text: str) -> Path:
 ])
 def test_bad_reference_names_file_and_line(tmp_path: Path, text: str, message: str) -> None:
     with pytest.raises(ValueError, match=re.escape("g.reference.csv: " + message)):
-        read_reference(_reference(tmp_path, text))
+        read_stride_reference(_reference(tmp_path, text))
 
 
 def test_reference_that_is_not_utf8_names_the_line(tmp_path: Path) -> None:
     p = tmp_path / "g.reference.csv"
     p.write_bytes(b"stride,x_m,y_m\n0,0,0\n1,1\xff,0\n")
     with pytest.raises(InputError, match=r"g\.reference\.csv:3: not UTF-8"):
-        read_reference(p)
+        read_stride_reference(p)
 
 
 def test_eval_notes_the_repairs_of_each_walk(tmp_path: Path) -> None:

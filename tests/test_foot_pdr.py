@@ -16,7 +16,7 @@ from hde_link.adapters.foot_pdr import (
 from hde_link.adapters.gyro_drift import inject_gyro_drift
 from hde_link.adapters.zupt_numpy import zupt_filter_numpy
 
-from hde_link.eval_foot import evaluate_walk, fit_rotation, read_reference
+from hde_link.eval_foot import evaluate_walk, fit_rotation, read_stride_reference
 from hde_link.io.imu_csv import ImuRecording, read_imu_csv
 
 DATA = Path(__file__).resolve().parents[1] / ".." / "shared" / "data" / "foot"
@@ -88,7 +88,7 @@ def test_drift_injection_is_seeded_and_about_the_vertical() -> None:
 @needs_data
 @pytest.mark.parametrize("name", GDINAV)
 def test_one_footfall_per_reference_stride(name: str) -> None:
-    strides, _ = read_reference(DATA / f"{name}.reference.csv")
+    strides, _ = read_stride_reference(DATA / f"{name}.reference.csv")
     assert abs(len(_walk(name).footfalls) - (strides.max() + 1)) <= 1
 
 
@@ -96,7 +96,7 @@ def test_one_footfall_per_reference_stride(name: str) -> None:
 @pytest.mark.parametrize("name", GDINAV)
 def test_pdr_alone_ends_within_a_few_percent(name: str) -> None:
     ff = _walk(name).footfalls
-    strides, ref = read_reference(DATA / f"{name}.reference.csv")
+    strides, ref = read_stride_reference(DATA / f"{name}.reference.csv")
     xy = np.column_stack([ff.x_m - ff.x_m[0], ff.y_m - ff.y_m[0]])[strides]
     m, _ = fit_rotation(xy, ref)
     dist = np.hypot(np.diff(ff.x_m), np.diff(ff.y_m))[: strides.max()].sum()

@@ -8,7 +8,7 @@ import pytest
 from hde_link.sitl.evaluate import (
     evaluate_robots,
     evaluate_seeds,
-    evaluate_walks,
+    evaluate_sim_walks,
     main_eval,
     table3_scenarios,
 )
@@ -38,7 +38,7 @@ def test_uncorrected_pdr_errors_are_of_the_papers_size(tmp_path):
 
 
 def test_ideal_gyro_gives_no_error_without_correction():
-    res = evaluate_walks(table3_scenarios("ideal")[4:5], ("none",))
+    res = evaluate_sim_walks(table3_scenarios("ideal")[4:5], ("none",))
     assert res["average"]["none"]["heading_err_deg"] < 1e-6
 
 
@@ -47,7 +47,7 @@ def test_pf_costs_a_perfect_pdr_at_most_a_degree_or_so():
     its own noise (fixes on the runs' wander, the frame found from the first runs), about
     0.9 deg on average (2.5 on the walk whose first runs are in rooms); it must stay that
     small, and the return error far below the paper's 0.34 %."""
-    res = evaluate_walks(table3_scenarios("ideal"), ("pf",))
+    res = evaluate_sim_walks(table3_scenarios("ideal"), ("pf",))
     assert res["average"]["pf"]["heading_err_deg"] < 1.5
     for w in res["walks"]:
         assert w["pf"]["heading_err_deg"] < 4.0, w["name"]
