@@ -133,8 +133,7 @@ def run_oracles(args: argparse.Namespace) -> int:
 
 def run_foot(args: argparse.Namespace) -> int:
     from hde_link.adapters.gyro_drift import inject_gyro_drift
-    from hde_link.core import Interval, run
-    from hde_link.eval_foot import format_notes, format_table, score_recording
+    from hde_link.eval_foot import core_corrector, format_notes, format_table, score_recording
     from hde_link.io.imu_csv import read_imu_csv
     from hde_link.profiles_load import load_profile
 
@@ -147,11 +146,7 @@ def run_foot(args: argparse.Namespace) -> int:
         recs = [inject_gyro_drift(r, args.inject_gyro_drift_deg_h, args.seed) for r in recs]
     results: dict[str, list[dict[str, Any]]] = {}
     for m in _methods(args.method, prof.core.method):
-        settings = prof.with_method(m).core
-
-        def correct(intervals: list[Interval], psi0: float, s: Any = settings) -> list[float]:
-            return [c.heading_rad for c in run(s, intervals, psi0)]
-
+        correct = core_corrector(prof.with_method(m).core)
         rows = [score_recording(p, r, correct, prof.pdr) for p, r in zip(paths, recs,
                                                                           strict=True)]
         results[m] = rows

@@ -13,6 +13,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -31,6 +32,9 @@ from hde_link.io.imu_csv import (
     repair_note,
 )
 from hde_link.io.text import parse_number, read_text
+
+if TYPE_CHECKING:
+    from hde_link.core import Settings
 
 #: correct(intervals, psi0_rad) -> the corrected heading of every stride, rad (one per
 #: interval); not the core's `Corrector` class, which it may wrap (`hde_corrector`)
@@ -190,7 +194,13 @@ def format_notes(rows: list[dict[str, object]]) -> str:
 
 def hde_corrector(method: str | None = None) -> HeadingFn:
     """The HDE core with its foot settings (`method`: one of core.METHODS, None = default)."""
-    from hde_link import core
+    from hde_link.core import settings_for
 
-    settings = core.settings_for("foot", method)
-    return lambda intervals, psi0: [c.heading_rad for c in core.run(settings, intervals, psi0)]
+    return core_corrector(settings_for("foot", method))
+
+
+def core_corrector(settings: Settings) -> HeadingFn:
+    """The HDE core with these settings (a profile's, `hde-link eval foot`) as a HeadingFn."""
+    from hde_link.core import run
+
+    return lambda intervals, psi0: [c.heading_rad for c in run(settings, intervals, psi0)]
