@@ -332,9 +332,9 @@ def main_eval(argv: list[str] | None = None) -> int:
     if args.seeds and not (args.scenario or args.robots):
         ap.error("--seeds goes with --scenario or --robots (the Table-3 set has --seed)")
     given = [f"--{k}" for k in ("sensor", "seed") if getattr(args, k) is not None]
-    if args.scenario and given:
-        ap.error(f"{' and '.join(given)}: not with --scenario (the scenario file sets its "
-                 "sensor and seed; --seeds runs it at other seeds)")
+    if (args.scenario or args.robots) and given:
+        ap.error(f"{' and '.join(given)}: not with --scenario or --robots (the scenario file "
+                 "sets its sensor and seed; --seeds runs it at other seeds)")
     try:
         if args.robots:
             res = evaluate_robots(seeds=tuple(args.seeds or ROBOT_SEEDS),

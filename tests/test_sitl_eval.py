@@ -157,6 +157,10 @@ def test_one_scenario_writes_its_json_too_and_refuses_the_table3_options(tmp_pat
             main_eval(["--scenario", str(p), *extra])
         assert done.value.code == 2
         assert f"{extra[0]}: not with --scenario" in capsys.readouterr().err
+        with pytest.raises(SystemExit) as done:  # the robots' scenario sets them too
+            main_eval(["--robots", *extra])
+        assert done.value.code == 2
+        assert f"{extra[0]}: not with --scenario or --robots" in capsys.readouterr().err
 
 
 def test_figures_json_writes_nan_as_null_for_every_command(tmp_path):
