@@ -71,7 +71,8 @@ def read_stride_reference(path: Path, last_stride: int | None = None
     """(stride numbers, (n, 2) positions, m) of a `stride,x_m,y_m` file (header row first).
 
     Strides are whole numbers >= 0, increasing, at least one after the start (0) and, when
-    last_stride (the walk's) is given, at most last_stride; positions are finite numbers.
+    last_stride (the walk's) is given, at most last_stride; positions are finite numbers
+    within MAX_ABS_M.
     Raises ValueError naming the file and the 1-based line of the first bad record.
     """
     records = csv_records(read_text(path), path)
@@ -106,6 +107,11 @@ def read_stride_reference(path: Path, last_stride: int | None = None
     return np.array(strides), np.array(xy)
 
 
+#: Largest |x_m|, |y_m| of a reference stride, m (as a CARMEN pose's): beyond it no building,
+#: and the rotation fit of the scores overflows into NaN.
+MAX_ABS_M = 1e7
+
+
 def _finite(cell: str, where: str) -> float:
     try:
         value = parse_number(cell)
@@ -113,6 +119,9 @@ def _finite(cell: str, where: str) -> float:
         value = math.nan
     if not math.isfinite(value):
         raise ValueError(f"{where}: {cell!r} is not a finite number")
+    if abs(value) > MAX_ABS_M:
+        raise ValueError(f"{where}: {value:g} m is out of range (|x_m|, |y_m| <= "
+                         f"{MAX_ABS_M:g} m)")
     return value
 
 

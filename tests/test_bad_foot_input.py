@@ -225,6 +225,9 @@ def _reference(tmp_path: Path, text: str) -> Path:
     ("stride,x_m,y_m\n0,0,0\n5.5,5,5\n", "line 3: stride '5.5' is not a whole number >= 0"),
     ("stride,x_m,y_m\n0,0,0\n2,1,0\n1,2,0\n", "line 4: stride 1 after stride 2: strides must"),
     ("stride,x_m,y_m\n0,0,0\n\n5,1\n", "line 4: 2 cell(s), expected 3"),
+    # beyond any building: the rotation fit overflows into NaN errors (a silent nan table)
+    ("stride,x_m,y_m\n0,0,0\n1,1e308,0\n", "line 3, column x_m: 1e+308 m is out of range"),
+    ("stride,x_m,y_m\n0,0,0\n1,0,-2e7\n", "line 3, column y_m: -2e+07 m is out of range"),
 ])
 def test_bad_reference_names_file_and_line(tmp_path: Path, text: str, message: str) -> None:
     with pytest.raises(ValueError, match=re.escape("g.reference.csv: " + message)):
