@@ -83,6 +83,12 @@ def test_a_log_whose_every_odom_line_is_bad_says_what_was_skipped(tmp_path):
     (["0,0,0,0", "5,1,0,0", "3,2,0,0"], r"ref.csv:4: odom_index 3 is not an ODOM line"),
     (["-5,0,0,0"], r"ref.csv:2: odom_index -5"),
     (["0.5,0,0,0"], r"ref.csv:2: odom_index 0.5"),
+    # beyond any odometry, as an ODOM pose: overflowed the plot's and the score's fits, and
+    # an odom_index past int64 cast to a negative line number with a RuntimeWarning
+    (["0,0,0,0", "5,1e308,0,0"], r"ref.csv:3: x_m is out of range \(1e\+308; \|x_m\| <= 1e\+07\)"),
+    (["0,0,-2e7,0"], r"ref.csv:2: y_m is out of range"),
+    (["0,0,0,9e300"], r"ref.csv:2: theta_rad is out of range \(9e\+300; \|theta_rad\| <= 10000"),
+    (["1e30,0,0,0"], r"ref.csv:2: odom_index is out of range \(1e\+30;"),
 ])
 def test_a_reference_out_of_order_or_empty_is_an_error_naming_the_line(tmp_path, rows,
                                                                         pattern):

@@ -23,6 +23,11 @@ MAX_TURN_RAD = math.radians(150.0)
 #: Largest |x|, |y| (m), |theta| (rad) and |timestamp| (s) taken for a pose: beyond them a
 #: float has lost the millimetres (or the sum of two overflows); not a robot's odometry.
 MAX_ABS = {"x": 1e7, "y": 1e7, "theta": 1e4, "timestamp": 1e12}
+#: Largest x_m, y_m, theta_rad of a reference pose: those of an ODOM pose.
+REFERENCE_MAX_ABS = (MAX_ABS["x"], MAX_ABS["y"], MAX_ABS["theta"])
+#: Largest odom_index of a reference pose: beyond it a float no longer holds whole numbers
+#: (and no log has so many lines).
+MAX_ODOM_INDEX = float(2**53)
 
 
 @dataclass
@@ -181,9 +186,9 @@ def read_reference(path: str | Path) -> dict[str, np.ndarray]:
     """Read `odom_index,x_m,y_m,theta_rad` (a SLAM reference) into arrays.
 
     Raises:
-        InputError: a missing column, a cell that is not a finite number, an odom_index
-            that is not a line number after the previous row's, no row at all, or a file
-            that is not UTF-8 text.
+        InputError: a missing column, a cell that is not a finite number or is out of an
+            ODOM pose's range (MAX_ABS), an odom_index that is not a line number after the
+            previous row's, no row at all, or a file that is not UTF-8 text.
     """
     name = str(path)
     lines = read_text(path).splitlines()
@@ -201,6 +206,10 @@ def read_reference(path: str | Path) -> dict[str, np.ndarray]:
             raise InputError(name, lineno, "cell is not a number") from None
         if len(row) < 4 or not all(math.isfinite(v) for v in row):
             raise InputError(name, lineno, "row is short or not finite")
+        for col, v, limit in zip(want, row, (MAX_ODOM_INDEX, *REFERENCE_MAX_ABS), strict=True):
+            if abs(v) > limit:
+                raise InputError(name, lineno, f"{col} is out of range ({v:g}; |{col}| <= "
+                                               f"{limit:g})")
         if row[0] != int(row[0]) or row[0] < 0 or (vals and row[0] <= vals[-1][0]):
             raise InputError(name, lineno, f"odom_index {row[0]:g} is not an ODOM line number "
                                            "after the previous row's (0, 1, ... increasing)")
