@@ -73,7 +73,11 @@ def _odometry_reference(path: Path, track: Track, aligned: bool) -> Reference:
     label = f"truth ({path.name})"
     legends = {"raw": "", "corrected": ""}
     first = track.distance_m[row] <= ALIGN_M
-    if aligned and first.sum() >= 2:
+    if aligned and first.sum() < 2:  # a SLAM reference is in its own frame: no errors
+        raise InputError(str(path), 0, f"cannot align it on the log: {first.sum()} of its "
+                         f"poses in the log's first {ALIGN_M:g} m (2 needed; {keep.sum()} "
+                         "at ODOM lines in all)")
+    if aligned:
         rot, tx, ty = fit_rigid(track.raw_x_m[row][first], track.raw_y_m[row][first],
                                 x[first], y[first])
         c, sn = np.cos(rot), np.sin(rot)

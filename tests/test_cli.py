@@ -207,6 +207,20 @@ def test_a_reference_that_does_not_fit_is_an_error_naming_it(
     assert f"{ref}: none of its 1 poses is at an ODOM line" in capsys.readouterr().err
 
 
+@pytest.mark.parametrize("rows", [range(0, 1), range(300, 700, 20)])
+def test_a_reference_that_cannot_be_aligned_is_an_error_naming_it(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str], rows: range) -> None:
+    """One pose, or none in the log's first 50 m: it was drawn unaligned, labelled truth."""
+    log = write_log(tmp_path, odom_lines())
+    ref = tmp_path / "run.reference.csv"
+    ref.write_text("odom_index,x_m,y_m,theta_rad\n" + "".join(
+        f"{i},{i * 0.25:.3f},0,0\n" for i in rows))
+    assert main(["replay", str(log), "--plot", str(tmp_path / "b.png")]) == 2
+    assert (f"{ref}: cannot align it on the log: {1 if len(rows) == 1 else 0} of its poses "
+            "in the log's first 50 m (2 needed;") in capsys.readouterr().err
+    assert not (tmp_path / "b.png").exists()
+
+
 @needs_foot
 def test_a_bad_foot_reference_beside_a_walk_is_an_error_naming_it(
         tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
