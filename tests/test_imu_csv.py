@@ -71,6 +71,20 @@ def test_comment_lines_before_the_header_are_skipped(tmp_path: Path) -> None:
         read_imu_csv(p)
 
 
+def test_a_comment_before_the_header_is_a_line_even_with_a_quote_in_it(tmp_path: Path) -> None:
+    """`# note,"...` opened a CSV quote that swallowed the header and the samples (an error
+    at line 1, or the header taken from a later line); the format guess reads it as a line."""
+    rows: list[list[object]] = list(_rows())
+    p = _write(tmp_path, rows, '# site,"lab 3\n# by,"me"\n' + HEADER)
+    assert read_imu_csv(p).t_s.shape == (10,)
+    p.write_text(p.read_text().replace("\n", "\r"))  # old Mac line ends: still lines
+    assert read_imu_csv(p).t_s.shape == (10,)
+    rows[3][4] = "oops"
+    p = _write(tmp_path, rows, '# site,"lab 3\n' + HEADER)
+    with pytest.raises(ValueError, match="line 6, column ax_m_s2: not a number"):
+        read_imu_csv(p)
+
+
 def test_non_numeric_cell_names_line_and_column(tmp_path: Path) -> None:
     rows: list[list[object]] = list(_rows())
     rows[3][4] = "oops"

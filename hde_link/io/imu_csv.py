@@ -11,6 +11,7 @@ from __future__ import annotations
 import csv
 import io
 import math
+import re
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -99,15 +100,17 @@ def repair_note(repairs: dict[str, int]) -> str:
     return f"IMU samples repaired or found: {'; '.join(found)}" if found else ""
 
 
-def csv_records(text: str, path: Path) -> Iterator[tuple[int, list[str]]]:
-    """(1-based file line where it starts, cells) of every CSV record in text.
+def csv_records(text: str, path: Path, first_line: int = 1
+                ) -> Iterator[tuple[int, list[str]]]:
+    """(1-based file line where it starts, cells) of every CSV record in text, whose first
+    line is line `first_line` of the file.
 
     Raises ValueError naming path and line for a record the csv module cannot read (a quote
     left open or followed by more than a comma, a cell longer than the module's field limit).
     """
     reader = csv.reader(io.StringIO(text, newline=""), strict=True)
     while True:
-        line = reader.line_num + 1
+        line = reader.line_num + first_line
         try:
             row = next(reader)
         except StopIteration:
@@ -194,7 +197,8 @@ def _unit_scales(time_unit: str, gyro_unit: str, accel_unit: str) -> np.ndarray:
 
 def _read_table(path: Path, cmap: dict[str, str]) -> tuple[np.ndarray, np.ndarray]:
     """Rows of the 7 fields as floats (empty / 'nan' cells -> NaN) and their file line numbers."""
-    records = csv_records(read_text(path), path)
+    text, first = _skip_preamble(read_text(path))
+    records = csv_records(text, path, first)
     head_line, header = 1, []
     for line, row in records:  # the header: the first record that is not blank or `#`
         if any(c.strip() for c in row) and not row[0].strip().startswith("#"):
@@ -213,6 +217,24 @@ def _read_table(path: Path, cmap: dict[str, str]) -> tuple[np.ndarray, np.ndarra
         rows.append(_parse_row(row, idx, line, path, cmap))
         lines.append(line)
     return np.array(rows, dtype=float).reshape(-1, 7), np.array(lines, dtype=int)
+
+
+def _skip_preamble(text: str) -> tuple[str, int]:
+    """text from its first line that is not blank or a `#` comment, and that line's number.
+
+    The lines are skipped as lines, as the format guess reads them: as CSV, a quote in a
+    comment (`# site,"lab 3`) would open a cell that runs on over the header.
+    """
+    pos, line = 0, 1
+    for m in _LINE.finditer(text):  # \n, \r\n or \r ends a line, as for the csv module
+        stripped = m.group().strip()
+        if (stripped and not stripped.startswith("#")) or m.end() == pos:
+            break
+        pos, line = m.end(), line + 1
+    return text[pos:], line
+
+
+_LINE = re.compile(r"[^\r\n]*(?:\r\n|\r|\n|$)")
 
 
 def _parse_row(row: list[str], idx: list[int], line: int, path: Path,
