@@ -331,6 +331,10 @@ def main_eval(argv: list[str] | None = None) -> int:
         ap.error("--profile goes with --robots (walkers are scored with the foot settings)")
     if args.seeds and not (args.scenario or args.robots):
         ap.error("--seeds goes with --scenario or --robots (the Table-3 set has --seed)")
+    twice = sorted({s for s in args.seeds or () if args.seeds.count(s) > 1})
+    if twice:
+        ap.error(f"--seeds: seed {', '.join(map(str, twice))} given twice (each seed is one "
+                 "walk or run of the table and its average)")
     given = [f"--{k}" for k in ("sensor", "seed") if getattr(args, k) is not None]
     if (args.scenario or args.robots) and given:
         ap.error(f"{' and '.join(given)}: not with --scenario or --robots (the scenario file "

@@ -163,6 +163,16 @@ def test_one_scenario_writes_its_json_too_and_refuses_the_table3_options(tmp_pat
         assert f"{extra[0]}: not with --scenario or --robots" in capsys.readouterr().err
 
 
+def test_a_seed_given_twice_is_a_usage_error(capsys):
+    """`--seeds 1 2 2` ran seed 2 twice and weighted it double in the average."""
+    for argv in (["--scenario", "office_walk", "--seeds", "1", "2", "2"],
+                 ["--robots", "--seeds", "6", "6"]):
+        with pytest.raises(SystemExit) as done:
+            main_eval(argv)
+        assert done.value.code == 2
+        assert "--seeds: seed " in capsys.readouterr().err
+
+
 def test_figures_json_writes_nan_as_null_for_every_command(tmp_path):
     import numpy as np
     from hde_link.sitl.evaluate import _write_json as sitl_json
