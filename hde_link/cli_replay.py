@@ -33,10 +33,11 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
                    "file (default: robot for carmen, foot for imu-csv)")
     p.add_argument("--method", choices=_methods(), help="core method (default: the profile's)")
     p.add_argument("--out", type=Path, metavar="OUT.csv",
-                   help="write the corrected track to this CSV (the output contract of "
-                        "../shared/DESIGN.md; README: Output CSV)")
+                   help="write the corrected track to this CSV: one row per ODOM line or "
+                        "footfall, headings in degrees (README: Output CSV)")
     p.add_argument("--plot", type=Path, metavar="OUT.png",
-                   help="write a plot of the track to this PNG")
+                   help="write a plot of the track to this PNG, with the errors against "
+                        "NAME.reference.csv or NAME.truth.csv when one sits beside INPUT")
     p.add_argument("--lenient", action="store_true",
                    help="skip (and count) bad records instead of stopping at the first")
     p.add_argument("--strict-time", action="store_true",
