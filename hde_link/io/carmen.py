@@ -53,7 +53,10 @@ class OdomLog:
     restart: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool))
 
 
-def _parse_odom(fields: list[str], lineno: int, path: str) -> tuple[float, float, float, float]:
+Pose = tuple[float, float, float, float]  # x m, y m, theta rad, t s
+
+
+def _parse_odom(fields: list[str], lineno: int, path: str) -> Pose:
     if len(fields) < 8:
         raise InputError(path, lineno, f"ODOM line has too few fields ({len(fields)}, "
                                        "expected at least 8)")
@@ -74,24 +77,18 @@ def _parse_odom(fields: list[str], lineno: int, path: str) -> tuple[float, float
     return x, y, th, t
 
 
-def _check_step(prev: tuple[float, float, float, float], cur: tuple[float, float, float, float],
-                lineno: int, path: str) -> None:
+def _jump(prev: Pose, cur: Pose) -> str | None:
+    """Why `cur` does not follow `prev` as wheel odometry does (a pose or heading jump), or
+    None when it does."""
     step_m = math.hypot(cur[0] - prev[0], cur[1] - prev[1])
-    turn_rad = abs(math.remainder(cur[2] - prev[2], math.tau))
     if step_m > MAX_STEP_M:
-        raise InputError(path, lineno, f"pose jumps more than {MAX_STEP_M:g} m ({step_m:.2f} m "
-                                       "since the previous ODOM line)")
+        return (f"pose jumps more than {MAX_STEP_M:g} m ({step_m:.2f} m since the previous "
+                "ODOM line)")
+    turn_rad = abs(math.remainder(cur[2] - prev[2], math.tau))
     if turn_rad > MAX_TURN_RAD:
-        raise InputError(path, lineno,
-                         f"heading jumps more than {math.degrees(MAX_TURN_RAD):g} deg "
-                         f"({math.degrees(turn_rad):.1f} deg since the previous line)")
-
-
-def _steps_on(prev: tuple[float, float, float, float],
-              cur: tuple[float, float, float, float]) -> bool:
-    """Whether `cur` follows `prev` as wheel odometry does (no pose or heading jump)."""
-    return (math.hypot(cur[0] - prev[0], cur[1] - prev[1]) <= MAX_STEP_M
-            and abs(math.remainder(cur[2] - prev[2], math.tau)) <= MAX_TURN_RAD)
+        return (f"heading jumps more than {math.degrees(MAX_TURN_RAD):g} deg "
+                f"({math.degrees(turn_rad):.1f} deg since the previous line)")
+    return None
 
 
 def read_carmen(path: str | Path, *, lenient: bool = False, strict_time: bool = False) -> OdomLog:
@@ -110,7 +107,7 @@ def read_carmen(path: str | Path, *, lenient: bool = False, strict_time: bool = 
         OSError: the file cannot be read.
     """
     name = str(path)
-    rows: list[tuple[float, float, float, float]] = []
+    rows: list[Pose] = []
     index: list[int] = []
     file_lines: list[int] = []
     restart: list[bool] = []
@@ -118,7 +115,7 @@ def read_carmen(path: str | Path, *, lenient: bool = False, strict_time: bool = 
     odom_no = -1
     # lenient: the pose of the last line skipped for a jump; a line that follows on from it
     # (an odometry reset) is taken as a restart, so one reset costs one line, not the rest
-    jumped: tuple[float, float, float, float] | None = None
+    jumped: Pose | None = None
     # utf-8-sig: a byte-order mark is not part of the first message name; odd bytes in
     # other messages do not matter, and in an ODOM line they fail as numbers
     with open(path, encoding="utf-8-sig", errors="replace") as fh:
@@ -136,19 +133,14 @@ def read_carmen(path: str | Path, *, lenient: bool = False, strict_time: bool = 
                     raise
                 skips.add(err)
                 continue
-            is_restart = False
-            if rows:
-                try:
-                    _check_step(rows[-1], cur, lineno, name)
-                except InputError as err:
-                    if not lenient:
-                        raise
-                    if jumped is not None and _steps_on(jumped, cur):
-                        is_restart = True
-                    else:
-                        skips.add(err)
-                        jumped = cur
-                        continue
+            jump = _jump(rows[-1], cur) if rows else None
+            if jump is not None and not lenient:
+                raise InputError(name, lineno, jump)
+            is_restart = jump is not None and jumped is not None and _jump(jumped, cur) is None
+            if jump is not None and not is_restart:
+                skips.add(InputError(name, lineno, jump))
+                jumped = cur
+                continue
             jumped = None
             rows.append(cur)
             restart.append(is_restart)
