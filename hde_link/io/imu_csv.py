@@ -199,11 +199,8 @@ def _read_table(path: Path, cmap: dict[str, str]) -> tuple[np.ndarray, np.ndarra
     """Rows of the 7 fields as floats (empty / 'nan' cells -> NaN) and their file line numbers."""
     text, first = _skip_preamble(read_text(path))
     records = csv_records(text, path, first)
-    head_line, header = 1, []
-    for line, row in records:  # the header: the first record that is not blank or `#`
-        if any(c.strip() for c in row) and not row[0].strip().startswith("#"):
-            head_line, header = line, [h.strip() for h in row]
-            break
+    head_line, row = next(records, (1, []))  # the preamble gone, the first record is it
+    header = [h.strip() for h in row]
     missing = [cmap[f] for f in FIELDS if cmap[f] not in header]
     if missing:
         raise ValueError(f"{path}: line {head_line}: missing column(s) {', '.join(missing)} "
