@@ -103,7 +103,7 @@ def _footprints(path: Path, track: Track) -> Reference:
     from hde_link.eval_foot import fit_rotation, read_stride_reference
 
     strides, ref = read_stride_reference(path, int(track.index[-1]))
-    rows = np.searchsorted(track.index, strides)
+    rows, _ = rows_at(track, strides)  # every stride is in the walk (read_stride_reference)
     dist = track.distance_m[rows]
     errors: dict[str, tuple[np.ndarray, str]] = {}
     for name, x, y in (("raw", track.raw_x_m, track.raw_y_m), ("corrected", track.x_m, track.y_m)):
