@@ -351,8 +351,9 @@ def main_eval(argv: list[str] | None = None) -> int:
             res = score_scenario(args.scenario)
             text = dumps(res)
         else:
-            res = evaluate_sim_walks(table3_scenarios(args.sensor or "nimu",
-                                                  100 if args.seed is None else args.seed))
+            given_kw = {k: v for k, v in (("sensor", args.sensor), ("seed0", args.seed))
+                        if v is not None}  # else table3_scenarios' own defaults
+            res = evaluate_sim_walks(table3_scenarios(**given_kw))
             text = format_table(res)
     except ValueError as exc:
         print_error(exc)
