@@ -25,6 +25,7 @@ from hde_link.adapters.foot_pdr import (
     run_pdr,
 )
 from hde_link.core.types import Interval
+from hde_link.io.carmen import MAX_ABS as CARMEN_MAX_ABS
 from hde_link.io.imu_csv import (
     ImuRecording,
     csv_records,
@@ -109,7 +110,7 @@ def read_stride_reference(path: Path, last_stride: int | None = None
 
 #: Largest |x_m|, |y_m| of a reference stride, m (as a CARMEN pose's): beyond it no building,
 #: and the rotation fit of the scores overflows into NaN.
-MAX_ABS_M = 1e7
+MAX_ABS_M = CARMEN_MAX_ABS["x"]
 
 
 def _finite(cell: str, where: str) -> float:
