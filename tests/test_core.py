@@ -101,6 +101,21 @@ def test_pf_removes_drift_and_scale_error_on_a_square_loop():
     assert out[-1].drift_rad_per_unit == pytest.approx(1.0 * DEG, abs=0.3 * DEG)
 
 
+def test_pf_takes_out_a_fast_drift_along_the_first_corridor_before_it_knows_the_grid():
+    # 60 m straight on, odometry drifting 3 deg/m (intel's): no turn yet, so no grid, but
+    # the straight windows show the drift, and it is taken out before the lock
+    ivs, truth = _loop(sides=1, side_intervals=200, turn_deg=0, turn_scale=1.0,
+                       drift_deg_per_m=3.0)
+    out = run(settings_for("robot"), ivs, 0.0)
+    heading = np.array([c.heading_rad for c in out])
+    raw = np.array([c.raw_heading_rad for c in out])
+    assert all(c.suspended for c in out)  # the grid is not known yet
+    assert np.degrees(raw[-1] - truth[-1]) > 170.0
+    assert _err_deg(heading, np.array(truth))[-1] < 0.5 * np.degrees(raw[-1] - truth[-1])
+    last_20_m = len(out) - round(20.0 / 0.3)
+    assert abs(np.degrees(heading[-1] - heading[last_20_m])) < 15.0  # raw turns 60 deg there
+
+
 def test_pf_with_eight_directions_locks_and_removes_drift_on_an_octagon_loop():
     # corridors every 45 deg (a profile with dominant_directions = 8): the offsets a and
     # a + 45 deg are one grid, so the filter must not split its weight between them

@@ -374,7 +374,8 @@ def pf_update(p: np.ndarray, s: np.ndarray, q: np.ndarray, u: float, dpsi: float
     """One interval; returns the corrected heading change, rad.
 
     Between epochs the heading moves with the raw increments less the leading hypothesis'
-    drift and scale (the raw increments alone while suspended). At an epoch, once one
+    drift and scale; once locked, while suspended (the grid no longer holds), the raw
+    increments alone. Before the lock no fix is made. At an epoch, once one
     hypothesis holds most of the weight, the heading is moved towards the direction its
     grid offset implies, modulo the grid spacing, nearest to where the heading is (the
     absolute heading is kept by continuity, from the input's first heading on), by at most
@@ -388,7 +389,11 @@ def pf_update(p: np.ndarray, s: np.ndarray, q: np.ndarray, u: float, dpsi: float
     s[S_GAP_ROT] += dpsi
     s[S_GAP_ABS_ROT] += abs(dpsi)
     dpsi_c = dpsi
-    if not s[S_SUSPENDED]:  # where the grid does not hold, neither do its drift and scale
+    # drift and scale hold unless the grid, once found, has stopped holding: before the
+    # first lock nothing says it does not, and the straight windows' own turn teaches the
+    # drift without a grid (a log drifting 3 deg/m, intel, was otherwise left as it came
+    # for its first 50 m, and scored in the frame those metres set)
+    if not (s[S_LOCKED] and s[S_SUSPENDED]):
         dpsi_c -= s[S_DRIFT] * u + s[S_SCALE] * dpsi
     if epoch and straight:
         fix = _at_epoch(p, s, q, s[S_PSI] + dpsi_c, s[S_RAW], out)
