@@ -391,8 +391,8 @@ def pf_update(p: np.ndarray, s: np.ndarray, q: np.ndarray, u: float, dpsi: float
     dpsi_c = dpsi
     # drift and scale hold unless the grid, once found, has stopped holding: before the
     # first lock nothing says it does not, and the straight windows' own turn teaches the
-    # drift without a grid (a log drifting 3 deg/m, intel, was otherwise left as it came
-    # for its first 50 m, and scored in the frame those metres set)
+    # drift without a grid (else odometry drifting 3 deg/m, as intel's, would keep all of
+    # it until the first lock, 50 m in, where the output frame is set)
     if not (s[S_LOCKED] and s[S_SUSPENDED]):
         dpsi_c -= s[S_DRIFT] * u + s[S_SCALE] * dpsi
     if epoch and straight:

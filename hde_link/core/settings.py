@@ -68,8 +68,9 @@ class Settings:
     on_grid_prior: float = 0.5
     """pf: prior share of straight windows that run along the grid, 0..1."""
     evidence_min: float = 0.0
-    """pf: corrections hold while the evidence for the grid (log Bayes factor of the recent
-    straight runs against corridors every way, mixture_windows forgetting) is at most this."""
+    """pf: corrections pause while the evidence for the grid (log Bayes factor of the recent
+    straight runs against corridors every way, mixture_windows forgetting) is at most this:
+    no fixes, and once the grid has been found, no drift or scale either."""
     mixture_windows: float = 30.0
     """pf: windows over which the shares (on grid, diagonal, straight) are learnt, 1."""
     mode_deg: float = 10.0
