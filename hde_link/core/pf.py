@@ -266,8 +266,7 @@ def _mode(p: np.ndarray, s: np.ndarray, q: np.ndarray) -> tuple[float, float]:
     spread of their offset in S_OFFSET_VAR, the grid direction they started from in
     S_GRID0, how far the raw heading has drifted since the start by their histories
     (S_DRIFTED: a - a0, not wrapped) and the heaviest one's building (S_GRID_TURN);
-    returns (their mean offset,
-    wrapped to the grid spacing, and their weight)."""
+    returns (their mean offset, wrapped to the grid spacing, and their weight)."""
     per = _spacing(p)
     best = 0
     for i in range(1, N):
@@ -316,6 +315,13 @@ def _spacing(p: np.ndarray) -> float:
 
 
 @njit(cache=True)
+def _agree(var: float, per: float) -> bool:
+    """The particles agree on an angle of spread `var` to within a quarter of the grid
+    spacing `per`, two sigma: which grid direction it is cannot be mistaken."""
+    return 4.0 * var < (0.5 * per) ** 2
+
+
+@njit(cache=True)
 def _shrink(mean: float, var: float) -> float:
     """Factor 0..1 that keeps a mean only as far as it stands out of its own spread."""
     sq = mean * mean
@@ -348,7 +354,7 @@ def _at_epoch(p: np.ndarray, s: np.ndarray, q: np.ndarray, psi: float, raw: floa
         # start is ambiguous (the particles that agree now started so far apart that two
         # sigma exceed half the spacing: drift no model explains), then the heading keeps
         # its frame at the lock and does not jump
-        if 4.0 * s[S_GRID0_VAR] < (0.5 * per) ** 2:
+        if _agree(s[S_GRID0_VAR], per):
             s[S_FRAME] = s[S_GRID0]
             s[S_FRAME_START] = 1.0
         else:
@@ -358,7 +364,7 @@ def _at_epoch(p: np.ndarray, s: np.ndarray, q: np.ndarray, psi: float, raw: floa
         return 0.0
     fix = wrap_rad(raw - offset + s[S_FRAME] - psi, per)
     turns = 0.0
-    if s[S_FRAME_START] and 4.0 * s[S_DRIFTED_VAR] < (0.5 * per) ** 2:
+    if s[S_FRAME_START] and _agree(s[S_DRIFTED_VAR], per):
         # in the start's frame the heading is the raw one less the drift since the start:
         # the hypothesis' history tells which of the grid directions that is, also when the
         # drift before the lock passed half the spacing
