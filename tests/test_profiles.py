@@ -19,7 +19,7 @@ def write(tmp_path: Path, text: str, name: str = "mine.toml") -> Path:
 
 
 def test_shipped_profiles_load_by_name() -> None:
-    assert {"robot", "foot", "segway"} <= set(profile_names())
+    assert {"robot", "robot-calibrated", "foot", "segway"} <= set(profile_names())
     for name in profile_names():
         assert load_profile(name).name == name
 

@@ -102,6 +102,18 @@ def test_a_robot_that_drifts_past_half_a_quarter_turn_before_the_lock_ends_on_th
     assert last.mean() < 8.0
 
 
+def test_a_calibrated_base_keeps_the_turn_of_a_curved_corridor_with_its_profile():
+    # the loop's fourth quarter is a 60 m radius curve: 0.95 deg/m of true turning that the
+    # `robot` profile, made for odometry that drifts several deg/m, takes for drift (pf 112
+    # deg against raw 84 over seeds 6-29); a calibrated base's profile knows its drift is
+    # small and constant, and after the first pass it holds the heading through the curve
+    res = evaluate_robots(seeds=(6,), scenario="curved_robot", methods=("none", "pf"),
+                          profile="robot-calibrated")
+    robot = res["robots"][0]
+    assert res["profile"] == "robot-calibrated" and robot["distance_m"] > 800
+    assert robot["pf"]["heading_err_deg"] < 0.5 * robot["none"]["heading_err_deg"]
+
+
 def test_a_segway_scenario_is_replayed_with_the_segway_profile_and_a_walker_is_refused():
     res = evaluate_robots(seeds=(7,), scenario="campus_segway", methods=("none",),
                           duration_s=60.0)
