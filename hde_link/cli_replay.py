@@ -10,6 +10,7 @@ from typing import TYPE_CHECKING
 from hde_link.adapters.gyro_drift import MAX_DRIFT_DEG_H
 from hde_link.cli_args import drift_deg_h, positive_s, whole_number
 from hde_link.io.sniff import FORMATS, guess_format
+from hde_link.profiles import profile_names
 from hde_link.progress import ProgressBar
 
 if TYPE_CHECKING:
@@ -29,8 +30,8 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
     p.add_argument("input", type=Path, metavar="INPUT", help="recorded file")
     p.add_argument("--format", choices=sorted(FORMATS), help="input format (default: guessed "
                    "from the content: ODOM lines = carmen, a t_s,gx_rad_s,... header = imu-csv)")
-    p.add_argument("--profile", help="profile name (robot, foot, segway) or path of a .toml "
-                   "file (default: robot for carmen, foot for imu-csv)")
+    p.add_argument("--profile", help=f"profile name ({', '.join(profile_names())}) or path of "
+                   "a .toml file (default: robot for carmen, foot for imu-csv)")
     p.add_argument("--method", choices=_methods(), help="core method (default: the profile's)")
     p.add_argument("--out", type=Path, metavar="OUT.csv",
                    help="write the corrected track to this CSV: one row per ODOM line or "

@@ -19,6 +19,7 @@ from typing import Any
 from hde_link.adapters.foot_pdr import PdrSettings
 from hde_link.core import Settings, settings_for
 from hde_link.io.text import read_text
+from hde_link.profiles import profile_names
 
 BASES = ("robot", "foot")
 _TOP = {"description": str, "base": str}
@@ -54,13 +55,6 @@ class Profile:
             ValueError: unknown method.
         """
         return self if method is None else replace(self, core=replace(self.core, method=method))
-
-
-def profile_names() -> list[str]:
-    """Names of the shipped profiles."""
-    root = resources.files("hde_link.profiles")
-    return sorted(p.name.removesuffix(".toml") for p in root.iterdir()
-                  if p.name.endswith(".toml"))
 
 
 def load_profile(name_or_path: str | Path) -> Profile:

@@ -1,1 +1,11 @@
 """Vehicle and tracker profiles (TOML), shipped as package data."""
+
+from __future__ import annotations
+
+from importlib import resources
+
+
+def profile_names() -> list[str]:
+    """Names of the shipped profiles (without importing the core: `--help` lists them)."""
+    return sorted(p.name.removesuffix(".toml") for p in resources.files(__name__).iterdir()
+                  if p.name.endswith(".toml"))
