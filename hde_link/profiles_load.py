@@ -12,14 +12,13 @@ from __future__ import annotations
 import math
 import tomllib
 from dataclasses import dataclass, field, fields, replace
-from importlib import resources
 from pathlib import Path
 from typing import Any
 
 from hde_link.adapters.foot_pdr import PdrSettings
 from hde_link.core import Settings, settings_for
 from hde_link.io.text import read_text
-from hde_link.profiles import profile_names
+from hde_link.profiles import profile_names, shipped_profile
 
 BASES = ("robot", "foot")
 _TOP = {"description": str, "base": str}
@@ -77,7 +76,7 @@ def _locate(arg: str) -> tuple[str, str, str]:
     if path.is_file():
         return read_text(path), str(path), path.name.removesuffix(".toml")
     if arg in profile_names():
-        shipped = resources.files("hde_link.profiles") / f"{arg}.toml"
+        shipped = shipped_profile(arg)
         return shipped.read_text(encoding="utf-8"), f"profile {arg} ({shipped})", arg
     if path.suffix == ".toml" or "/" in arg:
         raise ValueError(f"profile file {arg} does not exist")
