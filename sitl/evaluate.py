@@ -271,12 +271,27 @@ def _method_table(label: str, width: int, rows: list[dict[str, Any]], methods: l
     return lines
 
 
+def _worse_than_none(rows: list[dict[str, Any]], methods: list[str], second: str,
+                     label: str) -> list[str]:
+    """A line that counts, per correcting method, the rows where it did worse than `none`
+    (heading error, and `second`, named `label`): the "never worse" check over seeds."""
+    if "none" not in methods or len(rows) < 2:
+        return []
+    parts = []
+    for m in methods:
+        if m != "none":
+            worse = [sum(r[m][k] > r["none"][k] for r in rows) for k in ("heading_err_deg", second)]
+            parts.append(f"{m} heading on {worse[0]}, {label} on {worse[1]}")
+    return [f"worse than none, of {len(rows)}: " + "; ".join(parts)]
+
+
 def format_robots(res: dict[str, Any]) -> str:
     """The robots' result as a text table."""
     lines = [f"scenario {res['scenario']}, replayed with profile {res['profile']}"]
     lines += _method_table("robot", 18, [*res["robots"], {"name": "average", **res["average"]}],
                           res["methods"], "final_m")
     lines.append("heading error: mean over ODOM lines against the truth; m: final position error")
+    lines += _worse_than_none(res["robots"], res["methods"], "final_m", "final position")
     return "\n".join(lines)
 
 
@@ -291,6 +306,7 @@ def format_table(res: dict[str, Any]) -> str:
     avg = res["average"]
     lines.append("return error, % of distance: " + ", ".join(
         f"{m} {avg[m]['rpe_pct']:.3f} %" for m in methods))
+    lines += _worse_than_none(res["walks"], methods, "rpe_m", "return error")
     entries = sum(w["pf"].get("turned_entries", 0) for w in res["walks"] if "pf" in w)
     if entries:
         other, found = (sum(w["pf"].get(k, 0) for w in res["walks"])

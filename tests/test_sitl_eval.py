@@ -9,6 +9,8 @@ from hde_link.sitl.evaluate import (
     evaluate_robots,
     evaluate_seeds,
     evaluate_sim_walks,
+    format_robots,
+    format_table,
     main_eval,
     table3_scenarios,
 )
@@ -122,6 +124,37 @@ def test_a_segway_scenario_is_replayed_with_the_segway_profile_and_a_walker_is_r
         evaluate_robots(seeds=(7,), scenario="campus_walk", methods=("none",), duration_s=60.0)
     with pytest.raises(ValueError, match="unknown profile"):
         evaluate_robots(seeds=(7,), scenario="campus_segway", profile="nosuch", duration_s=60.0)
+
+
+def test_the_tables_count_the_seeds_a_method_made_worse_than_none():
+    """The "never worse" check a user reads: per method, on how many rows it did worse."""
+    def row(name, none, pf, paper, key):
+        return {"name": name, "minutes": 30.0, "distance_m": 2000.0,
+                **{m: {"heading_err_deg": h, key: s} for m, (h, s) in
+                   (("none", none), ("pf", pf), ("paper", paper))}}
+
+    robots = [row("a", (2.0, 10.0), (3.0, 5.0), (1.0, 10.0), "final_m"),  # a tie is not worse
+              row("b", (9.0, 40.0), (1.0, 50.0), (2.0, 2.0), "final_m"),
+              row("c", (5.0, 20.0), (6.0, 30.0), (1.0, 1.0), "final_m")]
+    avg = row("average", (0.0, 0.0), (0.0, 0.0), (0.0, 0.0), "final_m")
+    res = {"scenario": "s", "profile": "p", "robots": robots, "average": avg,
+           "methods": ["none", "paper", "pf"]}
+    text = format_robots(res)
+    assert ("worse than none, of 3: paper heading on 0, final position on 0; "
+            "pf heading on 2, final position on 2") in text
+    walks = [row("w1", (9.0, 10.0), (1.0, 12.0), (9.5, 1.0), "rpe_m"),
+             row("w2", (9.0, 10.0), (1.0, 2.0), (1.0, 11.0), "rpe_m")]
+    for w in walks:
+        for m in ("none", "paper", "pf"):
+            w[m]["rpe_pct"] = 0.0
+    wavg = row("average", (0.0, 0.0), (0.0, 0.0), (0.0, 0.0), "rpe_m")
+    for m in ("none", "paper", "pf"):
+        wavg[m]["rpe_pct"] = 0.0
+    text = format_table({"walks": walks, "average": wavg, "methods": ["none", "paper", "pf"]})
+    assert ("worse than none, of 2: paper heading on 1, return error on 1; "
+            "pf heading on 0, return error on 1") in text
+    one = format_robots({**res, "robots": robots[:1]})
+    assert "worse than none" not in one  # one run: the table says it already
 
 
 def test_a_walker_scenario_over_seeds_gives_one_walk_per_seed_and_wheels_are_refused(capsys):
