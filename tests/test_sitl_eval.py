@@ -6,6 +6,7 @@ import json
 
 import pytest
 from hde_link.sitl.evaluate import (
+    corrected_headings,
     evaluate_robots,
     evaluate_seeds,
     evaluate_sim_walks,
@@ -54,6 +55,33 @@ def test_pf_costs_a_perfect_pdr_at_most_a_degree_or_so():
     for w in res["walks"]:
         assert w["pf"]["heading_err_deg"] < 4.0, w["name"]
         assert w["pf"]["rpe_pct"] < 0.5, w["name"]
+
+
+def test_a_walkers_heading_stays_bounded_for_a_working_day():
+    """The paper's claim, walks of unlimited duration: eight hours of corridor walking with
+    the nIMU-like gyro at footfall level. Without HDE the heading is lost (its error in the
+    last hour averages far above 45 deg: measured 90.5); with pf every hour averages under
+    2 deg (measured: 0.76-0.94 deg)."""
+    from dataclasses import replace
+
+    import numpy as np
+    from hde_link.sitl.scenario import load_scenario
+    from hde_link.sitl.simulate import simulate
+
+    from hde_link.angles import wrap_rad_array
+
+    rec = simulate(replace(load_scenario("office_walk"), seed=3, duration_s=8 * 3600.0))
+    assert rec.footfalls is not None
+    t_s, truth = rec.footfalls.t_s[1:], rec.footfalls.heading_rad
+    hour = np.minimum((t_s // 3600).astype(int), 7)
+
+    def per_hour(method: str) -> np.ndarray:
+        err = np.abs(np.degrees(wrap_rad_array(corrected_headings(rec, method) - truth)))
+        return np.array([err[hour == k].mean() for k in range(8)])
+
+    none, pf = per_hour("none"), per_hour("pf")
+    assert none[-1] > 45.0
+    assert pf.max() < 2.0, pf
 
 
 def test_a_robot_in_the_office_holds_its_heading_through_the_replay_path():
