@@ -158,7 +158,7 @@ def test_the_tables_count_the_seeds_a_method_made_worse_than_none():
     """The "never worse" check a user reads: per method, on how many rows it did worse."""
     def row(name, none, pf, paper, key):
         return {"name": name, "minutes": 30.0, "distance_m": 2000.0,
-                **{m: {"heading_err_deg": h, key: s} for m, (h, s) in
+                **{m: {"heading_err_deg": h, key: s, "rpe_pct": 0.0} for m, (h, s) in
                    (("none", none), ("pf", pf), ("paper", paper))}}
 
     robots = [row("a", (2.0, 10.0), (3.0, 5.0), (1.0, 10.0), "final_m"),  # a tie is not worse
@@ -172,12 +172,7 @@ def test_the_tables_count_the_seeds_a_method_made_worse_than_none():
             "pf heading on 2, final position on 2") in text
     walks = [row("w1", (9.0, 10.0), (1.0, 12.0), (9.5, 1.0), "rpe_m"),
              row("w2", (9.0, 10.0), (1.0, 2.0), (1.0, 11.0), "rpe_m")]
-    for w in walks:
-        for m in ("none", "paper", "pf"):
-            w[m]["rpe_pct"] = 0.0
     wavg = row("average", (0.0, 0.0), (0.0, 0.0), (0.0, 0.0), "rpe_m")
-    for m in ("none", "paper", "pf"):
-        wavg[m]["rpe_pct"] = 0.0
     text = format_table({"walks": walks, "average": wavg, "methods": ["none", "paper", "pf"]})
     assert ("worse than none, of 2: paper heading on 1, return error on 1; "
             "pf heading on 0, return error on 1") in text

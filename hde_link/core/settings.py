@@ -95,8 +95,8 @@ class Settings:
     """pf: chance per straight run that a mover in the first building has entered another,
     whose grid may be turned by any angle (a campus; 0.02: a change every fifty runs,
     about half a kilometre of corridors; from there each run is back on the first grid
-    with 0.25); runs along such a grid tell its turn, never the heading;
-    0: one building (taking a turned building for drift is the worse mistake), 0..1."""
+    with 0.25); runs along such a grid tell its turn, never the heading; 0: one building
+    (taking a turned building for drift is the worse mistake), 0..1."""
 
     def __post_init__(self) -> None:
         if self.method not in METHODS:
