@@ -35,9 +35,11 @@ class PdrSettings:
     still_window_s: float = 0.25
     """Window of the standstill's moving standard deviations, s."""
     still_gyro_std_rad_s: float = 0.02
-    """Largest gyro standard deviation (norm over axes) that counts as still, rad/s."""
+    """Largest gyro standard deviation (norm over axes) that counts as still, rad/s (or twice
+    the quietest window's, for a gyro noisier than that, up to three times this)."""
     still_accel_std_m_s2: float = 0.15
-    """Largest accelerometer standard deviation (norm over axes) that counts as still, m/s^2."""
+    """Largest accelerometer standard deviation (norm over axes) that counts as still, m/s^2
+    (or twice the quietest window's, up to three times this)."""
     stance_window_s: float = 0.1
     """Window of the stance detector, s."""
     stance_gyro_rad_s: float = 1.0

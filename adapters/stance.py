@@ -65,8 +65,9 @@ def initial_standstill(t_s: np.ndarray, gyro_rad_s: np.ndarray, accel_m_s2: np.n
 
     Still = inside the first stance phase (which must begin with the recording), within max_s
     of the start, and with the window_s moving standard deviation of the gyro below
-    gyro_std_rad_s and of the accelerometer below accel_std_m_s2 (norm over axes), so a foot
-    settling on the floor is left out while a constant gyro bias is not mistaken for motion.
+    gyro_std_rad_s and of the accelerometer below accel_std_m_s2 (norm over axes), or below
+    twice the quietest window's where the sensor's own noise is larger, so a foot settling on
+    the floor is left out while a constant gyro bias is not mistaken for motion.
 
     Raises ValueError when the recording does not start standing still for at least min_s.
     """
@@ -80,14 +81,19 @@ def initial_standstill(t_s: np.ndarray, gyro_rad_s: np.ndarray, accel_m_s2: np.n
     sl = slice(0, end)
     g_var = _moving_var(gyro_rad_s[sl], n)
     a_var = _moving_var(accel_m_s2[sl], n)
-    still = (g_var < gyro_std_rad_s**2) & (a_var < accel_std_m_s2**2)
+    # a noisy sensor (the nIMU's 4.4 deg/sqrt(h) is 0.027 rad/s over three axes at 150 Hz)
+    # is still where its moving spread stays within twice its quietest window's, up to three
+    # times the limits (beyond that the quietest window is not a standstill either)
+    g_lim = min(max(gyro_std_rad_s**2, 4.0 * float(g_var.min())), 9.0 * gyro_std_rad_s**2)
+    a_lim = min(max(accel_std_m_s2**2, 4.0 * float(a_var.min())), 9.0 * accel_std_m_s2**2)
+    still = (g_var < g_lim) & (a_var < a_lim)
     still &= t_s[sl] - t_s[0] <= max_s
     idx = np.flatnonzero(still)
     span = len(idx) * float(np.median(np.diff(t_s)))
     if span < min_s:
         raise ValueError(
             f"no standstill at the start: only {span:.2f} s of the first stance phase is still "
-            f"(gyro std < {gyro_std_rad_s} rad/s, accel std < {accel_std_m_s2} m/s^2); "
+            f"(gyro std < {g_lim ** 0.5:.3g} rad/s, accel std < {a_lim ** 0.5:.3g} m/s^2); "
             f"at least {min_s} s are needed for the gyro bias")
     return idx
 

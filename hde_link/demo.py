@@ -91,7 +91,7 @@ def run_demo(args: argparse.Namespace) -> int:
     from hde_link.io.carmen import read_reference
     from hde_link.io.track_csv import write_track_csv
     from hde_link.sitl.record_io import write_recording
-    from hde_link.sitl.simulate import simulate
+    from hde_link.sitl.simulation import simulate
 
     out: Path = args.out
     rec = simulate(scenario(args.seed, args.duration_s))

@@ -14,10 +14,10 @@ def __getattr__(name: str) -> Any:  # lazy: importing the package stays cheap
         from hde_link.sitl.run import run_scenario
         return run_scenario
     if name == "stream":
-        from hde_link.sitl.stream import stream
+        from hde_link.sitl.streaming import stream
         return stream
     if name == "simulate":
-        from hde_link.sitl.simulate import simulate
+        from hde_link.sitl.simulation import simulate
         return simulate
     if name in ("load_building", "building_names"):
         from hde_link.sitl import building_load

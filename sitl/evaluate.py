@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 from hde_link.sitl.scenario import Scenario, scenario_from_dict
-from hde_link.sitl.simulate import Recording, simulate
+from hde_link.sitl.simulation import Recording, simulate
 
 from hde_link.angles import wrap_rad_array
 from hde_link.cli import print_error

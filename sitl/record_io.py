@@ -19,7 +19,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from hde_link.sitl.simulate import Recording
+from hde_link.sitl.simulation import Recording
 
 
 def _regions(rec: Recording, x: np.ndarray, y: np.ndarray) -> list[str]:

@@ -10,7 +10,7 @@ from typing import Any
 
 from hde_link.sitl.record_io import write_recording
 from hde_link.sitl.scenario import scenario_names
-from hde_link.sitl.simulate import simulate
+from hde_link.sitl.simulation import simulate
 
 
 def run_scenario(path_or_name: str | Path, out_dir: str | Path) -> dict[str, Any]:

@@ -12,7 +12,7 @@ from dataclasses import replace
 import numpy as np
 from hde_link.sitl.evaluate import score, table3_scenarios, walk_intervals
 from hde_link.sitl.scenario import scenario_from_dict
-from hde_link.sitl.simulate import simulate
+from hde_link.sitl.simulation import simulate
 
 from hde_link.core import run, settings_for
 

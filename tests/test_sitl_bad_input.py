@@ -9,7 +9,7 @@ import pytest
 from hde_link.sitl.building_load import building_from_dict, load_building
 from hde_link.sitl.run import main_run
 from hde_link.sitl.scenario import load_scenario, scenario_from_dict, scenario_names
-from hde_link.sitl.simulate import simulate
+from hde_link.sitl.simulation import simulate
 
 BASE = {"name": "t", "building": "office", "mover": "walker", "duration_s": 60, "seed": 1}
 PLAN = {"footprint_m": [[-5, -5], [50, -5], [50, 20], [-5, 20]],

@@ -66,7 +66,7 @@ def test_a_walkers_heading_stays_bounded_for_a_working_day():
 
     import numpy as np
     from hde_link.sitl.scenario import load_scenario
-    from hde_link.sitl.simulate import simulate
+    from hde_link.sitl.simulation import simulate
 
     from hde_link.angles import wrap_rad_array
 
@@ -108,7 +108,7 @@ def test_a_robot_that_drifts_past_half_a_quarter_turn_before_the_lock_ends_on_th
     import numpy as np
     from hde_link.sitl.record_io import write_recording
     from hde_link.sitl.scenario import load_scenario
-    from hde_link.sitl.simulate import simulate
+    from hde_link.sitl.simulation import simulate
 
     from hde_link.angles import wrap_rad_array
     from hde_link.cli_replay import replay_file

@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 from hde_link.sitl.run import main_run, run_scenario
 from hde_link.sitl.scenario import load_scenario, scenario_from_dict, scenario_names
-from hde_link.sitl.simulate import simulate
-from hde_link.sitl.stream import FootfallSample, ImuSample, WheelSample, YawRateSample, stream
+from hde_link.sitl.simulation import simulate
+from hde_link.sitl.streaming import FootfallSample, ImuSample, WheelSample, YawRateSample, stream
 
 BASE = {"name": "t", "building": "office", "mover": "walker", "duration_s": 300, "seed": 1,
         "start": {"position_m": [0, 5], "heading_deg": 0}}
@@ -132,3 +132,13 @@ def test_main_run_writes_files_and_reports_errors(tmp_path, capsys):
     assert (tmp_path / "office_challenge.intervals.csv").exists()
     assert main_run(["no_such_scenario", "--out", str(tmp_path)]) == 2
     assert "unknown scenario" in capsys.readouterr().err
+
+
+def test_the_package_entry_points_are_the_functions_also_after_their_modules_load():
+    import hde_link.sitl as sitl
+    from hde_link.sitl import run_scenario as run_fn
+    from hde_link.sitl import simulate as simulate_fn
+    from hde_link.sitl import stream as stream_fn
+
+    assert simulate_fn is simulate and stream_fn is stream and run_fn is run_scenario
+    assert callable(sitl.stream) and callable(sitl.simulate)

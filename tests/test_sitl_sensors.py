@@ -9,7 +9,7 @@ import numpy as np
 from hde_link.sitl.errors import GyroErrors, Temperature, gauss_markov
 from hde_link.sitl.presets import IMU_PRESETS, NIMU, imu_preset
 from hde_link.sitl.scenario import scenario_from_dict
-from hde_link.sitl.simulate import simulate
+from hde_link.sitl.simulation import simulate
 
 BASE = {"name": "t", "building": "office", "mover": "imu_walker", "duration_s": 40, "seed": 3,
         "behaviour": "challenge", "start": {"position_m": [0, 5], "heading_deg": 0}}
@@ -91,3 +91,27 @@ def test_imu_walk_starts_standing_and_strapdown_returns_the_footfalls():
 
 def test_preset_override_checks_the_key():
     assert imu_preset("nimu", g_sens_deg_s_g=0.2).g_sens_deg_s_g == 0.2
+
+
+def test_a_simulated_nimu_walk_replays_through_the_foot_pdr(tmp_path):
+    """The recording `sitl run` writes for the paper's sensor (150 Hz, its angle random walk
+    makes a standstill noisier than a current part's) goes through the PDR unchanged and
+    gives the simulated footfalls back."""
+    from hde_link.adapters.foot_pdr import run_pdr
+    from hde_link.sitl.run import run_scenario
+
+    from hde_link.io.imu_csv import read_imu_csv
+
+    (tmp_path / "walk.toml").write_text(
+        'name = "walk"\nbuilding = "office"\nmover = "imu_walker"\nbehaviour = "challenge"\n'
+        'sensor = "nimu"\nduration_s = 120\nseed = 3\nbias_time_s = 10\n'
+        'start = { position_m = [0, 5], heading_deg = 0 }\n')
+    res = run_scenario(tmp_path / "walk.toml", tmp_path)
+    truth = np.genfromtxt(res["files"]["truth"], delimiter=",", names=True)
+    pdr = run_pdr(read_imu_csv(res["files"]["imu"]))
+    ff = pdr.footfalls
+    assert abs(len(ff) - len(truth)) <= 1
+    n = min(len(ff), len(truth))
+    end_err_m = math.hypot(ff.x_m[n - 1] - (truth["x_m"][n - 1] - truth["x_m"][0]),
+                           ff.y_m[n - 1] - (truth["y_m"][n - 1] - truth["y_m"][0]))
+    assert end_err_m < 0.03 * res["distance_m"]

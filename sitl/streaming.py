@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from hde_link.sitl.scenario import Scenario
-from hde_link.sitl.simulate import Recording, simulate
+from hde_link.sitl.simulation import Recording, simulate
 
 
 @dataclass(frozen=True, slots=True)
