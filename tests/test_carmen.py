@@ -11,8 +11,11 @@ from hde_link.io.errors import InputError
 
 
 def _log(tmp_path: Path, lines: list[str]) -> Path:
+    """A log of these lines after a comment; a lone surrogate stands for a byte that is not
+    UTF-8 (written as that byte)."""
     path = tmp_path / "x.odom.log"
-    path.write_text("# a comment\n" + "\n".join(lines) + "\n")
+    path.write_bytes(("# a comment\n" + "\n".join(lines) + "\n").encode("utf-8",
+                                                                         "surrogateescape"))
     return path
 
 
@@ -58,6 +61,11 @@ def test_a_byte_order_mark_does_not_hide_the_first_odom_line(tmp_path):
 
 @pytest.mark.parametrize(("bad", "pattern"), [
     ("ODOM\x00 0.2 0 0 0 0 0 2 host 2", r"x.odom.log:4: message name is not ODOM"),
+    ("ODMO 0.2 0 0 0 0 0 2 host 2", r"x.odom.log:4: message name is not ODOM \('ODMO'\)"),
+    ("0DOM 0.2 0 0 0 0 0 2 host 2", r"x.odom.log:4: message name is not ODOM"),
+    ("ODM 0.2 0 0 0 0 0 2 host 2", r"x.odom.log:4: message name is not ODOM"),
+    ("odom 0.2 0 0 0 0 0 2 host 2", r"x.odom.log:4: message name is not ODOM"),
+    ("ODOM 0.2 0 0 0 0 0 2 h\udce9st 2", r"x.odom.log:4: not UTF-8 text \(byte 0xe9\)"),
     ("ODOM 1e20 0 0 0 0 0 2 host 2", r"x.odom.log:4: ODOM x is out of range"),
     ("ODOM 0.2 0 1e17 0 0 0 2 host 2", r"x.odom.log:4: ODOM theta is out of range"),
     ("ODOM 0.2 0 0 0 0 0 -1e308 host 2", r"x.odom.log:4: ODOM timestamp is out of range"),
@@ -70,6 +78,15 @@ def test_a_damaged_or_impossible_odom_line_is_named_or_skipped_in_its_place(tmp_
         read_carmen(_log(tmp_path, lines))
     log = read_carmen(_log(tmp_path, lines), lenient=True)
     assert log.skips.total == 1 and log.line_index.tolist() == [0, 1, 3]
+
+
+def test_other_messages_are_skipped_but_a_byte_that_is_not_utf8_is_named(tmp_path):
+    lines = [_odom(0, 0, 0), "FLASER 3 1.0 2.0 3.0", "SYNC x", "PARAM robot_name p\udcf6t",
+             _odom(1, 0.1, 1)]
+    with pytest.raises(InputError, match=r"x.odom.log:5: not UTF-8 text"):
+        read_carmen(_log(tmp_path, lines))
+    log = read_carmen(_log(tmp_path, lines), lenient=True)
+    assert log.line_index.tolist() == [0, 1] and log.skips.total == 1
 
 
 def test_a_log_whose_every_odom_line_is_bad_says_what_was_skipped(tmp_path):

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from hde_link.io.errors import InputError, SkipCounter
-from hde_link.io.text import parse_number, read_text
+from hde_link.io.text import BOM, parse_number, read_text
 
 #: A pose jump larger than this between two ODOM lines is not wheel odometry, m.
 MAX_STEP_M = 5.0
@@ -91,11 +91,29 @@ def _jump(prev: Pose, cur: Pose) -> str | None:
     return None
 
 
+def _odom_name(word: str) -> bool:
+    """ODOM, or a damaged ODOM: one letter changed, added, lost or swapped with the next
+    (no other CARMEN message name is that close), in any case, or ODOM with more after it."""
+    w = word.upper()
+    if w.startswith("ODOM"):
+        return True
+    if abs(len(w) - 4) > 1:
+        return False
+    if len(w) == 4:
+        diff = [i for i in range(4) if w[i] != "ODOM"[i]]
+        return len(diff) <= 1 or (len(diff) == 2 and diff[1] == diff[0] + 1
+                                  and w[diff[0]] == "ODOM"[diff[1]]
+                                  and w[diff[1]] == "ODOM"[diff[0]])
+    short, long_ = (w, "ODOM") if len(w) == 3 else ("ODOM", w)
+    return any(long_[:i] + long_[i + 1:] == short for i in range(len(long_)))
+
+
 def read_carmen(path: str | Path, *, lenient: bool = False, strict_time: bool = False) -> OdomLog:
     """Read the ODOM lines of a CARMEN log.
 
-    A bad line (a damaged message name, too few fields, a cell that is not a number, not
-    finite or out of range, a pose or heading jump since the previous accepted line) raises
+    A bad line (a damaged message name: ODOM with a letter changed, added, lost or swapped;
+    too few fields, a cell that is not a number, not finite or out of range, a pose or
+    heading jump since the previous accepted line; any line that is not UTF-8) raises
     `InputError` naming it; with `lenient=True` it is skipped and counted in `skips`, and the
     ODOM numbering (`line_index`) still counts it. After a line skipped for a jump, a line
     that follows on from the skipped one (an odometry reset) is taken, marked in `restart`,
@@ -116,15 +134,28 @@ def read_carmen(path: str | Path, *, lenient: bool = False, strict_time: bool = 
     # lenient: the pose of the last line skipped for a jump; a line that follows on from it
     # (an odometry reset) is taken as a restart, so one reset costs one line, not the rest
     jumped: Pose | None = None
-    # utf-8-sig: a byte-order mark is not part of the first message name; odd bytes in
-    # other messages do not matter, and in an ODOM line they fail as numbers
-    with open(path, encoding="utf-8-sig", errors="replace") as fh:
-        for lineno, line in enumerate(fh, start=1):
+    with open(path, "rb") as fh:
+        for lineno, raw in enumerate(fh, start=1):
+            if lineno == 1 and raw.startswith(BOM):  # as spreadsheets write it
+                raw = raw[len(BOM):]
+            try:
+                line = raw.decode("utf-8")
+            except UnicodeDecodeError as e:
+                err = InputError(name, lineno, f"not UTF-8 text (byte 0x{raw[e.start]:02x})")
+                if not lenient:
+                    raise err from None
+                line = raw.decode("utf-8", errors="replace")
+            else:
+                err = None
             fields = line.split()
-            if not fields or not fields[0].startswith("ODOM"):
+            if not fields or not _odom_name(fields[0]):
+                if err is not None:
+                    skips.add(err)
                 continue  # comments and other message types
             odom_no += 1  # a damaged ODOM line still counts as one
             try:
+                if err is not None:
+                    raise err
                 if fields[0] != "ODOM":
                     raise InputError(name, lineno, f"message name is not ODOM ({fields[0]!r})")
                 cur = _parse_odom(fields, lineno, name)
