@@ -1,7 +1,8 @@
 """Offline replay of a foot-mounted IMU recording: IMU CSV -> PDR footfalls -> HDE -> track.
 
 One row per footfall: `index` = stride number (0 = the standstill before the first stride),
-`extra["sample"]` = the IMU sample of that footfall. Headings are stride headings (direction
+`extra["sample"]` = the IMU sample of that footfall, as the file's data row (0-based, after
+the header: rows the reader dropped still count). Headings are stride headings (direction
 of travel over the stride that ends at the footfall) in the PDR's navigation frame; row 0
 takes stride 1's heading, the frame the first stride defines. Positions are rebuilt from
 stride lengths and headings (eq. 15): corrected ones with the core's headings, raw ones with
@@ -89,7 +90,7 @@ def replay_imu_csv(path: str | Path, settings: Settings, pdr: PdrSettings = PDR_
         notes.append(f"{strides} stride(s) hold saturated IMU samples: they may be wrong")
     _tick(progress, 3)
     return Track(ff.stride, ff.t_s, np.r_[psi0, heading], np.r_[psi0, raw], x, y, raw_x, raw_y,
-                 extra={"sample": ff.sample}, health=health, notes=notes)
+                 extra={"sample": rec.file_row[ff.sample]}, health=health, notes=notes)
 
 
 def _tick(progress: Progress | None, done: int) -> None:

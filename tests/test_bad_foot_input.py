@@ -279,3 +279,29 @@ def test_replay_and_bench_pdr_name_the_walk_without_a_standstill(
     assert f"hde-link: error: {p}: no standstill at the start" in capsys.readouterr().err
     assert main(["bench", "pdr", str(tmp_path)]) == 2
     assert f"hde-link: error: {p}: no standstill at the start" in capsys.readouterr().err
+
+
+def test_the_sample_of_a_footfall_is_its_row_in_the_file_after_rows_were_dropped(
+        tmp_path: Path) -> None:
+    rows = _walk(steps=4)
+    rows.insert(100, list(rows[99]))                   # an exact copy: always dropped
+    rows.insert(1200, [rows[1199][0] - 0.5] + rows[1199][1:])  # backward: --lenient drops
+    p = _write(tmp_path / "w.imu.csv", rows)
+    out = tmp_path / "w.csv"
+    assert main(["replay", str(p), "--lenient", "--out", str(out)]) == 0
+    track = np.genfromtxt(out, delimiter=",", names=True)
+    assert len(track) >= 4
+    file_t = np.array([r[0] for r in rows])
+    assert np.allclose(file_t[track["sample"].astype(int)], track["t_s"], atol=1e-6)
+
+
+def test_a_truncated_row_is_named_or_dropped_and_counted(tmp_path: Path) -> None:
+    p = _write(tmp_path / "w.csv", _rows())
+    lines = p.read_text().splitlines()
+    lines[5] = lines[5][:12]  # cut inside the third cell: row 5 of data, line 6 of the file
+    p.write_text("\n".join(lines) + "\n")
+    with pytest.raises(ValueError, match=r"w.csv: line 6: a truncated row \(3 cells"):
+        read_imu_csv(p)
+    rec = read_imu_csv(p, lenient=True)
+    assert len(rec) == 9 and rec.repairs["short_rows"] == 1
+    assert rec.file_row.tolist() == [0, 1, 2, 3, 5, 6, 7, 8, 9]

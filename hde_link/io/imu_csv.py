@@ -40,6 +40,7 @@ REPAIR_KEYS = (
     "duplicate_rows",        # exact copies of the previous row, dropped (always, lossless)
     "repeated_timestamps",   # same time as the previous sample, other values: dropped
     "backward_timestamps",   # earlier than the last kept sample: dropped
+    "short_rows",            # fewer cells than the columns read (truncated): dropped
     "invalid_values",        # inf or beyond MAX_GYRO_RAD_S / MAX_ACCEL_M_S2: treated as NaN
     "nan_interpolated",      # isolated NaN / empty / invalid cells filled from their neighbours
     "nan_rows_dropped",      # rows with a NaN / invalid cell that could not be interpolated
@@ -59,6 +60,9 @@ class ImuRecording:
     repairs: counts of what was repaired or found while reading (keys: `REPAIR_KEYS`).
     saturated: True where any channel sits at its clipping value, (N,).
     source: where the samples came from (file name or a description).
+    file_row: for each sample, the data row of the file it was read from (0-based, the rows
+        after the header), which differs from the sample index once a row was dropped;
+        None: the same as the sample index.
     """
 
     t_s: np.ndarray
@@ -67,10 +71,13 @@ class ImuRecording:
     repairs: dict[str, int] = field(default_factory=lambda: dict.fromkeys(REPAIR_KEYS, 0))
     saturated: np.ndarray | None = None
     source: str = ""
+    file_row: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         if self.saturated is None:
             self.saturated = np.zeros(len(self.t_s), dtype=bool)
+        if self.file_row is None:
+            self.file_row = np.arange(len(self.t_s))
 
     def __len__(self) -> int:
         return len(self.t_s)
@@ -136,10 +143,10 @@ def read_imu_csv(
 
     column_map: {field: column name} or `t=time,gx=GyroX,...` for fields t,gx,gy,gz,ax,ay,az.
     time_unit: s, ms or us. gyro_unit: rad/s or deg/s. accel_unit: m/s2 or g.
-    lenient: False = repeated/backward timestamps, NaN that cannot be filled and gaps longer
-        than max_gap_s raise ValueError; True = they are repaired (dropped / interpolated) and
-        counted in `repairs` (the errors say `--lenient`, the command line's name for
-        it). Exact duplicate rows are dropped and counted in both modes.
+    lenient: False = truncated rows, repeated/backward timestamps, NaN that cannot be filled
+        and gaps longer than max_gap_s raise ValueError; True = they are repaired (dropped /
+        interpolated) and counted in `repairs` (the errors say `--lenient`, the command
+        line's name for it). Exact duplicate rows are dropped and counted in both modes.
         A cell that is inf or beyond any sensor (|gyro| > MAX_GYRO_RAD_S, |accel| >
         MAX_ACCEL_M_S2, after unit conversion) counts as `invalid_values` and is then
         treated as a NaN cell; so is an inf time (a missing time).
@@ -168,9 +175,9 @@ def read_imu_csv(
         raise ValueError(f"max_gap_s: {max_gap_s!r} must be a finite number > 0")
     scales = _unit_scales(time_unit, gyro_unit, accel_unit)
     path = Path(path)
-    data, lines = _read_table(path, cmap)
-    data *= scales
     repairs = dict.fromkeys(REPAIR_KEYS, 0)
+    data, lines, all_lines = _read_table(path, cmap, lenient, repairs)
+    data *= scales
     data, lines = _repair_invalid(data, lines, cmap, lenient, repairs, path)
     data, lines = _repair_time(data, lines, cmap["t"], lenient, repairs, path)
     if len(data) < 2:
@@ -182,7 +189,7 @@ def read_imu_csv(
     return ImuRecording(
         t_s=data[:, 0].copy(), gyro_rad_s=np.ascontiguousarray(data[:, 1:4]),
         accel_m_s2=np.ascontiguousarray(data[:, 4:7]), repairs=repairs, saturated=saturated,
-        source=str(path))
+        source=str(path), file_row=np.searchsorted(all_lines, lines))
 
 
 def _unit_scales(time_unit: str, gyro_unit: str, accel_unit: str) -> np.ndarray:
@@ -195,8 +202,10 @@ def _unit_scales(time_unit: str, gyro_unit: str, accel_unit: str) -> np.ndarray:
                     + [ACCEL_UNITS_M_S2[accel_unit]] * 3)
 
 
-def _read_table(path: Path, cmap: dict[str, str]) -> tuple[np.ndarray, np.ndarray]:
-    """Rows of the 7 fields as floats (empty / 'nan' cells -> NaN) and their file line numbers."""
+def _read_table(path: Path, cmap: dict[str, str], lenient: bool, repairs: dict[str, int]
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Rows of the 7 fields as floats (empty / 'nan' cells -> NaN), their file line numbers,
+    and the line numbers of all data rows (the short rows, which lenient drops, too)."""
     text, first = _skip_preamble(read_text(path))
     records = csv_records(text, path, first)
     head_line, row = next(records, (1, []))  # the preamble gone, the first record is it
@@ -208,12 +217,23 @@ def _read_table(path: Path, cmap: dict[str, str]) -> tuple[np.ndarray, np.ndarra
     idx = [header.index(cmap[f]) for f in FIELDS]
     rows: list[list[float]] = []
     lines: list[int] = []
+    all_lines: list[int] = []
+    need = max(idx) + 1
     for line, row in records:
         if not row or all(not c.strip() for c in row):
             continue
+        all_lines.append(line)
+        if len(row) < need:
+            if not lenient:
+                raise ValueError(f"{path}: line {line}: a truncated row ({len(row)} cells, "
+                                 f"column {header[need - 1]} is cell {need}; --lenient drops "
+                                 "the row)")
+            repairs["short_rows"] += 1
+            continue
         rows.append(_parse_row(row, idx, line, path, cmap))
         lines.append(line)
-    return np.array(rows, dtype=float).reshape(-1, 7), np.array(lines, dtype=int)
+    return (np.array(rows, dtype=float).reshape(-1, 7), np.array(lines, dtype=int),
+            np.array(all_lines, dtype=int))
 
 
 def _skip_preamble(text: str) -> tuple[str, int]:
@@ -238,7 +258,7 @@ def _parse_row(row: list[str], idx: list[int], line: int, path: Path,
                cmap: dict[str, str]) -> list[float]:
     out = []
     for f, i in zip(FIELDS, idx, strict=True):
-        cell = row[i].strip() if i < len(row) else ""
+        cell = row[i].strip()
         try:
             out.append(parse_number(cell))
         except ValueError:
