@@ -205,10 +205,17 @@ def rebuild_trajectory(footfalls: Footfalls, stride_headings_rad: np.ndarray | l
     stride_headings_rad holds psi_1..psi_n (one per interval). Raises ValueError on a length
     mismatch.
     """
-    h = np.asarray(stride_headings_rad, dtype=float)
     length = np.hypot(np.diff(footfalls.x_m), np.diff(footfalls.y_m))
-    if len(h) != len(length):
-        raise ValueError(f"{len(h)} headings for {len(length)} strides")
-    x = footfalls.x_m[0] + np.concatenate([[0.0], np.cumsum(length * np.cos(h))])
-    y = footfalls.y_m[0] + np.concatenate([[0.0], np.cumsum(length * np.sin(h))])
+    return dead_reckon(length, stride_headings_rad, footfalls.x_m[0], footfalls.y_m[0])
+
+
+def dead_reckon(length_m: np.ndarray, heading_rad: np.ndarray | list[float], x0_m: float = 0.0,
+                y0_m: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+    """Positions (x_m, y_m) at the start and after each step of length L_i along heading
+    psi_i (eq. 15): one more than the steps. Raises ValueError on a length mismatch."""
+    h = np.asarray(heading_rad, dtype=float)
+    if len(h) != len(length_m):
+        raise ValueError(f"{len(h)} headings for {len(length_m)} strides")
+    x = x0_m + np.concatenate([[0.0], np.cumsum(length_m * np.cos(h))])
+    y = y0_m + np.concatenate([[0.0], np.cumsum(length_m * np.sin(h))])
     return x, y

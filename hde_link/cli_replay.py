@@ -17,21 +17,22 @@ if TYPE_CHECKING:
     from hde_link.profiles_load import Profile
     from hde_link.replay import Track
 
-DEFAULT_PROFILE = {"carmen": "robot", "imu-csv": "foot"}
+DEFAULT_PROFILE = {"carmen": "robot", "imu-csv": "foot", "intervals": "foot"}
 IMU_ONLY = ("column_map", "time_unit", "gyro_unit", "accel_unit", "max_gap_s",
             "inject_gyro_drift_deg_h", "seed")
 
 
 def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser(
-        "replay", help="correct a recorded file offline (CARMEN odometry, foot IMU CSV)",
+        "replay", help="correct a recorded file offline (CARMEN odometry, foot IMU CSV, intervals)",
         description="Replay a recorded file through the same path as the live service. "
                     "Without --out, prints a summary. Errors in the file name the line.")
     p.add_argument("input", type=Path, metavar="INPUT", help="recorded file")
     p.add_argument("--format", choices=sorted(FORMATS), help="input format (default: guessed "
-                   "from the content: ODOM lines = carmen, a t_s,gx_rad_s,... header = imu-csv)")
+                   "from the content: ODOM lines = carmen, a t_s,gx_rad_s,... header = imu-csv, an "
+                   "index,t_s,dpsi_rad,length_m header = intervals)")
     p.add_argument("--profile", help=f"profile name ({', '.join(profile_names())}) or path of "
-                   "a .toml file (default: robot for carmen, foot for imu-csv)")
+                   "a .toml file (default: robot for carmen, foot for imu-csv and intervals)")
     p.add_argument("--method", choices=_methods(), help="core method (default: the profile's)")
     p.add_argument("--out", type=Path, metavar="OUT.csv",
                    help="write the corrected track to this CSV: one row per ODOM line or "
@@ -96,6 +97,10 @@ def replay_file(path: Path, fmt: str | None = None, profile: str | None = None,
             track = replay_carmen(path, prof.core, interval_m=prof.intervals.interval_m,
                                   interval_deg=prof.intervals.interval_deg, lenient=lenient,
                                   strict_time=strict_time, progress=callback)
+        elif fmt == "intervals":
+            from hde_link.replay import replay_intervals_csv
+
+            track = replay_intervals_csv(path, prof.core, lenient=lenient, progress=callback)
         else:
             from hde_link.replay_foot import ImuCsvOptions, replay_imu_csv
 
@@ -112,6 +117,8 @@ def summary(track: Track, path: Path, fmt: str, profile: str, method: str) -> st
     h = track.health
     if fmt == "carmen":
         records = f"{len(track.index)} ODOM lines, {dist:.1f} m travelled (raw odometry)"
+    elif fmt == "intervals":
+        records = f"{len(track.index) - 1} intervals, {dist:.1f} m travelled"
     else:
         samples = f"{h.records} IMU samples -> " if h else ""
         records = (f"{samples}{len(track.index)} footfalls ({len(track.index) - 1} strides), "

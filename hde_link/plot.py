@@ -40,7 +40,8 @@ def reference_beside(path: str | Path, track: Track, fmt: str) -> Reference | No
     `NAME.reference.csv` (SLAM: moved onto raw odometry over its first 50 m, the data
     README's rule; the legend gives the figures of `hde-link eval robot`). Foot
     `NAME.imu.csv`: `NAME.reference.csv` (`stride,x_m,y_m`), turned about the start onto the
-    raw track; the legend gives the final errors of `hde-link eval foot`.
+    raw track; the legend gives the final errors of `hde-link eval foot`. SITL
+    `NAME.intervals.csv`: `NAME.truth.csv`, turned onto the start.
 
     Raises:
         InputError, ValueError: a reference file that cannot be read or does not fit the
@@ -55,8 +56,37 @@ def reference_beside(path: str | Path, track: Track, fmt: str) -> Reference | No
             if ref.is_file():
                 return _odometry_reference(ref, track, aligned)
         return None
+    if fmt == "intervals":
+        ref = path.with_name(path.name.removesuffix(".intervals.csv") + ".truth.csv")
+        return _walker_truth(ref, track) if ref.is_file() else None
     ref = path.with_name(path.name.removesuffix(".imu.csv") + ".reference.csv")
     return _footprints(ref, track) if ref.is_file() else None
+
+
+def _walker_truth(path: Path, track: Track) -> Reference:
+    """A SITL walker's truth (`index,t_s,x_m,y_m,heading_rad,...`, row 0 the start) in the
+    intervals' frame: moved to the origin and turned so that its first heading is 0."""
+    from hde_link.io.errors import InputError
+
+    try:
+        t = np.genfromtxt(path, delimiter=",", names=True, usecols=(0, 2, 3, 4), ndmin=1)
+        index, x, y, th = (t[k] for k in ("index", "x_m", "y_m", "heading_rad"))
+    except (ValueError, KeyError) as exc:
+        raise InputError(str(path), 0, f"not a walker's truth (index,t_s,x_m,y_m,heading_rad,"
+                                       f"...): {exc}") from None
+    row, keep = rows_at(track, index.astype(np.int64))
+    if not keep.any() or not np.isfinite(t.view((float, 4))).all():
+        raise InputError(str(path), 0, "no finite truth row at an index of the track")
+    c, sn = np.cos(-th[0]), np.sin(-th[0])
+    dx, dy = x - x[0], y - y[0]
+    x, y, th = (c * dx - sn * dy)[keep], (sn * dx + c * dy)[keep], (th - th[0])[keep]
+    row = row[keep]
+    errors: dict[str, tuple[np.ndarray, str]] = {}
+    for name, heading in (("raw", track.raw_heading_rad), ("corrected", track.heading_rad)):
+        err = np.abs(_wrap_deg(heading[row] - th))
+        errors[name] = (err, f"{name}: mean {err.mean():.1f} deg")
+    return Reference(row, th, x, y, f"truth ({path.name}, turned onto the start)",
+                     "|heading error|, deg", errors)
 
 
 def _odometry_reference(path: Path, track: Track, aligned: bool) -> Reference:

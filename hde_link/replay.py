@@ -88,3 +88,33 @@ def replay_carmen(path: str | Path, settings: Settings, *, interval_m: float = 0
                      f"line(s), first at line {first} (the track continues without the jump)")
     notes += log.time_notes
     return Track(log.line_index, log.t_s, *cols, health=tracker.health, notes=notes)
+
+
+def replay_intervals_csv(path: str | Path, settings: Settings, *, lenient: bool = False,
+                         progress: Progress | None = None) -> Track:
+    """Replay an intervals CSV (`hde_link.io.intervals_csv`); one row per row of the file.
+
+    The heading starts at 0 (intervals carry no absolute heading); positions are rebuilt
+    from each interval's length along its heading at the end (eq. 15), from (0, 0).
+
+    Raises:
+        InputError: a bad row (see `read_intervals_csv`), unless `lenient`.
+    """
+    from hde_link.adapters.foot_pdr import dead_reckon
+    from hde_link.core import Interval, run
+    from hde_link.io.intervals_csv import read_intervals_csv
+
+    rec = read_intervals_csv(path, lenient=lenient)
+    intervals = [Interval(int(i), float(d), float(a), float(L)) for i, d, a, L in zip(
+        rec.index[1:], np.diff(rec.t_s), rec.dpsi_rad[1:], rec.length_m[1:], strict=True)]
+    corr = run(settings, intervals)
+    if progress is not None:
+        progress(1, 1)
+    heading = np.r_[0.0, [c.heading_rad for c in corr]]
+    raw = np.r_[0.0, np.cumsum(rec.dpsi_rad[1:])]
+    x, y = dead_reckon(rec.length_m[1:], heading[1:])
+    raw_x, raw_y = dead_reckon(rec.length_m[1:], raw[1:])
+    health = Health.of_run(len(rec.index), corr)
+    notes = [rec.skips.report() + "; their heading changes are lost"] if rec.skips.total else []
+    return Track(rec.index, rec.t_s, heading, raw, x, y, raw_x, raw_y, health=health,
+                 notes=notes)

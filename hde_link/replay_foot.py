@@ -81,10 +81,7 @@ def replay_imu_csv(path: str | Path, settings: Settings, pdr: PdrSettings = PDR_
     heading = np.array([c.heading_rad for c in corr])
     x, y = rebuild_trajectory(ff, heading)
     raw_x, raw_y = rebuild_trajectory(ff, raw)
-    health = Health(records=len(rec), intervals=len(corr),
-                    suspended_intervals=sum(c.suspended for c in corr),
-                    compliant_intervals=sum(c.compliant for c in corr),
-                    last=corr[-1] if corr else None)
+    health = Health.of_run(len(rec), corr)
     if int(ff.saturated.sum()):
         strides = int(np.count_nonzero(ff.saturated))
         notes.append(f"{strides} stride(s) hold saturated IMU samples: they may be wrong")

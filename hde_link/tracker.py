@@ -32,6 +32,14 @@ class Health:
     compliant_intervals: int = 0
     last: Correction | None = field(default=None, repr=False)
 
+    @classmethod
+    def of_run(cls, records: int, corrections: list[Correction]) -> Health:
+        """The counters of a batch run: `records` read, one correction per interval."""
+        return cls(records=records, intervals=len(corrections),
+                   suspended_intervals=sum(c.suspended for c in corrections),
+                   compliant_intervals=sum(c.compliant for c in corrections),
+                   last=corrections[-1] if corrections else None)
+
 
 class Tracker:
     """Applies HDE to a stream of increments, one corrected pose per record.

@@ -1,6 +1,7 @@
 """Write a `Recording` in the replay formats, plus ground truth and a meta file.
 
-- footfall walker: `NAME.intervals.csv` (`index,t_s,dpsi_rad,length_m`, one row per stride)
+- footfall walker: `NAME.intervals.csv` (`index,t_s,dpsi_rad,length_m`: the start, then one
+  row per stride; `hde-link replay` reads it)
 - IMU walker: `NAME.imu.csv` (`t_s,gx_rad_s,gy_rad_s,gz_rad_s,ax_m_s2,ay_m_s2,az_m_s2`)
 - walkers: `NAME.truth.csv` (`index,t_s,x_m,y_m,heading_rad,region[,sample]`; row 0 is the
   standstill, its heading the first stride's; `sample` = IMU sample of that footfall)
@@ -51,6 +52,7 @@ def write_intervals(path: Path, rec: Recording) -> None:
     assert ff is not None and vg is not None
     with open(path, "w", encoding="utf-8") as fh:
         fh.write("index,t_s,dpsi_rad,length_m\n")
+        fh.write(f"0,{ff.t_s[0]:.4f},0,0\n")  # the start (hde_link.io.intervals_csv)
         for i in range(len(vg.dpsi_rad)):
             fh.write(f"{i + 1},{ff.t_s[i + 1]:.4f},{vg.dpsi_rad[i]:.8f},{vg.length_m[i]:.5f}\n")
 

@@ -12,16 +12,19 @@ FORMATS = {
     "carmen": "CARMEN log with ODOM lines (`ODOM x y theta tv rv accel timestamp ...`)",
     "imu-csv": "CSV with a header row naming t_s,gx_rad_s,gy_rad_s,gz_rad_s,ax_m_s2,ay_m_s2,"
                "az_m_s2 (other names via --column-map)",
+    "intervals": "CSV with a header row index,t_s,dpsi_rad,length_m: the core's intervals, "
+                 "the first row the start (the SITL's footfall walker writes it)",
 }
 SNIFF_LINES = 5000  # CARMEN logs may hold other messages before the first ODOM line
 
 
 def guess_format(path: str | Path, column_map: str | None = None) -> str:
-    """"carmen" or "imu-csv", from the first lines of the file.
+    """"carmen", "imu-csv" or "intervals", from the first lines of the file.
 
     carmen: an `ODOM` line within the first SNIFF_LINES lines. imu-csv: the first line that
     is not empty or a `#` comment is a comma-separated header naming the time and gyro z
-    columns (`t_s`, `gz_rad_s`, or the names `column_map` gives them).
+    columns (`t_s`, `gz_rad_s`, or the names `column_map` gives them); intervals: that
+    header names index,t_s,dpsi_rad,length_m.
 
     Raises:
         InputError: neither (the message lists the formats); OSError: unreadable file.
@@ -39,6 +42,8 @@ def guess_format(path: str | Path, column_map: str | None = None) -> str:
                 cells = [c.strip().strip('"') for c in text.split(",")]
                 if cmap["t"] in cells and cmap["gz"] in cells:
                     return "imu-csv"
+                if {"index", "t_s", "dpsi_rad", "length_m"} <= set(cells):
+                    return "intervals"
     known = "; ".join(f"{k}: {v}" for k, v in FORMATS.items())
     shown = f"first line {first[:60]!r}" if first else "no content"
     raise InputError(str(path), 0, f"cannot tell the format ({shown}); give --format, one of: "

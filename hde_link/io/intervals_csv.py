@@ -1,0 +1,115 @@
+"""Read an intervals CSV: the core's own input, a row per interval (`index,t_s,dpsi_rad,length_m`).
+
+The SITL's footfall-level walker writes it (`NAME.intervals.csv`: the virtual gyro, one row
+per stride), and any adapter's output can be written so. The first row is the start (its
+`dpsi_rad` and `length_m` are 0); every later row is the interval that ends at its `t_s`
+(duration = the step in `t_s`), with the heading change `dpsi_rad` (rad, counter-clockwise)
+and the travel `length_m` (m) over it. `index` is the source's record number and increases.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from hde_link.core.types import MAX_DPSI_RAD, MAX_DURATION_S, MAX_LENGTH_M
+from hde_link.io.errors import InputError, SkipCounter
+from hde_link.io.imu_csv import csv_records
+from hde_link.io.text import parse_number, read_text
+
+COLUMNS = ("index", "t_s", "dpsi_rad", "length_m")
+
+
+@dataclass
+class IntervalRecording:
+    """The rows of an intervals CSV; row 0 is the start.
+
+    index: the source's record numbers, increasing, (N,). t_s: time of each row's end, s.
+    dpsi_rad, length_m: heading change (rad) and travel (m) over the interval that ends at
+    each row (0 for row 0). skips: rows dropped in lenient mode (their heading changes are
+    lost, which the note says).
+    """
+
+    index: np.ndarray
+    t_s: np.ndarray
+    dpsi_rad: np.ndarray
+    length_m: np.ndarray
+    skips: SkipCounter = field(default_factory=SkipCounter)
+
+
+def read_intervals_csv(path: str | Path, *, lenient: bool = False) -> IntervalRecording:
+    """Read an intervals CSV (module docstring).
+
+    A bad row (too few cells, a cell that is not a number or not finite, an index that does
+    not increase, a time that goes backwards, a heading change, travel or duration beyond
+    the core's bounds, or a first row that is not a start) raises `InputError` naming the
+    line; with `lenient` a bad row after the first is skipped and counted.
+
+    Raises:
+        InputError: a bad row (strict), a missing column, no interval, a file that is not
+            UTF-8. OSError: the file cannot be read.
+    """
+    name = str(path)
+    records = csv_records(read_text(path), Path(path))
+    head_line, row = next(records, (1, []))
+    header = [h.strip() for h in row]
+    missing = [c for c in COLUMNS if c not in header]
+    if missing:
+        raise InputError(name, head_line, f"missing column(s) {', '.join(missing)} (an "
+                                          f"intervals CSV has {','.join(COLUMNS)})")
+    idx = [header.index(c) for c in COLUMNS]
+    rows: list[list[float]] = []
+    skips = SkipCounter()
+    for line, cells in records:
+        if not cells or all(not c.strip() for c in cells):
+            continue
+        try:
+            rows.append(_parse_row(cells, idx, rows[-1] if rows else None, line, name))
+        except InputError as err:
+            if not lenient or not rows:
+                raise
+            skips.add(err)
+    if len(rows) < 2:
+        raise InputError(name, 0, "no interval: the start row and at least one more are needed")
+    a = np.asarray(rows, dtype=float)
+    return IntervalRecording(a[:, 0].astype(np.int64), a[:, 1], a[:, 2], a[:, 3], skips)
+
+
+def _parse_row(cells: list[str], idx: list[int], prev: list[float] | None, line: int,
+               name: str) -> list[float]:
+    if len(cells) <= max(idx):
+        raise InputError(name, line, f"a truncated row ({len(cells)} cells, "
+                                     f"{max(idx) + 1} needed)")
+    out = []
+    for col, i in zip(COLUMNS, idx, strict=True):
+        cell = cells[i].strip()
+        try:
+            v = parse_number(cell)
+        except ValueError:
+            raise InputError(name, line, f"{col} is not a number ({cell!r})") from None
+        if not math.isfinite(v):
+            raise InputError(name, line, f"{col} is not finite ({cell!r})")
+        out.append(v)
+    index, t_s, dpsi, length = out
+    if index != int(index):
+        raise InputError(name, line, f"index is not a whole number ({index:g})")
+    if prev is None:
+        if dpsi or length:
+            raise InputError(name, line, "the first row is the start: its dpsi_rad and "
+                                         f"length_m must be 0 (they are {dpsi:g}, {length:g})")
+        return out
+    if index <= prev[0]:
+        raise InputError(name, line, f"index does not increase ({index:g} after {prev[0]:g})")
+    if not 0.0 <= t_s - prev[1] <= MAX_DURATION_S:
+        raise InputError(name, line, f"t_s goes backwards or jumps ({t_s:g} after "
+                                     f"{prev[1]:g} s)")
+    if abs(dpsi) > MAX_DPSI_RAD:
+        raise InputError(name, line, f"dpsi_rad is beyond any mover ({dpsi:g} rad; "
+                                     f"|dpsi_rad| <= {MAX_DPSI_RAD:g})")
+    if not 0.0 <= length <= MAX_LENGTH_M:
+        raise InputError(name, line, f"length_m is negative or beyond any mover ({length:g} "
+                                     f"m; 0 .. {MAX_LENGTH_M:g})")
+    return out

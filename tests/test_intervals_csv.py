@@ -1,0 +1,78 @@
+"""The intervals format: the SITL's footfall walker replays, and bad rows are named."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hde_link.sitl.run import main_run
+
+from hde_link.cli import main
+from hde_link.io.errors import InputError
+from hde_link.io.intervals_csv import read_intervals_csv
+from hde_link.io.sniff import guess_format
+
+HEADER = "index,t_s,dpsi_rad,length_m"
+
+
+def _write(tmp_path: Path, rows: list[str]) -> Path:
+    path = tmp_path / "w.intervals.csv"
+    path.write_text(HEADER + "\n" + "\n".join(rows) + "\n")
+    return path
+
+
+def test_a_simulated_walk_at_footfall_level_replays_and_hde_holds_its_heading(tmp_path):
+    """`sitl run office_walk` (an hour, nIMU-like drift): replayed as it was written, the
+    corrected heading stays within a few degrees of the truth while PDR alone drifts off."""
+    assert main_run(["office_walk", "--out", str(tmp_path)]) == 0
+    rec = tmp_path / "office_walk.intervals.csv"
+    assert guess_format(rec) == "intervals"
+    truth = np.genfromtxt(tmp_path / "office_walk.truth.csv", delimiter=",", names=True)
+    err = {}
+    for method in ("none", "pf"):
+        out = tmp_path / f"{method}.csv"
+        assert main(["replay", str(rec), "--method", method, "--out", str(out),
+                     *(["--plot", str(tmp_path / "pf.png")] if method == "pf" else [])]) == 0
+        track = np.genfromtxt(out, delimiter=",", names=True)
+        assert track["index"].tolist() == truth["index"].tolist()
+        e = np.radians(track["heading_deg"]) - (truth["heading_rad"] - truth["heading_rad"][0])
+        err[method] = np.degrees(np.abs((e + math.pi) % (2 * math.pi) - math.pi)).mean()
+    assert err["none"] > 20.0 and err["pf"] < 2.0
+    assert (tmp_path / "pf.png").stat().st_size > 10_000
+
+
+@pytest.mark.parametrize(("rows", "pattern"), [
+    (["0,0,0.1,0", "1,1,0,1"], r"w.intervals.csv:2: the first row is the start"),
+    (["0,0,0,0", "1,1,0"], r"w.intervals.csv:3: a truncated row"),
+    (["0,0,0,0", "1,1,x,1"], r"w.intervals.csv:3: dpsi_rad is not a number \('x'\)"),
+    (["0,0,0,0", "1,1,nan,1"], r"w.intervals.csv:3: dpsi_rad is not finite"),
+    (["0,0,0,0", "1,1,0,1", "1,2,0,1"], r"w.intervals.csv:4: index does not increase"),
+    (["0,0,0,0", "1,1,0,1", "2,0.5,0,1"], r"w.intervals.csv:4: t_s goes backwards"),
+    (["0,0,0,0", "1,1,0,-1"], r"w.intervals.csv:3: length_m is negative"),
+    (["0,0,0,0", "1,1,100,1"], r"w.intervals.csv:3: dpsi_rad is beyond any mover"),
+    (["0,0,0,0", "1.5,1,0,1"], r"w.intervals.csv:3: index is not a whole number"),
+    (["0,0,0,0"], r"w.intervals.csv: no interval"),
+])
+def test_a_bad_row_is_named(tmp_path, rows, pattern):
+    with pytest.raises(InputError, match=pattern):
+        read_intervals_csv(_write(tmp_path, rows))
+
+
+def test_lenient_skips_and_counts_a_bad_row_and_says_its_turn_is_lost(tmp_path, capsys):
+    path = _write(tmp_path, ["0,0,0,0", "1,1,0.1,1", "2,2,oops,1", "3,3,0.2,1"])
+    rec = read_intervals_csv(path, lenient=True)
+    assert rec.index.tolist() == [0, 1, 3] and rec.skips.total == 1
+    assert main(["replay", str(path)]) == 2
+    assert "w.intervals.csv:4: dpsi_rad is not a number" in capsys.readouterr().err
+    assert main(["replay", str(path), "--lenient", "--method", "none"]) == 0
+    out = capsys.readouterr().out
+    assert "1 x dpsi_rad is not a number" in out and "heading changes are lost" in out
+
+
+def test_a_missing_column_is_named(tmp_path):
+    path = tmp_path / "w.csv"
+    path.write_text("index,t_s,dpsi_rad\n0,0,0\n")
+    with pytest.raises(InputError, match=r"w.csv:1: missing column\(s\) length_m"):
+        read_intervals_csv(path)
