@@ -17,6 +17,7 @@ from hde_link.sitl.building import Building, Corridor, Hall, Region, Room, Wall,
 from hde_link.sitl.geometry import (
     Point,
     arc_points,
+    intersection_params,
     point_in_polygon,
     polygon_area_m2,
     project,
@@ -258,9 +259,10 @@ def _check(b: Building) -> None:
             for p, q in segs:
                 for u, v in zip(w.points_m[:-1], w.points_m[1:], strict=True):
                     if segments_cross(p, q, u, v):
+                        t, _ = intersection_params(p, q, u, v) or (0.5, 0.5)
                         raise ValueError(f"{b.source}: {c.kind} {c.name!r} goes through wall "
-                                         f"{w.name!r} near ({(p[0] + q[0]) / 2:.1f}, "
-                                         f"{(p[1] + q[1]) / 2:.1f}) m")
+                                         f"{w.name!r} at ({p[0] + t * (q[0] - p[0]):.1f}, "
+                                         f"{p[1] + t * (q[1] - p[1]):.1f}) m")
         if c.kind == "door":
             continue
         for r in b.rooms:
@@ -300,7 +302,9 @@ def _read_toml(p: Path) -> dict[str, Any]:
 
 def _raw_file(name: str, referrer: str) -> Path:
     p = Path(name)
-    if p.suffix == ".toml" and p.exists():
+    if p.suffix == ".toml":
+        if not p.is_file():
+            raise ValueError(f"{referrer}: building file {name!r} not found")
         return p
     cand = BUILDINGS_DIR / f"{name}.toml"
     if not cand.exists():
@@ -318,14 +322,20 @@ def _load_part(ctx: _Ctx, name: str, where: str) -> Building:
     return _parse(_Ctx(str(p), ctx.chain), _read_toml(p))
 
 
-@lru_cache(maxsize=32)
-def load_building(name_or_path: str) -> Building:
+def load_building(name_or_path: str, referrer: str = "load_building") -> Building:
     """Load a plan by name (`sitl/buildings/NAME.toml`) or by path to a TOML file.
+    `referrer` (the scenario file and key that name it) starts the message of an unknown one.
 
     Raises:
-        ValueError: unknown building, unknown key, bad value or impossible geometry.
+        ValueError: unknown building or missing file, unknown key, bad value or impossible
+            geometry.
     """
-    return load_building_file(_raw_file(name_or_path, "load_building"))
+    return _load_path(_raw_file(name_or_path, referrer))
+
+
+@lru_cache(maxsize=32)
+def _load_path(path: Path) -> Building:
+    return load_building_file(path)
 
 
 def building_names() -> list[str]:

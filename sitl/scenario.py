@@ -209,7 +209,9 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
         ValueError: unknown scenario, unknown key, bad value (the key is named).
     """
     p = Path(name_or_path)
-    if not (p.suffix == ".toml" and p.exists()):
+    if p.suffix == ".toml" and not p.is_file():
+        raise ValueError(f"scenario file {str(name_or_path)!r} not found")
+    if p.suffix != ".toml":
         p = SCENARIOS_DIR / f"{name_or_path}.toml"
         if not p.exists():
             raise ValueError(f"unknown scenario {str(name_or_path)!r} "

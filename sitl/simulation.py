@@ -53,7 +53,7 @@ def _standstill(sc: Scenario, start: tuple[float, float]) -> Footfalls:
 def simulate(scenario: Scenario | str) -> Recording:
     """Simulate a scenario (object, name or path). Raises ValueError for a bad scenario."""
     sc = load_scenario(scenario) if isinstance(scenario, str) else scenario
-    b = load_building(sc.building)
+    b = load_building(sc.building, f"{sc.source}: building")
     x, y = sc.behaviour.start_m
     if b.element_at((x, y), margin_m=START_REACH_M) is None:
         raise ValueError(f"{sc.source}: start.position_m: ({x:g}, {y:g}) m is outside building "

@@ -61,7 +61,8 @@ def test_negative_width_names_element_and_key():
 
 def test_path_through_a_wall_names_both():
     d = {**OFFICE, "wall": [{"name": "firewall", "points_m": [[30, -3], [30, 3]]}]}
-    with pytest.raises(ValueError, match=r"corridor 'main' goes through wall 'firewall'"):
+    with pytest.raises(ValueError, match=r"corridor 'main' goes through wall 'firewall' at "
+                                         r"\(30\.0, 0\.0\) m"):
         building_from_dict(d, "x.toml")
 
 
@@ -82,3 +83,22 @@ def test_door_far_from_any_corridor_is_refused():
 def test_unknown_building_lists_known():
     with pytest.raises(ValueError, match="unknown building 'nowhere'.*office"):
         load_building("nowhere")
+
+
+def test_a_missing_building_or_scenario_file_is_named_as_missing(tmp_path):
+    from hde_link.sitl.scenario import load_scenario
+
+    with pytest.raises(ValueError, match=r"building file '.*plan\.toml' not found"):
+        load_building(str(tmp_path / "plan.toml"))
+    with pytest.raises(ValueError, match=r"scenario file '.*walk\.toml' not found"):
+        load_scenario(tmp_path / "walk.toml")
+
+
+def test_a_scenario_naming_an_unknown_building_names_its_file_and_key(tmp_path):
+    from hde_link.sitl.simulation import simulate
+
+    sc = tmp_path / "walk.toml"
+    sc.write_text('name = "w"\nbuilding = "nowhere"\nmover = "walker"\nduration_s = 60\n'
+                  'seed = 1\nstart = { position_m = [0, 5], heading_deg = 0 }\n')
+    with pytest.raises(ValueError, match=r"walk\.toml: building: unknown building 'nowhere'"):
+        simulate(str(sc))
