@@ -69,7 +69,7 @@ def main(argv: list[str] | None = None) -> int:
     from hde_link.core import METHODS, run_arrays, settings_for
 
     ap = argparse.ArgumentParser(prog="hde-link bench core",
-                                 description=(__doc__ or "").splitlines()[0])
+                                 description=(__doc__ or "").split("\n\n")[0])
     ap.add_argument("--intervals", type=int, default=1_000_000,
                     help="intervals in the run_arrays stream (default: 1,000,000)")
     ap.add_argument("--step-intervals", type=int, default=100_000,

@@ -41,7 +41,8 @@ def _time_all(paths: list[Path], recs: list, filter_fn, repeat: int) -> tuple[fl
 
 def main(argv: list[str] | None = None) -> int:
     """Print samples/s of both implementations, their ratio and their largest difference."""
-    ap = argparse.ArgumentParser(prog="hde-link bench pdr", description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(prog="hde-link bench pdr",
+                                 description=(__doc__ or "").split("\n\n")[0])
     ap.add_argument("data_dir", nargs="?", type=Path, default=DEFAULT_DIR)
     ap.add_argument("--repeat", type=int, default=3, help="timed runs of the kernel (best)")
     args = ap.parse_args(argv)
@@ -49,8 +50,7 @@ def main(argv: list[str] | None = None) -> int:
         ap.error("--repeat must be >= 1")
     paths = sorted(args.data_dir.glob("*.imu.csv"))
     if not paths:
-        print(f"no *.imu.csv in {args.data_dir}")
-        return 2
+        raise ValueError(f"{args.data_dir}: no *.imu.csv")
     recs = [read_imu_csv(p, lenient=True) for p in paths]
     n = sum(len(r) for r in recs)
     t0 = time.perf_counter()

@@ -134,7 +134,10 @@ def summary(track: Track, path: Path, fmt: str, profile: str, method: str) -> st
         lines.append(f"  core      {h.intervals} intervals: {h.compliant_intervals} compliant, "
                      f"{h.suspended_intervals} suspended, {h.rejected} rejected")
     skips = [n for n in track.notes if n.startswith("skipped")]
-    lines.append(f"  skipped   {skips[0].removeprefix('skipped ') if skips else 'nothing'}")
+    repaired = any(n.startswith("IMU samples repaired") for n in track.notes)
+    skipped = skips[0].removeprefix("skipped ") if skips else (
+        "IMU samples: see the note" if repaired else "nothing")
+    lines.append(f"  skipped   {skipped}")
     lines += [f"  note      {n}" for n in track.notes if not n.startswith("skipped")]
     return "\n".join(lines)
 

@@ -157,7 +157,8 @@ def score_recording(imu_path: Path, rec: ImuRecording, correct: HeadingFn = iden
     ref_path = imu_path.with_name(f"{name}.reference.csv")
     if ref_path.exists():
         strides, ref = read_stride_reference(ref_path, len(ff) - 1)
-        row["reference_strides"] = int(strides.max())
+        row["reference_last_stride"] = int(strides.max())
+        row["reference_poses"] = len(strides)
         m, mirrored = fit_rotation(xy[strides], ref)
         err = np.linalg.norm(xy[strides] @ m.T - ref, axis=1)
         dist = float(lengths[: strides.max()].sum())
@@ -185,13 +186,14 @@ def evaluate_walks(data_dir: str | Path, correct: HeadingFn = identity,
 
 
 def format_table(rows: list[dict[str, object]]) -> str:
-    """A plain text table: walk, footfalls (reference strides + 1), distance, mean/final error."""
-    lines = [f"{'walk':<12}{'footfalls':>10}{'ref':>6}{'dist_m':>9}{'mean_m':>9}"
+    """A plain text table: walk, footfalls found, footfalls by the reference (its last stride
+    + 1: the two agree when the PDR found every stride), distance, mean/final error."""
+    lines = [f"{'walk':<12}{'footfalls':>10}{'ref_ff':>7}{'dist_m':>9}{'mean_m':>9}"
              f"{'final_m':>9}{'final_%':>9}"]
     for r in rows:
-        ref = r.get("reference_strides")
+        ref = r.get("reference_last_stride")
         lines.append(
-            f"{r['walk']!s:<12}{r['footfalls']!s:>10}{'' if ref is None else ref + 1!s:>6}"
+            f"{r['walk']!s:<12}{r['footfalls']!s:>10}{'' if ref is None else ref + 1!s:>7}"
             f"{r['distance_m']:>9.2f}{r['mean_error_m']:>9.3f}{r['final_error_m']:>9.3f}"
             f"{r['final_error_pct']:>9.2f}")
     return "\n".join(lines)

@@ -120,6 +120,15 @@ def test_format_is_guessed_from_the_content(tmp_path: Path,
     assert main(["replay", str(unknown)]) == 2
     err = capsys.readouterr().err
     assert err.startswith("hde-link: error: ") and "carmen" in err and "imu-csv" in err
+    assert "intervals" in err
+
+
+def test_bench_help_is_whole_and_an_empty_folder_is_an_error(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["bench", "core", "--help"]) == 0
+    assert "and of the functional `step`." in capsys.readouterr().out.replace("\n", " ")
+    assert main(["bench", "pdr", str(tmp_path)]) == 2
+    assert capsys.readouterr().err == f"hde-link: error: {tmp_path}: no *.imu.csv\n"
 
 
 @pytest.mark.parametrize(("bad", "reason"), [

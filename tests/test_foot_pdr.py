@@ -117,3 +117,15 @@ def test_numpy_twin_gives_the_same_trajectory() -> None:
     a, b = run_pdr(short), run_pdr(short, filter_fn=zupt_filter_numpy)
     assert np.abs(a.pos_m - b.pos_m).max() < 1e-9
     assert np.array_equal(a.footfalls.sample, b.footfalls.sample)
+
+
+@needs_data
+def test_eval_says_how_many_reference_poses_and_up_to_which_stride() -> None:
+    from hde_link.eval_foot import format_table
+
+    strides, _ = read_stride_reference(DATA / "gdinav-20.reference.csv")
+    row = evaluate_walk(DATA / "gdinav-20.imu.csv")
+    assert row["reference_poses"] == len(strides) < row["reference_last_stride"] == strides.max()
+    head, line = format_table([row]).splitlines()
+    assert head.split()[:3] == ["walk", "footfalls", "ref_ff"]
+    assert line.split()[2] == str(strides.max() + 1)
