@@ -53,6 +53,8 @@ def test_a_simulated_walk_at_footfall_level_replays_and_hde_holds_its_heading(tm
     (["0,0,0,0", "1,1,0,-1"], r"w.intervals.csv:3: length_m is negative"),
     (["0,0,0,0", "1,1,100,1"], r"w.intervals.csv:3: dpsi_rad is beyond any mover"),
     (["0,0,0,0", "1.5,1,0,1"], r"w.intervals.csv:3: index is not a whole number"),
+    (["0,0,0,0", "1e300,1,0,1"], r"w.intervals.csv:3: index is not a whole number 0 .. 2\^53"),
+    (["-1,0,0,0", "1,1,0,1"], r"w.intervals.csv:2: index is not a whole number"),
     (["0,0,0,0"], r"w.intervals.csv: no interval"),
 ])
 def test_a_bad_row_is_named(tmp_path, rows, pattern):

@@ -21,6 +21,7 @@ from hde_link.io.imu_csv import csv_records
 from hde_link.io.text import parse_number, read_text
 
 COLUMNS = ("index", "t_s", "dpsi_rad", "length_m")
+MAX_INDEX = 2.0**53  # a record number a double holds exactly
 
 
 @dataclass
@@ -94,8 +95,8 @@ def _parse_row(cells: list[str], idx: list[int], prev: list[float] | None, line:
             raise InputError(name, line, f"{col} is not finite ({cell!r})")
         out.append(v)
     index, t_s, dpsi, length = out
-    if index != int(index):
-        raise InputError(name, line, f"index is not a whole number ({index:g})")
+    if not (index == int(index) and 0 <= index <= MAX_INDEX):
+        raise InputError(name, line, f"index is not a whole number 0 .. 2^53 ({index:g})")
     if prev is None:
         if dpsi or length:
             raise InputError(name, line, "the first row is the start: its dpsi_rad and "
