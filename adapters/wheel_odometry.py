@@ -11,7 +11,15 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from hde_link.core.types import Interval
+from hde_link.core.types import (
+    MAX_DPSI_RAD,
+    MAX_DURATION_S,
+    MAX_LENGTH_M,
+    MAX_POSE_M,
+    MAX_POSE_THETA_RAD,
+    Interval,
+    real_number,
+)
 
 
 @dataclass(frozen=True, slots=True)
@@ -32,6 +40,34 @@ class Increment:
     def length_m(self) -> float:
         return math.hypot(self.dx_m, self.dy_m)
 
+    def problem(self) -> str | None:
+        """Why no mover makes this increment (a field that is not a finite real number, a
+        negative or week-long duration, a heading change or travel beyond an `Interval`'s
+        bounds), or None when it is fine."""
+        d, a, x, y = self.duration_s, self.dpsi_rad, self.dx_m, self.dy_m
+        if not (type(d) is float and type(a) is float and type(x) is float
+                and type(y) is float):
+            try:
+                d, a, x, y = (real_number(n, v) for n, v in (
+                    ("duration_s", d), ("dpsi_rad", a), ("dx_m", x), ("dy_m", y)))
+            except ValueError as exc:
+                return str(exc)
+        # NaN fails every comparison, so this also refuses what is not finite
+        if (0.0 <= d <= MAX_DURATION_S and -MAX_DPSI_RAD <= a <= MAX_DPSI_RAD
+                and x * x + y * y <= MAX_LENGTH_M * MAX_LENGTH_M):
+            return None
+        if not all(math.isfinite(v) for v in (d, a, x, y)):
+            return f"not finite: {self}"
+        return (f"beyond any mover (duration 0 .. {MAX_DURATION_S:g} s, |dpsi| <= "
+                f"{MAX_DPSI_RAD:.1f} rad, travel <= {MAX_LENGTH_M:g} m): {self}")
+
+
+def _checked(inc: Increment) -> Increment:
+    problem = inc.problem()
+    if problem is not None:
+        raise ValueError(f"record refused, the state is kept: {problem}")
+    return inc
+
 
 class PoseOdometry:
     """Consecutive odometry poses (x, y, theta), e.g. CARMEN ODOM lines."""
@@ -40,12 +76,30 @@ class PoseOdometry:
         self._last: tuple[float, float, float] | None = None
 
     def push(self, x_m: float, y_m: float, theta_rad: float, dt_s: float = 0.0) -> Increment | None:
-        """The increment since the previous pose; None for the first pose."""
-        last, self._last = self._last, (x_m, y_m, theta_rad)
+        """The increment since the previous pose; None for the first pose.
+
+        Raises:
+            ValueError: a value that is not a finite real number, a pose beyond any
+                odometry, or an increment beyond any mover (`Increment.problem`); the
+                previous pose is kept.
+        """
+        pose = (x_m, y_m, theta_rad)
+        if not (type(x_m) is float and type(y_m) is float and type(theta_rad) is float):
+            pose = tuple(real_number(n, v) for n, v in (("x_m", x_m), ("y_m", y_m),
+                                                        ("theta_rad", theta_rad)))
+        if not (abs(pose[0]) <= MAX_POSE_M and abs(pose[1]) <= MAX_POSE_M
+                and abs(pose[2]) <= MAX_POSE_THETA_RAD):
+            raise ValueError(f"record refused, the state is kept: pose not finite or beyond "
+                             f"any odometry (|x|, |y| <= {MAX_POSE_M:g} m, |theta| <= "
+                             f"{MAX_POSE_THETA_RAD:g} rad): {pose}")
+        last = self._last
         if last is None:
+            self._last = pose
             return None
-        dpsi = math.remainder(theta_rad - last[2], math.tau)
-        return Increment(dt_s, dpsi, x_m - last[0], y_m - last[1])
+        inc = _checked(Increment(dt_s, math.remainder(pose[2] - last[2], math.tau),
+                                 pose[0] - last[0], pose[1] - last[1]))
+        self._last = pose
+        return inc
 
 
 class WheelDistances:
@@ -58,9 +112,15 @@ class WheelDistances:
         self._psi_rad = psi0_rad
 
     def push(self, d_left_m: float, d_right_m: float, dt_s: float = 0.0) -> Increment:
-        """The increment for wheel travels (m) since the previous record."""
-        dpsi = (d_right_m - d_left_m) / self.track_width_m
-        return _arc(self, 0.5 * (d_left_m + d_right_m), dpsi, dt_s)
+        """The increment for wheel travels (m) since the previous record.
+
+        Raises:
+            ValueError: a value that is not a finite real number, or an increment beyond
+                any mover (`Increment.problem`); the state is kept.
+        """
+        left, right = real_number("d_left_m", d_left_m), real_number("d_right_m", d_right_m)
+        dpsi = (right - left) / self.track_width_m
+        return _arc(self, 0.5 * (left + right), dpsi, dt_s)
 
 
 class SpeedYawRate:
@@ -70,16 +130,26 @@ class SpeedYawRate:
         self._psi_rad = psi0_rad
 
     def push(self, speed_m_s: float, yaw_rate_rad_s: float, dt_s: float) -> Increment:
-        """The increment for a speed (m/s) and yaw rate (rad/s) held over `dt_s` (s)."""
-        return _arc(self, speed_m_s * dt_s, yaw_rate_rad_s * dt_s, dt_s)
+        """The increment for a speed (m/s) and yaw rate (rad/s) held over `dt_s` (s).
+
+        Raises:
+            ValueError: a value that is not a finite real number, or an increment beyond
+                any mover (`Increment.problem`); the state is kept.
+        """
+        dt = real_number("dt_s", dt_s)
+        return _arc(self, real_number("speed_m_s", speed_m_s) * dt,
+                    real_number("yaw_rate_rad_s", yaw_rate_rad_s) * dt, dt)
 
 
 def _arc(src: WheelDistances | SpeedYawRate, ds_m: float, dpsi_rad: float,
          dt_s: float) -> Increment:
-    """Travel `ds_m` along the heading at mid-interval (second-order dead reckoning)."""
+    """Travel `ds_m` along the heading at mid-interval (second-order dead reckoning); the
+    heading moves only when the increment is accepted."""
     mid = src._psi_rad + 0.5 * dpsi_rad
+    c, s = (math.cos(mid), math.sin(mid)) if math.isfinite(mid) else (math.nan, math.nan)
+    inc = _checked(Increment(dt_s, dpsi_rad, ds_m * c, ds_m * s))
     src._psi_rad += dpsi_rad
-    return Increment(dt_s, dpsi_rad, ds_m * math.cos(mid), ds_m * math.sin(mid))
+    return inc
 
 
 class TravelIntervals:

@@ -71,10 +71,11 @@ class Tracker:
     def push(self, inc: Increment, index: int) -> Pose:
         """One source record's increment; returns the pose after it.
 
-        A non-finite increment is counted in `health.rejected` and changes nothing.
+        An increment no mover makes (`Increment.problem`: not finite real numbers, beyond
+        an interval's bounds) is counted in `health.rejected` and changes nothing.
         """
         h = self.health
-        if not all(math.isfinite(v) for v in (inc.duration_s, inc.dpsi_rad, inc.dx_m, inc.dy_m)):
+        if inc.problem() is not None:
             h.rejected += 1
             return self._pose
         h.records += 1

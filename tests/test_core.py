@@ -235,6 +235,45 @@ def test_a_bad_interval_is_refused_and_leaves_the_state_as_it_was(bad):
     assert ok.tolist() == [True, False] and np.isnan(out[1]).all()
 
 
+@pytest.mark.parametrize("value", ["1.0", None, True, 1 + 0j, 2**2000, [1.0]])
+def test_an_interval_that_is_not_real_numbers_is_refused_and_leaves_the_state(value):
+    s = settings_for("foot")
+    core = Corrector(s, 0.0)
+    for iv in _walk(0.001, 30, 0.0):
+        core.push(iv)
+    before = core.state
+    for bad in (Interval(9, value, 0.0, 1.0), Interval(9, 1.0, value, 1.0),
+                Interval(9, 1.0, 0.0, value)):
+        with pytest.raises(ValueError, match="interval 9: .* is not a real number"):
+            core.push(bad)
+        with pytest.raises(ValueError, match="interval 9: .* is not a real number"):
+            step(s, before, bad)
+        with pytest.raises(ValueError, match="interval 9: .* is not a real number"):
+            run(s, [bad])
+    assert np.array_equal(core.state.vector, before.vector, equal_nan=True)
+    assert np.array_equal(core.state.particles, before.particles, equal_nan=True)
+
+
+def test_ints_and_numpy_scalars_give_what_floats_give():
+    s = settings_for("robot")
+    ivs = _walk(0.002, 60, 0.0, turn_every=25)
+    plain = [Corrector(s, 0.0).push(iv) for iv in ivs[:1]]
+    other = Corrector(s, 0.0)
+    first = ivs[0]
+    assert other.push(Interval(first.index, np.float32(first.duration_s),
+                               np.float64(first.dpsi_rad), first.length_m)).heading_rad \
+        == pytest.approx(plain[0].heading_rad, abs=1e-7)
+    assert Corrector(s, 0.0).push(Interval(1, 1, 0, 1)) == Corrector(s, 0.0).push(
+        Interval(1, 1.0, 0.0, 1.0))
+
+
+def test_run_arrays_refuses_arrays_of_different_lengths():
+    with pytest.raises(ValueError, match="one length"):
+        run_arrays(settings_for("robot"), np.ones(6), np.zeros(2), np.ones(6))
+    with pytest.raises(ValueError, match="1-D"):
+        run_arrays(settings_for("robot"), np.ones((2, 3)), np.zeros((2, 3)), np.ones((2, 3)))
+
+
 def test_step_run_and_corrector_agree_and_runs_repeat():
     s = settings_for("robot")
     ivs = _walk(0.002, 300, 0.0, turn_every=25)

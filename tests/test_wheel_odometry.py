@@ -58,3 +58,38 @@ def test_intervals_close_after_a_distance_or_a_turn_and_sum_what_they_hold():
     iv.push(step, 7)
     tail = iv.flush(7)
     assert tail is not None and tail.length_m == pytest.approx(0.1)
+
+
+@pytest.mark.parametrize("bad", [math.nan, math.inf, -math.inf, "0.1", None, 1e12])
+def test_a_bad_record_is_refused_and_the_sources_go_on_as_if_it_never_came(bad):
+    clean_w, w = WheelDistances(0.5), WheelDistances(0.5)
+    clean_s, sy = SpeedYawRate(), SpeedYawRate()
+    clean_p, po = PoseOdometry(), PoseOdometry()
+    for src in (clean_p, po):
+        src.push(0.0, 0.0, 0.0)
+    for k in range(20):
+        if k == 10:
+            for call in (lambda: w.push(bad, 0.2), lambda: w.push(0.2, 0.2, bad),
+                         lambda: sy.push(1.0, bad, 0.1), lambda: sy.push(bad, 0.1, 0.1),
+                         lambda: po.push(bad, 0.0, 0.0), lambda: po.push(0.5, 0.0, bad)):
+                with pytest.raises(ValueError, match="refused|not a real number"):
+                    call()
+        assert w.push(0.1, 0.12) == clean_w.push(0.1, 0.12)
+        assert sy.push(1.0, 0.1, 0.1) == clean_s.push(1.0, 0.1, 0.1)
+        assert po.push(0.1 * k + 0.1, 0.0, 0.01 * k) == clean_p.push(0.1 * k + 0.1, 0.0, 0.01 * k)
+
+
+def test_the_tracker_counts_an_impossible_increment_and_keeps_its_pose():
+    from hde_link.core import settings_for
+    from hde_link.tracker import Tracker
+
+    tr = Tracker(settings_for("robot"), TravelIntervals())
+    for k in range(10):
+        tr.push(Increment(0.1, 0.0, 0.05, 0.0), k)
+    pose = tr.pose
+    for k, bad in enumerate([Increment(0.05, 1e9, 0.05, 0.0), Increment(0.05, 0.0, 1e12, 0.0),
+                             Increment(-1.0, 0.0, 0.05, 0.0), Increment(None, 0.0, 0.05, 0.0),
+                             Increment(0.05, "x", 0.05, 0.0), Increment(0.05, math.nan, 0, 0)]):
+        assert tr.push(bad, 10 + k) == pose
+    assert tr.health.rejected == 6 and tr.health.records == 10
+    assert tr.push(Increment(0.1, 0.0, 0.05, 0.0), 20).raw_x_m == pytest.approx(0.55)

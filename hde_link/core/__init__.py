@@ -82,21 +82,37 @@ def _correction(index: int, row: np.ndarray) -> Correction:
                       suspended > 0)
 
 
+def _as_floats(interval: Interval) -> tuple[float, float, float]:
+    """The interval's (duration_s, dpsi_rad, length_m) as floats (one compiled kernel: an
+    int or float32 would compile another, a stall of seconds on the live path).
+
+    Raises:
+        ValueError: a field that is not a real number (a string, None, a bool, ...).
+    """
+    d, a, L = interval.duration_s, interval.dpsi_rad, interval.length_m
+    if type(d) is float and type(a) is float and type(L) is float:
+        return d, a, L
+    where = f"interval {interval.index!r}: "
+    return (_t.real_number(where + "duration_s", d), _t.real_number(where + "dpsi_rad", a),
+            _t.real_number(where + "length_m", L))
+
+
 def step(settings: Settings, state: State, interval: Interval) -> tuple[State, Correction]:
     """Advance the core by one interval; `state` is not modified.
 
     `settings` must be the settings `state` was made with.
 
     Raises:
-        ValueError: the interval is not finite, has negative duration or length, or is
-            beyond the bounds of `Interval`; the state is then left as it was (the caller
-            keeps using `state`).
+        ValueError: the interval is not a real number, not finite, has negative duration or
+            length, or is beyond the bounds of `Interval`; the state is then left as it was
+            (the caller keeps using `state`).
     """
+    duration_s, dpsi_rad, length_m = _as_floats(interval)
     vector = state.vector.copy()
     # `out` is only read when the update succeeds, and then every field is written
     out = np.empty(_l.OUT_SIZE)
-    particles = _k.update_copying(state.params, vector, state.particles, interval.duration_s,
-                                  interval.dpsi_rad, interval.length_m, out)
+    particles = _k.update_copying(state.params, vector, state.particles, duration_s, dpsi_rad,
+                                  length_m, out)
     if particles is None:
         raise _refused(interval)
     return State(state.params, vector, particles), _correction(interval.index, out)
@@ -132,11 +148,12 @@ class Corrector:
         """Advance by one interval.
 
         Raises:
-            ValueError: the interval is not finite, has negative duration or length, or
-                is beyond the bounds of `Interval`; the state is then left as it was.
+            ValueError: the interval is not a real number, not finite, has negative
+                duration or length, or is beyond the bounds of `Interval`; the state is then
+                left as it was.
         """
-        if not _k.update(self._params, self._vector, self._particles, interval.duration_s,
-                         interval.dpsi_rad, interval.length_m, self._out):
+        if not _k.update(self._params, self._vector, self._particles, *_as_floats(interval),
+                         self._out):
             raise _refused(interval)
         return _correction(interval.index, self._out)
 
@@ -147,12 +164,18 @@ def run_arrays(settings: Settings, duration_s: np.ndarray, dpsi_rad: np.ndarray,
     """Run many intervals given as arrays; the fast path of replay.
 
     Returns (final state, outputs of shape (n, 8) in the order of `OUTPUT_COLUMNS`,
-    accepted flags (n,)). Rejected intervals (not finite, negative, too large) leave the state as it
-    was and have NaN outputs.
+    accepted flags (n,)). Rejected intervals (not finite, negative, too large) leave the
+    state as it was and have NaN outputs.
+
+    Raises:
+        ValueError: the arrays are not numbers, not one-dimensional or not equally long.
     """
+    arrays = [np.ascontiguousarray(a, dtype=np.float64) for a in (duration_s, dpsi_rad, length_m)]
+    if any(a.ndim != 1 for a in arrays) or len({a.shape for a in arrays}) != 1:
+        raise ValueError("run_arrays: duration_s, dpsi_rad and length_m must be 1-D arrays of "
+                         f"one length (shapes {', '.join(str(a.shape) for a in arrays)})")
     st = state or initial_state(settings, psi0_rad)
     vector, particles = st.vector.copy(), st.particles.copy()
-    arrays = [np.ascontiguousarray(a, dtype=np.float64) for a in (duration_s, dpsi_rad, length_m)]
     out, ok = _k.run_arrays(st.params, vector, particles, *arrays)
     return State(st.params, vector, particles), out, ok
 
@@ -166,12 +189,11 @@ def run(settings: Settings, intervals: Iterable[Interval],
     """Run a sequence of intervals from the start; one Correction per accepted interval.
 
     Raises:
-        ValueError: an interval is not finite, negative or too large (naming its index).
+        ValueError: an interval is not a real number, not finite, negative or too large
+            (naming its index).
     """
     items: Sequence[Interval] = list(intervals)
-    dur = np.array([i.duration_s for i in items], dtype=np.float64)
-    dpsi = np.array([i.dpsi_rad for i in items], dtype=np.float64)
-    length = np.array([i.length_m for i in items], dtype=np.float64)
+    dur, dpsi, length = np.array([_as_floats(i) for i in items], dtype=np.float64).reshape(-1, 3).T
     _, out, ok = run_arrays(settings, dur, dpsi, length, psi0_rad)
     if not ok.all():
         raise _refused(items[int(np.argmin(ok))])

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass
 from typing import NamedTuple
 
@@ -10,6 +11,21 @@ from typing import NamedTuple
 MAX_DPSI_RAD = 20.0 * math.pi
 MAX_LENGTH_M = 1000.0
 MAX_DURATION_S = 7 * 24 * 3600.0
+#: Largest |x|, |y| (m) and |theta| (rad) of an odometry pose: beyond them a float has lost
+#: the millimetres (or the sum of two overflows); not a robot's odometry.
+MAX_POSE_M = 1e7
+MAX_POSE_THETA_RAD = 1e4
+
+
+def real_number(name: str, value: object) -> float:
+    """`value` as a float, if it is a real number (int, float, numpy's); else ValueError
+    naming it (a string, None, a bool, a complex number, ...). Not checked: finiteness."""
+    try:
+        if isinstance(value, bool) or not isinstance(value, numbers.Real):
+            raise TypeError
+        return float(value)
+    except (TypeError, OverflowError):
+        raise ValueError(f"{name} is not a real number ({value!r})") from None
 
 
 @dataclass(frozen=True, slots=True)

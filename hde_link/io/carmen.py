@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
+from hde_link.core.types import MAX_POSE_M, MAX_POSE_THETA_RAD
 from hde_link.io.errors import InputError, SkipCounter
 from hde_link.io.text import BOM, parse_number, read_text
 
@@ -20,9 +21,9 @@ from hde_link.io.text import BOM, parse_number, read_text
 MAX_STEP_M = 5.0
 #: A heading jump larger than this between two ODOM lines is not wheel odometry, rad.
 MAX_TURN_RAD = math.radians(150.0)
-#: Largest |x|, |y| (m), |theta| (rad) and |timestamp| (s) taken for a pose: beyond them a
-#: float has lost the millimetres (or the sum of two overflows); not a robot's odometry.
-MAX_ABS = {"x": 1e7, "y": 1e7, "theta": 1e4, "timestamp": 1e12}
+#: Largest |x|, |y| (m), |theta| (rad) and |timestamp| (s) taken for a pose (the core's
+#: bounds of an odometry pose).
+MAX_ABS = {"x": MAX_POSE_M, "y": MAX_POSE_M, "theta": MAX_POSE_THETA_RAD, "timestamp": 1e12}
 #: Largest x_m, y_m, theta_rad of a reference pose: those of an ODOM pose.
 REFERENCE_MAX_ABS = (MAX_ABS["x"], MAX_ABS["y"], MAX_ABS["theta"])
 #: Largest odom_index of a reference pose: beyond it a float no longer holds whole numbers
