@@ -65,10 +65,18 @@ def _methods(method: str | None, default: str) -> list[str]:
     return [*BASELINES, *([default] if default not in BASELINES else [])]
 
 
+def _check_json(args: argparse.Namespace) -> None:
+    if args.json_out is not None:
+        from hde_link.io.paths import check_output
+
+        check_output("--json", args.json_out)
+
+
 def run_robot(args: argparse.Namespace) -> int:
     from hde_link.eval_robot import format_table
     from hde_link.profiles_load import load_profile
 
+    _check_json(args)
     if args.oracle_after_m:
         given = [name for name, value in (("--profile", args.profile), ("--method", args.method),
                                           ("--filter-seeds", args.filter_seeds))
@@ -137,6 +145,7 @@ def run_foot(args: argparse.Namespace) -> int:
     from hde_link.io.imu_csv import read_imu_csv
     from hde_link.profiles_load import load_profile
 
+    _check_json(args)
     prof = load_profile(args.profile or args.default_profile)
     paths = sorted(args.data_dir.glob("*.imu.csv"))
     if not paths:

@@ -143,6 +143,13 @@ def summary(track: Track, path: Path, fmt: str, profile: str, method: str) -> st
 
 
 def run_replay(args: argparse.Namespace) -> int:
+    from hde_link.io.paths import check_output
+
+    if args.out is not None:
+        check_output("--out", args.out, (("INPUT", args.input),))
+    if args.plot is not None:
+        others = (("INPUT", args.input), *([("--out", args.out)] if args.out else []))
+        check_output("--plot", args.plot, others, suffix=".png")
     imu = {k: getattr(args, k) for k in IMU_ONLY}
     track, fmt, prof = replay_file(args.input, args.format, args.profile, args.method,
                                    lenient=args.lenient, strict_time=args.strict_time, imu=imu)

@@ -22,6 +22,7 @@ from hde_link.sitl.simulation import Recording, simulate
 from hde_link.angles import wrap_rad_array
 from hde_link.cli import print_error
 from hde_link.io.json_out import dumps, write_json
+from hde_link.io.paths import check_output
 
 #: The paper's walk durations (Table 3), minutes; walks 1-4 are challenge walks.
 TABLE3_MINUTES = (31.9, 29.7, 31.7, 32.7, 45.0, 53.4, 31.0, 32.2)
@@ -356,6 +357,8 @@ def main_eval(argv: list[str] | None = None) -> int:
         ap.error(f"{' and '.join(given)}: not with --scenario or --robots (the scenario file "
                  "sets its sensor and seed; --seeds runs it at other seeds)")
     try:
+        if args.json_out:
+            check_output("--json", Path(args.json_out))
         if args.robots:
             res = evaluate_robots(seeds=tuple(args.seeds or ROBOT_SEEDS),
                                   scenario=args.scenario or ROBOT_SCENARIO, profile=args.profile)

@@ -402,3 +402,32 @@ def test_the_readme_synopsis_of_demo_lists_its_options() -> None:
     demo = build_parser()._subparsers._group_actions[0].choices["demo"]  # type: ignore[union-attr]
     options = {o for a in demo._actions for o in a.option_strings if o.startswith("--")}
     assert {o for o in options - {"--help"} if o not in line} == set()
+
+
+@pytest.mark.parametrize(("options", "message"), [
+    (["--out", "{tmp}/afile/x.csv"], "--out: {tmp}/afile is a file, not a folder"),
+    (["--out", "{tmp}"], "--out: {tmp} is a folder"),
+    (["--out", "{tmp}/run.odom.log"], "--out: {tmp}/run.odom.log is INPUT too"),
+    (["--plot", "{tmp}/noext"], "--plot: {tmp}/noext must end in .png"),
+    (["--out", "{tmp}/x.png", "--plot", "{tmp}/x.png"], "--plot: {tmp}/x.png is --out too"),
+])
+def test_an_output_that_cannot_be_written_is_refused_before_the_replay(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str], options: list[str],
+        message: str) -> None:
+    log = write_log(tmp_path, odom_lines())
+    (tmp_path / "afile").write_text("")
+    before = log.read_bytes()
+    argv = [o.format(tmp=tmp_path) for o in options]
+    assert main(["replay", str(log), *argv]) == 2
+    out, err = capsys.readouterr()
+    assert err.startswith("hde-link: error: " + message.format(tmp=tmp_path)) and not out
+    assert log.read_bytes() == before and not (tmp_path / "noext.png").exists()
+
+
+def test_an_eval_json_that_cannot_be_written_is_refused_before_the_evaluation(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    (tmp_path / "afile").write_text("")
+    for argv in (["eval", "robot", str(tmp_path)], ["eval", "foot", str(tmp_path)],
+                 ["eval", "sitl"]):
+        assert main([*argv, "--json", str(tmp_path / "afile" / "x.json")]) == 2, argv
+        assert "--json: " in capsys.readouterr().err

@@ -1,0 +1,25 @@
+"""Output paths checked before a long run, so that a typo costs nothing."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+
+def check_output(option: str, path: Path, others: tuple[tuple[str, Path], ...] = (),
+                 suffix: str | None = None) -> None:
+    """Raise ValueError naming `option` when `path` cannot be written as a file: it is a
+    folder, a part of its folder path is a file, it is one of the `others` ((name, path) of
+    files read or written before it: they would be overwritten), or it does not end in
+    `suffix`. Missing folders are fine (they are made)."""
+    if suffix is not None and path.suffix.lower() != suffix:
+        raise ValueError(f"{option}: {path} must end in {suffix}")
+    if path.is_dir():
+        raise ValueError(f"{option}: {path} is a folder; give a file name")
+    folder = path.parent
+    while not folder.exists() and folder != folder.parent:
+        folder = folder.parent
+    if not folder.is_dir():
+        raise ValueError(f"{option}: {folder} is a file, not a folder (for {path})")
+    for name, other in others:
+        if path.resolve() == other.resolve():
+            raise ValueError(f"{option}: {path} is {name} too: it would be overwritten")
