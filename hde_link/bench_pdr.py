@@ -50,7 +50,8 @@ def main(argv: list[str] | None = None) -> int:
         ap.error("--repeat must be >= 1")
     paths = sorted(args.data_dir.glob("*.imu.csv"))
     if not paths:
-        raise ValueError(f"{args.data_dir}: no *.imu.csv")
+        raise ValueError(f"{args.data_dir}: "
+                         + ("no *.imu.csv" if args.data_dir.is_dir() else "no such folder"))
     recs = [read_imu_csv(p, lenient=True) for p in paths]
     n = sum(len(r) for r in recs)
     t0 = time.perf_counter()

@@ -89,7 +89,9 @@ def run_robot(args: argparse.Namespace) -> int:
     for m in _methods(args.method, prof.core.method):
         rows = _evaluate(args.data_dir, prof.with_method(m))
         if not rows:
-            raise ValueError(f"{args.data_dir}: no NAME.odom.log with a NAME.reference.csv")
+            raise ValueError(f"{args.data_dir}: " + ("no NAME.odom.log with a NAME.reference.csv"
+                                                     if args.data_dir.is_dir() else
+                                                     "no such folder"))
         results[m] = rows
         print(f"\nmethod {m}" + (" (default)" if m == prof.core.method else ""))
         print(format_table(rows))
@@ -149,7 +151,8 @@ def run_foot(args: argparse.Namespace) -> int:
     prof = load_profile(args.profile or args.default_profile)
     paths = sorted(args.data_dir.glob("*.imu.csv"))
     if not paths:
-        raise ValueError(f"{args.data_dir}: no *.imu.csv")
+        raise ValueError(f"{args.data_dir}: "
+                         + ("no *.imu.csv" if args.data_dir.is_dir() else "no such folder"))
     recs = [read_imu_csv(p, lenient=True) for p in paths]
     if args.inject_gyro_drift_deg_h:
         recs = [inject_gyro_drift(r, args.inject_gyro_drift_deg_h, args.seed) for r in recs]

@@ -164,19 +164,7 @@ def turned_entries(rec: Recording, after_m: float = 30.0, tol_deg: float = 3.0,
 
 def _evaluate(scenarios: list[Scenario], methods: tuple[str, ...] | None) -> dict[str, Any]:
     methods = methods or _methods()
-    walks = []
-    for sc in scenarios:
-        rec = simulate(sc)
-        assert rec.footfalls is not None
-        w: dict[str, Any] = {"name": sc.name, "behaviour": sc.behaviour_name,
-                             "minutes": round(float(rec.footfalls.t_s[-1]) / 60, 2),
-                             "distance_m": round(rec.distance_m, 1)}
-        for m in methods:
-            w[m] = score(rec, corrected_headings(rec, m))
-        counts = turned_entries(rec) if "pf" in methods else {}
-        if counts.get("turned_entries"):
-            w["pf"].update(counts)
-        walks.append(w)
+    walks = [_walk_figures(simulate(sc), methods) for sc in scenarios]
     avg: dict[str, Any] = {k: round(float(np.mean([w[k] for w in walks])), 2)
                            for k in ("minutes", "distance_m")}
     for m in methods:
@@ -186,15 +174,29 @@ def _evaluate(scenarios: list[Scenario], methods: tuple[str, ...] | None) -> dic
     return {"walks": walks, "average": avg, "methods": list(methods)}
 
 
+def _walk_figures(rec: Recording, methods: tuple[str, ...]) -> dict[str, Any]:
+    """One walk of a table: name, behaviour, minutes, distance and each method's figures
+    (pf's with the turned buildings' grids, on a campus)."""
+    assert rec.footfalls is not None
+    sc = rec.scenario
+    w: dict[str, Any] = {"name": sc.name, "behaviour": sc.behaviour_name,
+                         "minutes": round(float(rec.footfalls.t_s[-1]) / 60, 2),
+                         "distance_m": round(rec.distance_m, 1)}
+    for m in methods:
+        w[m] = score(rec, corrected_headings(rec, m))
+    counts = turned_entries(rec) if "pf" in methods else {}
+    if counts.get("turned_entries"):
+        w["pf"].update(counts)
+    return w
+
+
 def score_scenario(scenario: str, methods: tuple[str, ...] | None = None) -> dict[str, Any]:
-    """Score one footfall-level scenario (name or path) for each method."""
+    """Score one footfall-level scenario (name or path) for each method: the figures of
+    one walk of a table."""
     rec = simulate(scenario)
     if rec.virtual is None:
         raise ValueError(f"{scenario}: only footfall-level walkers (mover = 'walker') are scored")
-    out: dict[str, Any] = {"name": rec.scenario.name, "distance_m": round(rec.distance_m, 1)}
-    for m in methods or _methods():
-        out[m] = score(rec, corrected_headings(rec, m))
-    return out
+    return _walk_figures(rec, methods or _methods())
 
 
 #: Robots for an hour in the office floor: the shipped scenario with these seeds (24: the

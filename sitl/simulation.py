@@ -7,6 +7,7 @@ sensor errors and the measurement noise, so changing the sensor keeps the same w
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+from pathlib import Path
 
 import numpy as np
 from hde_link.sitl.behaviour import Leg, plan
@@ -50,9 +51,11 @@ def _standstill(sc: Scenario, start: tuple[float, float]) -> Footfalls:
                      e, e, [])
 
 
-def simulate(scenario: Scenario | str) -> Recording:
+def simulate(scenario: Scenario | str | Path) -> Recording:
     """Simulate a scenario (object, name or path). Raises ValueError for a bad scenario."""
-    sc = load_scenario(scenario) if isinstance(scenario, str) else scenario
+    if not isinstance(scenario, Scenario | str | Path):
+        raise ValueError(f"scenario: {scenario!r} is not a Scenario, a name or a path")
+    sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
     b = load_building(sc.building, f"{sc.source}: building")
     x, y = sc.behaviour.start_m
     if b.element_at((x, y), margin_m=START_REACH_M) is None:

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from collections.abc import Iterator
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 from hde_link.sitl.scenario import Scenario
@@ -92,7 +93,7 @@ def samples(rec: Recording) -> Iterator[Sample]:
         yield from _wheels(rec)
 
 
-def stream(scenario: Scenario | str) -> Iterator[Sample]:
+def stream(scenario: Scenario | str | Path) -> Iterator[Sample]:
     """Simulate `scenario` (object, name or path) and yield its samples in time order.
 
     Raises:

@@ -431,3 +431,14 @@ def test_an_eval_json_that_cannot_be_written_is_refused_before_the_evaluation(
                  ["eval", "sitl"]):
         assert main([*argv, "--json", str(tmp_path / "afile" / "x.json")]) == 2, argv
         assert "--json: " in capsys.readouterr().err
+
+
+def test_a_binary_file_is_named_as_not_text_and_a_missing_folder_as_missing(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    junk = tmp_path / "junk.bin"
+    junk.write_bytes(bytes(range(128, 256)) * 8)
+    assert main(["replay", str(junk)]) == 2
+    assert capsys.readouterr().err == f"hde-link: error: {junk}:1: not UTF-8 text (byte 0x80)\n"
+    for argv in (["eval", "robot"], ["eval", "foot"], ["bench", "pdr"]):
+        assert main([*argv, str(tmp_path / "nowhere")]) == 2
+        assert capsys.readouterr().err.endswith("nowhere: no such folder\n"), argv

@@ -319,7 +319,8 @@ def test_settings_name_the_bad_key():
 
 
 @pytest.mark.parametrize("kw", [{"grid_offset_deg": math.inf}, {"grid_offset_deg": -math.inf},
-                                {"grid_offset_deg": "0"}, {"evidence_min": math.nan},
+                                {"grid_offset_deg": "0"}, {"grid_offset_deg": 1e300},
+                                {"evidence_min": math.nan},
                                 {"evidence_min": -math.inf}])
 def test_an_infinite_grid_offset_or_evidence_min_is_refused_naming_it(kw):
     # grid_offset_deg=inf reached the compiled kernel and raised ZeroDivisionError there

@@ -219,6 +219,7 @@ def test_one_scenario_writes_its_json_too_and_refuses_the_table3_options(tmp_pat
     assert main_eval(["--scenario", str(p), "--json", str(out)]) == 0
     res = _strict(out.read_text())
     assert isinstance(res, dict) and res["name"] == "short" and "heading_err_deg" in res["none"]
+    assert {"behaviour", "minutes", "distance_m"} <= set(res)  # as a walk of the set
     assert _strict(capsys.readouterr().out) == res
     for extra in (["--sensor", "ideal"], ["--seed", "3"]):
         with pytest.raises(SystemExit) as done:

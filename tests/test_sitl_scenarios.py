@@ -142,3 +142,11 @@ def test_the_package_entry_points_are_the_functions_also_after_their_modules_loa
 
     assert simulate_fn is simulate and stream_fn is stream and run_fn is run_scenario
     assert callable(sitl.stream) and callable(sitl.simulate)
+
+
+@pytest.mark.parametrize("bad", [None, 42, b"office_walk"])
+def test_stream_and_simulate_refuse_what_is_not_a_scenario(bad):
+    with pytest.raises(ValueError, match="is not a Scenario, a name or a path"):
+        simulate(bad)
+    with pytest.raises(ValueError, match="is not a Scenario, a name or a path"):
+        next(stream(bad))

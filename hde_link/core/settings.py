@@ -115,9 +115,9 @@ class Settings:
                 raise ValueError(f"{f.name}: {value!r} must be a finite number >= 0")
         offset = self.grid_offset_deg
         if not (isinstance(offset, int | float) and (math.isnan(offset)
-                                                     or math.isfinite(offset))):
-            raise ValueError(f"grid_offset_deg: {offset!r} must be a finite number, or NaN "
-                             "(= find from the data)")
+                                                     or abs(offset) <= 360.0)):
+            raise ValueError(f"grid_offset_deg: {offset!r} must be a direction, -360 to 360 "
+                             "deg, or NaN (= find from the data)")
         if not (isinstance(self.evidence_min, int | float) and math.isfinite(self.evidence_min)):
             raise ValueError(f"evidence_min: {self.evidence_min!r} must be a finite number")
         for name in ("straight_ratio", "on_grid_prior", "building_change_per_run"):

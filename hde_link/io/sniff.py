@@ -32,9 +32,15 @@ def guess_format(path: str | Path, column_map: str | None = None) -> str:
     cmap = dict(DEFAULT_COLUMNS)
     cmap.update(parse_column_map(column_map or ""))
     first = ""
-    with open(path, encoding="utf-8-sig", errors="replace") as fh:  # a BOM is not text
-        for _, line in zip(range(SNIFF_LINES), fh, strict=False):
-            text = line.strip()
+    not_text: InputError | None = None  # the first line that is not UTF-8, if no format fits
+    with open(path, "rb") as fh:
+        for lineno, raw in zip(range(1, SNIFF_LINES + 1), fh, strict=False):
+            try:  # a BOM is not text
+                text = raw.decode("utf-8-sig" if lineno == 1 else "utf-8").strip()
+            except UnicodeDecodeError as e:
+                not_text = not_text or InputError(str(path), lineno, "not UTF-8 text (byte "
+                                                                      f"0x{raw[e.start]:02x})")
+                continue
             if text.startswith("ODOM ") or text == "ODOM":
                 return "carmen"
             if not first and text and not text.startswith("#"):
@@ -44,6 +50,8 @@ def guess_format(path: str | Path, column_map: str | None = None) -> str:
                     return "imu-csv"
                 if {"index", "t_s", "dpsi_rad", "length_m"} <= set(cells):
                     return "intervals"
+    if not_text is not None:
+        raise not_text
     known = "; ".join(f"{k}: {v}" for k, v in FORMATS.items())
     shown = f"first line {first[:60]!r}" if first else "no content"
     raise InputError(str(path), 0, f"cannot tell the format ({shown}); give --format, one of: "
