@@ -14,6 +14,7 @@ from hde_link.io.carmen import read_carmen
 from hde_link.tracker import Health, Tracker
 
 Progress = Callable[[int, int], None]
+CHUNK = 65536  # ODOM lines converted to Python floats at a time
 
 
 @dataclass
@@ -67,18 +68,21 @@ def replay_carmen(path: str | Path, settings: Settings, *, interval_m: float = 0
     cols[:, 0] = psi0, psi0, log.x_m[0], log.y_m[0], log.x_m[0], log.y_m[0]
     odom = PoseOdometry()
     odom.push(float(log.x_m[0]), float(log.y_m[0]), psi0)
-    xs, ys, ths, ts = log.x_m.tolist(), log.y_m.tolist(), log.theta_rad.tolist(), log.t_s.tolist()
     every = max(n // 100, 1)
-    restart = log.restart.tolist()
-    for j in range(1, n):
-        inc = odom.push(xs[j], ys[j], ths[j], max(ts[j] - ts[j - 1], 0.0))
-        assert inc is not None
-        if restart[j]:  # odometry reset (lenient): the jump to the new pose is not travel
-            inc = Increment(inc.duration_s, 0.0, 0.0, 0.0)
-        p = tracker.push(inc, int(log.line_index[j]))
-        cols[:, j] = p.heading_rad, p.raw_heading_rad, p.x_m, p.y_m, p.raw_x_m, p.raw_y_m
-        if progress is not None and j % every == 0:
-            progress(j, n)
+    for start in range(1, n, CHUNK):  # Python floats a chunk at a time: lists cost 4x arrays
+        stop = min(start + CHUNK, n)
+        xs, ys, ths, ts, index, restart = (a[start - 1:stop].tolist() for a in (
+            log.x_m, log.y_m, log.theta_rad, log.t_s, log.line_index, log.restart))
+        for k in range(1, stop - start + 1):
+            inc = odom.push(xs[k], ys[k], ths[k], max(ts[k] - ts[k - 1], 0.0))
+            assert inc is not None
+            if restart[k]:  # odometry reset (lenient): the jump to the new pose is not travel
+                inc = Increment(inc.duration_s, 0.0, 0.0, 0.0)
+            p = tracker.push(inc, index[k])
+            j = start - 1 + k
+            cols[:, j] = p.heading_rad, p.raw_heading_rad, p.x_m, p.y_m, p.raw_x_m, p.raw_y_m
+            if progress is not None and j % every == 0:
+                progress(j, n)
     p = tracker.finish(int(log.line_index[-1]))
     cols[0, -1] = p.heading_rad
     notes = [log.skips.report()] if log.skips.total else []

@@ -8,6 +8,7 @@ repeat them or stand still, so the robot adapter works on travel, not time.
 from __future__ import annotations
 
 import math
+from array import array
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -126,10 +127,10 @@ def read_carmen(path: str | Path, *, lenient: bool = False, strict_time: bool = 
         OSError: the file cannot be read.
     """
     name = str(path)
-    rows: list[Pose] = []
-    index: list[int] = []
-    file_lines: list[int] = []
-    restart: list[bool] = []
+    # plain typed arrays, not lists of tuples: 8 bytes a number (a log of millions of lines)
+    cols = [array("d") for _ in range(4)]  # x, y, theta, t
+    index, file_lines, restart = array("q"), array("q"), array("b")
+    last: Pose | None = None
     skips = SkipCounter()
     odom_no = -1
     # lenient: the pose of the last line skipped for a jump; a line that follows on from it
@@ -165,7 +166,7 @@ def read_carmen(path: str | Path, *, lenient: bool = False, strict_time: bool = 
                     raise
                 skips.add(err)
                 continue
-            jump = _jump(rows[-1], cur) if rows else None
+            jump = _jump(last, cur) if last is not None else None
             if jump is not None and not lenient:
                 raise InputError(name, lineno, jump)
             is_restart = jump is not None and jumped is not None and _jump(jumped, cur) is None
@@ -174,17 +175,19 @@ def read_carmen(path: str | Path, *, lenient: bool = False, strict_time: bool = 
                 jumped = cur
                 continue
             jumped = None
-            rows.append(cur)
+            last = cur
+            for col, v in zip(cols, cur, strict=True):
+                col.append(v)
             restart.append(is_restart)
             index.append(odom_no)
             file_lines.append(lineno)
-    if not rows:
+    if last is None:
         raise InputError(name, 0, f"no usable ODOM line in the file ({skips.report()})"
                          if skips.total else "no ODOM line in the file")
-    arr = np.asarray(rows, dtype=float)
-    log = OdomLog(np.asarray(index, dtype=np.int64), arr[:, 0], arr[:, 1], arr[:, 2], arr[:, 3],
-                  skips, np.asarray(file_lines, dtype=np.int64),
-                  restart=np.asarray(restart, dtype=bool))
+    x, y, theta, t = (np.frombuffer(c, dtype=np.float64) for c in cols)
+    log = OdomLog(np.frombuffer(index, dtype=np.int64), x, y, theta, t, skips,
+                  np.frombuffer(file_lines, dtype=np.int64),
+                  restart=np.frombuffer(restart, dtype=np.int8).astype(bool))
     log.time_notes = _check_time(log, strict_time, name)
     return log
 
