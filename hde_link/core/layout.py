@@ -48,11 +48,13 @@ STATE_SIZE = S_RING_Y + RING
 # mean, its covariance (upper triangle: aa, ab, ak, bb, bk, kk), its weight, the offset it
 # started with (its guess of the grid direction in the input's frame), its noise scale, and
 # the building it is in: NaN on the first grid, else that building's grid turned against the
-# first (X_G, rad, as its runs are seen from the offset a) and the variance of that (X_GV)
+# first (X_G, rad, as its runs are seen from the offset a) and the variance of that (X_GV);
+# and what it reports of that grid (X_GR, X_GRV: the same, but following the heading's own
+# drift since and starting afresh at a run that does not fit; never weighed)
 N_PARTICLES = 512
-PARTICLE = 14
+PARTICLE = 16
 (X_A, X_B, X_K, C_AA, C_AB, C_AK, C_BB, C_BK, C_KK, X_W, X_A0, X_NOISE, X_G,
- X_GV) = range(PARTICLE)
+ X_GV, X_GR, X_GRV) = range(PARTICLE)
 PARTICLES_SIZE = N_PARTICLES * PARTICLE
 
 # output vector per interval

@@ -77,6 +77,8 @@ from hde_link.core.layout import (
     X_A0,
     X_B,
     X_G,
+    X_GR,
+    X_GRV,
     X_GV,
     X_K,
     X_NOISE,
@@ -118,6 +120,7 @@ def pf_init(p: np.ndarray, s: np.ndarray, q: np.ndarray) -> None:
         x[C_KK] = p[P_SCALE0] ** 2
         x[X_W] = 1.0 / N
         x[X_G], x[X_GV] = math.nan, 0.0
+        x[X_GR], x[X_GRV] = math.nan, 0.0
         # noise scales spread log-evenly, out of step with the offsets (golden ratio)
         x[X_NOISE] = p[P_NOISE_MIN] * (p[P_NOISE_MAX] / p[P_NOISE_MIN]) ** (
             (i * 0.6180339887498949) % 1.0)
@@ -195,8 +198,20 @@ def _weigh(p: np.ndarray, s: np.ndarray, x: np.ndarray, draw: float,
             gain = x[X_GV] / var_g
             x[X_G] = wrap_rad(x[X_G] + gain * resid_g, QUARTER)
             x[X_GV] *= 1.0 - gain
+            # what is reported of that grid (State.grid_rad): it follows the heading's own
+            # drift (X_GRV grows as the offset's variance does, `_epoch`), and a run more than
+            # two sigma off starts it afresh (the next building: a walkway into a building
+            # kept its turn in X_G, which only the weights use)
+            resid_r = wrap_rad(r - x[X_GR], QUARTER)
+            if resid_r * resid_r > 4.0 * (x[X_GRV] + var_z):
+                x[X_GR], x[X_GRV] = wrap_rad(r, QUARTER), var_z
+            else:
+                gain_r = x[X_GRV] / (x[X_GRV] + var_z)
+                x[X_GR] = wrap_rad(x[X_GR] + gain_r * resid_r, QUARTER)
+                x[X_GRV] *= 1.0 - gain_r
         else:
             x[X_G], x[X_GV] = resid_g, var_g
+            x[X_GR], x[X_GRV] = resid_g, var_z
     return (l_turn * l_grid, l_on / l_grid, first * l_diag / l_grid, l_st / l_turn, l_grid,
             (l_on + l_other) / l_grid)
 
@@ -231,7 +246,9 @@ def _epoch(p: np.ndarray, s: np.ndarray, q: np.ndarray) -> float:
     total = on = diag = straight = chord = any_grid = 0.0
     for i in range(N):
         x = _particle(q, i)
+        c_aa = x[C_AA]
         predict(p, x, s[S_GAP_U], s[S_GAP_ROT], s[S_GAP_ABS_ROT])
+        x[X_GRV] += x[C_AA] - c_aa  # the reported grid, seen through the heading, as uncertain
         lik, l_on, l_diag, l_st, l_grid, l_any = _weigh(
             p, s, x, uniform(p[P_SEED], s[S_EPOCHS], i), uniform(p[P_SEED], s[S_EPOCHS], N + i))
         chord += x[X_W] * l_grid
@@ -265,7 +282,8 @@ def _mode(p: np.ndarray, s: np.ndarray, q: np.ndarray) -> tuple[float, float]:
     is near the heaviest one's. Puts their mean drift and scale in S_DRIFT, S_SCALE, the
     spread of their offset in S_OFFSET_VAR, the grid direction they started from in
     S_GRID0, how far the raw heading has drifted since the start by their histories
-    (S_DRIFTED: a - a0, not wrapped) and the heaviest one's building (S_GRID_TURN);
+    (S_DRIFTED: a - a0, not wrapped) and the heaviest one's building (S_GRID_TURN: its
+    reported grid, X_GR, NaN on the first);
     returns (their mean offset, wrapped to the grid spacing, and their weight)."""
     per = _spacing(p)
     best = 0
@@ -303,7 +321,8 @@ def _mode(p: np.ndarray, s: np.ndarray, q: np.ndarray) -> tuple[float, float]:
     s[S_GRID0_VAR] = start_sq / w_sum - (start_sum / w_sum) ** 2
     s[S_DRIFTED] = a0 - start0 + t_sum / w_sum
     s[S_DRIFTED_VAR] = t_sq / w_sum - (t_sum / w_sum) ** 2
-    s[S_GRID_TURN] = _particle(q, best)[X_G]
+    xb = _particle(q, best)
+    s[S_GRID_TURN] = xb[X_GR] if not math.isnan(xb[X_G]) else math.nan
     return wrap_rad(a0 + a_mean, per), w_sum
 
 
