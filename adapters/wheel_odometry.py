@@ -19,6 +19,7 @@ from hde_link.core.types import (
     MAX_POSE_THETA_RAD,
     Interval,
     real_number,
+    real_numbers,
 )
 
 
@@ -44,14 +45,11 @@ class Increment:
         """Why no mover makes this increment (a field that is not a finite real number, a
         negative or week-long duration, a heading change or travel beyond an `Interval`'s
         bounds), or None when it is fine."""
-        d, a, x, y = self.duration_s, self.dpsi_rad, self.dx_m, self.dy_m
-        if not (type(d) is float and type(a) is float and type(x) is float
-                and type(y) is float):
-            try:
-                d, a, x, y = (real_number(n, v) for n, v in (
-                    ("duration_s", d), ("dpsi_rad", a), ("dx_m", x), ("dy_m", y)))
-            except ValueError as exc:
-                return str(exc)
+        try:
+            d, a, x, y = real_numbers(("duration_s", "dpsi_rad", "dx_m", "dy_m"), (
+                self.duration_s, self.dpsi_rad, self.dx_m, self.dy_m))
+        except ValueError as exc:
+            return str(exc)
         # NaN fails every comparison, so this also refuses what is not finite
         if (0.0 <= d <= MAX_DURATION_S and -MAX_DPSI_RAD <= a <= MAX_DPSI_RAD
                 and x * x + y * y <= MAX_LENGTH_M * MAX_LENGTH_M):
@@ -83,10 +81,7 @@ class PoseOdometry:
                 odometry, or an increment beyond any mover (`Increment.problem`); the
                 previous pose is kept.
         """
-        pose = (x_m, y_m, theta_rad)
-        if not (type(x_m) is float and type(y_m) is float and type(theta_rad) is float):
-            pose = tuple(real_number(n, v) for n, v in (("x_m", x_m), ("y_m", y_m),
-                                                        ("theta_rad", theta_rad)))
+        pose = real_numbers(("x_m", "y_m", "theta_rad"), (x_m, y_m, theta_rad))
         if not (abs(pose[0]) <= MAX_POSE_M and abs(pose[1]) <= MAX_POSE_M
                 and abs(pose[2]) <= MAX_POSE_THETA_RAD):
             raise ValueError(f"record refused, the state is kept: pose not finite or beyond "

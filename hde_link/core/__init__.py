@@ -89,12 +89,15 @@ def _as_floats(interval: Interval) -> tuple[float, float, float]:
     Raises:
         ValueError: a field that is not a real number (a string, None, a bool, ...).
     """
-    d, a, L = interval.duration_s, interval.dpsi_rad, interval.length_m
-    if type(d) is float and type(a) is float and type(L) is float:
-        return d, a, L
+    values = (interval.duration_s, interval.dpsi_rad, interval.length_m)
+    if type(values[0]) is float and type(values[1]) is float and type(values[2]) is float:
+        return values  # the live path: no call, no names
     where = f"interval {interval.index!r}: "
-    return (_t.real_number(where + "duration_s", d), _t.real_number(where + "dpsi_rad", a),
-            _t.real_number(where + "length_m", L))
+    d, a, L = _t.real_numbers(tuple(where + n for n in _INTERVAL_FIELDS), values)
+    return d, a, L
+
+
+_INTERVAL_FIELDS = ("duration_s", "dpsi_rad", "length_m")
 
 
 def step(settings: Settings, state: State, interval: Interval) -> tuple[State, Correction]:

@@ -28,6 +28,15 @@ def real_number(name: str, value: object) -> float:
         raise ValueError(f"{name} is not a real number ({value!r})") from None
 
 
+def real_numbers(names: tuple[str, ...], values: tuple[object, ...]) -> tuple[float, ...]:
+    """`values` as floats (`real_number` for each, named by `names`); floats pass as they
+    are, which is the common case and the fast one."""
+    for v in values:
+        if type(v) is not float:
+            return tuple(real_number(n, v) for n, v in zip(names, values, strict=True))
+    return values  # type: ignore[return-value]
+
+
 @dataclass(frozen=True, slots=True)
 class Interval:
     """One stretch of motion between two consecutive updates.
