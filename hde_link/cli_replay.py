@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -35,8 +36,8 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
                    "a .toml file (default: robot for carmen, foot for imu-csv and intervals)")
     p.add_argument("--method", choices=_methods(), help="core method (default: the profile's)")
     p.add_argument("--out", type=Path, metavar="OUT.csv",
-                   help="write the corrected track to this CSV: one row per ODOM line or "
-                        "footfall, headings in degrees (README: Output CSV)")
+                   help="write the corrected track to this CSV (- for standard output): one "
+                        "row per ODOM line or footfall, headings in degrees (README: Output CSV)")
     p.add_argument("--plot", type=Path, metavar="OUT.png",
                    help="write a plot of the track to this PNG, with the errors against "
                         "NAME.reference.csv or NAME.truth.csv when one sits beside INPUT")
@@ -145,7 +146,8 @@ def summary(track: Track, path: Path, fmt: str, profile: str, method: str) -> st
 def run_replay(args: argparse.Namespace) -> int:
     from hde_link.io.paths import check_output
 
-    if args.out is not None:
+    to_stdout = args.out is not None and str(args.out) in ("-", "/dev/stdout")
+    if args.out is not None and not to_stdout:
         check_output("--out", args.out, (("INPUT", args.input),))
     if args.plot is not None:
         others = (("INPUT", args.input), *([("--out", args.out)] if args.out else []))
@@ -156,16 +158,17 @@ def run_replay(args: argparse.Namespace) -> int:
     profile, method = prof.name, prof.core.method
     if args.out is None:
         print(summary(track, args.input, fmt, profile, method))
-    else:
-        from hde_link.io.track_csv import write_track_csv
+    else:  # the CSV on standard output: what is said about it goes to standard error
+        from hde_link.io.track_csv import write_rows, write_track_csv
 
-        rows = write_track_csv(args.out, track)
-        print(f"wrote {args.out} ({rows} rows)")
+        said = sys.stderr if to_stdout else sys.stdout
+        rows = write_rows(sys.stdout, track) if to_stdout else write_track_csv(args.out, track)
+        print(f"wrote {'standard output' if to_stdout else args.out} ({rows} rows)", file=said)
         for note in track.notes:
-            print(f"note: {note}")
+            print(f"note: {note}", file=said)
     if args.plot is not None:
         write_plot(track, args.input, fmt, profile, method, args.plot)
-        print(f"wrote {args.plot}")
+        print(f"wrote {args.plot}", file=sys.stderr if to_stdout else sys.stdout)
     return 0
 
 

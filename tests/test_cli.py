@@ -442,3 +442,13 @@ def test_a_binary_file_is_named_as_not_text_and_a_missing_folder_as_missing(
     for argv in (["eval", "robot"], ["eval", "foot"], ["bench", "pdr"]):
         assert main([*argv, str(tmp_path / "nowhere")]) == 2
         assert capsys.readouterr().err.endswith("nowhere: no such folder\n"), argv
+
+
+def test_out_dash_writes_the_csv_alone_on_standard_output(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    log = write_log(tmp_path, odom_lines())
+    assert main(["replay", str(log), "--out", "-"]) == 0
+    out, err = capsys.readouterr()
+    rows = list(csv.reader(out.splitlines()))
+    assert rows[0][:3] == ["index", "t_s", "heading_deg"] and len(rows) == len(odom_lines()) + 1
+    assert err.startswith("wrote standard output")
