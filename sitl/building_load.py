@@ -28,6 +28,11 @@ from hde_link.sitl.geometry import (
 from hde_link.io.text import read_text
 
 BUILDINGS_DIR = Path(__file__).parent / "buildings"
+#: Largest |x|, |y| of a plan, m: a campus fits in 10 km (a longer corridor would be walked
+#: stride by stride, and coordinates of 1e300 overflow the lengths)
+MAX_COORD_M = 1e4
+#: Doors closer than this are one door given twice (each adds a link to the walking graph)
+DOOR_APART_M = 0.01
 
 _TOP = {"name", "description", "grid_spacing_deg", "grid_offset_deg", "footprint_m",
         "transform", "corridor", "walkway", "room", "room_row", "hall", "wall", "part"}
@@ -110,9 +115,10 @@ class _Ctx:
         if v is None:
             raise self.fail(where, f"missing key {key!r}")
         ok = isinstance(v, list) and len(v) >= minimum and all(
-            isinstance(p, list) and len(p) == 2 and all(_finite(c) for c in p) for p in v)
+            isinstance(p, list) and len(p) == 2 and all(_coordinate(c) for c in p) for p in v)
         if not ok:
-            raise self.fail(where, f"key {key!r} must be a list of at least {minimum} [x, y] pairs")
+            raise self.fail(where, f"key {key!r} must be a list of at least {minimum} [x, y] "
+                                   f"pairs, within +-{MAX_COORD_M:g} m")
         return [(float(p[0]), float(p[1])) for p in v]
 
     def point(self, table: dict[str, Any], key: str, where: str,
@@ -120,8 +126,9 @@ class _Ctx:
         if key not in table and default is not None:
             return default
         v = table.get(key)
-        if not (isinstance(v, list) and len(v) == 2 and all(_finite(c) for c in v)):
-            raise self.fail(where, f"key {key!r} must be an [x, y] pair, got {v!r}")
+        if not (isinstance(v, list) and len(v) == 2 and all(_coordinate(c) for c in v)):
+            raise self.fail(where, f"key {key!r} must be an [x, y] pair within +-{MAX_COORD_M:g} "
+                                   f"m, got {v!r}")
         return float(v[0]), float(v[1])
 
     def polygon(self, table: dict[str, Any], key: str, where: str) -> tuple[Point, ...]:
@@ -129,6 +136,10 @@ class _Ctx:
         if abs(polygon_area_m2(pts)) < 1e-6:
             raise self.fail(where, f"key {key!r} encloses no area (a degenerate polygon)")
         return pts
+
+
+def _coordinate(c: Any) -> bool:
+    return _finite(c) and abs(c) <= MAX_COORD_M
 
 
 def _name(table: dict[str, Any], kind: str, i: int) -> str:
@@ -243,7 +254,11 @@ def _add_door_links(b: Building) -> None:
     """Join each room and hall door to the nearest corridor with a short 'door' corridor."""
     doors = [(r.name, r.door_m) for r in b.rooms]
     doors += [(f"{h.name} door {k + 1}", p) for h in b.halls for k, p in enumerate(h.doors_m)]
-    for name, door in doors:
+    for k, (name, door) in enumerate(doors):
+        twin = next((n for n, p in doors[:k] if math.dist(p, door) < DOOR_APART_M), None)
+        if twin is not None:
+            raise ValueError(f"{b.source}: {name}: door is where {twin}'s is (doors must be "
+                             f"{DOOR_APART_M} m apart or more)")
         corr, foot, gap = _nearest_corridor(b, door)
         if gap > DOOR_REACH_M:
             raise ValueError(f"{b.source}: {name}: door is {gap:.2f} m from the edge of the "

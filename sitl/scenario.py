@@ -63,6 +63,29 @@ LIMITS: dict[str, tuple[float, float]] = {
     "temperature.settle_s": (1.0, 1e7),
     "sensor_params.rate_hz": (1.0, 10000.0), "sensor_params.bias_corr_time_s": (1.0, 1e7),
     "odometry_params.rate_hz": (1.0, 10000.0), "odometry_params.track_width_m": (0.05, 5.0),
+    # error sizes and gait: a wide envelope about real parts and people (beyond it a
+    # recording overflows, or is not one any sensor makes: the replay refuses it)
+    "sensor_params.arw_deg_rt_h": (0.0, 100.0),
+    "sensor_params.bias_instability_deg_h": (0.0, 10000.0),
+    "sensor_params.turn_on_bias_deg_s": (0.0, 100.0),
+    "sensor_params.temp_coef_deg_s_c": (0.0, 1.0),
+    "sensor_params.scale_factor_ppm": (0.0, 1e5),
+    "sensor_params.g_sens_deg_s_g": (0.0, 10.0),
+    "sensor_params.accel_noise_m_s2_rt_hz": (0.0, 1.0),
+    "sensor_params.accel_bias_m_s2": (0.0, 5.0),
+    "sensor_params.stride_length_scale": (0.0, 0.5),
+    "sensor_params.stride_length_noise_m": (0.0, 0.5),
+    "sensor_params.stride_heading_noise_deg": (0.0, 30.0),
+    "odometry_params.track_width_err": (0.0, 0.5), "odometry_params.wheel_radius_err": (0.0, 0.5),
+    "odometry_params.slip_noise": (0.0, 1.0), "odometry_params.turn_slip": (0.0, 1.0),
+    "odometry_params.ticks_per_m": (0.0, 1e7),
+    "gait.sway_m": (0.0, 0.5), "gait.wander_m": (0.0, 1.0), "gait.edge_margin_m": (0.0, 5.0),
+    "gait.gait_g": (0.0, 5.0), "gait.corner_radius_m": (0.0, 20.0),
+    "drive.corner_radius_m": (0.0, 50.0),
+    "swing.swing_fraction": (0.1, 0.9), "swing.min_swing_s": (0.05, 5.0),
+    "swing.max_swing_s": (0.05, 5.0), "swing.lift_m": (0.0, 1.0), "swing.pitch_rad": (0.0, 3.0),
+    "temperature.start_c": (-60.0, 100.0), "temperature.end_c": (-60.0, 100.0),
+    "temperature.wander_c": (0.0, 50.0),
 }
 
 

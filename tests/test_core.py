@@ -330,6 +330,14 @@ def test_an_infinite_grid_offset_or_evidence_min_is_refused_naming_it(kw):
     assert Settings(grid_offset_deg=-45.0, evidence_min=-2.0).evidence_min == -2.0
 
 
+@pytest.mark.parametrize("key", ["scale_sigma", "heading_walk_deg_per_sqrt_u",
+                                 "turn_walk_deg_per_sqrt_deg", "scale_walk_per_sqrt_rad"])
+def test_a_noise_beyond_any_sensor_is_refused_naming_it(key):
+    # 1e200 squared is inf: the filter divided by zero on the first straight run
+    with pytest.raises(ValueError, match=f"^{key}: 1e\\+200 must be at most"):
+        Settings(**{key: 1e200})
+
+
 def test_the_settings_vector_has_one_number_per_layout_slot():
     from hde_link.core import layout
     from hde_link.core.settings import pack

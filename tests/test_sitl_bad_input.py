@@ -35,6 +35,13 @@ PLAN = {"footprint_m": [[-5, -5], [50, -5], [50, 20], [-5, 20]],
     ({"gait": {"stride_s": 0}}, r"gait\.stride_s: must be between 0\.3 and 5"),
     ({"gait": {"stride_sd_s": 0.5}}, r"gait\.stride_sd_s: must be at most 0\.2 x gait\.stride_s"),
     ({"gait": {"room_stride_m": [0, 0.5]}}, r"gait\.room_stride_m: must be between"),
+    # error sizes and gait beyond any sensor or person (overflowed, or wrote a recording
+    # no replay takes)
+    ({"gait": {"sway_m": 1e155}}, r"gait\.sway_m: must be between 0 and 0\.5"),
+    ({"mover": "imu_walker", "sensor_params": {"arw_deg_rt_h": 1e300}},
+     r"sensor_params\.arw_deg_rt_h: must be between 0 and 100"),
+    ({"sensor_params": {"stride_heading_noise_deg": -1}},
+     r"sensor_params\.stride_heading_noise_deg: must be between 0 and 30"),
     # sizes that exhaust memory
     ({"duration_s": 1e9}, r"duration_s: must be between 1 and 604800, got 1000000000\.0"),
     ({"mover": "imu_walker", "sensor_params": {"rate_hz": 1e9}}, r"sensor_params\.rate_hz"),
@@ -113,7 +120,7 @@ def test_cli_reports_a_bad_scenario_without_a_traceback(tmp_path, capsys):
      r"corridor 'c': key 'points_m' must be a list of at least 2 \[x, y\] pairs"),
     ({"corridor": [{"name": "c", "width_m": 2, "arc": 3}]}, "corridor 'c': key 'arc' must be"),
     ({"room": [{"name": "r", "polygon_m": [[0, 1], [4, 1], [4, 5], [0, 5]], "door_m": 7}]},
-     r"room 'r': key 'door_m' must be an \[x, y\] pair, got 7"),
+     r"room 'r': key 'door_m' must be an \[x, y\] pair within \+-10000 m, got 7"),
 ])
 def test_bad_building_names_the_element(change, pattern):
     with pytest.raises(ValueError, match=rf"^b\.toml: .*{pattern}"):

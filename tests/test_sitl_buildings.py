@@ -102,3 +102,17 @@ def test_a_scenario_naming_an_unknown_building_names_its_file_and_key(tmp_path):
                   'seed = 1\nstart = { position_m = [0, 5], heading_deg = 0 }\n')
     with pytest.raises(ValueError, match=r"walk\.toml: building: unknown building 'nowhere'"):
         simulate(str(sc))
+
+
+def test_coordinates_beyond_a_campus_are_refused():
+    d = {**OFFICE, "corridor": [{"name": "long", "width_m": 2.0, "points_m": [[0, 0], [1e6, 0]]}]}
+    with pytest.raises(ValueError, match=r"corridor 'long'.*within \+-10000 m"):
+        building_from_dict(d, "x.toml")
+
+
+def test_a_door_given_twice_is_refused():
+    room = {"name": "lab", "polygon_m": [[10, 1.5], [14, 1.5], [14, 5], [10, 5]],
+            "door_m": [12, 1.5]}
+    twin = {**room, "name": "lab2"}
+    with pytest.raises(ValueError, match=r"lab2: door is where lab's is"):
+        building_from_dict({**OFFICE, "room": [room, twin]}, "x.toml")

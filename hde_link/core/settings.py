@@ -16,6 +16,20 @@ METHODS = ("none", "paper", "pf")
 PROGRESS_UNITS = ("s", "m")
 
 
+#: Largest value of the settings that have no bound of their own: beyond them the filter's
+#: variances overflow (a sigma of 1e200 deg squared is inf) and no sensor is that poor.
+#: Angles and their walks deg, lengths m (an interval's bound), scales 1.
+MAXIMA = {
+    "straight_turn_deg": 180.0, "heading_sigma_deg": 180.0, "turn_sigma_deg": 180.0,
+    "mode_deg": 180.0, "fix_max_deg": 180.0, "heading_walk_deg_per_sqrt_u": 180.0,
+    "turn_walk_deg_per_sqrt_deg": 180.0, "drift_sigma_deg_per_u": 360.0,
+    "drift_walk_deg_per_u_sqrt_u": 360.0, "ic_deg_per_u": 360.0, "scale_sigma": 1.0,
+    "scale_walk_per_sqrt_rad": 1.0, "window_m": 1000.0, "run_max_m": 1000.0,
+    "acquire_m": 1000.0, "step_threshold_m": 1000.0, "wander_m": 1000.0, "tau_u": 1e6,
+    "mixture_windows": 1e6, "noise_scale_max": 1000.0, "seed": 2.0**53,
+}
+
+
 @dataclass(frozen=True)
 class Settings:
     """Every setting of the core, with its unit. `u` is the progress unit (s or m)."""
@@ -123,6 +137,9 @@ class Settings:
         for name in ("straight_ratio", "on_grid_prior", "building_change_per_run"):
             if getattr(self, name) > 1:
                 raise ValueError(f"{name}: {getattr(self, name)} must be <= 1")
+        for name, most in MAXIMA.items():
+            if getattr(self, name) > most:
+                raise ValueError(f"{name}: {getattr(self, name)!r} must be at most {most:g}")
         if not 0 < self.noise_scale_min <= self.noise_scale_max:
             raise ValueError(f"noise_scale_min: {self.noise_scale_min} must be > 0 and at most "
                              f"noise_scale_max ({self.noise_scale_max})")
