@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -346,3 +347,27 @@ def test_the_settings_vector_has_one_number_per_layout_slot():
     assert slots == list(range(layout.N_PARAMS))
     for s in (Settings(), settings_for("foot")):
         assert pack(s).shape == (layout.N_PARAMS,)
+
+
+def test_the_core_compiles_into_a_folder_named_by_all_its_sources(monkeypatch, tmp_path):
+    """A kernel reads the layout from another file, which numba's own cache check misses."""
+    import hashlib
+
+    import numba
+
+    from hde_link.core import _cache
+
+    def folder() -> str:
+        return numba.config.CACHE_DIR
+
+    monkeypatch.delenv("NUMBA_CACHE_DIR", raising=False)
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
+    core = Path(_cache.__file__).parent
+    want = hashlib.sha256(b"".join(p.read_bytes() for p in sorted(core.glob("*.py"))))
+    before = folder()
+    with _cache.compiled_cache():
+        assert folder() == str(tmp_path / "hde-link" / f"core-{want.hexdigest()[:16]}")
+    assert folder() == before  # other numba code keeps its own setting
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path / "mine"))
+    with _cache.compiled_cache():
+        assert folder() == before

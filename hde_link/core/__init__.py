@@ -12,7 +12,10 @@ from typing import NamedTuple
 
 import numpy as np
 
-from hde_link.core import kernel as _k
+from hde_link.core._cache import compiled_cache
+
+with compiled_cache():  # before any kernel is decorated (numba picks the folder then)
+    from hde_link.core import kernel as _k
 from hde_link.core import layout as _l
 from hde_link.core import types as _t
 from hde_link.core.settings import (
