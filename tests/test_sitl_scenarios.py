@@ -151,3 +151,44 @@ def test_stream_and_simulate_refuse_what_is_not_a_scenario(bad):
         simulate(bad)
     with pytest.raises(ValueError, match="is not a Scenario, a name or a path"):
         next(stream(bad))
+
+
+@pytest.mark.parametrize("mover", ["robot", "segway"])
+def test_a_live_stream_with_bad_samples_goes_on_as_if_they_never_came(mover):
+    """A service's loop: each sample into the wheel source and the Tracker, a refused one
+    counted and dropped. With every 37th sample broken (NaN, inf, 1e12, None, a string),
+    the track is the one of the stream without those samples, to the last bit."""
+    from hde_link.adapters.wheel_odometry import SpeedYawRate, TravelIntervals, WheelDistances
+
+    from hde_link.profiles_load import load_profile
+    from hde_link.tracker import Tracker
+
+    sc = scenario_from_dict({**BASE, "mover": mover, "behaviour": mover, "duration_s": 240,
+                             "sensor": "icm42688"})
+    good = list(enumerate(stream(sc)))
+    broken = {k: [math.nan, math.inf, -math.inf, 1e12, None, "x"][k // 37 % 6]
+              for k in range(36, len(good), 37)}
+    prof = load_profile(mover)
+
+    def run(samples, bad):
+        src = WheelDistances(0.4) if mover == "robot" else SpeedYawRate()
+        tracker = Tracker(prof.core, TravelIntervals(prof.intervals.interval_m,
+                                                     prof.intervals.interval_deg))
+        refused, last_t = 0, good[0][1].t_s
+        for k, smp in samples:
+            try:
+                if mover == "robot":
+                    inc = src.push(bad.get(k, smp.left_m), smp.right_m)
+                else:
+                    inc = src.push(smp.speed_m_s, bad.get(k, smp.yaw_rate_rad_s),
+                                   smp.t_s - last_t)
+            except ValueError:
+                refused += 1
+                continue
+            last_t = smp.t_s
+            tracker.push(inc, k)
+        return tracker.pose, refused
+
+    pose, refused = run(good, broken)
+    assert refused == len(broken) > 5
+    assert run([(k, s) for k, s in good if k not in broken], {}) == (pose, 0)
