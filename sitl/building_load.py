@@ -25,7 +25,7 @@ from hde_link.sitl.geometry import (
     segments_cross,
 )
 
-from hde_link.io.text import read_text
+from hde_link.io.text import is_file, read_text
 
 BUILDINGS_DIR = Path(__file__).parent / "buildings"
 #: Largest |x|, |y| of a plan, m: a campus fits in 10 km (a longer corridor would be walked
@@ -318,11 +318,11 @@ def _read_toml(p: Path) -> dict[str, Any]:
 def _raw_file(name: str, referrer: str) -> Path:
     p = Path(name)
     if p.suffix == ".toml":
-        if not p.is_file():
+        if not is_file(p):
             raise ValueError(f"{referrer}: building file {name!r} not found")
         return p
     cand = BUILDINGS_DIR / f"{name}.toml"
-    if not cand.exists():
+    if not is_file(cand):
         known = ", ".join(sorted(f.stem for f in BUILDINGS_DIR.glob("*.toml")))
         raise ValueError(f"{referrer}: unknown building {name!r} (known: {known})")
     return cand

@@ -20,7 +20,7 @@ from hde_link.sitl.robot import Drive
 from hde_link.sitl.walker_footfall import Gait
 from hde_link.sitl.walker_imu import SwingModel
 
-from hde_link.io.text import read_text
+from hde_link.io.text import is_file, read_text
 
 SCENARIOS_DIR = Path(__file__).parent / "scenarios"
 MOVERS = ("walker", "imu_walker", "robot", "segway")
@@ -232,11 +232,11 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
         ValueError: unknown scenario, unknown key, bad value (the key is named).
     """
     p = Path(name_or_path)
-    if p.suffix == ".toml" and not p.is_file():
+    if p.suffix == ".toml" and not is_file(p):
         raise ValueError(f"scenario file {str(name_or_path)!r} not found")
     if p.suffix != ".toml":
         p = SCENARIOS_DIR / f"{name_or_path}.toml"
-        if not p.exists():
+        if not is_file(p):
             raise ValueError(f"unknown scenario {str(name_or_path)!r} "
                              f"(known: {', '.join(scenario_names())})")
     try:

@@ -452,3 +452,14 @@ def test_out_dash_writes_the_csv_alone_on_standard_output(
     rows = list(csv.reader(out.splitlines()))
     assert rows[0][:3] == ["index", "t_s", "heading_deg"] and len(rows) == len(odom_lines()) + 1
     assert err.startswith("wrote standard output")
+
+
+def test_an_error_quoting_a_huge_value_stays_one_readable_line(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    sc = tmp_path / "w.toml"
+    sc.write_text(f'name = "w"\nbuilding = "{"b" * 5000}"\nmover = "walker"\nduration_s = 60\n'
+                  'seed = 1\nstart = { position_m = [0, 5], heading_deg = 0 }\n')
+    assert main(["sitl", "run", str(sc), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"hde-link: error: {sc}: building: unknown building 'bbb")
+    assert len(err) < 700 and "characters ...]" in err and err.count("\n") == 1

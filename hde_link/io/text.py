@@ -37,3 +37,12 @@ def parse_number(cell: str) -> float:
     if "_" in cell:
         raise ValueError(cell)
     return float(cell) if cell else float("nan")
+
+
+def is_file(path: Path) -> bool:
+    """Whether `path` is a file; False also for a name the system refuses (too long, a NUL
+    byte), where `Path.is_file` raises."""
+    try:
+        return path.is_file()
+    except (OSError, ValueError):
+        return False
