@@ -18,6 +18,7 @@ from hde_link.adapters.foot_pdr import run_pdr
 from hde_link.adapters.zupt_kernel import zupt_filter
 from hde_link.adapters.zupt_numpy import zupt_filter_numpy
 from hde_link.io.imu_csv import read_imu_csv
+from hde_link.io.paths import no_input
 
 DEFAULT_DIR = Path(__file__).resolve().parents[1] / ".." / "shared" / "data" / "foot"
 
@@ -50,8 +51,7 @@ def main(argv: list[str] | None = None) -> int:
         ap.error("--repeat must be >= 1")
     paths = sorted(args.data_dir.glob("*.imu.csv"))
     if not paths:
-        raise ValueError(f"{args.data_dir}: "
-                         + ("no *.imu.csv" if args.data_dir.is_dir() else "no such folder"))
+        raise no_input(args.data_dir, "*.imu.csv")
     recs = [read_imu_csv(p, lenient=True) for p in paths]
     n = sum(len(r) for r in recs)
     t0 = time.perf_counter()

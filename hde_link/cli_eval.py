@@ -11,6 +11,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from hde_link.cli_args import distance_m, drift_deg_h, whole_number
+from hde_link.io.paths import no_input
 
 if TYPE_CHECKING:
     from hde_link.profiles_load import Profile
@@ -89,9 +90,7 @@ def run_robot(args: argparse.Namespace) -> int:
     for m in _methods(args.method, prof.core.method):
         rows = _evaluate(args.data_dir, prof.with_method(m))
         if not rows:
-            raise ValueError(f"{args.data_dir}: " + ("no NAME.odom.log with a NAME.reference.csv"
-                                                     if args.data_dir.is_dir() else
-                                                     "no such folder"))
+            raise no_input(args.data_dir, "NAME.odom.log with a NAME.reference.csv")
         results[m] = rows
         print(f"\nmethod {m}" + (" (default)" if m == prof.core.method else ""))
         print(format_table(rows))
@@ -151,8 +150,7 @@ def run_foot(args: argparse.Namespace) -> int:
     prof = load_profile(args.profile or args.default_profile)
     paths = sorted(args.data_dir.glob("*.imu.csv"))
     if not paths:
-        raise ValueError(f"{args.data_dir}: "
-                         + ("no *.imu.csv" if args.data_dir.is_dir() else "no such folder"))
+        raise no_input(args.data_dir, "*.imu.csv")
     recs = [read_imu_csv(p, lenient=True) for p in paths]
     if args.inject_gyro_drift_deg_h:
         recs = [inject_gyro_drift(r, args.inject_gyro_drift_deg_h, args.seed) for r in recs]

@@ -16,7 +16,7 @@ import numpy as np
 
 from hde_link.core.types import MAX_POSE_M, MAX_POSE_THETA_RAD
 from hde_link.io.errors import InputError, SkipCounter
-from hde_link.io.text import BOM, parse_number, read_text
+from hde_link.io.text import parse_number, read_text
 
 #: A pose jump larger than this between two ODOM lines is not wheel odometry, m.
 MAX_STEP_M = 5.0
@@ -138,15 +138,14 @@ def read_carmen(path: str | Path, *, lenient: bool = False, strict_time: bool = 
     jumped: Pose | None = None
     with open(path, "rb") as fh:
         for lineno, raw in enumerate(fh, start=1):
-            if lineno == 1 and raw.startswith(BOM):  # as spreadsheets write it
-                raw = raw[len(BOM):]
+            codec = "utf-8-sig" if lineno == 1 else "utf-8"  # a BOM, as spreadsheets write
             try:
-                line = raw.decode("utf-8")
+                line = raw.decode(codec)
             except UnicodeDecodeError as e:
                 err = InputError(name, lineno, f"not UTF-8 text (byte 0x{raw[e.start]:02x})")
                 if not lenient:
                     raise err from None
-                line = raw.decode("utf-8", errors="replace")
+                line = raw.decode(codec, errors="replace")
             else:
                 err = None
             fields = line.split()

@@ -23,3 +23,8 @@ def check_output(option: str, path: Path, others: tuple[tuple[str, Path], ...] =
     for name, other in others:
         if path.resolve() == other.resolve():
             raise ValueError(f"{option}: {path} is {name} too: it would be overwritten")
+
+
+def no_input(folder: Path, wanted: str) -> ValueError:
+    """The error for a folder that holds none of the `wanted` files, or is not there."""
+    return ValueError(f"{folder}: " + (f"no {wanted}" if folder.is_dir() else "no such folder"))

@@ -6,9 +6,6 @@ from pathlib import Path
 
 from hde_link.io.errors import InputError
 
-#: The UTF-8 byte-order mark spreadsheet programs put before the first line.
-BOM = b"\xef\xbb\xbf"
-
 
 def read_text(path: str | Path) -> str:
     """The whole file as text (UTF-8; a leading byte-order mark, as spreadsheet programs
