@@ -37,7 +37,9 @@ def add_parsers(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> Non
     foot = sub.add_parser(
         "foot", help="score the foot PDR + HDE on DIR/*.imu.csv",
         description="Per walk: mean and final position error at the reference strides "
-                    "(NAME.reference.csv) or the return error of a closed loop.")
+                    "(NAME.reference.csv), at every footfall against a simulated walk's "
+                    "truth (NAME.truth.csv, from `hde-link sitl run`), or else the return "
+                    "error of a closed loop.")
     _common(foot, "foot")
     from hde_link.adapters.gyro_drift import MAX_DRIFT_DEG_H
 

@@ -3,9 +3,11 @@
 gdinav-NN walks with `NN.reference.csv` (`stride,x_m,y_m`): the trajectory is rotated about the
 start (least squares, a mirror allowed: the foot frame may be left-handed relative to the
 reference) onto the reference strides, then the mean and final position error at those
-strides are reported. Walks without a reference are closed loops: the error is the distance
-from the last footfall back to the first. Distances are the PDR's path length, m. Walks are
-read leniently; what was repaired is noted under the table.
+strides are reported. A simulated IMU walk (`hde-link sitl run`) with its `NAME.truth.csv`
+is scored the same way at every footfall the PDR found, against where the foot truly stood
+(the truth's footfall at that IMU sample). Walks with neither are closed loops: the error is
+the distance from the last footfall back to the first. Distances are the PDR's path length,
+m. Walks are read leniently; what was repaired is noted under the table.
 """
 
 from __future__ import annotations
@@ -33,6 +35,7 @@ from hde_link.io.imu_csv import (
     repair_note,
 )
 from hde_link.io.text import parse_number, read_text
+from hde_link.io.walker_truth import read_walker_truth, rows_at_samples
 
 if TYPE_CHECKING:
     from hde_link.core import Settings
@@ -155,21 +158,37 @@ def score_recording(imu_path: Path, rec: ImuRecording, correct: HeadingFn = iden
     row: dict[str, object] = {"walk": name, "footfalls": len(ff),
                               "note": repair_note(rec.repairs)}
     ref_path = imu_path.with_name(f"{name}.reference.csv")
+    truth_path = imu_path.with_name(f"{name}.truth.csv")
     if ref_path.exists():
         strides, ref = read_stride_reference(ref_path, len(ff) - 1)
-        row["reference_last_stride"] = int(strides.max())
-        row["reference_poses"] = len(strides)
-        m, mirrored = fit_rotation(xy[strides], ref)
-        err = np.linalg.norm(xy[strides] @ m.T - ref, axis=1)
+        row.update(kind="reference", reference_last_stride=int(strides.max()),
+                   reference_poses=len(strides), **_position_errors(xy[strides], ref))
         dist = float(lengths[: strides.max()].sum())
-        row.update(kind="reference", mirrored=mirrored, mean_error_m=float(err.mean()),
-                   final_error_m=float(err[-1]), distance_m=dist)
+    elif truth_path.exists():
+        truth = read_walker_truth(truth_path)
+        try:
+            at = rows_at_samples(truth, rec.file_row[ff.sample])
+        except ValueError as exc:
+            raise ValueError(f"{truth_path}: {exc}") from None
+        ref = np.column_stack([truth.x_m[at] - truth.x_m[0], truth.y_m[at] - truth.y_m[0]])
+        row.update(kind="truth", reference_last_stride=int(truth.index[-1]),
+                   reference_poses=len(ff), **_position_errors(xy, ref))
+        dist = float(lengths.sum())
     else:
         dist = float(lengths.sum())
-        row.update(kind="loop", mean_error_m=float("nan"),
-                   final_error_m=float(np.hypot(*xy[-1])), distance_m=dist)
+        row.update(kind="loop", mean_error_m=float("nan"), final_error_m=float(np.hypot(*xy[-1])))
+    row["distance_m"] = dist
     row["final_error_pct"] = 100.0 * float(row["final_error_m"]) / max(dist, 1e-9)  # type: ignore[arg-type]
     return row
+
+
+def _position_errors(xy: np.ndarray, ref: np.ndarray) -> dict[str, object]:
+    """The track's points `xy` turned about the start onto the reference points `ref`
+    (`fit_rotation`): whether mirrored, and the mean and final distance between them, m."""
+    m, mirrored = fit_rotation(xy, ref)
+    err = np.linalg.norm(xy @ m.T - ref, axis=1)
+    return {"mirrored": mirrored, "mean_error_m": float(err.mean()),
+            "final_error_m": float(err[-1])}
 
 
 def evaluate_walks(data_dir: str | Path, correct: HeadingFn = identity,
@@ -187,13 +206,15 @@ def evaluate_walks(data_dir: str | Path, correct: HeadingFn = identity,
 
 def format_table(rows: list[dict[str, object]]) -> str:
     """A plain text table: walk, footfalls found, footfalls by the reference (its last stride
-    + 1: the two agree when the PDR found every stride), distance, mean/final error."""
-    lines = [f"{'walk':<12}{'footfalls':>10}{'ref_ff':>7}{'dist_m':>9}{'mean_m':>9}"
+    + 1, or a simulated walk's true footfalls: the two agree when the PDR found every
+    stride), distance, mean/final error."""
+    w = max([12, *(len(str(r["walk"])) + 1 for r in rows)])
+    lines = [f"{'walk':<{w}}{'footfalls':>10}{'ref_ff':>7}{'dist_m':>9}{'mean_m':>9}"
              f"{'final_m':>9}{'final_%':>9}"]
     for r in rows:
         ref = r.get("reference_last_stride")
         lines.append(
-            f"{r['walk']!s:<12}{r['footfalls']!s:>10}{'' if ref is None else ref + 1!s:>7}"
+            f"{r['walk']!s:<{w}}{r['footfalls']!s:>10}{'' if ref is None else ref + 1!s:>7}"
             f"{r['distance_m']:>9.2f}{r['mean_error_m']:>9.3f}{r['final_error_m']:>9.3f}"
             f"{r['final_error_pct']:>9.2f}")
     return "\n".join(lines)

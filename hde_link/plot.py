@@ -40,7 +40,8 @@ def reference_beside(path: str | Path, track: Track, fmt: str) -> Reference | No
     `NAME.reference.csv` (SLAM: moved onto raw odometry over its first 50 m, the data
     README's rule; the legend gives the figures of `hde-link eval robot`). Foot
     `NAME.imu.csv`: `NAME.reference.csv` (`stride,x_m,y_m`), turned about the start onto the
-    raw track; the legend gives the final errors of `hde-link eval foot`. SITL
+    raw track; the legend gives the final errors of `hde-link eval foot`; else (a SITL IMU
+    walker's) `NAME.truth.csv`, turned about the start onto the raw track. SITL
     `NAME.intervals.csv`: `NAME.truth.csv`, turned onto the start.
 
     Raises:
@@ -58,35 +59,57 @@ def reference_beside(path: str | Path, track: Track, fmt: str) -> Reference | No
         return None
     if fmt == "intervals":
         ref = path.with_name(path.name.removesuffix(".intervals.csv") + ".truth.csv")
-        return _walker_truth(ref, track) if ref.is_file() else None
-    ref = path.with_name(path.name.removesuffix(".imu.csv") + ".reference.csv")
-    return _footprints(ref, track) if ref.is_file() else None
+        return _walker_truth(ref, track, fmt) if ref.is_file() else None
+    name = path.name.removesuffix(".imu.csv")
+    ref = path.with_name(name + ".reference.csv")
+    if ref.is_file():
+        return _footprints(ref, track)
+    ref = path.with_name(name + ".truth.csv")
+    return _walker_truth(ref, track, fmt) if ref.is_file() else None
 
 
-def _walker_truth(path: Path, track: Track) -> Reference:
-    """A SITL walker's truth (`index,t_s,x_m,y_m,heading_rad,...`, row 0 the start) in the
-    intervals' frame: moved to the origin and turned so that its first heading is 0."""
+def _walker_truth(path: Path, track: Track, fmt: str) -> Reference:
+    """A SITL walker's truth in the track's frame. Footfall level (`fmt` "intervals"): its
+    rows by index, moved to the origin and turned so that its first heading is 0, the
+    intervals' own start. IMU level: its footfall at each of the track's (by IMU sample),
+    moved to the track's start and turned about it onto the raw track (least squares)."""
+    from hde_link.eval_foot import fit_rotation
     from hde_link.io.errors import InputError
+    from hde_link.io.walker_truth import read_walker_truth, rows_at_samples
 
-    try:
-        t = np.genfromtxt(path, delimiter=",", names=True, usecols=(0, 2, 3, 4), ndmin=1)
-        index, x, y, th = (t[k] for k in ("index", "x_m", "y_m", "heading_rad"))
-    except (ValueError, KeyError) as exc:
-        raise InputError(str(path), 0, f"not a walker's truth (index,t_s,x_m,y_m,heading_rad,"
-                                       f"...): {exc}") from None
-    row, keep = rows_at(track, index.astype(np.int64))
-    if not keep.any() or not np.isfinite(t.view((float, 4))).all():
-        raise InputError(str(path), 0, "no finite truth row at an index of the track")
-    c, sn = np.cos(-th[0]), np.sin(-th[0])
-    dx, dy = x - x[0], y - y[0]
-    x, y, th = (c * dx - sn * dy)[keep], (sn * dx + c * dy)[keep], (th - th[0])[keep]
-    row = row[keep]
+    truth = read_walker_truth(path)
+    if fmt == "intervals":
+        row, keep = rows_at(track, truth.index)
+        row, at = row[keep], np.flatnonzero(keep)
+        if not len(at):
+            raise InputError(str(path), 0, "no truth row at an index of the track")
+    else:
+        try:
+            at = rows_at_samples(truth, track.extra["sample"])
+        except ValueError as exc:
+            raise InputError(str(path), 0, str(exc)) from None
+        row = np.arange(len(track.index))
+    dx, dy = truth.x_m[at] - truth.x_m[0], truth.y_m[at] - truth.y_m[0]
+    if fmt == "intervals":
+        turn, x0, y0 = -truth.heading_rad[0], 0.0, 0.0
+    else:
+        x0, y0 = track.raw_x_m[0], track.raw_y_m[0]
+        m, mirrored = fit_rotation(np.column_stack([track.raw_x_m - x0, track.raw_y_m - y0]),
+                                   np.column_stack([dx, dy]))
+        if mirrored:
+            raise InputError(str(path), 0, "it fits the track only mirrored: not this walk's "
+                                           "truth")
+        turn = -float(np.arctan2(m[1, 0], m[0, 0]))
+    c, sn = np.cos(turn), np.sin(turn)
+    x, y = c * dx - sn * dy + x0, sn * dx + c * dy + y0
+    th = truth.heading_rad[at] + turn
     errors: dict[str, tuple[np.ndarray, str]] = {}
     for name, heading in (("raw", track.raw_heading_rad), ("corrected", track.heading_rad)):
         err = np.abs(_wrap_deg(heading[row] - th))
         errors[name] = (err, f"{name}: mean {err.mean():.1f} deg")
-    return Reference(row, th, x, y, f"truth ({path.name}, turned onto the start)",
-                     "|heading error|, deg", errors)
+    how = "turned onto the start" if fmt == "intervals" else "turned onto the raw track"
+    return Reference(row, th, x, y, f"truth ({path.name}, {how})", "|heading error|, deg",
+                     errors)
 
 
 def _odometry_reference(path: Path, track: Track, aligned: bool) -> Reference:
