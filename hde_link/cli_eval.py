@@ -92,7 +92,8 @@ def run_robot(args: argparse.Namespace) -> int:
     for m in _methods(args.method, prof.core.method):
         rows = _evaluate(args.data_dir, prof.with_method(m))
         if not rows:
-            raise no_input(args.data_dir, "NAME.odom.log with a NAME.reference.csv")
+            raise no_input(args.data_dir, "NAME.odom.log with a NAME.reference.csv"
+                           + _simulated_hint(args.data_dir))
         results[m] = rows
         print(f"\nmethod {m}" + (" (default)" if m == prof.core.method else ""))
         print(format_table(rows))
@@ -101,6 +102,16 @@ def run_robot(args: argparse.Namespace) -> int:
     _write_json(args.json_out, {"kind": "robot", "data_dir": str(args.data_dir),
                                 "profile": prof.name, "results": results})
     return 0
+
+
+def _simulated_hint(data_dir: Path) -> str:
+    """What to run instead when data_dir holds simulated robot logs (NAME.truth.csv)."""
+    if not any(log.with_name(log.name.removesuffix(".odom.log") + ".truth.csv").is_file()
+               for log in data_dir.glob("*.odom.log")):
+        return ""
+    return (" (a simulated log with its NAME.truth.csv: `hde-link replay LOG --plot OUT.png` "
+            "draws its heading error against the truth, `hde-link eval sitl --robots "
+            "--scenario SCENARIO` scores the scenario over seeds)")
 
 
 def _evaluate(data_dir: Path, prof: Profile, seed: int | None = None) -> list[dict[str, Any]]:

@@ -463,3 +463,16 @@ def test_an_error_quoting_a_huge_value_stays_one_readable_line(
     err = capsys.readouterr().err
     assert err.startswith(f"hde-link: error: {sc}: building: unknown building 'bbb")
     assert len(err) < 700 and "characters ...]" in err and err.count("\n") == 1
+
+
+def test_eval_robot_on_simulated_logs_says_what_scores_them(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """A folder of `sitl run` robot logs has truths, not SLAM references: the error says
+    which commands use them."""
+    log = write_log(tmp_path, odom_lines())
+    log.with_name(log.name.removesuffix(".odom.log") + ".truth.csv").write_text(
+        "odom_index,x_m,y_m,theta_rad\n0,0,0,0\n")
+    assert main(["eval", "robot", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert "no NAME.odom.log with a NAME.reference.csv (a simulated log" in err
+    assert "hde-link replay LOG --plot OUT.png" in err and "eval sitl --robots" in err
