@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from hde_link.sitl.scenario import Scenario, scenario_from_dict
+from hde_link.sitl.scenario import Scenario, load_scenario, scenario_from_dict
 from hde_link.sitl.simulation import Recording, simulate
 
 from hde_link.angles import wrap_rad_array
@@ -99,13 +99,21 @@ def evaluate_seeds(scenario: str, seeds: list[int], methods: tuple[str, ...] | N
     """
     from dataclasses import replace
 
-    from hde_link.sitl.scenario import load_scenario
-
-    base = load_scenario(scenario)
-    if base.mover != "walker":
-        raise ValueError(f"{scenario}: mover {base.mover!r}; only footfall-level walkers "
-                         "(mover = 'walker') are scored here, wheeled movers with --robots")
+    base = _footfall_walker(scenario)
     return _evaluate([replace(base, name=f"{base.name}_s{s}", seed=s) for s in seeds], methods)
+
+
+def _footfall_walker(scenario: str) -> Scenario:
+    """The scenario (name or path), if its mover is a footfall-level walker; else a
+    ValueError that says what scores that mover."""
+    sc = load_scenario(scenario)
+    if sc.mover == "walker":
+        return sc
+    how = ("an IMU walker goes through the foot PDR: `hde-link sitl run SCENARIO --out DIR`, "
+           "then `hde-link eval foot DIR` scores it against its truth") \
+        if sc.mover == "imu_walker" else "wheeled movers with --robots"
+    raise ValueError(f"{scenario}: mover {sc.mover!r}; only footfall-level walkers "
+                     f"(mover = 'walker') are scored here, {how}")
 
 
 def turned_entries(rec: Recording, after_m: float = 30.0, tol_deg: float = 3.0,
@@ -193,10 +201,7 @@ def _walk_figures(rec: Recording, methods: tuple[str, ...]) -> dict[str, Any]:
 def score_scenario(scenario: str, methods: tuple[str, ...] | None = None) -> dict[str, Any]:
     """Score one footfall-level scenario (name or path) for each method: the figures of
     one walk of a table."""
-    rec = simulate(scenario)
-    if rec.virtual is None:
-        raise ValueError(f"{scenario}: only footfall-level walkers (mover = 'walker') are scored")
-    return _walk_figures(rec, methods or _methods())
+    return _walk_figures(simulate(_footfall_walker(scenario)), methods or _methods())
 
 
 #: Robots for an hour in the office floor: the shipped scenario with these seeds (24: the
@@ -223,7 +228,6 @@ def evaluate_robots(seeds: tuple[int, ...] = ROBOT_SEEDS, scenario: str = ROBOT_
     from dataclasses import replace
 
     from hde_link.sitl.record_io import write_recording
-    from hde_link.sitl.scenario import load_scenario
 
     from hde_link.cli_replay import replay_file
     from hde_link.demo import errors

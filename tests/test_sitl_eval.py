@@ -191,6 +191,13 @@ def test_a_walker_scenario_over_seeds_gives_one_walk_per_seed_and_wheels_are_ref
         main_eval(["--seeds", "3"])
     assert main_eval(["--scenario", "office_robot", "--seeds", "3"]) == 2
     assert "only footfall-level walkers" in capsys.readouterr().err
+    # one walk or over seeds, an IMU walker is refused before it is simulated, with the way
+    # to score it
+    for argv in (["--scenario", "office_imu_walk"], ["--scenario", "office_imu_walk",
+                                                    "--seeds", "3"]):
+        assert main_eval(argv) == 2
+        assert "then `hde-link eval foot DIR` scores it against its truth" in \
+            capsys.readouterr().err
 
 
 def test_campus_walks_count_the_turned_buildings_entered_and_their_grids_found():
