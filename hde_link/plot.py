@@ -83,16 +83,15 @@ def _walker_truth(path: Path, track: Track, fmt: str) -> Reference:
         row, at = row[keep], np.flatnonzero(keep)
         if not len(at):
             raise InputError(str(path), 0, "no truth row at an index of the track")
+        dx, dy = truth.x_m[at] - truth.x_m[0], truth.y_m[at] - truth.y_m[0]
+        turn, x0, y0 = -truth.heading_rad[0], 0.0, 0.0
     else:
         try:
             at = rows_at_samples(truth, track.extra["sample"])
         except ValueError as exc:
             raise InputError(str(path), 0, str(exc)) from None
         row = np.arange(len(track.index))
-    dx, dy = truth.x_m[at] - truth.x_m[0], truth.y_m[at] - truth.y_m[0]
-    if fmt == "intervals":
-        turn, x0, y0 = -truth.heading_rad[0], 0.0, 0.0
-    else:
+        dx, dy = truth.x_m[at] - truth.x_m[0], truth.y_m[at] - truth.y_m[0]
         x0, y0 = track.raw_x_m[0], track.raw_y_m[0]
         m, mirrored = fit_rotation(np.column_stack([track.raw_x_m - x0, track.raw_y_m - y0]),
                                    np.column_stack([dx, dy]))
