@@ -265,7 +265,8 @@ def test_simulator_errors_carry_the_command_prefix(tmp_path, capsys):
     from hde_link.cli import main
 
     assert main_eval(["--scenario", "office_robot"]) == 2
-    assert capsys.readouterr().err.startswith("hde-link: error: office_robot: only footfall")
+    assert capsys.readouterr().err.startswith(
+        "hde-link: error: office_robot: mover 'robot'; only footfall")
     assert main(["sitl", "run", "no_such_scenario", "--out", str(tmp_path)]) == 2
     assert capsys.readouterr().err.startswith("hde-link: error: ")
     assert main(["sitl", "run", "--out", str(tmp_path)]) == 2
