@@ -9,7 +9,6 @@ and the travel `length_m` (m) over it. `index` is the source's record number and
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -18,7 +17,7 @@ import numpy as np
 from hde_link.core.types import MAX_DPSI_RAD, MAX_DURATION_S, MAX_LENGTH_M
 from hde_link.io.errors import InputError, SkipCounter
 from hde_link.io.imu_csv import csv_records
-from hde_link.io.text import parse_number, read_text
+from hde_link.io.text import finite_cells, read_text
 
 COLUMNS = ("index", "t_s", "dpsi_rad", "length_m")
 MAX_INDEX = 2.0**53  # a record number a double holds exactly
@@ -81,19 +80,7 @@ def read_intervals_csv(path: str | Path, *, lenient: bool = False) -> IntervalRe
 
 def _parse_row(cells: list[str], idx: list[int], prev: list[float] | None, line: int,
                name: str) -> list[float]:
-    if len(cells) <= max(idx):
-        raise InputError(name, line, f"a truncated row ({len(cells)} cells, "
-                                     f"{max(idx) + 1} needed)")
-    out = []
-    for col, i in zip(COLUMNS, idx, strict=True):
-        cell = cells[i].strip()
-        try:
-            v = parse_number(cell)
-        except ValueError:
-            raise InputError(name, line, f"{col} is not a number ({cell!r})") from None
-        if not math.isfinite(v):
-            raise InputError(name, line, f"{col} is not finite ({cell!r})")
-        out.append(v)
+    out = finite_cells(cells, COLUMNS, idx, line, name)
     index, t_s, dpsi, length = out
     if not (index == int(index) and 0 <= index <= MAX_INDEX):
         raise InputError(name, line, f"index is not a whole number 0 .. 2^53 ({index:g})")

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 from hde_link.io.errors import InputError
@@ -34,6 +35,30 @@ def parse_number(cell: str) -> float:
     if "_" in cell:
         raise ValueError(cell)
     return float(cell) if cell else float("nan")
+
+
+def finite_cells(cells: list[str], columns: tuple[str, ...], idx: list[int], line: int,
+                 name: str) -> list[float]:
+    """The cells at `idx` of one CSV row as finite numbers, in the order of `columns`.
+
+    Raises:
+        InputError: naming file `name` and `line`: a truncated row, a cell that is not a
+            number or not finite (naming its column).
+    """
+    if len(cells) <= max(idx):
+        raise InputError(name, line, f"a truncated row ({len(cells)} cells, "
+                                     f"{max(idx) + 1} needed)")
+    out = []
+    for col, i in zip(columns, idx, strict=True):
+        cell = cells[i].strip()
+        try:
+            v = parse_number(cell)
+        except ValueError:
+            raise InputError(name, line, f"{col} is not a number ({cell!r})") from None
+        if not math.isfinite(v):
+            raise InputError(name, line, f"{col} is not finite ({cell!r})")
+        out.append(v)
+    return out
 
 
 def is_file(path: Path) -> bool:

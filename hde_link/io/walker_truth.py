@@ -9,7 +9,6 @@ first stride's), `sample` (IMU walkers only) the IMU sample, as the data row of
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -19,7 +18,7 @@ from hde_link.core.types import MAX_POSE_M, MAX_POSE_THETA_RAD
 from hde_link.io.errors import InputError
 from hde_link.io.imu_csv import csv_records
 from hde_link.io.intervals_csv import MAX_INDEX
-from hde_link.io.text import parse_number, read_text
+from hde_link.io.text import finite_cells, read_text
 
 COLUMNS = ("index", "x_m", "y_m", "heading_rad")
 
@@ -70,19 +69,7 @@ def read_walker_truth(path: str | Path) -> WalkerTruth:
 
 def _parse_row(cells: list[str], columns: tuple[str, ...], idx: list[int],
                prev: list[float] | None, line: int, name: str) -> list[float]:
-    if len(cells) <= max(idx):
-        raise InputError(name, line, f"a truncated row ({len(cells)} cells, "
-                                     f"{max(idx) + 1} needed)")
-    out = []
-    for col, i in zip(columns, idx, strict=True):
-        cell = cells[i].strip()
-        try:
-            v = parse_number(cell)
-        except ValueError:
-            raise InputError(name, line, f"{col} is not a number ({cell!r})") from None
-        if not math.isfinite(v):
-            raise InputError(name, line, f"{col} is not finite ({cell!r})")
-        out.append(v)
+    out = finite_cells(cells, columns, idx, line, name)
     for col, v in zip(columns, out, strict=True):
         if col in ("index", "sample"):
             if not (v == int(v) and 0 <= v <= MAX_INDEX):
