@@ -50,6 +50,10 @@ DELEGATED: dict[tuple[str, str], tuple[Main, str]] = {
 }
 
 
+#: the delegated subcommands that run the core (every other subcommand does)
+USE_CORE = {("eval", "sitl"), ("bench", "core")}
+
+
 def build_parser() -> argparse.ArgumentParser:
     from hde_link import cli_eval, cli_replay, demo
 
@@ -79,11 +83,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         delegated = DELEGATED.get((args_in[0], args_in[1])) if len(args_in) >= 2 else None
         if delegated is not None:
+            if tuple(args_in[:2]) in USE_CORE and not {"-h", "--help"} & set(args_in):
+                note_first_compile()
             return delegated[0](args_in[2:])
         args = build_parser().parse_args(args_in)
         if getattr(args, "run", None) is None:
             build_parser().print_help(sys.stderr)
             return 2
+        note_first_compile()
         return int(args.run(args))
     except SystemExit as exc:  # argparse: --help (0) or a usage error (2)
         return exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 2)
@@ -97,6 +104,19 @@ def main(argv: Sequence[str] | None = None) -> int:
             raise
         print_error(exc)
         return 2
+
+
+def note_first_compile() -> None:
+    """On a terminal, a line on stderr before the first run of a new version compiles the
+    core (numba, into `~/.cache/hde-link/core-HASH`): a minute of silence otherwise."""
+    if not getattr(sys.stderr, "isatty", lambda: False)() or os.environ.get("NUMBA_CACHE_DIR"):
+        return
+    from hde_link.core._cache import cache_folder
+
+    with contextlib.suppress(OSError, RuntimeError):
+        if not any(cache_folder().rglob("*.nbi")):
+            print("hde-link: compiling the core for this version (once; up to a minute)",
+                  file=sys.stderr, flush=True)
 
 
 def print_error(exc: BaseException) -> None:

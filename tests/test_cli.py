@@ -476,3 +476,29 @@ def test_eval_robot_on_simulated_logs_says_what_scores_them(
     err = capsys.readouterr().err
     assert "no NAME.odom.log with a NAME.reference.csv (a simulated log" in err
     assert "hde-link replay LOG --plot OUT.png" in err and "eval sitl --robots" in err
+
+
+def test_a_terminal_is_told_before_a_new_version_compiles_the_core(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """The first run after an install compiles for up to a minute: on a terminal a line on
+    stderr says so, once the folder of this version's compiled core holds nothing; never
+    when stderr is not a terminal (a pipe, a log) or the compiled core is there."""
+    import io
+
+    from hde_link.cli import note_first_compile
+    from hde_link.core._cache import cache_folder
+
+    class Terminal(io.StringIO):
+        def isatty(self) -> bool:
+            return True
+
+    monkeypatch.delenv("NUMBA_CACHE_DIR", raising=False)
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
+    for stream, compiled, said in ((Terminal(), False, True), (io.StringIO(), False, False),
+                                   (Terminal(), True, False)):
+        if compiled:
+            cache_folder().mkdir(parents=True)
+            (cache_folder() / "kernel.run_arrays-1.py311.nbi").write_bytes(b"")
+        monkeypatch.setattr(sys, "stderr", stream)
+        note_first_compile()
+        assert ("compiling the core for this version" in stream.getvalue()) is said
