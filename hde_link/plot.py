@@ -41,8 +41,8 @@ def reference_beside(path: str | Path, track: Track, fmt: str) -> Reference | No
     README's rule; the legend gives the figures of `hde-link eval robot`). Foot
     `NAME.imu.csv`: `NAME.reference.csv` (`stride,x_m,y_m`), turned about the start onto the
     raw track; the legend gives the final errors of `hde-link eval foot`; else (a SITL IMU
-    walker's) `NAME.truth.csv`, turned about the start onto the raw track. SITL
-    `NAME.intervals.csv`: `NAME.truth.csv`, turned onto the start.
+    walker's) `NAME.truth.csv`, turned onto the start. SITL `NAME.intervals.csv`:
+    `NAME.truth.csv`, turned onto the start.
 
     Raises:
         InputError, ValueError: a reference file that cannot be read or does not fit the
@@ -69,11 +69,11 @@ def reference_beside(path: str | Path, track: Track, fmt: str) -> Reference | No
 
 
 def _walker_truth(path: Path, track: Track, fmt: str) -> Reference:
-    """A SITL walker's truth in the track's frame. Footfall level (`fmt` "intervals"): its
-    rows by index, moved to the origin and turned so that its first heading is 0, the
-    intervals' own start. IMU level: its footfall at each of the track's (by IMU sample),
-    moved to the track's start and turned about it onto the raw track (least squares)."""
-    from hde_link.eval_foot import fit_rotation
+    """A SITL walker's truth in the track's frame, turned so that its first heading is the
+    track's frame's 0 (the simulator's frame is its first stride's: the IMU walker starts
+    with the sensor along it, the footfall walker's intervals start at 0) and moved to the
+    track's start. Its rows: by index (`fmt` "intervals"), or the truth's footfall at each
+    of the track's IMU samples."""
     from hde_link.io.errors import InputError
     from hde_link.io.walker_truth import read_walker_truth, rows_at_samples
 
@@ -83,32 +83,23 @@ def _walker_truth(path: Path, track: Track, fmt: str) -> Reference:
         row, at = row[keep], np.flatnonzero(keep)
         if not len(at):
             raise InputError(str(path), 0, "no truth row at an index of the track")
-        dx, dy = truth.x_m[at] - truth.x_m[0], truth.y_m[at] - truth.y_m[0]
-        turn, x0, y0 = -truth.heading_rad[0], 0.0, 0.0
     else:
         try:
             at = rows_at_samples(truth, track.extra["sample"])
         except ValueError as exc:
             raise InputError(str(path), 0, str(exc)) from None
         row = np.arange(len(track.index))
-        dx, dy = truth.x_m[at] - truth.x_m[0], truth.y_m[at] - truth.y_m[0]
-        x0, y0 = track.raw_x_m[0], track.raw_y_m[0]
-        m, mirrored = fit_rotation(np.column_stack([track.raw_x_m - x0, track.raw_y_m - y0]),
-                                   np.column_stack([dx, dy]))
-        if mirrored:
-            raise InputError(str(path), 0, "it fits the track only mirrored: not this walk's "
-                                           "truth")
-        turn = -float(np.arctan2(m[1, 0], m[0, 0]))
+    turn = -truth.heading_rad[0]
     c, sn = np.cos(turn), np.sin(turn)
-    x, y = c * dx - sn * dy + x0, sn * dx + c * dy + y0
+    dx, dy = truth.x_m[at] - truth.x_m[0], truth.y_m[at] - truth.y_m[0]
+    x, y = c * dx - sn * dy + track.raw_x_m[0], sn * dx + c * dy + track.raw_y_m[0]
     th = truth.heading_rad[at] + turn
     errors: dict[str, tuple[np.ndarray, str]] = {}
     for name, heading in (("raw", track.raw_heading_rad), ("corrected", track.heading_rad)):
         err = np.abs(_wrap_deg(heading[row] - th))
         errors[name] = (err, f"{name}: mean {err.mean():.1f} deg")
-    how = "turned onto the start" if fmt == "intervals" else "turned onto the raw track"
-    return Reference(row, th, x, y, f"truth ({path.name}, {how})", "|heading error|, deg",
-                     errors)
+    return Reference(row, th, x, y, f"truth ({path.name}, turned onto the start)",
+                     "|heading error|, deg", errors)
 
 
 def _odometry_reference(path: Path, track: Track, aligned: bool) -> Reference:

@@ -46,8 +46,8 @@ def test_eval_foot_scores_a_simulated_imu_walk_at_every_footfall_against_its_tru
 
 
 def test_replay_plots_a_simulated_imu_walk_against_its_truth(sim_walk):
-    """The truth is turned onto the raw track (the PDR's frame starts 30 deg off the
-    building's): the raw heading then agrees with it to a degree or two."""
+    """The truth is turned onto the start (the PDR's frame, the sensor's, starts 30 deg off
+    the building's): the raw heading then agrees with it to a degree or two."""
     from hde_link.core import settings_for
     from hde_link.plot import reference_beside
     from hde_link.replay_foot import replay_imu_csv
