@@ -80,8 +80,13 @@ def score(rec: Recording, heading_rad: np.ndarray) -> dict[str, float]:
     x = np.sum(vg.length_m * np.cos(heading_rad))
     y = np.sum(vg.length_m * np.sin(heading_rad))
     rpe = math.hypot(x - (ff.x_m[-1] - ff.x_m[0]), y - (ff.y_m[-1] - ff.y_m[0]))
-    return {"heading_err_deg": round(float(np.degrees(np.mean(np.abs(err)))), 3),
-            "rpe_m": round(rpe, 3), "rpe_pct": round(100 * rpe / rec.distance_m, 4)}
+    return _figures(float(np.degrees(np.mean(np.abs(err)))), rpe, rec.distance_m)
+
+
+def _figures(heading_err_deg: float, rpe_m: float, distance_m: float) -> dict[str, float]:
+    """A walk's figures for one method, as the tables and the JSON give them."""
+    return {"heading_err_deg": round(heading_err_deg, 3), "rpe_m": round(rpe_m, 3),
+            "rpe_pct": round(100 * rpe_m / distance_m, 4)}
 
 
 def evaluate_sim_walks(scenarios: list[dict[str, Any]], methods: tuple[str, ...] | None = None,
@@ -92,28 +97,26 @@ def evaluate_sim_walks(scenarios: list[dict[str, Any]], methods: tuple[str, ...]
 
 def evaluate_seeds(scenario: str, seeds: list[int], methods: tuple[str, ...] | None = None,
                    ) -> dict[str, Any]:
-    """One footfall-level scenario (name or path) once per seed, scored like `evaluate_sim_walks`.
+    """One walker's scenario (name or path; footfall or IMU level) once per seed, scored
+    like `evaluate_sim_walks`.
 
     Raises:
-        ValueError: unknown scenario, or its mover is not a walker at footfall level.
+        ValueError: unknown scenario, or its mover is not a walker.
     """
     from dataclasses import replace
 
-    base = _footfall_walker(scenario)
+    base = _walker(scenario)
     return _evaluate([replace(base, name=f"{base.name}_s{s}", seed=s) for s in seeds], methods)
 
 
-def _footfall_walker(scenario: str) -> Scenario:
-    """The scenario (name or path), if its mover is a footfall-level walker; else a
-    ValueError that says what scores that mover."""
+def _walker(scenario: str) -> Scenario:
+    """The scenario (name or path), if its mover is a walker (footfall or IMU level); else
+    a ValueError that says what scores that mover."""
     sc = load_scenario(scenario)
-    if sc.mover == "walker":
+    if sc.mover in ("walker", "imu_walker"):
         return sc
-    how = ("an IMU walker goes through the foot PDR: `hde-link sitl run SCENARIO --out DIR`, "
-           "then `hde-link eval foot DIR` scores it against its truth") \
-        if sc.mover == "imu_walker" else "wheeled movers with --robots"
-    raise ValueError(f"{scenario}: mover {sc.mover!r}; only footfall-level walkers "
-                     f"(mover = 'walker') are scored here, {how}")
+    raise ValueError(f"{scenario}: mover {sc.mover!r}; only walkers (mover = 'walker' or "
+                     "'imu_walker') are scored here, wheeled movers with --robots")
 
 
 def turned_entries(rec: Recording, after_m: float = 30.0, tol_deg: float = 3.0,
@@ -190,6 +193,9 @@ def _walk_figures(rec: Recording, methods: tuple[str, ...]) -> dict[str, Any]:
     w: dict[str, Any] = {"name": sc.name, "behaviour": sc.behaviour_name,
                          "minutes": round(float(rec.footfalls.t_s[-1]) / 60, 2),
                          "distance_m": round(rec.distance_m, 1)}
+    if rec.virtual is None:  # an IMU walker: through the foot PDR
+        w.update(_imu_walk_figures(rec, methods))
+        return w
     for m in methods:
         w[m] = score(rec, corrected_headings(rec, m))
     counts = turned_entries(rec) if "pf" in methods else {}
@@ -198,10 +204,38 @@ def _walk_figures(rec: Recording, methods: tuple[str, ...]) -> dict[str, Any]:
     return w
 
 
+def _imu_walk_figures(rec: Recording, methods: tuple[str, ...]) -> dict[str, Any]:
+    """An IMU walker's figures per method, through the replay path (its `NAME.imu.csv`
+    written, read and dead-reckoned by the foot PDR as `hde-link replay` does): the mean
+    heading error at the footfalls the PDR finds, against the truth's footfall at each
+    (turned onto the start, as `replay --plot` draws it), and the return position error."""
+    import tempfile
+
+    from hde_link.sitl.record_io import write_recording
+
+    from hde_link.cli_replay import replay_file
+    from hde_link.plot import reference_beside
+
+    out: dict[str, Any] = {}
+    with tempfile.TemporaryDirectory(prefix="hde-link-imu-walk-") as tmp:
+        imu = Path(write_recording(rec, Path(tmp))["files"]["imu"])
+        for m in methods:
+            track, fmt, _ = replay_file(imu, "imu-csv", "foot", m, progress=False)
+            ref = reference_beside(imu, track, fmt)
+            assert ref is not None  # the truth was written beside it
+            rpe = math.hypot(track.x_m[-1] - ref.x_m[-1], track.y_m[-1] - ref.y_m[-1])
+            out[m] = _figures(float(ref.errors["corrected"][0].mean()), rpe, rec.distance_m)
+    return out
+
+
 def score_scenario(scenario: str, methods: tuple[str, ...] | None = None) -> dict[str, Any]:
-    """Score one footfall-level scenario (name or path) for each method: the figures of
-    one walk of a table."""
-    return _walk_figures(simulate(_footfall_walker(scenario)), methods or _methods())
+    """Score one walker's scenario (name or path; footfall or IMU level) for each method:
+    the figures of one walk of a table.
+
+    Raises:
+        ValueError: unknown scenario, or its mover is not a walker.
+    """
+    return _walk_figures(simulate(_walker(scenario)), methods or _methods())
 
 
 #: Robots for an hour in the office floor: the shipped scenario with these seeds (24: the
@@ -337,8 +371,9 @@ def main_eval(argv: list[str] | None = None) -> int:
     ap.add_argument("--sensor", help="IMU preset of the Table-3 set (default: nimu)")
     ap.add_argument("--seed", type=whole_number,
                     help="seed of the Table-3 set's first walk (default: 100)")
-    ap.add_argument("--scenario", help="score this footfall-level scenario instead (with "
-                    "--robots: this wheeled scenario instead of the office robots)")
+    ap.add_argument("--scenario", help="score this walker's scenario instead (footfall or "
+                    "IMU level; with --robots: this wheeled scenario instead of the office "
+                    "robots)")
     ap.add_argument("--robots", action="store_true",
                     help="score robots driving the office floor for an hour instead "
                          f"({ROBOT_SCENARIO}, seeds {ROBOT_SEEDS[0]}-{ROBOT_SEEDS[-1]}: "

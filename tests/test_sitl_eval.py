@@ -185,19 +185,12 @@ def test_a_walker_scenario_over_seeds_gives_one_walk_per_seed_and_wheels_are_ref
     names = [w["name"] for w in res["walks"]]
     assert names == ["office_walk_s3", "office_walk_s4"]
     assert res["walks"][0]["none"] != res["walks"][1]["none"]  # another seed, another walk
-    with pytest.raises(ValueError, match="only footfall-level walkers"):
+    with pytest.raises(ValueError, match="only walkers"):
         evaluate_seeds("campus_segway", [3])
     with pytest.raises(SystemExit):  # --seeds without a scenario: a usage error
         main_eval(["--seeds", "3"])
     assert main_eval(["--scenario", "office_robot", "--seeds", "3"]) == 2
-    assert "only footfall-level walkers" in capsys.readouterr().err
-    # one walk or over seeds, an IMU walker is refused before it is simulated, with the way
-    # to score it
-    for argv in (["--scenario", "office_imu_walk"], ["--scenario", "office_imu_walk",
-                                                    "--seeds", "3"]):
-        assert main_eval(argv) == 2
-        assert "then `hde-link eval foot DIR` scores it against its truth" in \
-            capsys.readouterr().err
+    assert "only walkers" in capsys.readouterr().err
 
 
 def test_campus_walks_count_the_turned_buildings_entered_and_their_grids_found():
@@ -266,9 +259,31 @@ def test_simulator_errors_carry_the_command_prefix(tmp_path, capsys):
 
     assert main_eval(["--scenario", "office_robot"]) == 2
     assert capsys.readouterr().err.startswith(
-        "hde-link: error: office_robot: mover 'robot'; only footfall")
+        "hde-link: error: office_robot: mover 'robot'; only walkers")
     assert main(["sitl", "run", "no_such_scenario", "--out", str(tmp_path)]) == 2
     assert capsys.readouterr().err.startswith("hde-link: error: ")
     assert main(["sitl", "run", "--out", str(tmp_path)]) == 2
     done = capsys.readouterr()
     assert "error: SCENARIO required (--list shows them)" in done.err and not done.out
+
+
+def test_an_imu_walker_is_scored_through_the_foot_pdr_against_its_truth(tmp_path, capsys):
+    """`eval sitl --scenario` with an IMU walker: its recording goes through the replay
+    path (the foot PDR); with a perfect sensor the PDR's stride headings are the truth's to
+    about a degree and the walk ends where it started to within centimetres per 100 m;
+    over seeds, one walk per seed."""
+    import json
+
+    path = tmp_path / "imu.toml"
+    path.write_text('name = "imu"\nbuilding = "office"\nmover = "imu_walker"\n'
+                    'behaviour = "corridor"\nsensor = "ideal"\nduration_s = 120\nseed = 3\n'
+                    'bias_time_s = 10\nstart = { position_m = [0, 5], heading_deg = 30 }\n')
+    assert main_eval(["--scenario", str(path)]) == 0
+    walk = json.loads(capsys.readouterr().out)
+    assert walk["name"] == "imu" and walk["distance_m"] > 100
+    for m in ("none", "paper", "pf"):
+        assert walk[m]["heading_err_deg"] < 1.5 and walk[m]["rpe_pct"] < 0.5, (m, walk[m])
+    res = evaluate_seeds(str(path), [3, 4], ("none",))
+    assert [w["name"] for w in res["walks"]] == ["imu_s3", "imu_s4"]
+    assert res["walks"][0]["none"] != res["walks"][1]["none"]
+
