@@ -72,7 +72,7 @@ def _check_json(args: argparse.Namespace) -> None:
     if args.json_out is not None:
         from hde_link.io.paths import check_output
 
-        check_output("--json", args.json_out)
+        check_output("--json", args.json_out, suffix=".json")
 
 
 def run_robot(args: argparse.Namespace) -> int:

@@ -143,14 +143,28 @@ def summary(track: Track, path: Path, fmt: str, profile: str, method: str) -> st
     return "\n".join(lines)
 
 
+def references_beside(path: Path) -> list[Path]:
+    """The reference and truth files that may sit beside a recorded file (`NAME.odom.log`,
+    `NAME.imu.csv`, `NAME.intervals.csv`: `NAME.reference.csv`, `NAME.truth.csv`)."""
+    name = path.name
+    for suffix in (".odom.log", ".imu.csv", ".intervals.csv"):
+        name = name.removesuffix(suffix)
+    stems = {name, path.stem}
+    return [path.with_name(s + suffix) for s in sorted(stems)
+            for suffix in (".reference.csv", ".truth.csv")]
+
+
 def run_replay(args: argparse.Namespace) -> int:
     from hde_link.io.paths import check_output
 
     to_stdout = args.out is not None and str(args.out) in ("-", "/dev/stdout")
+    # the input and the references beside it (`--plot` reads them) are never written
+    inputs = (("INPUT", args.input), *(("the reference beside INPUT", p) for p in
+                                       references_beside(args.input)))
     if args.out is not None and not to_stdout:
-        check_output("--out", args.out, (("INPUT", args.input),))
+        check_output("--out", args.out, inputs)
     if args.plot is not None:
-        others = (("INPUT", args.input), *([("--out", args.out)] if args.out else []))
+        others = (*inputs, *([("--out", args.out)] if args.out else []))
         check_output("--plot", args.plot, others, suffix=".png")
     imu = {k: getattr(args, k) for k in IMU_ONLY}
     track, fmt, prof = replay_file(args.input, args.format, args.profile, args.method,

@@ -46,7 +46,7 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
     p.add_argument("--out", type=Path, default=Path("hde-link-demo"),
                    help="folder for the recording, CSV and plot (default: ./hde-link-demo)")
     p.add_argument("--seed", type=whole_number, default=0, help="seed of route and odometry errors "
-                   "(a whole number >= 0)")
+                   "(a whole number >= 0; default 0)")
     p.add_argument("--duration-s", type=duration_s, default=600.0,
                    help=f"simulated driving time, s (default: 600; {MIN_DURATION_S:g} to "
                         f"{MAX_DURATION_S:g})")

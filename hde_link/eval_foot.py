@@ -4,10 +4,12 @@ gdinav-NN walks with `NN.reference.csv` (`stride,x_m,y_m`): the trajectory is ro
 start (least squares, a mirror allowed: the foot frame may be left-handed relative to the
 reference) onto the reference strides, then the mean and final position error at those
 strides are reported. A simulated IMU walk (`hde-link sitl run`) with its `NAME.truth.csv`
-is scored the same way at every footfall the PDR found, against where the foot truly stood
-(the truth's footfall at that IMU sample). Walks with neither are closed loops: the error is
-the distance from the last footfall back to the first. Distances are the PDR's path length,
-m. Walks are read leniently; what was repaired is noted under the table.
+is scored at every footfall the PDR found, against where the foot truly stood (the truth's
+footfall at that IMU sample), in the frame of the walk's start (the simulator's frame is
+its first stride's, along which the sensor starts: nothing is fitted). Walks with neither
+are closed loops: the error is the distance from the last footfall back to the first.
+Distances are the PDR's path length, m. Walks are read leniently; what was repaired is noted
+under the table.
 """
 
 from __future__ import annotations
@@ -35,7 +37,12 @@ from hde_link.io.imu_csv import (
     repair_note,
 )
 from hde_link.io.text import parse_number, read_text
-from hde_link.io.walker_truth import read_walker_truth, rows_at_samples
+from hde_link.io.walker_truth import (
+    check_recording,
+    in_start_frame,
+    read_walker_truth,
+    rows_at_samples,
+)
 
 if TYPE_CHECKING:
     from hde_link.core import Settings
@@ -161,18 +168,24 @@ def score_recording(imu_path: Path, rec: ImuRecording, correct: HeadingFn = iden
     truth_path = imu_path.with_name(f"{name}.truth.csv")
     if ref_path.exists():
         strides, ref = read_stride_reference(ref_path, len(ff) - 1)
+        m, mirrored = fit_rotation(xy[strides], ref)
+        err = np.linalg.norm(xy[strides] @ m.T - ref, axis=1)
         row.update(kind="reference", reference_last_stride=int(strides.max()),
-                   reference_poses=len(strides), **_position_errors(xy[strides], ref))
+                   reference_poses=len(strides), mirrored=mirrored,
+                   mean_error_m=float(err.mean()), final_error_m=float(err[-1]))
         dist = float(lengths[: strides.max()].sum())
     elif truth_path.exists():
         truth = read_walker_truth(truth_path)
         try:
-            at = rows_at_samples(truth, rec.file_row[ff.sample])
+            check_recording(truth, rec)
+            at = rows_at_samples(truth, rec.file_row[ff.sample], ff.t_s)
         except ValueError as exc:
             raise ValueError(f"{truth_path}: {exc}") from None
-        ref = np.column_stack([truth.x_m[at] - truth.x_m[0], truth.y_m[at] - truth.y_m[0]])
+        tx, ty, _ = in_start_frame(truth, at)
+        err = np.hypot(xy[:, 0] - tx, xy[:, 1] - ty)
         row.update(kind="truth", reference_last_stride=int(truth.index[-1]),
-                   reference_poses=len(ff), **_position_errors(xy, ref))
+                   reference_poses=len(ff), mean_error_m=float(err.mean()),
+                   final_error_m=float(err[-1]))
         dist = float(lengths.sum())
     else:
         dist = float(lengths.sum())
@@ -180,15 +193,6 @@ def score_recording(imu_path: Path, rec: ImuRecording, correct: HeadingFn = iden
     row["distance_m"] = dist
     row["final_error_pct"] = 100.0 * float(row["final_error_m"]) / max(dist, 1e-9)  # type: ignore[arg-type]
     return row
-
-
-def _position_errors(xy: np.ndarray, ref: np.ndarray) -> dict[str, object]:
-    """The track's points `xy` turned about the start onto the reference points `ref`
-    (`fit_rotation`): whether mirrored, and the mean and final distance between them, m."""
-    m, mirrored = fit_rotation(xy, ref)
-    err = np.linalg.norm(xy @ m.T - ref, axis=1)
-    return {"mirrored": mirrored, "mean_error_m": float(err.mean()),
-            "final_error_m": float(err[-1])}
 
 
 def evaluate_walks(data_dir: str | Path, correct: HeadingFn = identity,

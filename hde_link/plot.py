@@ -75,7 +75,7 @@ def _walker_truth(path: Path, track: Track, fmt: str) -> Reference:
     track's start. Its rows: by index (`fmt` "intervals"), or the truth's footfall at each
     of the track's IMU samples."""
     from hde_link.io.errors import InputError
-    from hde_link.io.walker_truth import read_walker_truth, rows_at_samples
+    from hde_link.io.walker_truth import in_start_frame, read_walker_truth, rows_at_samples
 
     truth = read_walker_truth(path)
     if fmt == "intervals":
@@ -85,15 +85,12 @@ def _walker_truth(path: Path, track: Track, fmt: str) -> Reference:
             raise InputError(str(path), 0, "no truth row at an index of the track")
     else:
         try:
-            at = rows_at_samples(truth, track.extra["sample"])
+            at = rows_at_samples(truth, track.extra["sample"], track.t_s)
         except ValueError as exc:
             raise InputError(str(path), 0, str(exc)) from None
         row = np.arange(len(track.index))
-    turn = -truth.heading_rad[0]
-    c, sn = np.cos(turn), np.sin(turn)
-    dx, dy = truth.x_m[at] - truth.x_m[0], truth.y_m[at] - truth.y_m[0]
-    x, y = c * dx - sn * dy + track.raw_x_m[0], sn * dx + c * dy + track.raw_y_m[0]
-    th = truth.heading_rad[at] + turn
+    x, y, th = in_start_frame(truth, at)
+    x, y = x + track.raw_x_m[0], y + track.raw_y_m[0]
     errors: dict[str, tuple[np.ndarray, str]] = {}
     for name, heading in (("raw", track.raw_heading_rad), ("corrected", track.heading_rad)):
         err = np.abs(_wrap_deg(heading[row] - th))

@@ -193,6 +193,8 @@ def _walk_figures(rec: Recording, methods: tuple[str, ...]) -> dict[str, Any]:
     w: dict[str, Any] = {"name": sc.name, "behaviour": sc.behaviour_name,
                          "minutes": round(float(rec.footfalls.t_s[-1]) / 60, 2),
                          "distance_m": round(rec.distance_m, 1)}
+    if not rec.distance_m > 0.0:
+        raise ValueError(f"{sc.source or sc.name}: the walker only stands: no stride to score")
     if rec.virtual is None:  # an IMU walker: through the foot PDR
         w.update(_imu_walk_figures(rec, methods))
         return w
@@ -367,7 +369,8 @@ def main_eval(argv: list[str] | None = None) -> int:
 
     ap = argparse.ArgumentParser(prog="hde-link eval sitl",
                                  description="Table-3-like evaluation on simulated walks.")
-    ap.add_argument("--json", dest="json_out", help="write the figures to this JSON file")
+    ap.add_argument("--json", dest="json_out", metavar="OUT.json",
+                    help="write the figures to this JSON file (its name ends in .json)")
     ap.add_argument("--sensor", help="IMU preset of the Table-3 set (default: nimu)")
     ap.add_argument("--seed", type=whole_number,
                     help="seed of the Table-3 set's first walk (default: 100)")
@@ -377,7 +380,7 @@ def main_eval(argv: list[str] | None = None) -> int:
     ap.add_argument("--robots", action="store_true",
                     help="score robots driving the office floor for an hour instead "
                          f"({ROBOT_SCENARIO}, seeds {ROBOT_SEEDS[0]}-{ROBOT_SEEDS[-1]}: "
-                         "about 3 minutes)")
+                         "about 6 minutes on this 2-core machine)")
     ap.add_argument("--profile", help="with --robots: replay with this profile (default: "
                     "the mover's: " + ", ".join(f"{k} -> {v}" for k, v in MOVER_PROFILES.items())
                     + ")")
@@ -399,7 +402,7 @@ def main_eval(argv: list[str] | None = None) -> int:
                  "sets its sensor and seed; --seeds runs it at other seeds)")
     try:
         if args.json_out:
-            check_output("--json", Path(args.json_out))
+            check_output("--json", Path(args.json_out), suffix=".json")
         if args.robots:
             res = evaluate_robots(seeds=tuple(args.seeds or ROBOT_SEEDS),
                                   scenario=args.scenario or ROBOT_SCENARIO, profile=args.profile)

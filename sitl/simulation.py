@@ -73,6 +73,10 @@ def simulate(scenario: Scenario | str | Path) -> Recording:
     rec = Recording(sc, b, legs)
     errors = GyroErrors(sc.imu, rng_err, sc.temperature)
     if sc.mover in ("walker", "imu_walker"):
+        if sc.behaviour_name == "standing" and sc.mover == "walker":
+            raise ValueError(f"{sc.source}: behaviour: 'standing' gives a footfall-level "
+                             "walker (mover = 'walker') no stride to record; a foot IMU "
+                             "standing still is mover = 'imu_walker'")
         if sc.behaviour_name == "standing":
             ff = _standstill(sc, legs[0].points_m[0])
         else:

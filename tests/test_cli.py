@@ -410,6 +410,10 @@ def test_the_readme_synopsis_of_demo_lists_its_options() -> None:
     (["--out", "{tmp}/run.odom.log"], "--out: {tmp}/run.odom.log is INPUT too"),
     (["--plot", "{tmp}/noext"], "--plot: {tmp}/noext must end in .png"),
     (["--out", "{tmp}/x.png", "--plot", "{tmp}/x.png"], "--plot: {tmp}/x.png is --out too"),
+    (["--out", "{tmp}/run.reference.csv"],
+     "--out: {tmp}/run.reference.csv is the reference beside INPUT too"),
+    (["--out", "{tmp}/run.truth.csv"],
+     "--out: {tmp}/run.truth.csv is the reference beside INPUT too"),
 ])
 def test_an_output_that_cannot_be_written_is_refused_before_the_replay(
         tmp_path: Path, capsys: pytest.CaptureFixture[str], options: list[str],
@@ -431,6 +435,19 @@ def test_an_eval_json_that_cannot_be_written_is_refused_before_the_evaluation(
                  ["eval", "sitl"]):
         assert main([*argv, "--json", str(tmp_path / "afile" / "x.json")]) == 2, argv
         assert "--json: " in capsys.readouterr().err
+
+
+def test_an_eval_json_never_overwrites_an_input(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """`--json` must end in .json, which no recording, reference or truth does: `eval
+    robot DIR --json DIR/x.odom.log` replaced the log with the figures."""
+    log = write_log(tmp_path, odom_lines(), "x.odom.log")
+    before = log.read_bytes()
+    for argv in (["eval", "robot", str(tmp_path)], ["eval", "foot", str(tmp_path)],
+                 ["eval", "sitl"]):
+        assert main([*argv, "--json", str(log)]) == 2, argv
+        assert capsys.readouterr().err == f"hde-link: error: --json: {log} must end in .json\n"
+    assert log.read_bytes() == before
 
 
 def test_a_binary_file_is_named_as_not_text_and_a_missing_folder_as_missing(

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 from pathlib import Path
 
 import numpy as np
@@ -37,7 +38,7 @@ def test_eval_foot_scores_a_simulated_imu_walk_at_every_footfall_against_its_tru
     out = sim_walk / "eval.json"
     assert main(["eval", "foot", str(sim_walk), "--method", "none", "--json", str(out)]) == 0
     row = json.loads(out.read_text())["results"]["none"][0]
-    assert row["kind"] == "truth" and not row["mirrored"]
+    assert row["kind"] == "truth"
     truth = read_walker_truth(sim_walk / "walk.truth.csv")
     assert row["footfalls"] == row["reference_poses"] == len(truth.index)
     assert row["reference_last_stride"] == truth.index[-1]
@@ -68,12 +69,50 @@ def test_rows_at_samples_take_the_last_landing_at_or_before_each_footfall(tmp_pa
     path = tmp_path / "t.truth.csv"
     path.write_text(HEADER + "\n0,10,0,0,0,a,100\n1,11,1,0,0,a,300\n2,12,2,0,0,a,500\n")
     truth = read_walker_truth(path)
-    assert rows_at_samples(truth, np.array([50, 100, 299, 300, 450, 900])).tolist() == \
-        [0, 0, 0, 1, 1, 2]
+    samples = np.array([50, 299, 300, 450, 900])
+    times = np.array([9.8, 10.9, 11.3, 11.5, 14.0])
+    assert rows_at_samples(truth, samples, times).tolist() == [0, 0, 1, 1, 2]
+    # a footfall whose time is not between its landing and the next: not this recording's
+    with pytest.raises(ValueError, match=r"the footfall at 12.500 s \(IMU data row 450\) "
+                                         r"falls on the truth's footfall 1, which landed at "
+                                         r"11.000 s: the truth is not this recording's"):
+        rows_at_samples(truth, samples, times + np.array([0, 0, 0, 1.0, 0]))
+    with pytest.raises(ValueError, match=r"3 footfalls of the walk fall on the truth's "
+                                         r"footfall 2 .*: footfalls are missing from the truth"):
+        rows_at_samples(truth, np.array([100, 300, 500, 700, 900]),
+                        np.array([10.1, 11.1, 12.1, 13.1, 14.1]))
     footfall_level = tmp_path / "f.truth.csv"
     footfall_level.write_text("index,t_s,x_m,y_m,heading_rad,region\n0,0,0,0,0,a\n")
     with pytest.raises(ValueError, match="no sample column"):
-        rows_at_samples(read_walker_truth(footfall_level), np.array([1]))
+        rows_at_samples(read_walker_truth(footfall_level), np.array([1]), np.array([0.0]))
+
+
+@pytest.mark.parametrize(("edit", "pattern"), [
+    ("shift", r"landed at .* by the truth, but IMU data row .* is at"),
+    ("beyond", r"beyond the recording \(its last row is"),
+    ("drop_imu_rows", r"not this recording's truth, or rows were dropped"),
+])
+def test_eval_foot_refuses_a_truth_that_is_not_the_recordings(sim_walk, tmp_path, capsys,
+                                                              edit, pattern):
+    """The truth's landing times must be the recording's at its samples: a truth whose
+    samples moved by a stride, one with a landing beyond the file, or an IMU file with rows
+    cut out of it would otherwise be scored against the wrong footfalls (the audit found
+    each scored with a wrong number)."""
+    imu = (sim_walk / "walk.imu.csv").read_text().splitlines()
+    truth = (sim_walk / "walk.truth.csv").read_text().splitlines()
+    if edit == "drop_imu_rows":
+        imu = imu[:4001] + imu[4201:]
+    else:
+        rows = [line.split(",") for line in truth[1:]]
+        for r in rows[1:] if edit == "shift" else rows[-1:]:
+            r[6] = str(int(r[6]) + (220 if edit == "shift" else 10**7))
+        truth = truth[:1] + [",".join(r) for r in rows]
+    (tmp_path / "walk.imu.csv").write_text("\n".join(imu) + "\n")
+    (tmp_path / "walk.truth.csv").write_text("\n".join(truth) + "\n")
+    assert main(["eval", "foot", str(tmp_path), "--method", "none"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"hde-link: error: {tmp_path / 'walk.truth.csv'}: ")
+    assert re.search(pattern, err), err
 
 
 @pytest.mark.parametrize(("rows", "pattern"), [
@@ -82,7 +121,11 @@ def test_rows_at_samples_take_the_last_landing_at_or_before_each_footfall(tmp_pa
     (["0,0,0,0,0,a,1", "1,1,1,nan,0,a,2"], r"t.truth.csv:3: y_m is not finite"),
     (["0,0,0,0,0,a,1", "1,1,1e9,0,0,a,2"], r"t.truth.csv:3: x_m is beyond any building"),
     (["0,0,0,0,0,a,1", "1,1,1,0,0,a,1"], r"t.truth.csv:3: sample does not increase"),
-    (["0,0,0,0,0,a,1", "0,1,1,0,0,a,2"], r"t.truth.csv:3: index does not increase"),
+    (["0,1,0,0,0,a,1", "1,1,1,0,0,a,2"], r"t.truth.csv:3: t_s does not increase"),
+    (["0,0,0,0,0,a,1", "0,1,1,0,0,a,2"], r"t.truth.csv:3: index 0 where footfall 1 belongs"),
+    (["0,0,0,0,0,a,1", "2,1,1,0,0,a,2"], r"t.truth.csv:3: index 2 where footfall 1 belongs "
+                                         r"\(a row missing"),
+    (["1,0,0,0,0,a,1"], r"t.truth.csv:2: index 1 where footfall 0 belongs"),
     (["0.5,0,0,0,0,a,1"], r"t.truth.csv:2: index is not a whole number"),
     (["0,0,0,0,0,a,-3"], r"t.truth.csv:2: sample is not a whole number"),
     ([], r"t.truth.csv: no row"),
@@ -97,7 +140,7 @@ def test_a_bad_truth_row_is_named(tmp_path, rows, pattern):
 def test_a_truth_without_its_columns_is_named(tmp_path):
     path = tmp_path / "t.truth.csv"
     path.write_text("stride,x_m,y_m\n0,0,0\n")
-    with pytest.raises(InputError, match=r"t.truth.csv:1: missing column\(s\) index, "
+    with pytest.raises(InputError, match=r"t.truth.csv:1: missing column\(s\) index, t_s, "
                                          r"heading_rad: not a walker's truth"):
         read_walker_truth(path)
 
