@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import pytest
 from hde_link.sitl.evaluate import (
@@ -287,3 +288,15 @@ def test_an_imu_walker_is_scored_through_the_foot_pdr_against_its_truth(tmp_path
     assert [w["name"] for w in res["walks"]] == ["imu_s3", "imu_s4"]
     assert res["walks"][0]["none"] != res["walks"][1]["none"]
 
+
+
+def test_a_walker_that_only_stands_is_named_not_a_traceback(tmp_path, capsys):
+    """An IMU walker standing still has no stride to score; a footfall-level walker
+    standing still has nothing to record (it raised IndexError)."""
+    assert main_eval(["--scenario", "imu_standing"]) == 2
+    assert "the walker only stands: no stride to score" in capsys.readouterr().err
+    src = Path(__file__).resolve().parents[1] / "sitl" / "scenarios" / "imu_standing.toml"
+    path = tmp_path / "stand.toml"
+    path.write_text(src.read_text().replace('"imu_walker"', '"walker"'))
+    assert main_eval(["--scenario", str(path)]) == 2
+    assert "behaviour: 'standing' gives a footfall-level walker" in capsys.readouterr().err
