@@ -47,9 +47,9 @@ def read_walker_truth(path: str | Path) -> WalkerTruth:
 
     Raises:
         InputError: a missing column, a truncated row, a cell that is not a finite number
-            (or, for index and sample, not a whole number), an index or sample that does not
-            increase, a position or heading beyond any building, no row at all; naming the
-            line. OSError: the file cannot be read.
+            (or, for index and sample, not a whole number), an index that is not 0, 1, 2,
+            ..., a t_s or sample that does not increase, a position or heading beyond any
+            building, no row at all; naming the line. OSError: the file cannot be read.
     """
     name = str(path)
     records = csv_records(read_text(path), Path(path))
