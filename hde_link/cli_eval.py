@@ -56,7 +56,7 @@ def _common(p: argparse.ArgumentParser, profile: str) -> None:
 
     p.add_argument("data_dir", type=Path, metavar="DIR")
     p.add_argument("--json", dest="json_out", type=Path, metavar="OUT.json",
-                   help="also write the figures here")
+                   help="also write the figures here (its name ends in .json)")
     p.add_argument("--method", choices=METHODS, help="score only this method")
     p.add_argument("--profile", help=f"profile (default: {profile})")
     p.set_defaults(default_profile=profile)
