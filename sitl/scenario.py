@@ -110,6 +110,10 @@ class Scenario:
     temperature: Temperature = field(default_factory=Temperature)
 
 
+#: slowest foot IMU simulated, Hz (the foot PDR is meant for 100 - 1000 Hz)
+MIN_FOOT_IMU_HZ = 100.0
+
+
 def _fail(source: str, where: str, msg: str) -> ValueError:
     return ValueError(f"{source}: {where}: {msg}")
 
@@ -202,6 +206,10 @@ def scenario_from_dict(d: dict[str, Any], source: str = "<dict>") -> Scenario:
         if mover == "segway" else Drive()
     duration = _number(source, "duration_s", d["duration_s"])
     bias_time = _number(source, "bias_time_s", d.get("bias_time_s", 25.0))
+    if mover == "imu_walker" and imu.rate_hz < MIN_FOOT_IMU_HZ:
+        raise _fail(source, "sensor_params.rate_hz", f"must be at least {MIN_FOOT_IMU_HZ:g} Hz "
+                    f"for a foot-mounted IMU, got {imu.rate_hz:g}: a swing lasts about 0.4 s "
+                    "and the foot PDR's stance window 0.1 s")
     if mover in BYTES_PER_SAMPLE:
         rate = imu.rate_hz if mover == "imu_walker" else odo.rate_hz
         need = (bias_time + duration) * rate * BYTES_PER_SAMPLE[mover]

@@ -448,6 +448,12 @@ def test_an_eval_json_never_overwrites_an_input(
         assert main([*argv, "--json", str(log)]) == 2, argv
         assert capsys.readouterr().err == f"hde-link: error: --json: {log} must end in .json\n"
     assert log.read_bytes() == before
+    link = tmp_path / "link.json"  # a name ending in .json that links to the log
+    link.symlink_to(log.name)
+    assert main(["eval", "robot", str(tmp_path), "--json", str(link)]) == 2
+    assert f"--json: {link} is a link to {log}, which does not end in .json" in \
+        capsys.readouterr().err
+    assert log.read_bytes() == before
 
 
 def test_a_binary_file_is_named_as_not_text_and_a_missing_folder_as_missing(

@@ -45,6 +45,10 @@ PLAN = {"footprint_m": [[-5, -5], [50, -5], [50, 20], [-5, 20]],
     # sizes that exhaust memory
     ({"duration_s": 1e9}, r"duration_s: must be between 1 and 604800, got 1000000000\.0"),
     ({"mover": "imu_walker", "sensor_params": {"rate_hz": 1e9}}, r"sensor_params\.rate_hz"),
+    # a foot IMU too slow for the PDR (a swing in a few samples; at 20 Hz every step was a
+    # "gap" of 0.05 s to the reader)
+    ({"mover": "imu_walker", "sensor_params": {"rate_hz": 50}},
+     r"sensor_params\.rate_hz: must be at least 100 Hz for a foot-mounted IMU, got 50"),
     ({"mover": "imu_walker", "duration_s": 604800},
      r"duration_s: 604800 s at 150 Hz would take about 14\.5 GB of memory .*at most 2 GB"),
     ({"mover": "robot", "duration_s": 3600, "odometry_params": {"rate_hz": 10000}},

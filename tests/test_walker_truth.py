@@ -81,6 +81,10 @@ def test_rows_at_samples_take_the_last_landing_at_or_before_each_footfall(tmp_pa
                                          r"footfall 2 .*: footfalls are missing from the truth"):
         rows_at_samples(truth, np.array([100, 300, 500, 700, 900]),
                         np.array([10.1, 11.1, 12.1, 13.1, 14.1]))
+    # on the last landing one footfall only: one more is the truth cut at its end
+    with pytest.raises(ValueError, match=r"2 footfalls of the walk fall on the truth's "
+                                         r"footfall 2 .*: footfalls are missing"):
+        rows_at_samples(truth, np.array([100, 300, 500, 700]), np.array([10.1, 11.1, 12.1, 13.1]))
     footfall_level = tmp_path / "f.truth.csv"
     footfall_level.write_text("index,t_s,x_m,y_m,heading_rad,region\n0,0,0,0,0,a\n")
     with pytest.raises(ValueError, match="no sample column"):
@@ -89,6 +93,7 @@ def test_rows_at_samples_take_the_last_landing_at_or_before_each_footfall(tmp_pa
 
 @pytest.mark.parametrize(("edit", "pattern"), [
     ("shift", r"landed at .* by the truth, but IMU data row .* is at"),
+    ("cut_last", r"2 footfalls of the walk fall on the truth's footfall .*cut from its end"),
     ("beyond", r"beyond the recording \(its last row is"),
     ("drop_imu_rows", r"not this recording's truth, or rows were dropped"),
 ])
@@ -102,6 +107,8 @@ def test_eval_foot_refuses_a_truth_that_is_not_the_recordings(sim_walk, tmp_path
     truth = (sim_walk / "walk.truth.csv").read_text().splitlines()
     if edit == "drop_imu_rows":
         imu = imu[:4001] + imu[4201:]
+    elif edit == "cut_last":
+        truth = truth[:-1]
     else:
         rows = [line.split(",") for line in truth[1:]]
         for r in rows[1:] if edit == "shift" else rows[-1:]:
@@ -154,3 +161,15 @@ def test_eval_foot_names_a_truth_without_samples_beside_an_imu_walk(sim_walk, tm
     assert main(["eval", "foot", str(tmp_path)]) == 2
     err = capsys.readouterr().err
     assert "walk.truth.csv: the truth has no sample column" in err
+
+
+def test_the_time_tolerance_is_a_sample_period_of_a_slow_imu(tmp_path):
+    """A landing's sample is the IMU sample nearest to it: at 10 Hz up to 0.05 s off."""
+    from hde_link.io.walker_truth import TIME_TOLERANCE_S, tolerance_s
+
+    path = tmp_path / "t.truth.csv"
+    path.write_text(HEADER + "\n0,10,0,0,0,a,100\n1,11.04,1,0,0,a,110\n2,12,2,0,0,a,120\n")
+    assert tolerance_s(read_walker_truth(path)) == pytest.approx(0.1)
+    path.write_text(HEADER + "\n0,10,0,0,0,a,2000\n1,11,1,0,0,a,2200\n")
+    assert tolerance_s(read_walker_truth(path)) == TIME_TOLERANCE_S
+

@@ -9,10 +9,13 @@ def check_output(option: str, path: Path, others: tuple[tuple[str, Path], ...] =
                  suffix: str | None = None) -> None:
     """Raise ValueError naming `option` when `path` cannot be written as a file: it is a
     folder, a part of its folder path is a file, it is one of the `others` ((name, path) of
-    files read or written before it: they would be overwritten), or it does not end in
-    `suffix`. Missing folders are fine (they are made)."""
+    files read or written before it: they would be overwritten), or it, or the file it
+    links to, does not end in `suffix`. Missing folders are fine (they are made)."""
     if suffix is not None and path.suffix.lower() != suffix:
         raise ValueError(f"{option}: {path} must end in {suffix}")
+    if suffix is not None and path.resolve().suffix.lower() != suffix:  # a link to another file
+        raise ValueError(f"{option}: {path} is a link to {path.resolve()}, which does not end "
+                         f"in {suffix}: it would be overwritten")
     if path.is_dir():
         raise ValueError(f"{option}: {path} is a folder; give a file name")
     folder = path.parent

@@ -21,10 +21,11 @@ from hde_link.io.intervals_csv import MAX_INDEX
 from hde_link.io.text import finite_cells, read_text
 
 COLUMNS = ("index", "t_s", "x_m", "y_m", "heading_rad")
-#: a footfall (the end of a stance) lies between its landing and the next, s: the truth's
-#: times are the IMU's at its samples to half a sample period
+#: how far a landing's time may be from the IMU's at its sample, s, at least (the truth's
+#: times are the IMU's to half a sample period; `tolerance_s` allows one)
 TIME_TOLERANCE_S = 0.05
 #: a stance the PDR splits in two is two footfalls on one landing; more: the truth lacks some
+#: (and more than one on the last: the truth was cut at its end)
 MAX_FOOTFALLS_PER_LANDING = 2
 
 
@@ -100,22 +101,27 @@ def rows_at_samples(truth: WalkerTruth, sample: np.ndarray, t_s: np.ndarray) -> 
     Raises:
         ValueError: the truth has no `sample` column (a footfall-level walker's), a
             footfall's time does not lie between that landing's and the next's (within
-            TIME_TOLERANCE_S: the truth is not this recording's, or rows were dropped from
-            either), or more than MAX_FOOTFALLS_PER_LANDING footfalls fall on one landing.
+            `tolerance_s`: the truth is not this recording's, or rows were dropped from
+            either), or more than MAX_FOOTFALLS_PER_LANDING footfalls fall on one landing
+            (more than one on the last).
     """
     if truth.sample is None:
         raise ValueError("the truth has no sample column: it is not an IMU walker's")
     rows = np.maximum(np.searchsorted(truth.sample, sample, side="right") - 1, 0)
     landed = np.where(rows > 0, truth.t_s[rows], -np.inf)  # the standstill: since the start
     after = np.append(truth.t_s[1:], np.inf)[rows]
-    bad = np.flatnonzero((t_s < landed - TIME_TOLERANCE_S) | (t_s > after + TIME_TOLERANCE_S))
+    tol = tolerance_s(truth)
+    bad = np.flatnonzero((t_s < landed - tol) | (t_s > after + tol))
     if len(bad):
         i = int(bad[0])
         raise ValueError(f"the footfall at {t_s[i]:.3f} s (IMU data row {int(sample[i])}) "
                          f"falls on the truth's footfall {int(truth.index[rows[i]])}, which "
                          f"landed at {truth.t_s[rows[i]]:.3f} s: the truth is not this "
                          "recording's, or rows were dropped from one of them")
-    crowded = np.flatnonzero(np.bincount(rows) > MAX_FOOTFALLS_PER_LANDING)
+    per_landing = np.bincount(rows, minlength=len(truth.index))
+    crowded = np.flatnonzero((per_landing > MAX_FOOTFALLS_PER_LANDING)
+                             | ((np.arange(len(per_landing)) == len(per_landing) - 1)
+                                & (per_landing > 1)))
     if len(crowded):
         k = int(crowded[0])
         raise ValueError(f"{int(np.sum(rows == k))} footfalls of the walk fall on the truth's "
@@ -126,7 +132,7 @@ def rows_at_samples(truth: WalkerTruth, sample: np.ndarray, t_s: np.ndarray) -> 
 
 def check_recording(truth: WalkerTruth, rec: ImuRecording) -> None:
     """That `truth` is the truth of `rec`: each landing's time is the recording's at its
-    sample (within TIME_TOLERANCE_S), and no landing lies beyond the recording.
+    sample (within `tolerance_s`), and no landing lies beyond the recording.
 
     Raises:
         ValueError: not so (another walk's truth; rows dropped from or added to either), or
@@ -143,13 +149,23 @@ def check_recording(truth: WalkerTruth, rec: ImuRecording) -> None:
                          f"{int(truth.sample[k])}, beyond the recording (its last row is "
                          f"{last}): not this recording's truth")
     at = np.minimum(np.searchsorted(rec.file_row, truth.sample), len(rec.t_s) - 1)
-    off = np.flatnonzero(np.abs(rec.t_s[at] - truth.t_s) > TIME_TOLERANCE_S)
+    off = np.flatnonzero(np.abs(rec.t_s[at] - truth.t_s) > tolerance_s(truth))
     if len(off):
         k = int(off[0])
         raise ValueError(f"footfall {int(truth.index[k])} landed at {truth.t_s[k]:.3f} s by "
                          f"the truth, but IMU data row {int(truth.sample[k])} is at "
                          f"{rec.t_s[at[k]]:.3f} s: not this recording's truth, or rows were "
                          "dropped from one of them")
+
+
+def tolerance_s(truth: WalkerTruth) -> float:
+    """How far a landing's time may be from the IMU's at its sample (and a footfall from its
+    landing's interval), s: TIME_TOLERANCE_S, or one sample period of the walk's IMU (from
+    the truth's own samples and times) if that is longer."""
+    assert truth.sample is not None
+    rows = float(truth.sample[-1] - truth.sample[0])
+    period = (truth.t_s[-1] - truth.t_s[0]) / rows if rows > 0 else 0.0
+    return max(TIME_TOLERANCE_S, float(period))
 
 
 def in_start_frame(truth: WalkerTruth, rows: np.ndarray
