@@ -118,10 +118,9 @@ def rows_at_samples(truth: WalkerTruth, sample: np.ndarray, t_s: np.ndarray) -> 
                          f"falls on the truth's footfall {int(truth.index[rows[i]])}, which "
                          f"landed at {truth.t_s[rows[i]]:.3f} s: the truth is not this "
                          "recording's, or rows were dropped from one of them")
-    per_landing = np.bincount(rows, minlength=len(truth.index))
-    crowded = np.flatnonzero((per_landing > MAX_FOOTFALLS_PER_LANDING)
-                             | ((np.arange(len(per_landing)) == len(per_landing) - 1)
-                                & (per_landing > 1)))
+    most = np.full(len(truth.index), MAX_FOOTFALLS_PER_LANDING)
+    most[-1] = 1  # the walk ends with that stance
+    crowded = np.flatnonzero(np.bincount(rows, minlength=len(most)) > most)
     if len(crowded):
         k = int(crowded[0])
         raise ValueError(f"{int(np.sum(rows == k))} footfalls of the walk fall on the truth's "
