@@ -76,7 +76,7 @@ def _check_json(args: argparse.Namespace) -> None:
 
 
 def run_robot(args: argparse.Namespace) -> int:
-    from hde_link.eval_robot import format_table
+    from hde_link.eval_robot import format_table, logs_with_references
     from hde_link.profiles_load import load_profile
 
     _check_json(args)
@@ -93,12 +93,17 @@ def run_robot(args: argparse.Namespace) -> int:
         rows = _evaluate(args.data_dir, prof.with_method(m))
         if not rows:
             raise no_input(args.data_dir, "NAME.odom.log with a NAME.reference.csv"
-                           + _simulated_hint(args.data_dir))
+                           + (_simulated_hint(args.data_dir)
+                              or _other_kind_hint(args.data_dir, "robot")))
         results[m] = rows
         print(f"\nmethod {m}" + (" (default)" if m == prof.core.method else ""))
         print(format_table(rows))
     if args.filter_seeds:
         results["pf_seeds"] = _pf_seeds(args, prof)
+    scored = {log for _, log, _ in logs_with_references(args.data_dir)}
+    for log in sorted(set(args.data_dir.glob("*.odom.log")) - scored):
+        print(f"note: {log.name}: no {log.name.removesuffix('.odom.log')}.reference.csv "
+              "beside it: not scored")
     _write_json(args.json_out, {"kind": "robot", "data_dir": str(args.data_dir),
                                 "profile": prof.name, "results": results})
     return 0
@@ -112,6 +117,14 @@ def _simulated_hint(data_dir: Path) -> str:
     return (" (a simulated log with its NAME.truth.csv: `hde-link replay LOG --plot OUT.png` "
             "draws its heading error against the truth, `hde-link eval sitl --robots "
             "--scenario SCENARIO` scores the scenario over seeds)")
+
+
+def _other_kind_hint(data_dir: Path, kind: str) -> str:
+    """The other `eval` command, when data_dir holds its recordings instead."""
+    other, pattern = ("robot", "*.odom.log") if kind == "foot" else ("foot", "*.imu.csv")
+    if not data_dir.is_dir() or not any(data_dir.glob(pattern)):
+        return ""
+    return f" (it holds {pattern} files: `hde-link eval {other} {data_dir}` scores them)"
 
 
 def _evaluate(data_dir: Path, prof: Profile, seed: int | None = None) -> list[dict[str, Any]]:
@@ -163,7 +176,7 @@ def run_foot(args: argparse.Namespace) -> int:
     prof = load_profile(args.profile or args.default_profile)
     paths = sorted(args.data_dir.glob("*.imu.csv"))
     if not paths:
-        raise no_input(args.data_dir, "*.imu.csv")
+        raise no_input(args.data_dir, "*.imu.csv" + _other_kind_hint(args.data_dir, "foot"))
     recs = [read_imu_csv(p, lenient=True) for p in paths]
     if args.inject_gyro_drift_deg_h:
         recs = [inject_gyro_drift(r, args.inject_gyro_drift_deg_h, args.seed) for r in recs]

@@ -525,3 +525,28 @@ def test_a_terminal_is_told_before_a_new_version_compiles_the_core(
         monkeypatch.setattr(sys, "stderr", stream)
         note_first_compile()
         assert ("compiling the core for this version" in stream.getvalue()) is said
+
+
+def test_eval_names_the_other_eval_and_the_logs_it_does_not_score(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """eval foot on a folder of CARMEN logs (and eval robot on foot walks) names the
+    command that scores them; eval robot notes a log without a reference beside it."""
+    log = write_log(tmp_path, odom_lines(), "x.odom.log")
+    assert main(["eval", "foot", str(tmp_path)]) == 2
+    assert f"`hde-link eval robot {tmp_path}` scores them" in capsys.readouterr().err
+    foot = tmp_path / "walks"
+    foot.mkdir()
+    (foot / "w.imu.csv").write_text("t_s,gx_rad_s,gy_rad_s,gz_rad_s,ax_m_s2,ay_m_s2,az_m_s2\n")
+    assert main(["eval", "robot", str(foot)]) == 2
+    assert f"`hde-link eval foot {foot}` scores them" in capsys.readouterr().err
+    ref = tmp_path / "ref"
+    ref.mkdir()
+    scored = write_log(ref, odom_lines(), "y.odom.log")
+    lines = [r.split() for r in odom_lines()]
+    scored.with_name("y.reference.csv").write_text("odom_index,x_m,y_m,theta_rad\n" + "".join(
+        f"{i},{r[1]},{r[2]},{r[3]}\n" for i, r in enumerate(lines) if i % 20 == 0))
+    (ref / "x.odom.log").write_bytes(log.read_bytes())
+    assert main(["eval", "robot", str(ref), "--method", "none"]) == 0
+    out = capsys.readouterr().out
+    assert "note: x.odom.log: no x.reference.csv beside it: not scored" in out
+    assert "note: y.odom.log" not in out
