@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
+from hde_link.io.errors import InputError
 from hde_link.io.text import parse_number, read_text
 
 FIELDS = ("t", "gx", "gy", "gz", "ax", "ay", "az")
@@ -126,6 +127,25 @@ def csv_records(text: str, path: Path, first_line: int = 1
             raise ValueError(f"{path}: line {line}: not a CSV record ({exc}; a quote left open "
                              "runs on over the following lines)") from None
         yield line, row
+
+
+def csv_with_columns(path: str | Path, columns: tuple[str, ...], what: str
+                     ) -> tuple[list[str], Iterator[tuple[int, list[str]]]]:
+    """(header, the records after it) of a UTF-8 CSV file that must name `columns` in its
+    header row (its first record).
+
+    Raises:
+        InputError: a column missing (naming the header's line; `what` follows the list of
+            missing columns in the message), a file that is not UTF-8. OSError: it cannot be
+            read.
+    """
+    records = csv_records(read_text(path), Path(path))
+    head_line, row = next(records, (1, []))
+    header = [h.strip() for h in row]
+    missing = [c for c in columns if c not in header]
+    if missing:
+        raise InputError(str(path), head_line, f"missing column(s) {', '.join(missing)}{what}")
+    return header, records
 
 
 def read_imu_csv(

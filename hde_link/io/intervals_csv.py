@@ -16,8 +16,8 @@ import numpy as np
 
 from hde_link.core.types import MAX_DPSI_RAD, MAX_DURATION_S, MAX_LENGTH_M
 from hde_link.io.errors import InputError, SkipCounter
-from hde_link.io.imu_csv import csv_records
-from hde_link.io.text import finite_cells, read_text
+from hde_link.io.imu_csv import csv_with_columns
+from hde_link.io.text import finite_cells
 
 COLUMNS = ("index", "t_s", "dpsi_rad", "length_m")
 MAX_INDEX = 2.0**53  # a record number a double holds exactly
@@ -53,13 +53,8 @@ def read_intervals_csv(path: str | Path, *, lenient: bool = False) -> IntervalRe
             UTF-8. OSError: the file cannot be read.
     """
     name = str(path)
-    records = csv_records(read_text(path), Path(path))
-    head_line, row = next(records, (1, []))
-    header = [h.strip() for h in row]
-    missing = [c for c in COLUMNS if c not in header]
-    if missing:
-        raise InputError(name, head_line, f"missing column(s) {', '.join(missing)} (an "
-                                          f"intervals CSV has {','.join(COLUMNS)})")
+    header, records = csv_with_columns(path, COLUMNS,
+                                       f" (an intervals CSV has {','.join(COLUMNS)})")
     idx = [header.index(c) for c in COLUMNS]
     rows: list[list[float]] = []
     skips = SkipCounter()

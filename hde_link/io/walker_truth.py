@@ -16,9 +16,9 @@ import numpy as np
 
 from hde_link.core.types import MAX_POSE_M, MAX_POSE_THETA_RAD
 from hde_link.io.errors import InputError
-from hde_link.io.imu_csv import ImuRecording, csv_records
+from hde_link.io.imu_csv import ImuRecording, csv_with_columns
 from hde_link.io.intervals_csv import MAX_INDEX
-from hde_link.io.text import finite_cells, read_text
+from hde_link.io.text import finite_cells
 
 COLUMNS = ("index", "t_s", "x_m", "y_m", "heading_rad")
 #: how far a landing's time may be from the IMU's at its sample, s, at least (the truth's
@@ -53,13 +53,8 @@ def read_walker_truth(path: str | Path) -> WalkerTruth:
             building, no row at all; naming the line. OSError: the file cannot be read.
     """
     name = str(path)
-    records = csv_records(read_text(path), Path(path))
-    head_line, row = next(records, (1, []))
-    header = [h.strip() for h in row]
-    missing = [c for c in COLUMNS if c not in header]
-    if missing:
-        raise InputError(name, head_line, f"missing column(s) {', '.join(missing)}: not a "
-                                          "walker's truth (index,t_s,x_m,y_m,heading_rad,...)")
+    header, records = csv_with_columns(
+        path, COLUMNS, ": not a walker's truth (index,t_s,x_m,y_m,heading_rad,...)")
     columns = COLUMNS + (("sample",) if "sample" in header else ())
     idx = [header.index(c) for c in columns]
     rows: list[list[float]] = []
