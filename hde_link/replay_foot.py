@@ -25,7 +25,7 @@ from hde_link.adapters.foot_pdr import (
 )
 from hde_link.core import Settings, run
 from hde_link.io.errors import InputError
-from hde_link.io.imu_csv import read_imu_csv, repair_note
+from hde_link.io.imu_csv import ImuRecording, read_imu_csv, repair_note
 from hde_link.replay import Progress, Track
 from hde_link.tracker import Health
 
@@ -57,6 +57,19 @@ def replay_imu_csv(path: str | Path, settings: Settings, pdr: PdrSettings = PDR_
             (naming the file).
         InputError: the walk has no footfall.
     """
+    rec, notes = read_for_replay(path, options, lenient=lenient)
+    _tick(progress, 1)
+    return replay_recording(rec, path, settings, pdr, notes, progress=progress)
+
+
+def read_for_replay(path: str | Path, options: ImuCsvOptions | None = None, *,
+                    lenient: bool = False) -> tuple[ImuRecording, list[str]]:
+    """The recording `replay_imu_csv` replays (read with `options`, drift injected) and its
+    notes; read once, it can be replayed with other settings (`replay_recording`).
+
+    Raises:
+        ValueError: a bad file (naming the line and column).
+    """
     o = options or ImuCsvOptions()
     rec = read_imu_csv(path, o.column_map, o.time_unit, o.gyro_unit, o.accel_unit,
                        lenient=lenient, max_gap_s=o.max_gap_s)
@@ -67,7 +80,20 @@ def replay_imu_csv(path: str | Path, settings: Settings, pdr: PdrSettings = PDR_
 
         rec = inject_gyro_drift(rec, o.drift_deg_h, o.seed)
         notes.append(f"injected gyro bias drift {o.drift_deg_h:g} deg/h (seed {o.seed})")
-    _tick(progress, 1)
+    return rec, notes
+
+
+def replay_recording(rec: ImuRecording, path: str | Path, settings: Settings,
+                     pdr: PdrSettings = PDR_DEFAULTS, notes: list[str] | None = None, *,
+                     progress: Progress | None = None) -> Track:
+    """Dead-reckon and correct a recording read from `path` (`read_for_replay`); one row
+    per footfall, as `replay_imu_csv`.
+
+    Raises:
+        ValueError: no standstill at the start (naming the file).
+        InputError: the walk has no footfall.
+    """
+    notes = list(notes or [])
     try:
         ff = run_pdr(rec, pdr).footfalls
     except ValueError as exc:  # no standstill at the start: name the file, as eval foot does

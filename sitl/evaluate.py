@@ -208,22 +208,26 @@ def _walk_figures(rec: Recording, methods: tuple[str, ...]) -> dict[str, Any]:
 
 def _imu_walk_figures(rec: Recording, methods: tuple[str, ...]) -> dict[str, Any]:
     """An IMU walker's figures per method, through the replay path (its `NAME.imu.csv`
-    written, read and dead-reckoned by the foot PDR as `hde-link replay` does): the mean
-    heading error at the footfalls the PDR finds, against the truth's footfall at each
-    (turned onto the start, as `replay --plot` draws it), and the return position error."""
+    written, read once and dead-reckoned by the foot PDR as `hde-link replay` does with the
+    `foot` profile): the mean heading error at the footfalls the PDR finds, against the
+    truth's footfall at each (turned onto the start, as `replay --plot` draws it), and the
+    return position error."""
     import tempfile
 
     from hde_link.sitl.record_io import write_recording
 
-    from hde_link.cli_replay import replay_file
     from hde_link.plot import reference_beside
+    from hde_link.profiles_load import load_profile
+    from hde_link.replay_foot import read_for_replay, replay_recording
 
     out: dict[str, Any] = {}
+    prof = load_profile("foot")
     with tempfile.TemporaryDirectory(prefix="hde-link-imu-walk-") as tmp:
         imu = Path(write_recording(rec, Path(tmp))["files"]["imu"])
+        imu_rec, notes = read_for_replay(imu)
         for m in methods:
-            track, fmt, _ = replay_file(imu, "imu-csv", "foot", m, progress=False)
-            ref = reference_beside(imu, track, fmt)
+            track = replay_recording(imu_rec, imu, prof.with_method(m).core, prof.pdr, notes)
+            ref = reference_beside(imu, track, "imu-csv")
             assert ref is not None  # the truth was written beside it
             rpe = math.hypot(track.x_m[-1] - ref.x_m[-1], track.y_m[-1] - ref.y_m[-1])
             out[m] = _figures(float(ref.errors["corrected"][0].mean()), rpe, rec.distance_m)
