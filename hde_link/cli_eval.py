@@ -11,7 +11,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from hde_link.cli_args import distance_m, drift_deg_h, whole_number
-from hde_link.io.paths import no_input
+from hde_link.io.paths import beside, no_input
 
 if TYPE_CHECKING:
     from hde_link.profiles_load import Profile
@@ -102,8 +102,8 @@ def run_robot(args: argparse.Namespace) -> int:
         results["pf_seeds"] = _pf_seeds(args, prof)
     scored = {log for _, log, _ in logs_with_references(args.data_dir)}
     for log in sorted(set(args.data_dir.glob("*.odom.log")) - scored):
-        print(f"note: {log.name}: no {log.name.removesuffix('.odom.log')}.reference.csv "
-              "beside it: not scored")
+        print(f"note: {log.name}: no {beside(log, '.reference.csv').name} beside it: "
+              "not scored")
     _write_json(args.json_out, {"kind": "robot", "data_dir": str(args.data_dir),
                                 "profile": prof.name, "results": results})
     return 0
@@ -111,8 +111,7 @@ def run_robot(args: argparse.Namespace) -> int:
 
 def _simulated_hint(data_dir: Path) -> str:
     """What to run instead when data_dir holds simulated robot logs (NAME.truth.csv)."""
-    if not any(log.with_name(log.name.removesuffix(".odom.log") + ".truth.csv").is_file()
-               for log in data_dir.glob("*.odom.log")):
+    if not any(beside(log, ".truth.csv").is_file() for log in data_dir.glob("*.odom.log")):
         return ""
     return (" (a simulated log with its NAME.truth.csv: `hde-link replay LOG --plot OUT.png` "
             "draws its heading error against the truth, `hde-link eval sitl --robots "

@@ -144,14 +144,11 @@ def summary(track: Track, path: Path, fmt: str, profile: str, method: str) -> st
 
 
 def references_beside(path: Path) -> list[Path]:
-    """The reference and truth files that may sit beside a recorded file (`NAME.odom.log`,
-    `NAME.imu.csv`, `NAME.intervals.csv`: `NAME.reference.csv`, `NAME.truth.csv`)."""
-    name = path.name
-    for suffix in (".odom.log", ".imu.csv", ".intervals.csv"):
-        name = name.removesuffix(suffix)
-    stems = {name, path.stem}
-    return [path.with_name(s + suffix) for s in sorted(stems)
-            for suffix in (".reference.csv", ".truth.csv")]
+    """The reference and truth files that `--plot` reads beside a recorded file
+    (`NAME.reference.csv`, `NAME.truth.csv`; NAME as `io.paths.recording_name`)."""
+    from hde_link.io.paths import beside
+
+    return [beside(path, suffix) for suffix in (".reference.csv", ".truth.csv")]
 
 
 def run_replay(args: argparse.Namespace) -> int:

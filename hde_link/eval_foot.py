@@ -36,6 +36,7 @@ from hde_link.io.imu_csv import (
     read_imu_csv,
     repair_note,
 )
+from hde_link.io.paths import beside, recording_name
 from hde_link.io.text import parse_number, read_text
 from hde_link.io.walker_truth import (
     check_recording,
@@ -161,11 +162,9 @@ def score_recording(imu_path: Path, rec: ImuRecording, correct: HeadingFn = iden
     x, y = rebuild_trajectory(ff, heads)
     xy = np.column_stack([x - x[0], y - y[0]])
     lengths = np.array([iv.length_m for iv in intervals])
-    name = imu_path.name.removesuffix(".imu.csv")
-    row: dict[str, object] = {"walk": name, "footfalls": len(ff),
+    row: dict[str, object] = {"walk": recording_name(imu_path), "footfalls": len(ff),
                               "note": repair_note(rec.repairs)}
-    ref_path = imu_path.with_name(f"{name}.reference.csv")
-    truth_path = imu_path.with_name(f"{name}.truth.csv")
+    ref_path, truth_path = beside(imu_path, ".reference.csv"), beside(imu_path, ".truth.csv")
     if ref_path.exists():
         strides, ref = read_stride_reference(ref_path, len(ff) - 1)
         m, mirrored = fit_rotation(xy[strides], ref)

@@ -10,6 +10,7 @@ import numpy as np
 from hde_link.angles import wrap_rad_array
 from hde_link.core import Settings
 from hde_link.io.carmen import read_reference
+from hde_link.io.paths import beside, recording_name
 from hde_link.replay import Track, replay_carmen, rows_at
 
 ALIGN_M = 50.0  # the reference is turned onto raw odometry over this first stretch
@@ -81,10 +82,9 @@ def logs_with_references(data_dir: str | Path) -> list[tuple[str, Path, Path]]:
     """(name, NAME.odom.log, NAME.reference.csv) for every log in data_dir with a reference."""
     out = []
     for log in sorted(Path(data_dir).glob("*.odom.log")):
-        name = log.name.removesuffix(".odom.log")
-        ref_path = log.with_name(f"{name}.reference.csv")
+        ref_path = beside(log, ".reference.csv")
         if ref_path.exists():
-            out.append((name, log, ref_path))
+            out.append((recording_name(log), log, ref_path))
     return out
 
 

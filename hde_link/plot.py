@@ -36,36 +36,31 @@ class Reference:
 def reference_beside(path: str | Path, track: Track, fmt: str) -> Reference | None:
     """The reference beside a replayed file, None when there is none.
 
-    CARMEN `NAME.odom.log`: `NAME.truth.csv` (SITL: already in the odometry frame) or
-    `NAME.reference.csv` (SLAM: moved onto raw odometry over its first 50 m, the data
-    README's rule; the legend gives the figures of `hde-link eval robot`). Foot
-    `NAME.imu.csv`: `NAME.reference.csv` (`stride,x_m,y_m`), turned about the start onto the
-    raw track; the legend gives the final errors of `hde-link eval foot`; else (a SITL IMU
-    walker's) `NAME.truth.csv`, turned onto the start. SITL `NAME.intervals.csv`:
-    `NAME.truth.csv`, turned onto the start.
+    NAME: the file's name less `.odom.log`, `.imu.csv` or `.intervals.csv`, else its stem
+    (`io.paths.recording_name`). CARMEN: `NAME.truth.csv` (SITL: already in the odometry
+    frame) or `NAME.reference.csv` (SLAM: moved onto raw odometry over its first 50 m, the
+    data README's rule; the legend gives the figures of `hde-link eval robot`). Foot IMU:
+    `NAME.reference.csv` (`stride,x_m,y_m`), turned about the start onto the raw track; the
+    legend gives the final errors of `hde-link eval foot`; else (a SITL IMU walker's)
+    `NAME.truth.csv`, turned onto the start. Intervals (SITL): `NAME.truth.csv`, turned onto
+    the start.
 
     Raises:
         InputError, ValueError: a reference file that cannot be read or does not fit the
             track (naming the file and line).
     """
+    from hde_link.io.paths import beside
+
     path = Path(path)
+    truth, reference = beside(path, ".truth.csv"), beside(path, ".reference.csv")
     if fmt == "carmen":
-        name = path.name.removesuffix(".odom.log") if path.name.endswith(".odom.log") \
-            else path.stem
-        for suffix, aligned in ((".truth.csv", False), (".reference.csv", True)):
-            ref = path.with_name(name + suffix)
+        for ref, aligned in ((truth, False), (reference, True)):
             if ref.is_file():
                 return _odometry_reference(ref, track, aligned)
         return None
-    if fmt == "intervals":
-        ref = path.with_name(path.name.removesuffix(".intervals.csv") + ".truth.csv")
-        return _walker_truth(ref, track, fmt) if ref.is_file() else None
-    name = path.name.removesuffix(".imu.csv")
-    ref = path.with_name(name + ".reference.csv")
-    if ref.is_file():
-        return _footprints(ref, track)
-    ref = path.with_name(name + ".truth.csv")
-    return _walker_truth(ref, track, fmt) if ref.is_file() else None
+    if fmt == "imu-csv" and reference.is_file():
+        return _footprints(reference, track)
+    return _walker_truth(truth, track, fmt) if truth.is_file() else None
 
 
 def _walker_truth(path: Path, track: Track, fmt: str) -> Reference:

@@ -404,6 +404,37 @@ def test_the_readme_synopsis_of_demo_lists_its_options() -> None:
     assert {o for o in options - {"--help"} if o not in line} == set()
 
 
+@pytest.mark.parametrize(("name", "expected"), [
+    ("aces.odom.log", "aces"), ("walk.imu.csv", "walk"), ("office_walk.intervals.csv",
+     "office_walk"), ("walk.csv", "walk"), ("aces.log", "aces"), ("run.2.imu.csv", "run.2")])
+def test_the_files_beside_a_recording_take_its_name(name: str, expected: str) -> None:
+    from hde_link.io.paths import beside, recording_name
+
+    assert recording_name(Path("/d") / name) == expected
+    assert beside(Path("/d") / name, ".truth.csv") == Path("/d") / f"{expected}.truth.csv"
+
+
+@needs_foot
+def test_a_walk_not_named_imu_csv_finds_its_reference_and_keeps_it(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """`walk.csv` (a user's IMU file): the plot reads `walk.reference.csv`, the name the
+    outputs are checked against, so `--out walk.reference.csv` is refused."""
+    from hde_link.cli_replay import replay_file
+    from hde_link.plot import reference_beside
+
+    walk, ref = tmp_path / "walk.csv", tmp_path / "walk.reference.csv"
+    shutil.copy(FOOT / "gdinav-33.imu.csv", walk)
+    shutil.copy(FOOT / "gdinav-33.reference.csv", ref)
+    track, fmt, _ = replay_file(walk, progress=False)
+    assert fmt == "imu-csv"
+    found = reference_beside(walk, track, fmt)
+    assert found is not None and found.errors["raw"][1].endswith("% of distance")
+    before = ref.read_bytes()
+    assert main(["replay", str(walk), "--out", str(ref)]) == 2
+    assert f"--out: {ref} is the reference beside INPUT too" in capsys.readouterr().err
+    assert ref.read_bytes() == before
+
+
 @pytest.mark.parametrize(("options", "message"), [
     (["--out", "{tmp}/afile/x.csv"], "--out: {tmp}/afile is a file, not a folder"),
     (["--out", "{tmp}"], "--out: {tmp} is a folder"),

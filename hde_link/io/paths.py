@@ -1,8 +1,26 @@
-"""Output paths checked before a long run, so that a typo costs nothing."""
+"""Paths: the files that sit beside a recording, and outputs checked before a long run, so
+that a typo costs nothing."""
 
 from __future__ import annotations
 
 from pathlib import Path
+
+#: endings of recorded files; NAME names the files beside one (NAME.reference.csv, ...)
+RECORDING_SUFFIXES = (".odom.log", ".imu.csv", ".intervals.csv")
+
+
+def recording_name(path: Path) -> str:
+    """NAME of a recording `NAME.odom.log`, `NAME.imu.csv` or `NAME.intervals.csv`; of any
+    other file its stem (`walk.csv`: `walk`)."""
+    for suffix in RECORDING_SUFFIXES:
+        if path.name.endswith(suffix) and path.name != suffix:
+            return path.name.removesuffix(suffix)
+    return path.stem
+
+
+def beside(path: Path, suffix: str) -> Path:
+    """The file NAME + `suffix` beside a recording (`NAME.reference.csv`, `NAME.truth.csv`)."""
+    return path.with_name(recording_name(path) + suffix)
 
 
 def check_output(option: str, path: Path, others: tuple[tuple[str, Path], ...] = (),
