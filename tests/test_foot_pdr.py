@@ -129,3 +129,55 @@ def test_eval_says_how_many_reference_poses_and_up_to_which_stride() -> None:
     head, line = format_table([row]).splitlines()
     assert head.split()[:3] == ["walk", "footfalls", "ref_ff"]
     assert line.split()[2] == str(strides.max() + 1)
+
+
+def _resampled(rec: ImuRecording, rate_hz: float, jitter: float = 0.0) -> ImuRecording:
+    """`rec` interpolated onto samples at `rate_hz`, each moved by up to +-jitter/2 of a
+    period (a logger whose clock is uneven, as the x-io walks' is)."""
+    t = np.arange(rec.t_s[0], rec.t_s[-1], 1.0 / rate_hz)
+    t[1:] += jitter / rate_hz * np.random.default_rng(0).uniform(-0.5, 0.5, len(t) - 1)
+    t = t[t <= rec.t_s[-1]]
+    return ImuRecording(t, *(np.column_stack([np.interp(t, rec.t_s, x[:, i]) for i in range(3)])
+                             for x in (rec.gyro_rad_s, rec.accel_m_s2)))
+
+
+@needs_data
+@pytest.mark.parametrize(("rate_hz", "jitter"), [(250.0, 0.0), (820.0, 0.0), (400.0, 0.6)])
+@pytest.mark.parametrize("name", ["gdinav-33", "xio-long"])
+def test_the_same_settings_serve_other_sample_rates(name: str, rate_hz: float,
+                                                    jitter: float) -> None:
+    """The stance detector's windows and thresholds are in seconds and physical units: a
+    walk resampled to 250 Hz, 820 Hz or an uneven 400 Hz has the same footfalls, at the
+    same times, and ends within 15 cm of where it ends at its own rate (measured: 1-9 cm)."""
+    own = _walk(name).footfalls
+    got = run_pdr(_resampled(read_imu_csv(DATA / f"{name}.imu.csv", lenient=True), rate_hz,
+                             jitter)).footfalls
+    assert len(got) == len(own)
+    np.testing.assert_allclose(got.t_s, own.t_s, atol=0.05)
+    assert np.hypot(got.x_m[-1] - own.x_m[-1], got.y_m[-1] - own.y_m[-1]) < 0.15
+
+
+@pytest.mark.parametrize("rate_hz", [100, 250, 820])
+def test_a_simulated_walker_at_any_rate_has_every_footfall_found(tmp_path: Path,
+                                                                  rate_hz: int) -> None:
+    """The simulator's walker with a current consumer gyro (BMI270), sampled at 100 Hz (the
+    least a scenario takes), 250 Hz or 820 Hz: the PDR finds every true footfall and no
+    other, and ends within 2 % of the distance of the truth (measured: 0.5-1.1 %)."""
+    import json
+
+    from hde_link.sitl.run import run_scenario
+
+    from hde_link.cli import main
+
+    (tmp_path / "w.toml").write_text(
+        f'name = "w"\nbuilding = "office"\nmover = "imu_walker"\nbehaviour = "corridor"\n'
+        f'sensor = "bmi270"\nduration_s = 120\nseed = 4\n'
+        f'start = {{ position_m = [0, 5], heading_deg = 0 }}\n'
+        f'sensor_params = {{ rate_hz = {rate_hz} }}\n')
+    run_scenario(tmp_path / "w.toml", tmp_path)
+    (tmp_path / "w.toml").unlink()
+    out = tmp_path / "eval.json"
+    assert main(["eval", "foot", str(tmp_path), "--method", "none", "--json", str(out)]) == 0
+    [row] = json.loads(out.read_text())["results"]["none"]
+    assert row["kind"] == "truth" and row["footfalls"] == row["reference_last_stride"] + 1 > 100
+    assert row["final_error_pct"] < 2.0
