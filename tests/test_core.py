@@ -275,6 +275,81 @@ def test_run_arrays_refuses_arrays_of_different_lengths():
         run_arrays(settings_for("robot"), np.ones((2, 3)), np.zeros((2, 3)), np.ones((2, 3)))
 
 
+def _damaged_states(s, st):
+    """States a caller could hand back damaged: cut vectors (the kernel would write past
+    their ends), other dtypes, params of other settings or changed, not a State."""
+    from hde_link.core import State
+
+    other = initial_state(settings_for("robot", "none"))
+    changed = st.params.copy()
+    changed[0] = 7.0
+    return [State(st.params, st.vector[:10].copy(), st.particles),
+            State(st.params, st.vector, st.particles[:100].copy()),
+            State(st.params[:5].copy(), st.vector, st.particles),
+            State(st.params, np.zeros(len(st.vector), dtype=np.int64), st.particles),
+            State(st.params, st.vector.astype(np.float32), st.particles),
+            State(other.params, st.vector, st.particles), State(changed, st.vector, st.particles),
+            (st.params, st.vector, st.particles), None]
+
+
+def test_a_damaged_state_is_refused_before_the_kernel_sees_it():
+    """A state the core did not make with these settings is a ValueError: the kernel would
+    run the other settings, or read and write past the arrays' ends (and kill the process)."""
+    s = settings_for("robot", "pf")
+    st = initial_state(s)
+    for iv in _walk(0.002, 50, 0.0, turn_every=25):
+        st, _ = step(s, st, iv)
+    iv = Interval(99, 1.0, 0.0, 0.3)
+    for bad in _damaged_states(s, st):
+        with pytest.raises(ValueError, match="^state"):
+            step(s, bad, iv)
+        if bad is not None:  # run_arrays without a state runs from the start
+            with pytest.raises(ValueError, match="^state"):
+                run_arrays(s, np.ones(3), np.zeros(3), np.ones(3), state=bad)
+    step(s, st, iv)  # the state itself is fine
+
+
+@pytest.mark.parametrize("psi0", ["0", None, True, math.nan, math.inf, 1e17, 1 + 0j])
+def test_a_start_heading_that_is_no_heading_is_refused(psi0):
+    s = settings_for("robot")
+    with pytest.raises(ValueError, match="^psi0_rad"):
+        initial_state(s, psi0)
+    with pytest.raises(ValueError, match="^psi0_rad"):
+        Corrector(s, psi0)
+    with pytest.raises(ValueError, match="^psi0_rad"):
+        run_arrays(s, np.ones(3), np.zeros(3), np.ones(3), psi0_rad=psi0)
+
+
+def test_run_arrays_takes_real_numbers_only_and_one_start():
+    s = settings_for("robot")
+    good = np.ones(3)
+    for bad in (np.ma.masked_array([1.0, 2.0, 3.0], mask=[0, 1, 0]), good + 0j,
+                np.ones(3, dtype=bool), np.array(["1", "2", "3"]), np.array(1.0), None,
+                np.array([1.0, "x", 2.0], dtype=object)):
+        with pytest.raises(ValueError, match="^run_arrays: length_m"):
+            run_arrays(s, good, good * 0, bad)
+    st = initial_state(s)
+    with pytest.raises(ValueError, match="psi0_rad"):
+        run_arrays(s, good, good * 0, good, psi0_rad=1.0, state=st)
+    ints = run_arrays(s, np.ones(3, dtype=int), np.zeros(3, dtype=np.int32), good)[1]
+    assert np.array_equal(ints, run_arrays(s, good, good * 0, good)[1])
+
+
+def test_a_refused_interval_is_named_by_its_field_and_a_non_interval_is_refused():
+    core = Corrector(settings_for("robot"))
+    with pytest.raises(ValueError, match=r"^interval 3: length_m 2000\.0 is outside 0 \.\. 1000"):
+        core.push(Interval(3, 1.0, 0.0, 2000.0))
+    with pytest.raises(ValueError, match=r"^interval 4: duration_s nan is not finite; dpsi_rad"):
+        core.push(Interval(4, math.nan, 100.0, 1.0))
+    for bad in (None, (1.0, 0.0, 1.0)):
+        with pytest.raises(ValueError, match="^not an Interval"):
+            core.push(bad)  # type: ignore[arg-type]
+        with pytest.raises(ValueError, match="^not an Interval"):
+            run(settings_for("robot"), [bad])  # type: ignore[list-item]
+    with pytest.raises(ValueError, match="^settings: not a Settings"):
+        Corrector(None)  # type: ignore[arg-type]
+
+
 def test_step_run_and_corrector_agree_and_runs_repeat():
     s = settings_for("robot")
     ivs = _walk(0.002, 300, 0.0, turn_every=25)

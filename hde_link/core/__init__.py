@@ -71,12 +71,66 @@ def initial_state(settings: Settings, psi0_rad: float = 0.0) -> State:
     """The state before the first interval, heading `psi0_rad` (rad).
 
     Raises:
-        ValueError: `psi0_rad` is not finite.
+        ValueError: `psi0_rad` is not a finite real number within any heading's range
+            (|psi0_rad| <= 1e4 rad, as an odometry pose's theta).
     """
-    if not math.isfinite(psi0_rad):
-        raise ValueError(f"psi0_rad: {psi0_rad!r} is not finite")
+    if not isinstance(settings, Settings):
+        raise ValueError(f"settings: not a Settings ({type(settings).__name__}): use "
+                         "settings_for or a profile's")
+    psi0 = _t.real_number("psi0_rad", psi0_rad)
+    if not abs(psi0) <= _t.MAX_POSE_THETA_RAD:
+        raise ValueError(f"psi0_rad: {psi0_rad!r} is not finite or beyond any heading "
+                         f"(|psi0_rad| <= {_t.MAX_POSE_THETA_RAD:g} rad)")
     params = pack(settings)
-    return State(params, *_k.init_state(params, float(psi0_rad)))
+    _PACKED[id(settings)] = (settings, params.tobytes())
+    if len(_PACKED) > 256:  # settings made in a loop: forget the oldest
+        del _PACKED[next(iter(_PACKED))]
+    return State(params, *_k.init_state(params, psi0))
+
+
+#: id(settings) -> (settings, its packed vector's bytes): what `_checked` compares a state's
+#: params with (the settings are kept so that their id is not reused)
+_PACKED: dict[int, tuple[Settings, bytes]] = {}
+_F64 = np.dtype(np.float64)
+
+
+def _checked(settings: Settings, state: State) -> State:
+    """`state` if it is one the core made with `settings`; else ValueError. A state whose
+    vectors do not have the core's layout would make the compiled kernel read and write out
+    of their bounds (and crash the process); one made with other settings would run them."""
+    known = _PACKED.get(id(settings))
+    if known is None or known[0] is not settings:
+        known = (settings, pack(settings).tobytes())
+        _PACKED[id(settings)] = known
+    if isinstance(state, State):
+        params, vector, particles = state
+        if (type(params) is np.ndarray and type(vector) is np.ndarray
+                and type(particles) is np.ndarray and vector.shape == _VECTOR_SHAPE
+                and vector.dtype == _F64 and particles.dtype == _F64
+                and particles.shape == ((_l.PARTICLES_SIZE,) if settings.method == "pf"
+                                        else (0,))
+                and params.tobytes() == known[1]):
+            return state
+    raise _not_a_state(settings, state)
+
+
+_VECTOR_SHAPE = (_l.STATE_SIZE,)
+
+
+def _not_a_state(settings: Settings, state: object) -> ValueError:
+    """Why `state` is not a state of the core with `settings` (see `_checked`)."""
+    if not isinstance(state, State):
+        return ValueError(f"state: not a State ({type(state).__name__}): make one with "
+                          "initial_state")
+    sizes = (_l.N_PARAMS, _l.STATE_SIZE, _l.PARTICLES_SIZE if settings.method == "pf" else 0)
+    for name, a, n in zip(State._fields, state, sizes, strict=True):
+        if not (type(a) is np.ndarray and a.dtype == _F64 and a.shape == (n,)):
+            return ValueError(f"state.{name}: not a state of this core with these settings "
+                              f"(float64, {n} values; got "
+                              f"{getattr(a, 'dtype', type(a).__name__)}, "
+                              f"{getattr(a, 'shape', '?')}): make one with initial_state")
+    return ValueError("state: made with other settings than these (or its params were "
+                      "changed): step and run_arrays need the settings of initial_state")
 
 
 def _correction(index: int, row: np.ndarray) -> Correction:
@@ -92,7 +146,10 @@ def _as_floats(interval: Interval) -> tuple[float, float, float]:
     Raises:
         ValueError: a field that is not a real number (a string, None, a bool, ...).
     """
-    values = (interval.duration_s, interval.dpsi_rad, interval.length_m)
+    try:
+        values = (interval.duration_s, interval.dpsi_rad, interval.length_m)
+    except AttributeError:
+        raise ValueError(f"not an Interval: {interval!r}") from None
     if type(values[0]) is float and type(values[1]) is float and type(values[2]) is float:
         return values  # the live path: no call, no names
     where = f"interval {interval.index!r}: "
@@ -111,10 +168,11 @@ def step(settings: Settings, state: State, interval: Interval) -> tuple[State, C
     Raises:
         ValueError: the interval is not a real number, not finite, has negative duration or
             length, or is beyond the bounds of `Interval`; the state is then left as it was
-            (the caller keeps using `state`).
+            (the caller keeps using `state`). Also: `state` was not made by this core with
+            `settings` (`initial_state`, `step`, `run_arrays`).
     """
     duration_s, dpsi_rad, length_m = _as_floats(interval)
-    vector = state.vector.copy()
+    vector = _checked(settings, state).vector.copy()
     # `out` is only read when the update succeeds, and then every field is written
     out = np.empty(_l.OUT_SIZE)
     particles = _k.update_copying(state.params, vector, state.particles, duration_s, dpsi_rad,
@@ -125,9 +183,15 @@ def step(settings: Settings, state: State, interval: Interval) -> tuple[State, C
 
 
 def _refused(interval: Interval) -> ValueError:
-    return ValueError(f"interval {interval.index}: not finite, negative or too large (at most "
-                      f"{_t.MAX_DPSI_RAD:.1f} rad, {_t.MAX_LENGTH_M:g} m, "
-                      f"{_t.MAX_DURATION_S:g} s): {interval}")
+    """The error for an interval the kernel refused, naming each field out of its bounds."""
+    bounds = (("duration_s", 0.0, _t.MAX_DURATION_S), ("dpsi_rad", -_t.MAX_DPSI_RAD,
+              _t.MAX_DPSI_RAD), ("length_m", 0.0, _t.MAX_LENGTH_M))
+    why = [f"{name} {v!r} is " + ("not finite" if not math.isfinite(v) else
+                                  f"outside {lo:.6g} .. {hi:.6g}")
+           for (name, lo, hi), v in zip(bounds, _as_floats(interval), strict=True)
+           if not lo <= v <= hi]
+    return ValueError(f"interval {interval.index}: {'; '.join(why)} (the state is kept): "
+                      f"{interval}")
 
 
 class Corrector:
@@ -174,16 +238,37 @@ def run_arrays(settings: Settings, duration_s: np.ndarray, dpsi_rad: np.ndarray,
     state as it was and have NaN outputs.
 
     Raises:
-        ValueError: the arrays are not numbers, not one-dimensional or not equally long.
+        ValueError: the arrays are not real numbers (a masked, complex, bool, string or
+            object array), not one-dimensional or not equally long; `state` was not made
+            by this core with `settings`, or is given with a `psi0_rad` (the state has its
+            heading).
     """
-    arrays = [np.ascontiguousarray(a, dtype=np.float64) for a in (duration_s, dpsi_rad, length_m)]
-    if any(a.ndim != 1 for a in arrays) or len({a.shape for a in arrays}) != 1:
+    arrays = [_real_array(n, a) for n, a in zip(_INTERVAL_FIELDS, (duration_s, dpsi_rad,
+                                                                    length_m), strict=True)]
+    if len({a.shape for a in arrays}) != 1:
         raise ValueError("run_arrays: duration_s, dpsi_rad and length_m must be 1-D arrays of "
                          f"one length (shapes {', '.join(str(a.shape) for a in arrays)})")
-    st = state or initial_state(settings, psi0_rad)
+    if state is not None and psi0_rad != 0.0:
+        raise ValueError("run_arrays: psi0_rad is for a run from the start; a state has its "
+                         "own heading")
+    st = initial_state(settings, psi0_rad) if state is None else _checked(settings, state)
     vector, particles = st.vector.copy(), st.particles.copy()
     out, ok = _k.run_arrays(st.params, vector, particles, *arrays)
     return State(st.params, vector, particles), out, ok
+
+
+def _real_array(name: str, values: object) -> np.ndarray:
+    """`values` as a contiguous 1-D float64 array, if they are real numbers (ints or floats);
+    else ValueError naming the array (a masked array's mask would be lost, a complex one's
+    imaginary part, a bool or string array is no measurement)."""
+    if isinstance(values, np.ma.MaskedArray):
+        raise ValueError(f"run_arrays: {name} is a masked array: drop or fill the masked "
+                         "values first (run_arrays takes NaN as a refused interval)")
+    a = np.asarray(values)
+    if a.dtype.kind not in "iuf" or a.ndim != 1:
+        raise ValueError(f"run_arrays: {name} must be a 1-D array of real numbers (got "
+                         f"{a.ndim}-D of {a.dtype})")
+    return np.ascontiguousarray(a, dtype=np.float64)
 
 
 OUTPUT_COLUMNS = ("heading_rad", "raw_heading_rad", "dpsi_rad", "drift_rad_per_unit",
