@@ -18,8 +18,10 @@ from hde_link.core.types import (
     MAX_POSE_M,
     MAX_POSE_THETA_RAD,
     Interval,
+    pose_jump,
     real_number,
     real_numbers,
+    within,
 )
 
 
@@ -67,6 +69,21 @@ def _checked(inc: Increment) -> Increment:
     return inc
 
 
+class PoseJumpError(ValueError):
+    """A pose that does not follow the previous one as wheel odometry does (`pose_jump`):
+    taken as an odometry reset, so the odometry goes on from it and the jump is not travel."""
+
+
+def _pose(x_m: float, y_m: float, theta_rad: float) -> tuple[float, float, float]:
+    pose = real_numbers(("x_m", "y_m", "theta_rad"), (x_m, y_m, theta_rad))
+    if not (abs(pose[0]) <= MAX_POSE_M and abs(pose[1]) <= MAX_POSE_M
+            and abs(pose[2]) <= MAX_POSE_THETA_RAD):
+        raise ValueError(f"record refused, the state is kept: pose not finite or beyond "
+                         f"any odometry (|x|, |y| <= {MAX_POSE_M:g} m, |theta| <= "
+                         f"{MAX_POSE_THETA_RAD:g} rad): {pose}")
+    return pose
+
+
 class PoseOdometry:
     """Consecutive odometry poses (x, y, theta), e.g. CARMEN ODOM lines."""
 
@@ -77,34 +94,51 @@ class PoseOdometry:
         """The increment since the previous pose; None for the first pose.
 
         Raises:
+            PoseJumpError: the pose jumped from the previous one (`pose_jump`: more than 5 m or
+                150 deg): taken as an odometry reset, the next increment is from this pose.
             ValueError: a value that is not a finite real number, a pose beyond any
                 odometry, or an increment beyond any mover (`Increment.problem`); the
                 previous pose is kept.
         """
-        pose = real_numbers(("x_m", "y_m", "theta_rad"), (x_m, y_m, theta_rad))
-        if not (abs(pose[0]) <= MAX_POSE_M and abs(pose[1]) <= MAX_POSE_M
-                and abs(pose[2]) <= MAX_POSE_THETA_RAD):
-            raise ValueError(f"record refused, the state is kept: pose not finite or beyond "
-                             f"any odometry (|x|, |y| <= {MAX_POSE_M:g} m, |theta| <= "
-                             f"{MAX_POSE_THETA_RAD:g} rad): {pose}")
+        pose = _pose(x_m, y_m, theta_rad)
         last = self._last
         if last is None:
             self._last = pose
             return None
-        inc = _checked(Increment(dt_s, math.remainder(pose[2] - last[2], math.tau),
-                                 pose[0] - last[0], pose[1] - last[1]))
+        dx, dy, dth = pose[0] - last[0], pose[1] - last[1], pose[2] - last[2]
+        jump = pose_jump(dx, dy, dth)
+        if jump is not None:
+            _checked(Increment(dt_s, 0.0, 0.0, 0.0))  # a bad dt_s is refused as anywhere
+            self._last = pose
+            raise PoseJumpError(f"{jump}: taken as an odometry reset, the odometry goes on from "
+                           f"{pose} and the jump is not travel")
+        inc = _checked(Increment(dt_s, math.remainder(dth, math.tau), dx, dy))
         self._last = pose
         return inc
+
+    def reset(self, x_m: float, y_m: float, theta_rad: float) -> None:
+        """The odometry was reset: the next increment is from this pose (no travel to it).
+
+        Raises:
+            ValueError: as `push` for a pose; the previous pose is kept.
+        """
+        self._last = _pose(x_m, y_m, theta_rad)
+
+
+#: Largest track width of `WheelDistances`, m (a mining truck's is under 10 m).
+MAX_TRACK_WIDTH_M = 100.0
 
 
 class WheelDistances:
     """Left and right wheel travel per record with a track width (differential drive)."""
 
     def __init__(self, track_width_m: float, psi0_rad: float = 0.0) -> None:
-        if not (math.isfinite(track_width_m) and track_width_m > 0):
-            raise ValueError(f"track_width_m: {track_width_m!r} must be a positive number")
-        self.track_width_m = track_width_m
-        self._psi_rad = psi0_rad
+        width = real_number("track_width_m", track_width_m)
+        if not 0 < width <= MAX_TRACK_WIDTH_M:
+            raise ValueError(f"track_width_m: {track_width_m!r} must be a positive number of "
+                             f"metres, at most {MAX_TRACK_WIDTH_M:g}")
+        self.track_width_m = width
+        self._psi_rad = within("psi0_rad", psi0_rad, MAX_POSE_THETA_RAD, "any heading")
 
     def push(self, d_left_m: float, d_right_m: float, dt_s: float = 0.0) -> Increment:
         """The increment for wheel travels (m) since the previous record.
@@ -122,7 +156,7 @@ class SpeedYawRate:
     """Forward speed and yaw rate over a time step (a Segway, a robot's /odom twist)."""
 
     def __init__(self, psi0_rad: float = 0.0) -> None:
-        self._psi_rad = psi0_rad
+        self._psi_rad = within("psi0_rad", psi0_rad, MAX_POSE_THETA_RAD, "any heading")
 
     def push(self, speed_m_s: float, yaw_rate_rad_s: float, dt_s: float) -> Increment:
         """The increment for a speed (m/s) and yaw rate (rad/s) held over `dt_s` (s).
@@ -147,30 +181,55 @@ def _arc(src: WheelDistances | SpeedYawRate, ds_m: float, dpsi_rad: float,
     return inc
 
 
+#: Largest `interval_m` (m) and `interval_deg` (deg) of `TravelIntervals`: an interval
+#: closed later than that would be beyond the core's bounds (`Interval`).
+MAX_INTERVAL_M = MAX_LENGTH_M
+MAX_INTERVAL_DEG = math.degrees(MAX_DPSI_RAD)
+
+
 class TravelIntervals:
     """Groups increments into intervals of travel (distance or turn, whichever first).
 
-    interval_m: distance that closes an interval, m (0 = every increment is an interval).
-    interval_deg: turn that closes an interval, deg.
+    interval_m: distance that closes an interval, m (0 .. MAX_INTERVAL_M; 0 = every
+        increment is an interval).
+    interval_deg: turn that closes an interval, deg (> 0, <= MAX_INTERVAL_DEG).
+
+    An interval is also closed early, before the increment that would take it beyond the
+    core's bounds (a week parked, ten turns on the spot): good increments are never lost
+    to a refused interval.
     """
 
     def __init__(self, interval_m: float = 0.3, interval_deg: float = 15.0) -> None:
-        if not (interval_m >= 0 and interval_deg > 0):
-            raise ValueError("interval_m must be >= 0 and interval_deg > 0")
-        self.interval_m = interval_m
-        self.interval_rad = math.radians(interval_deg)
+        m, deg = real_number("interval_m", interval_m), real_number("interval_deg", interval_deg)
+        if not 0 <= m <= MAX_INTERVAL_M:
+            raise ValueError(f"interval_m: {interval_m!r} must be 0 .. {MAX_INTERVAL_M:g} m")
+        if not 0 < deg <= MAX_INTERVAL_DEG:
+            raise ValueError(f"interval_deg: {interval_deg!r} must be more than 0, at most "
+                             f"{MAX_INTERVAL_DEG:g} deg")
+        self.interval_m = m
+        self.interval_rad = math.radians(deg)
         self._t_s = self._dpsi = self._len_m = 0.0
         self._count = 0
+        self._last_index = 0
 
-    def push(self, inc: Increment, index: int) -> Interval | None:
-        """Adds one increment (record `index`); returns an interval when one closes."""
+    def push(self, inc: Increment, index: int) -> tuple[Interval, ...]:
+        """Adds one increment (record `index`, `inc` within `Increment.problem`'s bounds);
+        returns the intervals it closes: none, one, or two when the open interval had to be
+        closed early (see the class) before this increment."""
+        early = None
+        if self._count and not (self._t_s + inc.duration_s <= MAX_DURATION_S
+                                and abs(self._dpsi + inc.dpsi_rad) <= MAX_DPSI_RAD
+                                and self._len_m + inc.length_m <= MAX_LENGTH_M):
+            early = self._close(self._last_index)
         self._t_s += inc.duration_s
         self._dpsi += inc.dpsi_rad
         self._len_m += inc.length_m
         self._count += 1
+        self._last_index = index
         if self._len_m >= self.interval_m or abs(self._dpsi) >= self.interval_rad:
-            return self._close(index)
-        return None
+            last = self._close(index)
+            return (last,) if early is None else (early, last)
+        return () if early is None else (early,)
 
     def flush(self, index: int) -> Interval | None:
         """Closes the interval in progress (end of a log), if any."""

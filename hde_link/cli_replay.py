@@ -133,7 +133,8 @@ def summary(track: Track, path: Path, fmt: str, profile: str, method: str) -> st
              f"{cor:.2f} deg (correction {cor - raw:+.2f} deg; unwrapped, CCW)"]
     if h is not None:
         lines.append(f"  core      {h.intervals} intervals: {h.compliant_intervals} compliant, "
-                     f"{h.suspended_intervals} suspended, {h.rejected} rejected")
+                     f"{h.suspended_intervals} suspended"
+                     + (f"; {h.rejected} records rejected" if h.rejected else ""))
     skips = [n for n in track.notes if n.startswith("skipped")]
     repaired = any(n.startswith("IMU samples repaired") for n in track.notes)
     skipped = skips[0].removeprefix("skipped ") if skips else (

@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from hde_link.adapters.foot_pdr import PdrSettings
+from hde_link.adapters.wheel_odometry import TravelIntervals
 from hde_link.core import Settings, settings_for
 from hde_link.io.text import read_text
 from hde_link.profiles import profile_names, shipped_profile
@@ -30,9 +31,9 @@ class IntervalSettings:
     """How wheel-odometry records are grouped into the core's intervals."""
 
     interval_m: float = 0.3
-    """Travel that closes an interval, m (0 = every record is an interval)."""
+    """Travel that closes an interval, m (0 .. 1000; 0 = every record is an interval)."""
     interval_deg: float = 15.0
-    """Turn that closes an interval, deg (> 0)."""
+    """Turn that closes an interval, deg (more than 0, at most 3600: ten turns)."""
 
 
 @dataclass(frozen=True)
@@ -73,8 +74,13 @@ def load_profile(name_or_path: str | Path) -> Profile:
 
 def _locate(arg: str) -> tuple[str, str, str]:
     path = Path(arg)
-    if path.is_file():
-        return read_text(path), str(path), path.name.removesuffix(".toml")
+    try:
+        if path.is_file():
+            return read_text(path), str(path), path.name.removesuffix(".toml")
+        if path.exists():
+            raise ValueError(f"profile file {arg} is not a regular file")
+    except OSError as exc:  # a name too long, a file that cannot be read
+        raise ValueError(f"profile file {arg}: {exc.strerror or exc}") from None
     if arg in profile_names():
         shipped = shipped_profile(arg)
         return shipped.read_text(encoding="utf-8"), f"profile {arg} ({shipped})", arg
@@ -106,8 +112,10 @@ def profile_from_dict(data: dict[str, Any], source: str = "<dict>",
         raise ValueError(f"{source}: base: {base!r} is not one of {', '.join(BASES)}")
     core = _apply(source, "core", settings_for(base), data.get("core", {}))
     intervals = _apply(source, "intervals", IntervalSettings(), data.get("intervals", {}))
-    if not (intervals.interval_m >= 0 and intervals.interval_deg > 0):
-        raise ValueError(f"{source}: [intervals] interval_m must be >= 0 and interval_deg > 0")
+    try:  # the grouping's own range checks
+        TravelIntervals(intervals.interval_m, intervals.interval_deg)
+    except ValueError as exc:
+        raise ValueError(f"{source}: [intervals] {exc}") from None
     pdr = _apply(source, "pdr", PdrSettings(), data.get("pdr", {}))
     return Profile(name or Path(source).stem, source, data.get("description", ""), base, core,
                    intervals, pdr)

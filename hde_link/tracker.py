@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 
 from hde_link.adapters.wheel_odometry import Increment, TravelIntervals
 from hde_link.core import Correction, Corrector, Interval, Settings, State
+from hde_link.core.types import MAX_POSE_M, MAX_POSE_THETA_RAD, within
 
 
 @dataclass(frozen=True, slots=True)
@@ -23,7 +24,12 @@ class Pose:
 
 @dataclass
 class Health:
-    """Counters a user can read at any time."""
+    """Counters a user can read at any time.
+
+    records: source records taken; rejected: records refused (an increment no mover makes),
+    which changed nothing; intervals: intervals the core corrected, of which
+    suspended_intervals and compliant_intervals (`Correction`); last: the last correction.
+    """
 
     records: int = 0
     intervals: int = 0
@@ -51,12 +57,17 @@ class Tracker:
 
     def __init__(self, settings: Settings, intervals: TravelIntervals, psi0_rad: float = 0.0,
                  x0_m: float = 0.0, y0_m: float = 0.0) -> None:
+        if not isinstance(intervals, TravelIntervals):
+            raise ValueError(f"intervals: not a TravelIntervals ({type(intervals).__name__})")
+        psi0 = within("psi0_rad", psi0_rad, MAX_POSE_THETA_RAD, "any heading")
+        x0, y0 = (within(n, v, MAX_POSE_M, "any odometry") for n, v in (("x0_m", x0_m),
+                                                                          ("y0_m", y0_m)))
         self.settings = settings
         self._intervals = intervals
-        self._core = Corrector(settings, psi0_rad)
-        self._raw_rad = psi0_rad
+        self._core = Corrector(settings, psi0)
+        self._raw_rad = psi0
         self._offset_rad = 0.0
-        self._pose = Pose(psi0_rad, psi0_rad, x0_m, y0_m, x0_m, y0_m)
+        self._pose = Pose(psi0, psi0, x0, y0, x0, y0)
         self.health = Health()
 
     @property
@@ -80,8 +91,7 @@ class Tracker:
             return self._pose
         h.records += 1
         self._raw_rad += inc.dpsi_rad
-        interval = self._intervals.push(inc, index)
-        if interval is not None:
+        for interval in self._intervals.push(inc, index):
             self._apply(interval)
         return self._advance(inc)
 
@@ -95,11 +105,9 @@ class Tracker:
         return self._pose
 
     def _apply(self, interval: Interval) -> None:
-        try:
-            corr = self._core.push(interval)
-        except ValueError:
-            self.health.rejected += 1
-            return
+        # within the core's bounds: its increments were, and TravelIntervals closes an
+        # interval before it would leave them
+        corr = self._core.push(interval)
         h = self.health
         h.intervals += 1
         h.suspended_intervals += corr.suspended

@@ -139,6 +139,21 @@ def test_a_lenient_odometry_reset_costs_one_line_and_the_track_does_not_jump(tmp
     assert any("taken up again" in n and "line 53" in n for n in track.notes)
 
 
+def test_a_reset_of_kilometres_and_a_clock_jump_of_months_replay_in_lenient(tmp_path):
+    from hde_link.core import Settings
+    from hde_link.replay import replay_carmen
+
+    lines = [_odom(i, 0.1 * i + (2000.0 if i >= 50 else 0.0), i + (1e7 if i >= 150 else 0))
+             for i in range(200)]
+    path = _log(tmp_path, lines)
+    track = replay_carmen(path, Settings(), lenient=True)
+    assert float(track.distance_m[-1]) == pytest.approx(0.1 * 197, abs=1e-6)
+    assert track.health is not None and track.health.rejected == 0
+    assert any("jumps ahead more than 604800 s" in n and "line 152" in n for n in track.notes)
+    with pytest.raises(InputError, match=r"x.odom.log:152: timestamp jumps ahead"):
+        replay_carmen(path, Settings(), lenient=True, strict_time=True)
+
+
 def test_a_lenient_single_outlier_line_costs_one_line_and_is_no_restart(tmp_path):
     lines = [_odom(i, 0.1 * i, i) for i in range(20)]
     lines[5] = _odom(5, 40.0, 5)

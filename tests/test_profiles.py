@@ -56,6 +56,9 @@ def test_a_file_overrides_only_what_it_names(tmp_path: Path) -> None:
     ("[core]\ndominant_directions = 6\n", "dominant_directions: 6 is not 0, 4 or 8"),
     ("[core]\nwindow_m = inf\n", "[core] window_m: must be a finite number"),
     ("[intervals]\ninterval_m = -1\n", "[intervals] interval_m: must be >= 0"),
+    ("[intervals]\ninterval_m = 2000\n", "[intervals] interval_m: 2000.0 must be 0 .. 1000 m"),
+    ("[intervals]\ninterval_deg = 4000\n", "[intervals] interval_deg: 4000.0 must be more"),
+    ("[intervals]\ninterval_deg = 0\n", "[intervals] interval_deg: 0.0 must be more than 0"),
     ("[pdr]\nbias_max_s = nan\n", "[pdr] bias_max_s: must be a finite number"),
     ("colour = 'red'\n", "unknown key 'colour'"),
     ("base = 'boat'\n", "base: 'boat' is not one of"),
@@ -83,6 +86,11 @@ def test_unknown_name_or_missing_file(tmp_path: Path) -> None:
         load_profile("boat")
     with pytest.raises(ValueError, match="does not exist"):
         load_profile(str(tmp_path / "gone.toml"))
+    for not_a_file in (tmp_path, Path("/dev/null")):
+        with pytest.raises(ValueError, match="is not a regular file"):
+            load_profile(not_a_file)
+    with pytest.raises(ValueError, match="name too long"):
+        load_profile(tmp_path / ("x" * 300 + ".toml"))
 
 
 def test_replay_uses_the_profile_and_reports_its_errors(

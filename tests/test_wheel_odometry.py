@@ -7,11 +7,16 @@ import math
 import pytest
 from hde_link.adapters.wheel_odometry import (
     Increment,
+    PoseJumpError,
     PoseOdometry,
     SpeedYawRate,
     TravelIntervals,
     WheelDistances,
 )
+
+from hde_link.core import settings_for
+from hde_link.core.types import MAX_DURATION_S
+from hde_link.tracker import Tracker
 
 
 def test_poses_give_increments_in_the_odometry_frame():
@@ -46,14 +51,14 @@ def test_speed_and_yaw_rate_integrate_an_arc():
 def test_intervals_close_after_a_distance_or_a_turn_and_sum_what_they_hold():
     iv = TravelIntervals(interval_m=0.3, interval_deg=15.0)
     step = Increment(0.1, 0.0, 0.1, 0.0)
-    assert iv.push(step, 1) is None and iv.push(step, 2) is None
-    out = iv.push(step, 3)
-    assert out is not None and out.index == 3 and out.length_m == pytest.approx(0.3)
+    assert iv.push(step, 1) == () and iv.push(step, 2) == ()
+    (out,) = iv.push(step, 3)
+    assert out.index == 3 and out.length_m == pytest.approx(0.3)
     assert out.duration_s == pytest.approx(0.3)
     spin = Increment(0.0, math.radians(8.0), 0.0, 0.0)  # turning in place
-    assert iv.push(spin, 4) is None
-    out = iv.push(spin, 5)
-    assert out is not None and out.length_m == 0.0 and math.degrees(out.dpsi_rad) == 16.0
+    assert iv.push(spin, 4) == ()
+    (out,) = iv.push(spin, 5)
+    assert out.length_m == 0.0 and math.degrees(out.dpsi_rad) == 16.0
     assert iv.flush(6) is None
     iv.push(step, 7)
     tail = iv.flush(7)
@@ -80,9 +85,6 @@ def test_a_bad_record_is_refused_and_the_sources_go_on_as_if_it_never_came(bad):
 
 
 def test_the_tracker_counts_an_impossible_increment_and_keeps_its_pose():
-    from hde_link.core import settings_for
-    from hde_link.tracker import Tracker
-
     tr = Tracker(settings_for("robot"), TravelIntervals())
     for k in range(10):
         tr.push(Increment(0.1, 0.0, 0.05, 0.0), k)
@@ -93,3 +95,85 @@ def test_the_tracker_counts_an_impossible_increment_and_keeps_its_pose():
         assert tr.push(bad, 10 + k) == pose
     assert tr.health.rejected == 6 and tr.health.records == 10
     assert tr.push(Increment(0.1, 0.0, 0.05, 0.0), 20).raw_x_m == pytest.approx(0.55)
+
+
+@pytest.mark.parametrize("jump", [(7.0, 0.0, 0.0), (2000.0, 0.0, 0.0), (0.0, 0.0, 3.0)])
+def test_a_pose_jump_is_taken_as_a_reset_and_the_odometry_goes_on_from_the_new_pose(jump):
+    odo = PoseOdometry()
+    odo.push(1.0, 1.0, 0.0)
+    odo.push(1.1, 1.0, 0.0, 0.1)
+    x, y, th = 1.1 + jump[0], 1.0 + jump[1], jump[2]
+    with pytest.raises(PoseJumpError, match="taken as an odometry reset"):
+        odo.push(x, y, th, 0.1)
+    inc = odo.push(x + 0.1, y, th, 0.1)  # from the new pose: not stuck, the jump not travel
+    assert inc is not None and (inc.dx_m, inc.dy_m, inc.dpsi_rad) == pytest.approx((0.1, 0, 0))
+    with pytest.raises(ValueError, match="refused"):  # a bad time with a jump: nothing moves
+        odo.push(x + 50.0, y, th, -1.0)
+    assert odo.push(x + 0.2, y, th).dx_m == pytest.approx(0.1)
+
+
+def test_a_reset_moves_the_odometry_without_travel_and_checks_the_pose():
+    odo = PoseOdometry()
+    odo.push(0.0, 0.0, 0.0)
+    odo.reset(3000.0, -5.0, 1.0)
+    assert odo.push(3000.0, -4.9, 1.0).dy_m == pytest.approx(0.1)
+    with pytest.raises(ValueError, match="beyond any odometry"):
+        odo.reset(1e9, 0.0, 0.0)
+    assert odo.push(3000.0, -4.8, 1.0).dy_m == pytest.approx(0.1)
+
+
+@pytest.mark.parametrize(("inc", "n"), [
+    (Increment(3 * 24 * 3600.0, 0.0, 0.0, 0.0), 6),   # parked for two and a half weeks
+    (Increment(0.0, 9.0, 0.0, 0.0), 12),               # spinning on the spot: 108 rad
+    (Increment(0.1, 0.0, 300.0, 0.0), 5),              # 1500 m, with an interval of 2 km
+])
+def test_good_increments_are_never_lost_to_an_interval_beyond_the_core(inc, n):
+    intervals = TravelIntervals(interval_m=1000.0, interval_deg=3600.0)
+    tr = Tracker(settings_for("robot"), intervals)
+    for k in range(n):
+        tr.push(inc, k)
+    tr.finish(n)
+    h = tr.health
+    assert h.rejected == 0 and h.records == n and h.intervals >= 2
+    assert tr.pose.raw_heading_rad == pytest.approx(n * inc.dpsi_rad)
+    assert tr.pose.raw_x_m == pytest.approx(n * inc.dx_m)
+    iv = TravelIntervals(interval_m=1000.0, interval_deg=3600.0)
+    closed = [c for k in range(n) for c in iv.push(inc, k)]
+    closed.append(iv.flush(n))
+    assert sum(c.duration_s for c in closed) == pytest.approx(n * inc.duration_s)
+    assert sum(c.dpsi_rad for c in closed) == pytest.approx(n * inc.dpsi_rad)
+    assert all(c.duration_s <= MAX_DURATION_S and abs(c.dpsi_rad) <= 20 * math.pi
+               and c.length_m <= 1000.0 for c in closed)
+
+
+def test_an_early_close_and_a_regular_one_come_from_the_same_increment_in_order():
+    iv = TravelIntervals(interval_m=1000.0, interval_deg=15.0)
+    assert iv.push(Increment(MAX_DURATION_S - 1.0, 0.0, 0.0, 0.0), 1) == ()
+    early, last = iv.push(Increment(2.0, 0.0, 1000.0, 0.0), 2)
+    assert (early.index, early.length_m, early.duration_s) == (1, 0.0, MAX_DURATION_S - 1.0)
+    assert (last.index, last.length_m, last.duration_s) == (2, 1000.0, 2.0)
+
+
+@pytest.mark.parametrize(("make", "named"), [
+    (lambda: WheelDistances("0.5"), "track_width_m is not a real number"),
+    (lambda: WheelDistances(True), "track_width_m is not a real number"),
+    (lambda: WheelDistances(math.nan), "track_width_m: nan must be a positive"),
+    (lambda: WheelDistances(-0.5), "track_width_m: -0.5 must be a positive"),
+    (lambda: WheelDistances(1e6), "at most 100"),
+    (lambda: WheelDistances(0.5, math.nan), "psi0_rad: nan is not finite"),
+    (lambda: WheelDistances(0.5, "0"), "psi0_rad is not a real number"),
+    (lambda: SpeedYawRate(math.inf), "psi0_rad: inf is not finite"),
+    (lambda: SpeedYawRate(None), "psi0_rad is not a real number"),
+    (lambda: TravelIntervals("0.3"), "interval_m is not a real number"),
+    (lambda: TravelIntervals(math.nan), "interval_m: nan must be 0 .. 1000"),
+    (lambda: TravelIntervals(2000.0), "interval_m: 2000.0 must be 0 .. 1000"),
+    (lambda: TravelIntervals(0.3, 0.0), "interval_deg: 0.0 must be more than 0"),
+    (lambda: TravelIntervals(0.3, 4000.0), "at most 3600"),
+    (lambda: Tracker(settings_for("robot"), TravelIntervals(), math.nan), "psi0_rad: nan"),
+    (lambda: Tracker(settings_for("robot"), TravelIntervals(), 0.0, "1"), "x0_m is not a real"),
+    (lambda: Tracker(settings_for("robot"), TravelIntervals(), 0.0, 0.0, math.inf), "y0_m: inf"),
+    (lambda: Tracker(settings_for("robot"), None), "intervals: not a TravelIntervals"),
+])
+def test_a_bad_start_value_is_a_clear_error_naming_it(make, named):
+    with pytest.raises(ValueError, match=named.replace(".", r"\.").replace("(", r"\(")):
+        make()

@@ -15,6 +15,25 @@ MAX_DURATION_S = 7 * 24 * 3600.0
 #: the millimetres (or the sum of two overflows); not a robot's odometry.
 MAX_POSE_M = 1e7
 MAX_POSE_THETA_RAD = 1e4
+#: Largest step (m) and heading change (rad) between two consecutive odometry poses: beyond
+#: them the odometry was reset or corrupted, the step is not travel.
+MAX_POSE_STEP_M = 5.0
+MAX_POSE_TURN_RAD = math.radians(150.0)
+
+
+def pose_jump(dx_m: float, dy_m: float, dtheta_rad: float,
+              since: str = "the previous pose") -> str | None:
+    """Why a step (dx_m, dy_m, dtheta_rad) between consecutive odometry poses is not wheel
+    odometry (a pose or heading jump), or None when it is one; `since` names the pose the
+    step is from, for the message."""
+    step_m = math.hypot(dx_m, dy_m)
+    if step_m > MAX_POSE_STEP_M:
+        return f"pose jumps more than {MAX_POSE_STEP_M:g} m ({step_m:.2f} m since {since})"
+    turn_rad = abs(math.remainder(dtheta_rad, math.tau))
+    if turn_rad > MAX_POSE_TURN_RAD:
+        return (f"heading jumps more than {math.degrees(MAX_POSE_TURN_RAD):g} deg "
+                f"({math.degrees(turn_rad):.1f} deg since {since})")
+    return None
 
 
 def real_number(name: str, value: object) -> float:
@@ -26,6 +45,17 @@ def real_number(name: str, value: object) -> float:
         return float(value)
     except (TypeError, OverflowError):
         raise ValueError(f"{name} is not a real number ({value!r})") from None
+
+
+def within(name: str, value: object, limit: float, what: str) -> float:
+    """`value` as a float if it is a real number with |value| <= `limit` (so finite); else
+    ValueError naming it and `what` it must be (e.g. "any heading", with the unit in
+    `limit`'s message)."""
+    v = real_number(name, value)
+    if not abs(v) <= limit:
+        raise ValueError(f"{name}: {value!r} is not finite or beyond {what} "
+                         f"(|{name}| <= {limit:g})")
+    return v
 
 
 def real_numbers(names: tuple[str, ...], values: tuple[object, ...]) -> tuple[float, ...]:

@@ -14,14 +14,10 @@ from pathlib import Path
 
 import numpy as np
 
-from hde_link.core.types import MAX_POSE_M, MAX_POSE_THETA_RAD
+from hde_link.core.types import MAX_DURATION_S, MAX_POSE_M, MAX_POSE_THETA_RAD, pose_jump
 from hde_link.io.errors import InputError, SkipCounter
 from hde_link.io.text import parse_number, read_text
 
-#: A pose jump larger than this between two ODOM lines is not wheel odometry, m.
-MAX_STEP_M = 5.0
-#: A heading jump larger than this between two ODOM lines is not wheel odometry, rad.
-MAX_TURN_RAD = math.radians(150.0)
 #: Largest |x|, |y| (m), |theta| (rad) and |timestamp| (s) taken for a pose (the core's
 #: bounds of an odometry pose).
 MAX_ABS = {"x": MAX_POSE_M, "y": MAX_POSE_M, "theta": MAX_POSE_THETA_RAD, "timestamp": 1e12}
@@ -80,17 +76,9 @@ def _parse_odom(fields: list[str], lineno: int, path: str) -> Pose:
 
 
 def _jump(prev: Pose, cur: Pose) -> str | None:
-    """Why `cur` does not follow `prev` as wheel odometry does (a pose or heading jump), or
-    None when it does."""
-    step_m = math.hypot(cur[0] - prev[0], cur[1] - prev[1])
-    if step_m > MAX_STEP_M:
-        return (f"pose jumps more than {MAX_STEP_M:g} m ({step_m:.2f} m since the previous "
-                "ODOM line)")
-    turn_rad = abs(math.remainder(cur[2] - prev[2], math.tau))
-    if turn_rad > MAX_TURN_RAD:
-        return (f"heading jumps more than {math.degrees(MAX_TURN_RAD):g} deg "
-                f"({math.degrees(turn_rad):.1f} deg since the previous line)")
-    return None
+    """Why `cur` does not follow `prev` as wheel odometry does (`pose_jump`), or None."""
+    return pose_jump(cur[0] - prev[0], cur[1] - prev[1], cur[2] - prev[2],
+                     "the previous ODOM line")
 
 
 def _odom_name(word: str) -> bool:
@@ -192,13 +180,16 @@ def read_carmen(path: str | Path, *, lenient: bool = False, strict_time: bool = 
 
 
 def _check_time(log: OdomLog, strict: bool, path: str) -> list[str]:
-    """Backwards or frozen timestamps: an error when `strict`, else a counted note.
+    """Backwards, frozen or week-long steps of the timestamps: an error when `strict`, else
+    a counted note.
 
-    The robot adapter works on travel, so a bad clock costs nothing but the `t_s` column.
+    The robot adapter works on travel, so a bad clock costs nothing but the `t_s` column
+    (replay takes a step back as 0 s, one of more than a week as a week).
     """
     dt = np.diff(log.t_s)
     notes = []
-    for bad, what in ((dt < 0, "goes backwards"), (dt == 0, "stands still")):
+    for bad, what in ((dt < 0, "goes backwards"), (dt == 0, "stands still"),
+                      (dt > MAX_DURATION_S, f"jumps ahead more than {MAX_DURATION_S:g} s")):
         if bad.any():
             first = int(np.argmax(bad)) + 1
             if strict:
