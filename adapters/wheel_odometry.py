@@ -75,6 +75,7 @@ class PoseJumpError(ValueError):
 
 
 def _pose(x_m: float, y_m: float, theta_rad: float) -> tuple[float, float, float]:
+    """The pose as floats, if it is one an odometry gives; else the ValueError `push` says."""
     pose = real_numbers(("x_m", "y_m", "theta_rad"), (x_m, y_m, theta_rad))
     if not (abs(pose[0]) <= MAX_POSE_M and abs(pose[1]) <= MAX_POSE_M
             and abs(pose[2]) <= MAX_POSE_THETA_RAD):
@@ -110,8 +111,8 @@ class PoseOdometry:
         if jump is not None:
             _checked(Increment(dt_s, 0.0, 0.0, 0.0))  # a bad dt_s is refused as anywhere
             self._last = pose
-            raise PoseJumpError(f"{jump}: taken as an odometry reset, the odometry goes on from "
-                           f"{pose} and the jump is not travel")
+            raise PoseJumpError(f"{jump}: taken as an odometry reset, the odometry goes on "
+                                f"from {pose} and the jump is not travel")
         inc = _checked(Increment(dt_s, math.remainder(dth, math.tau), dx, dy))
         self._last = pose
         return inc
@@ -138,7 +139,7 @@ class WheelDistances:
             raise ValueError(f"track_width_m: {track_width_m!r} must be a positive number of "
                              f"metres, at most {MAX_TRACK_WIDTH_M:g}")
         self.track_width_m = width
-        self._psi_rad = within("psi0_rad", psi0_rad, MAX_POSE_THETA_RAD, "any heading")
+        self._psi_rad = within("psi0_rad", psi0_rad, MAX_POSE_THETA_RAD, "rad", "any heading")
 
     def push(self, d_left_m: float, d_right_m: float, dt_s: float = 0.0) -> Increment:
         """The increment for wheel travels (m) since the previous record.
@@ -156,7 +157,7 @@ class SpeedYawRate:
     """Forward speed and yaw rate over a time step (a Segway, a robot's /odom twist)."""
 
     def __init__(self, psi0_rad: float = 0.0) -> None:
-        self._psi_rad = within("psi0_rad", psi0_rad, MAX_POSE_THETA_RAD, "any heading")
+        self._psi_rad = within("psi0_rad", psi0_rad, MAX_POSE_THETA_RAD, "rad", "any heading")
 
     def push(self, speed_m_s: float, yaw_rate_rad_s: float, dt_s: float) -> Increment:
         """The increment for a speed (m/s) and yaw rate (rad/s) held over `dt_s` (s).

@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 
 from hde_link.adapters.wheel_odometry import Increment, TravelIntervals
 from hde_link.core import Correction, Corrector, Interval, Settings, State
-from hde_link.core.types import MAX_POSE_M, MAX_POSE_THETA_RAD, within
+from hde_link.core.types import MAX_POSE_M, within
 
 
 @dataclass(frozen=True, slots=True)
@@ -59,12 +59,12 @@ class Tracker:
                  x0_m: float = 0.0, y0_m: float = 0.0) -> None:
         if not isinstance(intervals, TravelIntervals):
             raise ValueError(f"intervals: not a TravelIntervals ({type(intervals).__name__})")
-        psi0 = within("psi0_rad", psi0_rad, MAX_POSE_THETA_RAD, "any heading")
-        x0, y0 = (within(n, v, MAX_POSE_M, "any odometry") for n, v in (("x0_m", x0_m),
+        x0, y0 = (within(n, v, MAX_POSE_M, "m", "any odometry") for n, v in (("x0_m", x0_m),
                                                                           ("y0_m", y0_m)))
+        self._core = Corrector(settings, psi0_rad)  # checks the settings and psi0_rad
+        psi0 = float(psi0_rad)
         self.settings = settings
         self._intervals = intervals
-        self._core = Corrector(settings, psi0)
         self._raw_rad = psi0
         self._offset_rad = 0.0
         self._pose = Pose(psi0, psi0, x0, y0, x0, y0)

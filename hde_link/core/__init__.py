@@ -77,7 +77,7 @@ def initial_state(settings: Settings, psi0_rad: float = 0.0) -> State:
     if not isinstance(settings, Settings):
         raise ValueError(f"settings: not a Settings ({type(settings).__name__}): use "
                          "settings_for or a profile's")
-    psi0 = _t.within("psi0_rad", psi0_rad, _t.MAX_POSE_THETA_RAD, "any heading")
+    psi0 = _t.within("psi0_rad", psi0_rad, _t.MAX_POSE_THETA_RAD, "rad", "any heading")
     params = pack(settings)
     _PACKED[id(settings)] = (settings, params.tobytes())
     if len(_PACKED) > 256:  # settings made in a loop: forget the oldest

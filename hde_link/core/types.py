@@ -47,14 +47,13 @@ def real_number(name: str, value: object) -> float:
         raise ValueError(f"{name} is not a real number ({value!r})") from None
 
 
-def within(name: str, value: object, limit: float, what: str) -> float:
+def within(name: str, value: object, limit: float, unit: str, what: str) -> float:
     """`value` as a float if it is a real number with |value| <= `limit` (so finite); else
-    ValueError naming it and `what` it must be (e.g. "any heading", with the unit in
-    `limit`'s message)."""
+    ValueError naming it, the `limit` in `unit` and `what` it must be (e.g. "any heading")."""
     v = real_number(name, value)
     if not abs(v) <= limit:
         raise ValueError(f"{name}: {value!r} is not finite or beyond {what} "
-                         f"(|{name}| <= {limit:g})")
+                         f"(|{name}| <= {limit:g} {unit})")
     return v
 
 
