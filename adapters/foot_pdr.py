@@ -17,7 +17,7 @@ from dataclasses import dataclass, field, fields
 import numpy as np
 
 from hde_link.angles import wrap_rad_array
-from hde_link.core.types import Interval
+from hde_link.core.types import Interval, real_number
 from hde_link.io.imu_csv import ImuRecording
 
 from .stance import attitude_from_gravity, initial_standstill, runs, stance_mask
@@ -63,18 +63,32 @@ class PdrSettings:
     """Strides shorter than this keep the previous stride heading (atan2 of ~0 is noise), m."""
 
     def __post_init__(self) -> None:
-        """Every setting finite and > 0, except stance_min_s and min_stride_m (>= 0) and
-        zupt_fraction (in (0, 1]). Raises ValueError naming the setting."""
+        """Every setting a real number > 0, except stance_min_s and min_stride_m (>= 0) and
+        zupt_fraction (in (0, 1]), and at most its bound in `_MAX` (beyond any gait or
+        sensor; larger numbers overflow the filter). Raises ValueError naming the setting."""
         for f in fields(self):
-            value = getattr(self, f.name)
+            value, top = real_number(f.name, getattr(self, f.name)), _MAX[f.name]
             if f.name in ("stance_min_s", "min_stride_m"):
-                ok, rule = value >= 0, "a finite number >= 0"
+                ok, rule = value >= 0, f"a number >= 0 and at most {top:g}"
             elif f.name == "zupt_fraction":
-                ok, rule = 0 < value <= 1, "in (0, 1]"
+                ok, rule = value > 0, "in (0, 1]"
             else:
-                ok, rule = value > 0, "a finite number > 0"
-            if not (ok and math.isfinite(value)):
-                raise ValueError(f"{f.name}: {value!r} must be {rule}")
+                ok, rule = value > 0, f"a number > 0 and at most {top:g}"
+            if not (ok and value <= top):
+                raise ValueError(f"{f.name}: {getattr(self, f.name)!r} must be {rule}")
+
+
+#: Largest value of each PdrSettings field: times in s (a standstill of ten minutes, a
+#: stance of two seconds), rates rad/s, forces m/s^2 (beyond any sensor), lengths m.
+_MAX = {"bias_max_s": 600.0, "still_min_s": 60.0, "still_window_s": 10.0,
+        "still_gyro_std_rad_s": 10.0, "still_accel_std_m_s2": 50.0, "stance_window_s": 2.0,
+        "stance_gyro_rad_s": 100.0, "stance_accel_m_s2": 100.0, "stance_min_s": 2.0,
+        "zupt_fraction": 1.0, "gyro_noise_rad_s_sqrt_hz": 10.0,
+        "accel_noise_m_s2_sqrt_hz": 100.0, "zupt_velocity_std_m_s": 10.0,
+        "initial_tilt_std_rad": math.pi, "min_stride_m": 10.0}
+#: Slowest foot IMU the PDR is meant for, Hz (a swing lasts about 0.4 s, the stance
+#: window is 0.1 s): a slower recording is replayed with a note.
+MIN_FOOT_IMU_HZ = 100.0
 
 
 DEFAULTS = PdrSettings()
@@ -118,6 +132,10 @@ class PdrResult:
     gyro_bias_rad_s: np.ndarray
     g_m_s2: float
     still_samples: int
+    gaps_closed: int = 0
+    """Steps longer than the recording's max_gap_s, each integrated as one ordinary step."""
+    gap_time_lost_s: float = 0.0
+    """The time those gaps held beyond one ordinary step each, s (motion in it is lost)."""
 
 
 def run_pdr(rec: ImuRecording, settings: PdrSettings = DEFAULTS,
@@ -128,7 +146,8 @@ def run_pdr(rec: ImuRecording, settings: PdrSettings = DEFAULTS,
     Raises ValueError when the recording has no standstill at the start.
     """
     s = settings
-    t = np.ascontiguousarray(rec.t_s, dtype=float)
+    t_read = rec.t_s
+    t, gaps, lost_s = _closed_up(t_read, rec.max_gap_s)
     stance, zupt = stance_mask(t, rec.gyro_rad_s, rec.accel_m_s2, s.stance_window_s,
                                s.stance_gyro_rad_s, s.stance_accel_m_s2, s.stance_min_s,
                                s.zupt_fraction)
@@ -147,9 +166,23 @@ def run_pdr(rec: ImuRecording, settings: PdrSettings = DEFAULTS,
     ends = _last_zupt_per_stance(stance, zupt)
     sat = np.add.reduceat(rec.saturated.astype(int), np.r_[0, ends[:-1] + 1]) if len(ends) else \
         np.zeros(0, dtype=int)
-    ff = Footfalls(stride=np.arange(len(ends)), sample=ends, t_s=t[ends], x_m=pos[ends, 0],
-                   y_m=pos[ends, 1], z_m=pos[ends, 2], yaw_rad=yaw[ends], saturated=sat)
-    return PdrResult(ff, pos, yaw, stance, zupt, bias, g, len(still))
+    ff = Footfalls(stride=np.arange(len(ends)), sample=ends, t_s=t_read[ends],
+                   x_m=pos[ends, 0], y_m=pos[ends, 1], z_m=pos[ends, 2], yaw_rad=yaw[ends],
+                   saturated=sat)
+    return PdrResult(ff, pos, yaw, stance, zupt, bias, g, len(still), gaps, lost_s)
+
+
+def _closed_up(t_s: np.ndarray, max_gap_s: float) -> tuple[np.ndarray, int, float]:
+    """Sample times with every step longer than `max_gap_s` (a gap) made one median step,
+    for the filter and the detectors (integrating over a gap would invent motion from the
+    samples at its ends); also the number of gaps and the time they lost, s."""
+    dt = np.diff(t_s)
+    gap = dt > max_gap_s
+    if not gap.any():
+        return t_s, 0, 0.0
+    step = float(np.median(dt[~gap])) if not gap.all() else max_gap_s
+    lost_s = float((dt[gap] - step).sum())
+    return t_s[0] + np.r_[0.0, np.cumsum(np.where(gap, step, dt))], int(gap.sum()), lost_s
 
 
 def _last_zupt_per_stance(stance: np.ndarray, zupt: np.ndarray) -> np.ndarray:
@@ -214,8 +247,9 @@ def dead_reckon(length_m: np.ndarray, heading_rad: np.ndarray | list[float], x0_
     """Positions (x_m, y_m) at the start and after each step of length L_i along heading
     psi_i (eq. 15): one more than the steps. Raises ValueError on a length mismatch."""
     h = np.asarray(heading_rad, dtype=float)
-    if len(h) != len(length_m):
-        raise ValueError(f"{len(h)} headings for {len(length_m)} strides")
+    if h.ndim != 1 or np.shape(length_m) != h.shape:
+        raise ValueError(f"{h.size} headings for {np.size(length_m)} strides (one per "
+                         f"stride, 1-D; shapes {h.shape} and {np.shape(length_m)})")
     x = x0_m + np.concatenate([[0.0], np.cumsum(length_m * np.cos(h))])
     y = y0_m + np.concatenate([[0.0], np.cumsum(length_m * np.sin(h))])
     return x, y

@@ -18,12 +18,13 @@ import numpy as np
 
 from hde_link.adapters.foot_pdr import DEFAULTS as PDR_DEFAULTS
 from hde_link.adapters.foot_pdr import (
+    MIN_FOOT_IMU_HZ,
     PdrSettings,
     footfalls_to_intervals,
     rebuild_trajectory,
     run_pdr,
 )
-from hde_link.core import Settings, run
+from hde_link.core import IntervalRefusedError, Settings, run
 from hde_link.io.errors import InputError
 from hde_link.io.imu_csv import ImuRecording, read_imu_csv, repair_note
 from hde_link.replay import Progress, Track
@@ -95,14 +96,27 @@ def replay_recording(rec: ImuRecording, path: str | Path, settings: Settings,
     """
     notes = list(notes or [])
     try:
-        ff = run_pdr(rec, pdr).footfalls
+        result = run_pdr(rec, pdr)
     except ValueError as exc:  # no standstill at the start: name the file, as eval foot does
         raise ValueError(f"{path}: {exc}") from None
+    ff = result.footfalls
     if not len(ff):
         raise InputError(str(path), 0, "no footfall found (no stance phase after the start)")
+    rate_hz = 1.0 / float(np.median(np.diff(rec.t_s)))
+    if rate_hz < MIN_FOOT_IMU_HZ:
+        notes.append(f"IMU at {rate_hz:.0f} Hz, below the {MIN_FOOT_IMU_HZ:g} Hz the foot PDR "
+                     "is meant for: footfalls may be missed or merged")
+    if result.gaps_closed:
+        notes.append(f"{result.gaps_closed} gap(s) in time closed up by the PDR "
+                     f"({result.gap_time_lost_s:.3g} s in all): motion during them is lost")
     _tick(progress, 2)
     intervals, psi0 = footfalls_to_intervals(ff, pdr.min_stride_m)
-    corr = run(settings, intervals, psi0)
+    try:
+        corr = run(settings, intervals, psi0)
+    except IntervalRefusedError as exc:  # a stride beyond any walker (a time cell far off)
+        row = int(rec.file_row[ff.sample[exc.index]])
+        raise InputError(str(path), 0, f"stride {exc.index}, ending at data row {row}, is "
+                                       f"beyond any walker: {exc.why}") from None
     raw = psi0 + np.cumsum([iv.dpsi_rad for iv in intervals])
     heading = np.array([c.heading_rad for c in corr])
     x, y = rebuild_trajectory(ff, heading)

@@ -13,6 +13,7 @@ from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any
 
+from hde_link.adapters.foot_pdr import MIN_FOOT_IMU_HZ
 from hde_link.sitl.behaviour import Behaviour
 from hde_link.sitl.errors import Temperature
 from hde_link.sitl.presets import ImuParams, OdometryParams, imu_preset, odom_preset
@@ -108,10 +109,6 @@ class Scenario:
     drive: Drive = field(default_factory=Drive)
     swing: SwingModel = field(default_factory=SwingModel)
     temperature: Temperature = field(default_factory=Temperature)
-
-
-#: slowest foot IMU simulated, Hz (the foot PDR is meant for 100 - 1000 Hz)
-MIN_FOOT_IMU_HZ = 100.0
 
 
 def _fail(source: str, where: str, msg: str) -> ValueError:

@@ -32,7 +32,8 @@ from hde_link.core.types import Correction, Interval
 
 __all__ = [
     "DEFAULTS", "FOOT_DEFAULTS", "METHODS", "PROGRESS_UNITS", "Correction", "Corrector",
-    "Interval", "Settings", "State", "initial_state", "run", "run_arrays", "settings_for", "step",
+    "Interval", "IntervalRefusedError", "Settings", "State", "initial_state", "run",
+    "run_arrays", "settings_for", "step",
 ]
 
 
@@ -179,7 +180,17 @@ def step(settings: Settings, state: State, interval: Interval) -> tuple[State, C
     return State(state.params, vector, particles), _correction(interval.index, out)
 
 
-def _refused(interval: Interval) -> ValueError:
+class IntervalRefusedError(ValueError):
+    """An interval the core refused (its state is kept): `index` is the interval's, `why`
+    names each field out of its bounds."""
+
+    def __init__(self, interval: Interval, why: str) -> None:
+        super().__init__(f"interval {interval.index}: {why} (the state is kept): {interval}")
+        self.index = interval.index
+        self.why = why
+
+
+def _refused(interval: Interval) -> IntervalRefusedError:
     """The error for an interval the kernel refused, naming each field out of its bounds."""
     bounds = (("duration_s", 0.0, _t.MAX_DURATION_S), ("dpsi_rad", -_t.MAX_DPSI_RAD,
               _t.MAX_DPSI_RAD), ("length_m", 0.0, _t.MAX_LENGTH_M))
@@ -187,8 +198,7 @@ def _refused(interval: Interval) -> ValueError:
                                   f"outside {lo:.6g} .. {hi:.6g}")
            for (name, lo, hi), v in zip(bounds, _as_floats(interval), strict=True)
            if not lo <= v <= hi]
-    return ValueError(f"interval {interval.index}: {'; '.join(why)} (the state is kept): "
-                      f"{interval}")
+    return IntervalRefusedError(interval, "; ".join(why))
 
 
 class Corrector:

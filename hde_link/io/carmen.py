@@ -16,7 +16,7 @@ import numpy as np
 
 from hde_link.core.types import MAX_DURATION_S, MAX_POSE_M, MAX_POSE_THETA_RAD, pose_jump
 from hde_link.io.errors import InputError, SkipCounter
-from hde_link.io.text import parse_number, read_text
+from hde_link.io.text import parse_number, read_text, regular_file
 
 #: Largest |x|, |y| (m), |theta| (rad) and |timestamp| (s) taken for a pose (the core's
 #: bounds of an odometry pose).
@@ -124,7 +124,7 @@ def read_carmen(path: str | Path, *, lenient: bool = False, strict_time: bool = 
     # lenient: the pose of the last line skipped for a jump; a line that follows on from it
     # (an odometry reset) is taken as a restart, so one reset costs one line, not the rest
     jumped: Pose | None = None
-    with open(path, "rb") as fh:
+    with open(regular_file(path), "rb") as fh:
         for lineno, raw in enumerate(fh, start=1):
             codec = "utf-8-sig" if lineno == 1 else "utf-8"  # a BOM, as spreadsheets write
             try:

@@ -12,7 +12,7 @@ import csv
 import io
 import math
 import re
-from collections.abc import Iterator
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -41,6 +41,7 @@ REPAIR_KEYS = (
     "duplicate_rows",        # exact copies of the previous row, dropped (always, lossless)
     "repeated_timestamps",   # same time as the previous sample, other values: dropped
     "backward_timestamps",   # earlier than the last kept sample: dropped
+    "time_outliers",         # a lone time ahead of the samples on both sides (lenient): dropped
     "short_rows",            # fewer cells than the columns read (truncated): dropped
     "invalid_values",        # inf or beyond MAX_GYRO_RAD_S / MAX_ACCEL_M_S2: treated as NaN
     "nan_interpolated",      # isolated NaN / empty / invalid cells filled from their neighbours
@@ -64,6 +65,9 @@ class ImuRecording:
     file_row: for each sample, the data row of the file it was read from (0-based, the rows
         after the header), which differs from the sample index once a row was dropped;
         None: the same as the sample index.
+    max_gap_s: longest step between samples integrated as it is, s; the PDR closes up a
+        longer one (a gap let through by lenient reading) to one ordinary step: the motion
+        during a gap is lost, none is invented.
     """
 
     t_s: np.ndarray
@@ -73,15 +77,46 @@ class ImuRecording:
     saturated: np.ndarray | None = None
     source: str = ""
     file_row: np.ndarray | None = None
+    max_gap_s: float = 0.05
 
     def __post_init__(self) -> None:
+        """Checks what the compiled PDR will read without bounds checks: at least 2 samples,
+        times finite and increasing, gyro and accel (N, 3) finite real numbers (taken as
+        float64), saturated and file_row (N,). Raises ValueError naming the field."""
+        self.t_s = _real_array("t_s", self.t_s, 1)
+        n = len(self.t_s)
+        if n < 2 or not (np.isfinite(self.t_s).all() and (np.diff(self.t_s) > 0).all()):
+            raise ValueError(f"t_s: {n} sample time(s): at least 2 needed, finite and "
+                             "strictly increasing")
+        for name in ("gyro_rad_s", "accel_m_s2"):
+            a = _real_array(name, getattr(self, name), 2)
+            if a.shape != (n, 3) or not np.isfinite(a).all():
+                raise ValueError(f"{name}: shape {a.shape}, must be ({n}, 3) finite numbers "
+                                 "(one row of x, y, z per sample time)")
+            setattr(self, name, a)
         if self.saturated is None:
-            self.saturated = np.zeros(len(self.t_s), dtype=bool)
+            self.saturated = np.zeros(n, dtype=bool)
         if self.file_row is None:
-            self.file_row = np.arange(len(self.t_s))
+            self.file_row = np.arange(n)
+        for name in ("saturated", "file_row"):
+            if np.shape(getattr(self, name)) != (n,):
+                raise ValueError(f"{name}: shape {np.shape(getattr(self, name))}, must be "
+                                 f"({n},), one per sample")
+        if not (isinstance(self.max_gap_s, int | float) and 0 < self.max_gap_s < math.inf):
+            raise ValueError(f"max_gap_s: {self.max_gap_s!r} must be a finite number > 0")
 
     def __len__(self) -> int:
         return len(self.t_s)
+
+
+def _real_array(name: str, value: object, ndim: int) -> np.ndarray:
+    """`value` as a C-contiguous float64 array of `ndim` dimensions, if it holds real
+    numbers (not bool, complex, strings or objects); else ValueError naming it."""
+    a = np.asarray(value)
+    if a.dtype.kind not in "fiu" or a.ndim != ndim:
+        raise ValueError(f"{name}: must be a {ndim}-D array of real numbers, got "
+                         f"{a.ndim}-D {a.dtype}")
+    return np.ascontiguousarray(a, dtype=np.float64)
 
 
 def parse_column_map(text: str) -> dict[str, str]:
@@ -145,7 +180,16 @@ def csv_with_columns(path: str | Path, columns: tuple[str, ...], what: str
     missing = [c for c in columns if c not in header]
     if missing:
         raise InputError(str(path), head_line, f"missing column(s) {', '.join(missing)}{what}")
+    _no_twice(header, columns, str(path), head_line)
     return header, records
+
+
+def _no_twice(header: list[str], columns: Iterable[str], path: str, line: int) -> None:
+    """Raises InputError when a column that is read stands twice in the header (which of
+    the two holds the values is anyone's guess)."""
+    twice = [c for c in dict.fromkeys(columns) if header.count(c) > 1]
+    if twice:
+        raise InputError(path, line, f"column(s) {', '.join(twice)} stand twice in the header")
 
 
 def read_imu_csv(
@@ -207,9 +251,9 @@ def read_imu_csv(
         data[:, 4:7], accel_range_m_s2, MIN_ACCEL_RANGE_M_S2)
     repairs["saturated_samples"] = int(saturated.sum())
     return ImuRecording(
-        t_s=data[:, 0].copy(), gyro_rad_s=np.ascontiguousarray(data[:, 1:4]),
-        accel_m_s2=np.ascontiguousarray(data[:, 4:7]), repairs=repairs, saturated=saturated,
-        source=str(path), file_row=np.searchsorted(all_lines, lines))
+        t_s=data[:, 0], gyro_rad_s=data[:, 1:4], accel_m_s2=data[:, 4:7], repairs=repairs,
+        saturated=saturated, source=str(path), file_row=np.searchsorted(all_lines, lines),
+        max_gap_s=max_gap_s)
 
 
 def _unit_scales(time_unit: str, gyro_unit: str, accel_unit: str) -> np.ndarray:
@@ -234,6 +278,7 @@ def _read_table(path: Path, cmap: dict[str, str], lenient: bool, repairs: dict[s
     if missing:
         raise ValueError(f"{path}: line {head_line}: missing column(s) {', '.join(missing)} "
                          f"(header has: {', '.join(header)})")
+    _no_twice(header, (cmap[f] for f in FIELDS), str(path), head_line)
     idx = [header.index(cmap[f]) for f in FIELDS]
     rows: list[list[float]] = []
     lines: list[int] = []
@@ -334,9 +379,16 @@ def _repair_time(data: np.ndarray, lines: np.ndarray, t_col: str, lenient: bool,
     if len(t) < 2 or np.all(np.diff(t) > 0):
         return data, lines
     keep = np.ones(len(t), dtype=bool)
-    last = 0
+    last = before = 0  # the last kept sample and the one kept before it
     for k in range(1, len(t)):
         if t[k] > t[last]:
+            before, last = last, k
+            continue
+        if lenient and before < last and t[before] < t[k] < t[last]:
+            # the last kept time was a lone one ahead of those around it: drop it, not
+            # every good sample after it
+            keep[last] = False
+            repairs["time_outliers"] += 1
             last = k
             continue
         keep[k] = False

@@ -6,6 +6,7 @@ from pathlib import Path
 
 from hde_link.io.errors import InputError
 from hde_link.io.imu_csv import DEFAULT_COLUMNS, parse_column_map
+from hde_link.io.text import regular_file
 
 #: name -> what a file of that format looks like (shown when the format cannot be told)
 FORMATS = {
@@ -33,7 +34,7 @@ def guess_format(path: str | Path, column_map: str | None = None) -> str:
     cmap.update(parse_column_map(column_map or ""))
     first = ""
     not_text: InputError | None = None  # the first line that is not UTF-8, if no format fits
-    with open(path, "rb") as fh:
+    with open(regular_file(path), "rb") as fh:
         for lineno, raw in zip(range(1, SNIFF_LINES + 1), fh, strict=False):
             try:  # a BOM is not text
                 text = raw.decode("utf-8-sig" if lineno == 1 else "utf-8").strip()

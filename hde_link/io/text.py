@@ -13,16 +13,31 @@ def read_text(path: str | Path) -> str:
     write it, is dropped).
 
     Raises:
-        InputError: the file is not UTF-8 text (names the line of the first bad byte).
+        InputError: the file is not UTF-8 text (names the line of the first bad byte), or
+            not a regular file (`regular_file`).
         OSError: the file cannot be read.
     """
-    data = Path(path).read_bytes()
+    data = regular_file(path).read_bytes()
     try:
         return data.decode("utf-8-sig")
     except UnicodeDecodeError as e:
         line = data.count(b"\n", 0, e.start) + 1
         raise InputError(str(path), line, f"not UTF-8 text (byte 0x{data[e.start]:02x} at "
                                           f"offset {e.start})") from None
+
+
+def regular_file(path: str | Path) -> Path:
+    """`path`, if it names a regular file (or a link to one). A folder, a device or a pipe
+    is refused: /dev/zero never ends and a pipe with no writer never answers.
+
+    Raises:
+        InputError: it exists but is not a regular file. OSError: it does not exist or
+            cannot be read.
+    """
+    p = Path(path)
+    if not p.is_file() and p.exists():
+        raise InputError(str(p), 0, "not a regular file (a folder, a device or a pipe)")
+    return p
 
 
 def parse_number(cell: str) -> float:

@@ -1,0 +1,187 @@
+"""Bad foot input found by the second audit: gaps and lone time outliers in lenient reading,
+a column named twice, files that are not regular files, recordings and settings given to the
+API directly, a stride beyond any walker, a slow IMU."""
+
+from __future__ import annotations
+
+import math
+import os
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hde_link.adapters.foot_pdr import PdrSettings, dead_reckon, run_pdr
+
+from hde_link.cli import main
+from hde_link.io.errors import InputError
+from hde_link.io.imu_csv import ImuRecording, read_imu_csv
+from hde_link.replay_foot import replay_imu_csv
+
+HEADER = "t_s,gx_rad_s,gy_rad_s,gz_rad_s,ax_m_s2,ay_m_s2,az_m_s2"
+
+
+def _walk_lines(data_dir: Path) -> list[str]:
+    return (data_dir / "foot" / "gdinav-33.imu.csv").read_text().splitlines()
+
+
+def _with_times(lines: list[str], change) -> list[str]:
+    """The lines with the time of data row k (0-based) changed by change(k, t) (None: kept)."""
+    out = [lines[0]]
+    for k, line in enumerate(lines[1:]):
+        t, rest = line.split(",", 1)
+        new = change(k, float(t))
+        out.append(line if new is None else f"{new:.6f},{rest}")
+    return out
+
+
+def _write(path: Path, lines: list[str]) -> Path:
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def _replay(path: Path, lenient: bool = True):
+    from hde_link.core import settings_for
+
+    return replay_imu_csv(path, settings_for("foot"), lenient=lenient)
+
+
+def test_a_gap_in_a_lenient_walk_is_closed_up_not_integrated(tmp_path: Path,
+                                                              data_dir: Path) -> None:
+    lines = _walk_lines(data_dir)
+    clean = _replay(_write(tmp_path / "clean.imu.csv", lines))
+    gap = _write(tmp_path / "gap.imu.csv",
+                 _with_times(lines, lambda k, t: t + 5.0 if k >= 5000 else None))
+    track = _replay(gap)
+    # 5 s of hole, integrated, made 179 m of a 64 m walk: closed up, the walk is the same
+    assert float(track.distance_m[-1]) == pytest.approx(float(clean.distance_m[-1]), rel=0.01)
+    assert math.degrees(abs(track.raw_heading_rad[-1] - clean.raw_heading_rad[-1])) < 1.0
+    assert any("1 gap(s) in time closed up" in n and "5 s in all" in n for n in track.notes)
+    with pytest.raises(ValueError, match=r"gap of 5.00\d s"):
+        _replay(gap, lenient=False)
+
+
+def test_a_lone_time_far_ahead_is_dropped_not_the_good_samples_after_it(
+        tmp_path: Path, data_dir: Path) -> None:
+    lines = _walk_lines(data_dir)
+    path = _write(tmp_path / "o.imu.csv", _with_times(lines, lambda k, t: 30.0 if k == 5000
+                                                       else None))
+    rec = read_imu_csv(path, lenient=True)
+    assert rec.repairs["time_outliers"] == 1 and rec.repairs["backward_timestamps"] == 0
+    assert len(rec) == len(lines) - 2 and rec.repairs["gaps"] == 0
+    clean = _replay(_write(tmp_path / "clean.imu.csv", lines))
+    assert float(_replay(path).distance_m[-1]) == pytest.approx(float(clean.distance_m[-1]),
+                                                               rel=0.01)
+    with pytest.raises(ValueError, match="backward timestamp"):
+        read_imu_csv(path)
+
+
+def test_a_clock_that_goes_back_for_good_still_drops_what_is_behind(tmp_path: Path) -> None:
+    rows = [f"{0.005 * k:.3f},0,0,0,0,0,9.8" for k in range(10)]
+    rows += [f"{0.005 * k:.3f},0,0,0,0,0,9.8" for k in range(3, 8)]  # back, then behind
+    rec = read_imu_csv(_write(tmp_path / "b.csv", [HEADER, *rows]), lenient=True)
+    assert len(rec) == 10 and rec.repairs["backward_timestamps"] == 5
+    assert rec.repairs["time_outliers"] == 0
+
+
+@pytest.mark.parametrize("header", [
+    "gz_rad_s," + HEADER, HEADER + ",t_s",
+])
+def test_a_column_named_twice_is_an_error_naming_it(tmp_path: Path, header: str) -> None:
+    rows = [",".join(["0.1"] * (header.count(",") + 1))] * 3
+    with pytest.raises(InputError, match=r"w.csv:1: column\(s\) (gz_rad_s|t_s) stand twice"):
+        read_imu_csv(_write(tmp_path / "w.csv", [header, *rows]), lenient=True)
+
+
+def test_an_intervals_csv_with_a_column_named_twice_is_an_error(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    path = _write(tmp_path / "d.intervals.csv", ["dpsi_rad,index,t_s,dpsi_rad,length_m",
+                                                 "0,0,0,0,0", "0.5,1,1,0.1,0.7"])
+    assert main(["replay", str(path)]) == 2
+    assert "column(s) dpsi_rad stand twice in the header" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("fmt", ["intervals", "imu-csv", "carmen", None])
+def test_a_device_a_pipe_or_a_folder_is_not_read(tmp_path: Path, fmt: str | None,
+                                                  capsys: pytest.CaptureFixture[str]) -> None:
+    pipe = tmp_path / "p.imu.csv"
+    os.mkfifo(pipe)  # no writer: reading it would wait for ever
+    for path in ("/dev/zero", str(pipe), str(tmp_path)):
+        argv = ["replay", path] + (["--format", fmt] if fmt else [])
+        assert main(argv) == 2
+        assert "not a regular file" in capsys.readouterr().err
+
+
+def _recording(n: int = 400) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    t = np.arange(n) * 0.005
+    return t, np.zeros((n, 3)), np.tile([0.0, 0.0, 9.8], (n, 1))
+
+
+@pytest.mark.parametrize(("change", "named"), [
+    (lambda t, g, a: (t, g[:, :2], a), "gyro_rad_s: shape"),
+    (lambda t, g, a: (t, np.c_[g, g[:, :1]], a), "gyro_rad_s: shape"),
+    (lambda t, g, a: (t, g, a[:-1]), "accel_m_s2: shape"),
+    (lambda t, g, a: (t, np.where(np.arange(len(t))[:, None] == 50, np.nan, g), a),
+     "gyro_rad_s: .* finite"),
+    (lambda t, g, a: (t, g, np.where(np.arange(len(t))[:, None] == 5, np.inf, a)),
+     "accel_m_s2: .* finite"),
+    (lambda t, g, a: (t[::-1].copy(), g, a), "t_s: .* strictly increasing"),
+    (lambda t, g, a: (np.r_[t[:10], t[:-10]], g, a), "t_s: .* strictly increasing"),
+    (lambda t, g, a: (t[:1], g[:1], a[:1]), "t_s: 1 sample time"),
+    (lambda t, g, a: (t.astype(str), g, a), "t_s: must be a 1-D array of real numbers"),
+    (lambda t, g, a: (t, g.astype(complex), a), "gyro_rad_s: must be a 2-D array of real"),
+    (lambda t, g, a: (t, g, a > 0), "accel_m_s2: must be a 2-D array of real"),
+])
+def test_a_recording_the_pdr_cannot_read_is_refused_by_name(change, named: str) -> None:
+    with pytest.raises(ValueError, match=named):
+        ImuRecording(*change(*_recording()))
+
+
+def test_a_recording_built_from_lists_and_ints_is_taken_as_floats() -> None:
+    t, g, a = _recording()
+    rec = ImuRecording(list(range(len(t))), g.astype(int), a.tolist())
+    assert rec.t_s.dtype == rec.gyro_rad_s.dtype == rec.accel_m_s2.dtype == np.float64
+    assert rec.gyro_rad_s.flags.c_contiguous and len(run_pdr(rec).footfalls) >= 1
+
+
+@pytest.mark.parametrize(("key", "value", "named"), [
+    ("stance_window_s", 1e300, "stance_window_s: 1e\\+300 must be a number > 0 and at most 2"),
+    ("gyro_noise_rad_s_sqrt_hz", 1e200, "gyro_noise_rad_s_sqrt_hz: 1e\\+200 must be"),
+    ("initial_tilt_std_rad", 1e300, "initial_tilt_std_rad: 1e\\+300 must be"),
+    ("min_stride_m", 1e9, "min_stride_m: 1000000000.0 must be a number >= 0 and at most 10"),
+    ("still_min_s", True, "still_min_s is not a real number"),
+    ("bias_max_s", "25", "bias_max_s is not a real number"),
+])
+def test_a_pdr_setting_beyond_any_gait_or_sensor_is_refused(key: str, value: object,
+                                                             named: str) -> None:
+    with pytest.raises(ValueError, match=named):
+        PdrSettings(**{key: value})
+
+
+def test_a_stride_beyond_any_walker_names_the_stride_and_its_row(
+        tmp_path: Path, data_dir: Path) -> None:
+    lines = _walk_lines(data_dir)
+    far = len(lines) - 2  # the last sample, a month late: its stride lasts a month
+    path = _write(tmp_path / "late.imu.csv",
+                  _with_times(lines, lambda k, t: t + 3e6 if k == far else None))
+    with pytest.raises(InputError, match=r"late.imu.csv: stride \d+, ending at data row "
+                                         rf"{far}, is beyond any walker: duration_s"):
+        _replay(path)
+
+
+def test_a_slow_imu_is_replayed_with_a_note(tmp_path: Path, data_dir: Path) -> None:
+    lines = _walk_lines(data_dir)
+    path = _write(tmp_path / "slow.imu.csv", [lines[0], *lines[1::10]])  # 20 Hz
+    from hde_link.core import settings_for
+    from hde_link.replay_foot import ImuCsvOptions
+
+    track = replay_imu_csv(path, settings_for("foot"), options=ImuCsvOptions(max_gap_s=0.06))
+    assert any("IMU at 20 Hz, below the 100 Hz" in n for n in track.notes)
+    assert not any("Hz, below" in n for n in _replay(_write(tmp_path / "w.imu.csv",
+                                                            lines)).notes)
+
+
+def test_dead_reckon_wants_one_heading_per_stride() -> None:
+    with pytest.raises(ValueError, match=r"4 headings for 2 strides"):
+        dead_reckon(np.ones(2), [[0.0, 0.0], [0.0, 0.0]])
+    x, y = dead_reckon(np.ones(2), [0.0, math.pi / 2])
+    assert (x[-1], y[-1]) == pytest.approx((1.0, 1.0))
