@@ -151,9 +151,12 @@ def run_pdr(rec: ImuRecording, settings: PdrSettings = DEFAULTS,
     stance, zupt = stance_mask(t, rec.gyro_rad_s, rec.accel_m_s2, s.stance_window_s,
                                s.stance_gyro_rad_s, s.stance_accel_m_s2, s.stance_min_s,
                                s.zupt_fraction)
-    still = initial_standstill(t, rec.gyro_rad_s, rec.accel_m_s2, stance, s.still_window_s,
-                               s.still_gyro_std_rad_s, s.still_accel_std_m_s2, s.bias_max_s,
-                               s.still_min_s)
+    try:
+        still = initial_standstill(t, rec.gyro_rad_s, rec.accel_m_s2, stance, s.still_window_s,
+                                   s.still_gyro_std_rad_s, s.still_accel_std_m_s2,
+                                   s.bias_max_s, s.still_min_s)
+    except ValueError as exc:
+        raise ValueError(f"{exc}{_unit_hint(t_read, rec.gyro_rad_s, rec.accel_m_s2)}") from None
     bias = rec.gyro_rad_s[still].mean(axis=0)
     f0 = rec.accel_m_s2[still].mean(axis=0)
     g = float(np.linalg.norm(f0))
@@ -170,6 +173,28 @@ def run_pdr(rec: ImuRecording, settings: PdrSettings = DEFAULTS,
                    x_m=pos[ends, 0], y_m=pos[ends, 1], z_m=pos[ends, 2], yaw_rad=yaw[ends],
                    saturated=sat)
     return PdrResult(ff, pos, yaw, stance, zupt, bias, g, len(still), gaps, lost_s)
+
+
+def _unit_hint(t_s: np.ndarray, gyro_rad_s: np.ndarray, accel_m_s2: np.ndarray) -> str:
+    """A likely unit mistake, read from the first half second, for the no-standstill error
+    (a foot standing still reads about 9.8 m/s^2 and well under 0.5 rad/s); "" if none."""
+    step_s = float(np.median(np.diff(t_s)))
+    if step_s < 1e-4 or step_s > 0.1:
+        return (f"; the samples are {step_s:.3g} s apart: are the times in other units "
+                "(--time-unit s, ms or us)?")
+    first = t_s - t_s[0] <= 0.5
+    force = float(np.median(np.linalg.norm(accel_m_s2[first], axis=1)))
+    rate = float(np.median(np.linalg.norm(gyro_rad_s[first], axis=1)))
+    if 0.7 < force < 1.3:
+        return (f"; the accelerometer reads {force:.2f} at the start: in g "
+                "(--accel-unit g)?")
+    if 70.0 < force < 130.0:
+        return (f"; the accelerometer reads {force:.0f} m/s^2 at the start: already in m/s^2 "
+                "(--accel-unit m/s2)?")
+    if 7.0 < force < 13.0 and rate > 0.5:
+        return (f"; the gyro reads {rate:.2f} rad/s while the accelerometer stands still: in "
+                "deg/s (--gyro-unit deg/s)?")
+    return ""
 
 
 def _closed_up(t_s: np.ndarray, max_gap_s: float) -> tuple[np.ndarray, int, float]:

@@ -48,6 +48,11 @@ class ImuCsvOptions:
     seed: int = 0
 
 
+#: A walking foot's gyro passes this in every swing, rad/s (about 3 to 10 at the toe-off):
+#: a walk whose gyro never does was read in the wrong unit.
+MIN_SWING_RATE_RAD_S = 1.0
+
+
 def replay_imu_csv(path: str | Path, settings: Settings, pdr: PdrSettings = PDR_DEFAULTS,
                    options: ImuCsvOptions | None = None, *, lenient: bool = False,
                    progress: Progress | None = None) -> Track:
@@ -106,6 +111,11 @@ def replay_recording(rec: ImuRecording, path: str | Path, settings: Settings,
     if rate_hz < MIN_FOOT_IMU_HZ:
         notes.append(f"IMU at {rate_hz:.0f} Hz, below the {MIN_FOOT_IMU_HZ:g} Hz the foot PDR "
                      "is meant for: footfalls may be missed or merged")
+    peak_rad_s = float(np.abs(rec.gyro_rad_s).max())
+    if len(ff) > 2 and peak_rad_s < MIN_SWING_RATE_RAD_S:
+        notes.append(f"the gyro never reads more than {peak_rad_s:.2f} rad/s over "
+                     f"{len(ff) - 1} strides, where a foot swings at several rad/s: is it "
+                     "in rad/s already (--gyro-unit)?")
     if result.gaps_closed:
         notes.append(f"{result.gaps_closed} gap(s) in time closed up by the PDR "
                      f"({result.gap_time_lost_s:.3g} s in all): motion during them is lost")

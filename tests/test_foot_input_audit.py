@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import math
 import os
+import re
 from pathlib import Path
 
 import numpy as np
@@ -185,3 +186,37 @@ def test_dead_reckon_wants_one_heading_per_stride() -> None:
         dead_reckon(np.ones(2), [[0.0, 0.0], [0.0, 0.0]])
     x, y = dead_reckon(np.ones(2), [0.0, math.pi / 2])
     assert (x[-1], y[-1]) == pytest.approx((1.0, 1.0))
+
+
+def _scaled(lines: list[str], columns: slice, factor: float) -> list[str]:
+    out = [lines[0]]
+    for line in lines[1:]:
+        cells = line.split(",")
+        cells[columns] = [repr(float(c) * factor) for c in cells[columns]]
+        out.append(",".join(cells))
+    return out
+
+
+@pytest.mark.parametrize(("columns", "factor", "argv", "hint"), [
+    (slice(1, 4), 180 / math.pi, [], r"gyro reads 3.9\d rad/s .*--gyro-unit deg/s"),
+    (slice(4, 7), 1 / 9.80665, [], r"accelerometer reads 1.00 at the start: in g"),
+    (slice(4, 7), 1.0, ["--accel-unit", "g"], r"reads 96 m/s\^2 .*--accel-unit m/s2"),
+    (slice(0, 1), 1.0, ["--time-unit", "ms"], r"samples are 5e-06 s apart.*--time-unit"),
+    (slice(0, 1), 1000.0, [], r"samples are 5 s apart \(median\), 10999 of 10999 steps"),
+])
+def test_a_walk_read_in_the_wrong_unit_gets_a_hint_naming_the_option(
+        tmp_path: Path, data_dir: Path, capsys: pytest.CaptureFixture[str], columns: slice,
+        factor: float, argv: list[str], hint: str) -> None:
+    path = _write(tmp_path / "w.imu.csv", _scaled(_walk_lines(data_dir), columns, factor))
+    assert main(["replay", str(path), *argv]) == 2
+    assert re.search(hint, capsys.readouterr().err)
+
+
+def test_a_gyro_in_rad_s_read_as_deg_s_gets_a_note(tmp_path: Path, data_dir: Path) -> None:
+    from hde_link.core import settings_for
+    from hde_link.replay_foot import ImuCsvOptions
+
+    path = _write(tmp_path / "w.imu.csv", _walk_lines(data_dir))
+    track = replay_imu_csv(path, settings_for("foot"), options=ImuCsvOptions(gyro_unit="deg/s"))
+    assert any("the gyro never reads more than 0.15 rad/s over" in n for n in track.notes)
+    assert not any("gyro never" in n for n in _replay(path).notes)

@@ -409,6 +409,11 @@ def _check_gaps(t: np.ndarray, lines: np.ndarray, max_gap_s: float, lenient: boo
     dt = np.diff(t)
     repairs["dropouts"] = int((dt > 2.5 * np.median(dt)).sum())
     gaps = np.flatnonzero(dt > max_gap_s)
+    if len(gaps) > len(dt) // 4 and not lenient:  # not gaps: the sample period itself
+        raise ValueError(f"{path}: the samples are {float(np.median(dt)):.3g} s apart "
+                         f"(median), {len(gaps)} of {len(dt)} steps more than max_gap_s="
+                         f"{max_gap_s} s: are the times in ms or us (--time-unit), or is "
+                         "the IMU that slow (--max-gap-s)?")
     if len(gaps) and not lenient:
         k = gaps[0] + 1
         raise ValueError(f"{path}: line {lines[k]}: gap of {dt[gaps[0]]:.3f} s in time "
