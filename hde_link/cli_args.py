@@ -38,9 +38,10 @@ def drift_deg_h(text: str) -> float:
 
 
 def whole_number(text: str) -> int:
-    """argparse type: a whole number >= 0 (a seed, a count)."""
+    """argparse type: a whole number >= 0 (a seed, a count), in plain digits (not Python's
+    `1_000`)."""
     try:
-        value = int(text)
+        value = int(text) if "_" not in text else -1
     except ValueError:
         value = -1
     if value < 0:

@@ -46,8 +46,9 @@ def add_parsers(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> Non
     foot.add_argument("--inject-gyro-drift-deg-h", type=drift_deg_h, default=0.0, metavar="R",
                       help=f"add a wandering gyro bias of R deg/h (0 to {MAX_DRIFT_DEG_H:g}) "
                            "to every walk")
-    foot.add_argument("--seed", type=whole_number, default=0,
-                      help="seed of the injected drift, a whole number >= 0")
+    foot.add_argument("--seed", type=whole_number,
+                      help="seed of the injected drift, a whole number >= 0 (default: 0; "
+                           "only with --inject-gyro-drift-deg-h)")
     foot.set_defaults(run=run_foot)
 
 
@@ -172,13 +173,17 @@ def run_foot(args: argparse.Namespace) -> int:
     from hde_link.profiles_load import load_profile
 
     _check_json(args)
+    if args.seed is not None and not args.inject_gyro_drift_deg_h:
+        raise ValueError("--seed: the seed of the injected drift, only with "
+                         "--inject-gyro-drift-deg-h R (R > 0)")
+    seed = args.seed or 0
     prof = load_profile(args.profile or args.default_profile)
     paths = sorted(args.data_dir.glob("*.imu.csv"))
     if not paths:
         raise no_input(args.data_dir, "*.imu.csv" + _other_kind_hint(args.data_dir, "foot"))
     recs = [read_imu_csv(p, lenient=True) for p in paths]
     if args.inject_gyro_drift_deg_h:
-        recs = [inject_gyro_drift(r, args.inject_gyro_drift_deg_h, args.seed) for r in recs]
+        recs = [inject_gyro_drift(r, args.inject_gyro_drift_deg_h, seed) for r in recs]
     results: dict[str, list[dict[str, Any]]] = {}
     for m in _methods(args.method, prof.core.method):
         correct = core_corrector(prof.with_method(m).core)
@@ -193,7 +198,7 @@ def run_foot(args: argparse.Namespace) -> int:
     _write_json(args.json_out, {"kind": "foot", "data_dir": str(args.data_dir),
                                 "profile": prof.name,
                                 "inject_gyro_drift_deg_h": args.inject_gyro_drift_deg_h,
-                                "seed": args.seed, "results": results})
+                                "seed": seed, "results": results})
     return 0
 
 

@@ -87,6 +87,9 @@ def replay_file(path: Path, fmt: str | None = None, profile: str | None = None,
     if fmt != "imu-csv" and given:
         names = ", ".join("--" + k.replace("_", "-") for k in given)
         raise ValueError(f"{names}: only for --format imu-csv (this input is {fmt})")
+    if "seed" in given and not given.get("inject_gyro_drift_deg_h"):
+        raise ValueError("--seed: the seed of the injected drift, only with "
+                         "--inject-gyro-drift-deg-h R (R > 0)")
     if fmt != "carmen" and strict_time:  # an IMU CSV's clock is always checked
         raise ValueError(f"--strict-time: only for --format carmen (this input is {fmt})")
     prof = load_profile(profile or DEFAULT_PROFILE[fmt]).with_method(method)

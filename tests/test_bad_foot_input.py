@@ -168,6 +168,9 @@ DRIFT_AND_SEED = [
     (["--inject-gyro-drift-deg-h", "1e308"], "must be between 0 and 36000 deg/h"),
     (["--seed", "-1"], "argument --seed: must be a whole number >= 0, got '-1'"),
     (["--seed", "x"], "argument --seed: must be a whole number >= 0, got 'x'"),
+    (["--seed", "1_000"], "argument --seed: must be a whole number >= 0, got '1_000'"),
+    (["--seed", "5"], "--seed: the seed of the injected drift, only with "
+                      "--inject-gyro-drift-deg-h R (R > 0)"),
 ]
 MAX_GAP = [
     (["--max-gap-s", "nan"], "argument --max-gap-s: must be a finite number, got 'nan'"),
