@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, fields
 
 import numpy as np
 
@@ -114,7 +114,28 @@ class Footfalls:
     y_m: np.ndarray
     z_m: np.ndarray
     yaw_rad: np.ndarray
-    saturated: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
+    saturated: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        """Checks what the strides are made from: 1-D arrays of one length, strides
+        increasing whole numbers, times increasing, positions and yaw finite (saturated:
+        zeros when not given). Raises ValueError naming the field."""
+        n = len(np.atleast_1d(self.stride))
+        if self.saturated is None:
+            self.saturated = np.zeros(n, dtype=int)
+        for name in ("stride", "sample", "t_s", "x_m", "y_m", "z_m", "yaw_rad", "saturated"):
+            a = np.asarray(getattr(self, name))
+            if a.ndim != 1 or len(a) != n or a.dtype.kind not in "fiub":
+                raise ValueError(f"{name}: {a.ndim}-D {a.dtype} of {a.size}: must be {n} real "
+                                 "numbers, one per footfall")
+            if not np.isfinite(a).all():
+                raise ValueError(f"{name}: not finite at footfall {int(np.argmin(np.isfinite(a)))}")
+            setattr(self, name, a)
+        for name in ("stride", "t_s"):
+            if not (np.diff(getattr(self, name)) > 0).all():
+                raise ValueError(f"{name}: must increase from footfall to footfall")
+        if self.stride.dtype.kind not in "iu":
+            raise ValueError(f"stride: whole numbers, got {self.stride.dtype}")
 
     def __len__(self) -> int:
         return len(self.stride)

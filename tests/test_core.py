@@ -255,6 +255,21 @@ def test_an_interval_that_is_not_real_numbers_is_refused_and_leaves_the_state(va
     assert np.array_equal(core.state.particles, before.particles, equal_nan=True)
 
 
+@pytest.mark.parametrize("index", ["a", math.nan, 3.0, None, True])
+def test_an_interval_whose_index_is_not_a_whole_number_is_refused(index):
+    s = settings_for("foot")
+    core = Corrector(s, 0.0)
+    for iv in _walk(0.001, 30, 0.0):
+        core.push(iv)
+    before = core.state
+    bad = Interval(index, 1.0, 0.0, 1.0)
+    for call in (lambda: core.push(bad), lambda: step(s, before, bad), lambda: run(s, [bad])):
+        with pytest.raises(ValueError, match=r"interval index .*: not a whole number"):
+            call()
+    assert np.array_equal(core.state.vector, before.vector, equal_nan=True)
+    assert core.push(Interval(np.int64(7), 1.0, 0.0, 1.0)).index == 7  # numpy's ints are
+
+
 def test_ints_and_numpy_scalars_give_what_floats_give():
     s = settings_for("robot")
     ivs = _walk(0.002, 60, 0.0, turn_every=25)

@@ -220,3 +220,26 @@ def test_a_gyro_in_rad_s_read_as_deg_s_gets_a_note(tmp_path: Path, data_dir: Pat
     track = replay_imu_csv(path, settings_for("foot"), options=ImuCsvOptions(gyro_unit="deg/s"))
     assert any("the gyro never reads more than 0.15 rad/s over" in n for n in track.notes)
     assert not any("gyro never" in n for n in _replay(path).notes)
+
+
+def _footfalls(n: int = 5) -> dict[str, np.ndarray]:
+    return {"stride": np.arange(n), "sample": np.arange(n) * 200, "t_s": np.arange(n) * 1.0,
+            "x_m": np.arange(n) * 0.7, "y_m": np.zeros(n), "z_m": np.zeros(n),
+            "yaw_rad": np.zeros(n)}
+
+
+@pytest.mark.parametrize(("field", "value", "named"), [
+    ("x_m", np.r_[0.0, np.nan, 1.4, 2.1, 2.8], "x_m: not finite at footfall 1"),
+    ("y_m", np.zeros(4), "y_m: 1-D float64 of 4: must be 5 real numbers"),
+    ("t_s", np.array([0.0, 1.0, 1.0, 2.0, 3.0]), "t_s: must increase"),
+    ("stride", np.array([0, 1, 1, 2, 3]), "stride: must increase"),
+    ("stride", np.arange(5) * 1.0, "stride: whole numbers"),
+    ("yaw_rad", np.zeros((5, 2)), "yaw_rad: 2-D"),
+])
+def test_footfalls_made_in_code_are_checked_before_strides_are_made(field, value, named):
+    from hde_link.adapters.foot_pdr import Footfalls, footfalls_to_intervals
+
+    good = _footfalls()
+    assert len(footfalls_to_intervals(Footfalls(**good))[0]) == 4
+    with pytest.raises(ValueError, match=re.escape(named)):
+        Footfalls(**{**good, field: value})

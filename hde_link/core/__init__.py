@@ -7,6 +7,7 @@ No I/O, no clock, no logging: time comes from the intervals.
 from __future__ import annotations
 
 import math
+import numbers
 from collections.abc import Iterable, Sequence
 from typing import NamedTuple
 
@@ -142,14 +143,20 @@ def _as_floats(interval: Interval) -> tuple[float, float, float]:
     int or float32 would compile another, a stall of seconds on the live path).
 
     Raises:
-        ValueError: a field that is not a real number (a string, None, a bool, ...).
+        ValueError: a field that is not a real number (a string, None, a bool, ...), an
+            index that is not a whole number.
     """
     try:
         values = (interval.duration_s, interval.dpsi_rad, interval.length_m)
+        index = interval.index
     except AttributeError:
         raise ValueError(f"not an Interval: {interval!r}") from None
-    if type(values[0]) is float and type(values[1]) is float and type(values[2]) is float:
+    if (type(values[0]) is float and type(values[1]) is float and type(values[2]) is float
+            and type(index) is int):
         return values  # the live path: no call, no names
+    if isinstance(index, bool) or not isinstance(index, numbers.Integral):
+        raise ValueError(f"interval index {index!r}: not a whole number (the source's record "
+                         f"number): {interval!r}")
     where = f"interval {interval.index!r}: "
     d, a, L = _t.real_numbers(tuple(where + n for n in _INTERVAL_FIELDS), values)
     return d, a, L
