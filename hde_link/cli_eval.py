@@ -38,8 +38,10 @@ def add_parsers(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> Non
         "foot", help="score the foot PDR + HDE on DIR/*.imu.csv",
         description="Per walk: mean and final position error at the reference strides "
                     "(NAME.reference.csv), at every footfall against a simulated walk's "
-                    "truth (NAME.truth.csv, from `hde-link sitl run`), or else the return "
-                    "error of a closed loop.")
+                    "truth (NAME.truth.csv, from `hde-link sitl run` of a foot-IMU "
+                    "scenario such as office_imu_walk), or else the return error of a "
+                    "closed loop. A footfall-level walker's NAME.intervals.csv is scored by "
+                    "`hde-link eval sitl --scenario`.")
     _common(foot, "foot")
     from hde_link.adapters.gyro_drift import MAX_DRIFT_DEG_H
 
@@ -122,6 +124,9 @@ def _simulated_hint(data_dir: Path) -> str:
 def _other_kind_hint(data_dir: Path, kind: str) -> str:
     """The other `eval` command, when data_dir holds its recordings instead."""
     other, pattern = ("robot", "*.odom.log") if kind == "foot" else ("foot", "*.imu.csv")
+    if kind == "foot" and data_dir.is_dir() and any(data_dir.glob("*.intervals.csv")):
+        return (" (it holds *.intervals.csv: a footfall-level walker's, scored by `hde-link "
+                "eval sitl --scenario NAME`; eval foot needs a foot-IMU scenario's *.imu.csv)")
     if not data_dir.is_dir() or not any(data_dir.glob(pattern)):
         return ""
     return f" (it holds {pattern} files: `hde-link eval {other} {data_dir}` scores them)"

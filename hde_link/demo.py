@@ -1,7 +1,7 @@
 """`hde-link demo`: a simulated robot with drifting odometry, corrected, scored against truth.
 
 The SITL's office robot scenario (`sitl/scenarios/office_robot.toml`: a Pioneer-class
-differential-drive base touring an orthogonal office floor) is driven for a few minutes; its
+differential-drive base touring an orthogonal office floor) is driven for ten minutes; its
 recording (CARMEN ODOM log + truth) is written to DIR and goes through `hde-link replay`'s
 own path. No data files are needed.
 """
@@ -49,7 +49,8 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
                    "(a whole number >= 0; default 0)")
     p.add_argument("--duration-s", type=duration_s, default=600.0,
                    help=f"simulated driving time, s (default: 600; {MIN_DURATION_S:g} to "
-                        f"{MAX_DURATION_S:g})")
+                        f"{MAX_DURATION_S:g}): the route is planned for about this long and "
+                        "ends at the start; the recording also holds the standstill before")
     from hde_link.core import METHODS
 
     p.add_argument("--method", choices=METHODS, help="core method (default: the robot "
@@ -103,7 +104,8 @@ def run_demo(args: argparse.Namespace) -> int:
     write_plot(track, log, fmt, prof.name, prof.core.method, png_path)
     e = errors(track, read_reference(meta["files"]["truth"]))
     print(f"hde-link demo: simulated {SCENARIO} (seed {args.seed}): "
-          f"{meta['distance_m']:.0f} m in {meta['duration_s'] / 60:.1f} min, "
+          f"{meta['distance_m']:.0f} m, a recording of {meta['duration_s'] / 60:.1f} min "
+          f"(the standstill at the start and the way back to it included), "
           f"{len(track.index)} ODOM lines; method {prof.core.method}")
     print(f"{'':<22}{'raw odometry':>14}{'corrected':>12}")
     print(f"{'mean |heading error|':<22}{e['raw_heading_deg']:>10.1f} deg"
