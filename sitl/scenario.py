@@ -50,7 +50,8 @@ MAX_MEMORY_BYTES = 2e9
 MAX_SPREAD = 0.2
 #: Allowed values (inclusive; of each element for a [low, high] range) of the keys that
 #: would divide by zero, hang or exhaust memory outside them, or are probabilities. Any
-#: other number must be >= 0; angles (`_deg`), temperatures (`_c`) and `start_m` any sign.
+#: other number must be >= 0; angles (`_deg`), temperatures (`_c`) and `start.position_m`
+#: any sign.
 LIMITS: dict[str, tuple[float, float]] = {
     "duration_s": (1.0, MAX_DURATION_S), "bias_time_s": (0.0, 3600.0),
     "behaviour_params.room_visit_prob": (0.0, 1.0), "behaviour_params.stand_prob": (0.0, 1.0),
@@ -119,7 +120,7 @@ def _number(source: str, where: str, v: Any) -> float:
     """`v` checked against the rules for key `where` (`LIMITS`, else >= 0 or any sign)."""
     if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
         raise _fail(source, where, f"must be a finite number, got {v!r}")
-    signed = where.endswith(("_deg", "_c", "start_m"))
+    signed = where.endswith(("_deg", "_c", "start.position_m"))
     lo, hi = LIMITS.get(where, (-math.inf if signed else 0.0, math.inf))
     if not lo <= v <= hi:
         bound = f">= {lo:g}" if hi == math.inf else f"between {lo:g} and {hi:g}"
@@ -133,15 +134,17 @@ def _table(source: str, key: str, v: Any) -> dict[str, Any]:
     return v
 
 
-def _apply(source: str, table: str, obj: Any, values: Any) -> Any:
-    """A copy of dataclass `obj` with `values`, every key and value checked."""
+def _apply(source: str, table: str, obj: Any, values: Any,
+           shown: dict[str, str] | None = None) -> Any:
+    """A copy of dataclass `obj` with `values`, every key and value checked; an error names
+    a field by its key in the file (`shown`: field -> key, where they differ)."""
     known = {f.name for f in fields(obj) if not isinstance(getattr(obj, f.name), str)}
     out: dict[str, Any] = {}
     for k, v in _table(source, table, values).items():
         if k not in known:
             raise _fail(source, table, f"unknown key {k!r} (allowed: {', '.join(sorted(known))})")
         cur = getattr(obj, k)
-        where = f"{table}.{k}"
+        where = f"{table}.{(shown or {}).get(k, k)}"
         if isinstance(cur, tuple):
             if not isinstance(v, list | tuple) or len(v) != len(cur):
                 raise _fail(source, where, f"must be a list of {len(cur)} numbers")
@@ -181,13 +184,12 @@ def scenario_from_dict(d: dict[str, Any], source: str = "<dict>") -> Scenario:
         raise _fail(source, "behaviour", f"unknown behaviour {beh_name!r} "
                                          f"(known: {', '.join(BEHAVIOURS)})")
     beh = replace(Behaviour(), **BEHAVIOURS[beh_name])
-    start_vals = {}
+    start_vals, fields_of = {}, {"position_m": "start_m", "heading_deg": "start_heading_deg"}
     for k, v in _table(source, "start", d.get("start", {})).items():
-        key = {"position_m": "start_m", "heading_deg": "start_heading_deg"}.get(k)
-        if key is None:
+        if k not in fields_of:
             raise _fail(source, "start", f"unknown key {k!r} (allowed: heading_deg, position_m)")
-        start_vals[key] = v
-    beh = _apply(source, "start", beh, start_vals)
+        start_vals[fields_of[k]] = v
+    beh = _apply(source, "start", beh, start_vals, {f: k for k, f in fields_of.items()})
     beh = _apply(source, "behaviour_params", beh, d.get("behaviour_params", {}))
     try:
         imu = imu_preset(d.get("sensor", "nimu"))

@@ -32,6 +32,12 @@ def test_every_packaged_scenario_parses():
      r"behaviour_params\.stand_prob: must be between 0 and 1"),
     ({"gait": {"stride_m": "long"}}, r"gait\.stride_m: must be a finite number"),
     ({"sensor": "mystery"}, "unknown sensor preset 'mystery'"),
+    ({"start": {"position_m": [0, "x"], "heading_deg": 0}},
+     r"start\.position_m: must be a finite number"),
+    ({"start": {"position_m": [0], "heading_deg": 0}},
+     r"start\.position_m: must be a list of 2 numbers"),
+    ({"start": {"position_m": [0, 5], "heading_deg": math.inf}},
+     r"start\.heading_deg: must be a finite number"),
 ])
 def test_bad_scenario_names_the_key(change, pattern):
     with pytest.raises(ValueError, match=pattern):
