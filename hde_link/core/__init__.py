@@ -257,8 +257,8 @@ def run_arrays(settings: Settings, duration_s: np.ndarray, dpsi_rad: np.ndarray,
             by this core with `settings`, or is given with a `psi0_rad` (the state has its
             heading).
     """
-    arrays = [_real_array(n, a) for n, a in zip(_INTERVAL_FIELDS, (duration_s, dpsi_rad,
-                                                                    length_m), strict=True)]
+    arrays = [_t.real_array(f"run_arrays: {n}", a) for n, a in zip(
+        _INTERVAL_FIELDS, (duration_s, dpsi_rad, length_m), strict=True)]
     if len({a.shape for a in arrays}) != 1:
         raise ValueError("run_arrays: duration_s, dpsi_rad and length_m must be 1-D arrays of "
                          f"one length (shapes {', '.join(str(a.shape) for a in arrays)})")
@@ -269,20 +269,6 @@ def run_arrays(settings: Settings, duration_s: np.ndarray, dpsi_rad: np.ndarray,
     vector, particles = st.vector.copy(), st.particles.copy()
     out, ok = _k.run_arrays(st.params, vector, particles, *arrays)
     return State(st.params, vector, particles), out, ok
-
-
-def _real_array(name: str, values: object) -> np.ndarray:
-    """`values` as a contiguous 1-D float64 array, if they are real numbers (ints or floats);
-    else ValueError naming the array (a masked array's mask would be lost, a complex one's
-    imaginary part, a bool or string array is no measurement)."""
-    if isinstance(values, np.ma.MaskedArray):
-        raise ValueError(f"run_arrays: {name} is a masked array: drop or fill the masked "
-                         "values first (run_arrays takes NaN as a refused interval)")
-    a = np.asarray(values)
-    if a.dtype.kind not in "iuf" or a.ndim != 1:
-        raise ValueError(f"run_arrays: {name} must be a 1-D array of real numbers (got "
-                         f"{a.ndim}-D of {a.dtype})")
-    return np.ascontiguousarray(a, dtype=np.float64)
 
 
 OUTPUT_COLUMNS = ("heading_rad", "raw_heading_rad", "dpsi_rad", "drift_rad_per_unit",

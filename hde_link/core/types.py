@@ -7,6 +7,8 @@ import numbers
 from dataclasses import dataclass
 from typing import NamedTuple
 
+import numpy as np
+
 #: Largest accepted interval: heading change (ten turns), rad; travel, m; duration, s.
 MAX_DPSI_RAD = 20.0 * math.pi
 MAX_LENGTH_M = 1000.0
@@ -55,6 +57,19 @@ def within(name: str, value: object, limit: float, unit: str, what: str) -> floa
         raise ValueError(f"{name}: {value!r} is not finite or beyond {what} "
                          f"(|{name}| <= {limit:g} {unit})")
     return v
+
+
+def real_array(name: str, values: object, ndim: int = 1) -> np.ndarray:
+    """`values` as a C-contiguous float64 array of `ndim` dimensions, if they are real
+    numbers (ints or floats); else ValueError naming the array (a masked array's mask would
+    be lost, a complex one's imaginary part; a bool or string array is no measurement)."""
+    if isinstance(values, np.ma.MaskedArray):
+        raise ValueError(f"{name}: a masked array: drop or fill the masked values first")
+    a = np.asarray(values)
+    if a.dtype.kind not in "iuf" or a.ndim != ndim:
+        raise ValueError(f"{name}: must be a {ndim}-D array of real numbers (got {a.ndim}-D "
+                         f"of {a.dtype})")
+    return np.ascontiguousarray(a, dtype=np.float64)
 
 
 def real_numbers(names: tuple[str, ...], values: tuple[object, ...]) -> tuple[float, ...]:

@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
+from hde_link.core.types import real_array, real_number
 from hde_link.io.errors import InputError
 from hde_link.io.text import parse_number, read_text
 
@@ -83,13 +84,13 @@ class ImuRecording:
         """Checks what the compiled PDR will read without bounds checks: at least 2 samples,
         times finite and increasing, gyro and accel (N, 3) finite real numbers (taken as
         float64), saturated and file_row (N,). Raises ValueError naming the field."""
-        self.t_s = _real_array("t_s", self.t_s, 1)
+        self.t_s = real_array("t_s", self.t_s, 1)
         n = len(self.t_s)
         if n < 2 or not (np.isfinite(self.t_s).all() and (np.diff(self.t_s) > 0).all()):
             raise ValueError(f"t_s: {n} sample time(s): at least 2 needed, finite and "
                              "strictly increasing")
         for name in ("gyro_rad_s", "accel_m_s2"):
-            a = _real_array(name, getattr(self, name), 2)
+            a = real_array(name, getattr(self, name), 2)
             if a.shape != (n, 3) or not np.isfinite(a).all():
                 raise ValueError(f"{name}: shape {a.shape}, must be ({n}, 3) finite numbers "
                                  "(one row of x, y, z per sample time)")
@@ -102,21 +103,11 @@ class ImuRecording:
             if np.shape(getattr(self, name)) != (n,):
                 raise ValueError(f"{name}: shape {np.shape(getattr(self, name))}, must be "
                                  f"({n},), one per sample")
-        if not (isinstance(self.max_gap_s, int | float) and 0 < self.max_gap_s < math.inf):
+        if not 0 < real_number("max_gap_s", self.max_gap_s) < math.inf:
             raise ValueError(f"max_gap_s: {self.max_gap_s!r} must be a finite number > 0")
 
     def __len__(self) -> int:
         return len(self.t_s)
-
-
-def _real_array(name: str, value: object, ndim: int) -> np.ndarray:
-    """`value` as a C-contiguous float64 array of `ndim` dimensions, if it holds real
-    numbers (not bool, complex, strings or objects); else ValueError naming it."""
-    a = np.asarray(value)
-    if a.dtype.kind not in "fiu" or a.ndim != ndim:
-        raise ValueError(f"{name}: must be a {ndim}-D array of real numbers, got "
-                         f"{a.ndim}-D {a.dtype}")
-    return np.ascontiguousarray(a, dtype=np.float64)
 
 
 def parse_column_map(text: str) -> dict[str, str]:
