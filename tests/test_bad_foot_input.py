@@ -73,7 +73,8 @@ def test_invalid_run_names_line_column_and_reason_or_is_dropped(tmp_path: Path, 
 
 def test_absurd_magnitude_is_judged_after_unit_conversion(tmp_path: Path) -> None:
     rows = _rows()
-    rows[4][1] = 50000.0  # deg/s: 873 rad/s, within the bound
+    for k in (3, 4, 5):  # deg/s: 873 rad/s, within the bound (three samples: no lone spike)
+        rows[k][1] = 50000.0
     rows[6][1] = 60000.0  # 1047 rad/s: beyond it
     rec = read_imu_csv(_write(tmp_path / "w.csv", rows), gyro_unit="deg/s")
     assert rec.repairs["invalid_values"] == 1

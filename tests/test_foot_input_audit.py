@@ -243,3 +243,23 @@ def test_footfalls_made_in_code_are_checked_before_strides_are_made(field, value
     assert len(footfalls_to_intervals(Footfalls(**good))[0]) == 4
     with pytest.raises(ValueError, match=re.escape(named)):
         Footfalls(**{**good, field: value})
+
+
+@pytest.mark.parametrize("spike", [300.0, -80.0, 999.0])
+def test_a_lone_gyro_spike_is_taken_for_a_corrupt_sample(tmp_path: Path, data_dir: Path,
+                                                         spike: float) -> None:
+    lines = _walk_lines(data_dir)
+    cells = lines[5001].split(",")
+    cells[3] = repr(spike)  # gz of one sample mid-walk: 300 rad/s turned the walk by 74 deg
+    hit = _write(tmp_path / "s.imu.csv", [*lines[:5001], ",".join(cells), *lines[5002:]])
+    rec = read_imu_csv(hit)
+    assert rec.repairs["gyro_spikes"] == 1 and rec.repairs["nan_interpolated"] == 1
+    clean = _replay(_write(tmp_path / "clean.imu.csv", lines))
+    track = _replay(hit)
+    assert math.degrees(abs(track.raw_heading_rad[-1] - clean.raw_heading_rad[-1])) < 0.5
+    assert any("1 x gyro spikes" in n for n in track.notes)
+
+
+def test_no_real_walk_has_a_gyro_spike(data_dir: Path) -> None:
+    for path in sorted((data_dir / "foot").glob("*.imu.csv")):
+        assert read_imu_csv(path, lenient=True).repairs["gyro_spikes"] == 0, path.name

@@ -38,6 +38,10 @@ MIN_ACCEL_RANGE_M_S2 = 19.0
 # a larger cell is a corrupt one and is treated like a NaN cell.
 MAX_GYRO_RAD_S = 1000.0
 MAX_ACCEL_M_S2 = 10000.0
+# A foot turns by at most a few rad/s from one sample to the next (the real walks: 4.6 at
+# 200 Hz; a lone sample stands at most 2.5 rad/s off both neighbours): one 50 rad/s off
+# both, while they agree, is a corrupt sample (a flipped bit) and is treated as a NaN cell.
+MAX_GYRO_SPIKE_RAD_S = 50.0
 REPAIR_KEYS = (
     "duplicate_rows",        # exact copies of the previous row, dropped (always, lossless)
     "repeated_timestamps",   # same time as the previous sample, other values: dropped
@@ -45,6 +49,7 @@ REPAIR_KEYS = (
     "time_outliers",         # a lone time ahead of the samples on both sides (lenient): dropped
     "short_rows",            # fewer cells than the columns read (truncated): dropped
     "invalid_values",        # inf or beyond MAX_GYRO_RAD_S / MAX_ACCEL_M_S2: treated as NaN
+    "gyro_spikes",           # a lone gyro sample MAX_GYRO_SPIKE_RAD_S off both neighbours: NaN
     "nan_interpolated",      # isolated NaN / empty / invalid cells filled from their neighbours
     "nan_rows_dropped",      # rows with a NaN / invalid cell that could not be interpolated
     "dropouts",              # steps longer than 2.5 median steps (missed samples), kept
@@ -328,9 +333,12 @@ def _repair_invalid(data: np.ndarray, lines: np.ndarray, cmap: dict[str, str], l
     """Interpolate isolated NaN / invalid cells; refuse (or, lenient, drop) the others."""
     limits = np.array([np.inf] + [MAX_GYRO_RAD_S] * 3 + [MAX_ACCEL_M_S2] * 3)
     bad = ~np.isfinite(data) | (np.abs(data) > limits)
-    if not bad.any():
+    spikes = _gyro_spikes(data[:, 1:4]) & ~bad[:, 1:4]
+    if not (bad.any() or spikes.any()):
         return data, lines
     repairs["invalid_values"] = int((bad & ~np.isnan(data)).sum())
+    repairs["gyro_spikes"] = int(spikes.sum())
+    bad[:, 1:4] |= spikes
     if bad[:, 0].any() and not lenient:
         k = np.argmax(bad[:, 0])
         raise ValueError(f"{path}: line {lines[k]}, column {cmap['t']}: missing time "
@@ -354,6 +362,19 @@ def _repair_invalid(data: np.ndarray, lines: np.ndarray, cmap: dict[str, str], l
     return data[keep], lines[keep]
 
 
+def _gyro_spikes(gyro: np.ndarray) -> np.ndarray:
+    """True at a lone gyro sample more than MAX_GYRO_SPIKE_RAD_S from both neighbours,
+    which agree with each other within that (a corrupt sample, not a rotation), (N, 3)."""
+    out = np.zeros(gyro.shape, dtype=bool)
+    if len(gyro) >= 3:
+        mid, before, after = gyro[1:-1], gyro[:-2], gyro[2:]
+        with np.errstate(invalid="ignore"):  # inf less inf: NaN, no spike
+            out[1:-1] = ((np.abs(mid - before) > MAX_GYRO_SPIKE_RAD_S)
+                         & (np.abs(mid - after) > MAX_GYRO_SPIKE_RAD_S)
+                         & (np.abs(after - before) < MAX_GYRO_SPIKE_RAD_S))
+    return out
+
+
 def _describe(value: float, column: int) -> str:
     """Why a cell of FIELDS[column] (SI units) is unusable: NaN, not finite or beyond range."""
     if math.isnan(value):
@@ -361,6 +382,9 @@ def _describe(value: float, column: int) -> str:
     if math.isinf(value):
         return f"{value} (not finite)"
     limit, unit = (MAX_GYRO_RAD_S, "rad/s") if column < 4 else (MAX_ACCEL_M_S2, "m/s^2")
+    if abs(value) <= limit:
+        return (f"{value:g} {unit} (a lone spike: more than {MAX_GYRO_SPIKE_RAD_S:g} {unit} "
+                "off both neighbours)")
     return f"{value:g} {unit} (beyond any sensor: more than {limit:g} {unit})"
 
 
