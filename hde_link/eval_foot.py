@@ -28,6 +28,7 @@ from hde_link.adapters.foot_pdr import (
     rebuild_trajectory,
     run_pdr,
 )
+from hde_link.core import IntervalRefusedError
 from hde_link.core.types import Interval
 from hde_link.io.carmen import MAX_ABS as CARMEN_MAX_ABS
 from hde_link.io.imu_csv import (
@@ -44,6 +45,7 @@ from hde_link.io.walker_truth import (
     read_walker_truth,
     rows_at_samples,
 )
+from hde_link.replay_foot import pdr_notes, refused_stride
 
 if TYPE_CHECKING:
     from hde_link.core import Settings
@@ -151,19 +153,24 @@ def score_recording(imu_path: Path, rec: ImuRecording, correct: HeadingFn = iden
     stride, or naming the reference file and line for a bad reference.
     """
     try:
-        ff = run_pdr(rec, settings).footfalls
+        result = run_pdr(rec, settings)
     except ValueError as exc:
         raise ValueError(f"{imu_path}: {exc}") from None
+    ff = result.footfalls
     if len(ff) < 2:
         raise ValueError(f"{imu_path}: no stride found (only the standstill at the start): "
                          "nothing to score")
     intervals, psi0 = footfalls_to_intervals(ff, settings.min_stride_m)
-    heads = np.asarray(correct(intervals, psi0), dtype=float)
+    try:
+        heads = np.asarray(correct(intervals, psi0), dtype=float)
+    except IntervalRefusedError as exc:
+        raise ValueError(f"{imu_path}: {refused_stride(exc, ff, rec)}") from None
     x, y = rebuild_trajectory(ff, heads)
     xy = np.column_stack([x - x[0], y - y[0]])
     lengths = np.array([iv.length_m for iv in intervals])
     row: dict[str, object] = {"walk": recording_name(imu_path), "footfalls": len(ff),
-                              "note": repair_note(rec.repairs)}
+                              "note": "; ".join(filter(None, [repair_note(rec.repairs),
+                                                              *pdr_notes(result, rec)]))}
     ref_path, truth_path = beside(imu_path, ".reference.csv"), beside(imu_path, ".truth.csv")
     if ref_path.exists():
         strides, ref = read_stride_reference(ref_path, len(ff) - 1)

@@ -19,6 +19,8 @@ import numpy as np
 from hde_link.adapters.foot_pdr import DEFAULTS as PDR_DEFAULTS
 from hde_link.adapters.foot_pdr import (
     MIN_FOOT_IMU_HZ,
+    Footfalls,
+    PdrResult,
     PdrSettings,
     footfalls_to_intervals,
     rebuild_trajectory,
@@ -107,26 +109,13 @@ def replay_recording(rec: ImuRecording, path: str | Path, settings: Settings,
     ff = result.footfalls
     if not len(ff):
         raise InputError(str(path), 0, "no footfall found (no stance phase after the start)")
-    rate_hz = 1.0 / float(np.median(np.diff(rec.t_s)))
-    if rate_hz < MIN_FOOT_IMU_HZ:
-        notes.append(f"IMU at {rate_hz:.0f} Hz, below the {MIN_FOOT_IMU_HZ:g} Hz the foot PDR "
-                     "is meant for: footfalls may be missed or merged")
-    peak_rad_s = float(np.abs(rec.gyro_rad_s).max())
-    if len(ff) > 2 and peak_rad_s < MIN_SWING_RATE_RAD_S:
-        notes.append(f"the gyro never reads more than {peak_rad_s:.2f} rad/s over "
-                     f"{len(ff) - 1} strides, where a foot swings at several rad/s: is it "
-                     "in rad/s already (--gyro-unit)?")
-    if result.gaps_closed:
-        notes.append(f"{result.gaps_closed} gap(s) in time closed up by the PDR "
-                     f"({result.gap_time_lost_s:.3g} s in all): motion during them is lost")
+    notes += pdr_notes(result, rec)
     _tick(progress, 2)
     intervals, psi0 = footfalls_to_intervals(ff, pdr.min_stride_m)
     try:
         corr = run(settings, intervals, psi0)
-    except IntervalRefusedError as exc:  # a stride beyond any walker (a time cell far off)
-        row = int(rec.file_row[ff.sample[exc.index]])
-        raise InputError(str(path), 0, f"stride {exc.index}, ending at data row {row}, is "
-                                       f"beyond any walker: {exc.why}") from None
+    except IntervalRefusedError as exc:
+        raise InputError(str(path), 0, refused_stride(exc, ff, rec)) from None
     raw = psi0 + np.cumsum([iv.dpsi_rad for iv in intervals])
     heading = np.array([c.heading_rad for c in corr])
     x, y = rebuild_trajectory(ff, heading)
@@ -138,6 +127,33 @@ def replay_recording(rec: ImuRecording, path: str | Path, settings: Settings,
     _tick(progress, 3)
     return Track(ff.stride, ff.t_s, np.r_[psi0, heading], np.r_[psi0, raw], x, y, raw_x, raw_y,
                  extra={"sample": rec.file_row[ff.sample]}, health=health, notes=notes)
+
+
+def pdr_notes(result: PdrResult, rec: ImuRecording) -> list[str]:
+    """What a user should know of a walk the PDR ran through: an IMU too slow, a gyro that
+    never turns like a foot (a unit mistake), gaps closed up."""
+    notes = []
+    rate_hz = 1.0 / float(np.median(np.diff(rec.t_s)))
+    if rate_hz < MIN_FOOT_IMU_HZ:
+        notes.append(f"IMU at {rate_hz:.0f} Hz, below the {MIN_FOOT_IMU_HZ:g} Hz the foot PDR "
+                     "is meant for: footfalls may be missed or merged")
+    peak_rad_s = float(np.abs(rec.gyro_rad_s).max())
+    strides = len(result.footfalls) - 1
+    if strides > 1 and peak_rad_s < MIN_SWING_RATE_RAD_S:
+        notes.append(f"the gyro never reads more than {peak_rad_s:.2f} rad/s over {strides} "
+                     "strides, where a foot swings at several rad/s: is it in rad/s already "
+                     "(--gyro-unit)?")
+    if result.gaps_closed:
+        notes.append(f"{result.gaps_closed} gap(s) in time closed up by the PDR "
+                     f"({result.gap_time_lost_s:.3g} s in all): motion during them is lost")
+    return notes
+
+
+def refused_stride(exc: IntervalRefusedError, footfalls: Footfalls, rec: ImuRecording) -> str:
+    """What to say of a stride the core refused (a time cell far off makes one last a
+    month): its number, the data row it ends at and why."""
+    row = int(rec.file_row[footfalls.sample[exc.index]])
+    return f"stride {exc.index}, ending at data row {row}, is beyond any walker: {exc.why}"
 
 
 def _tick(progress: Progress | None, done: int) -> None:

@@ -263,3 +263,19 @@ def test_a_lone_gyro_spike_is_taken_for_a_corrupt_sample(tmp_path: Path, data_di
 def test_no_real_walk_has_a_gyro_spike(data_dir: Path) -> None:
     for path in sorted((data_dir / "foot").glob("*.imu.csv")):
         assert read_imu_csv(path, lenient=True).repairs["gyro_spikes"] == 0, path.name
+
+
+def test_eval_foot_names_a_refused_stride_and_notes_a_closed_gap(
+        tmp_path: Path, data_dir: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    lines = _walk_lines(data_dir)
+    _write(tmp_path / "gap.imu.csv",
+           _with_times(lines, lambda k, t: t + 5.0 if k >= 5000 else None))
+    assert main(["eval", "foot", str(tmp_path), "--method", "pf"]) == 0
+    assert "gap: IMU samples repaired or found: 1 x dropouts; 1 x gaps; 1 gap(s) in time " \
+           "closed up by the PDR (5 s in all)" in capsys.readouterr().out
+    far = len(lines) - 2
+    _write(tmp_path / "late.imu.csv", _with_times(lines, lambda k, t: t + 3e6 if k == far
+                                                  else None))
+    assert main(["eval", "foot", str(tmp_path)]) == 2
+    assert re.search(rf"late.imu.csv: stride \d+, ending at data row {far}, is beyond any "
+                     "walker: duration_s", capsys.readouterr().err)
