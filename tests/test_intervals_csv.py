@@ -56,6 +56,8 @@ def test_a_simulated_walk_at_footfall_level_replays_and_hde_holds_its_heading(tm
     (["0,0,0,0", "1e300,1,0,1"], r"w.intervals.csv:3: index is not a whole number 0 .. 2\^53"),
     (["-1,0,0,0", "1,1,0,1"], r"w.intervals.csv:2: index is not a whole number"),
     (["0,0,0,0"], r"w.intervals.csv: no interval"),
+    (["0,0,0,0", "1,1.1,0,999"], r"w.intervals.csv:3: length_m is faster than any mover "
+                                 r"\(999 m in 1.1 s; at most 50 m/s\)"),
 ])
 def test_a_bad_row_is_named(tmp_path, rows, pattern):
     with pytest.raises(InputError, match=pattern):
@@ -71,6 +73,11 @@ def test_lenient_skips_and_counts_a_bad_row_and_says_its_turn_is_lost(tmp_path, 
     assert main(["replay", str(path), "--lenient", "--method", "none"]) == 0
     out = capsys.readouterr().out
     assert "1 x dpsi_rad is not a number" in out and "heading changes are lost" in out
+
+
+def test_travel_without_a_clock_or_at_a_mover_s_speed_is_taken(tmp_path):
+    rec = read_intervals_csv(_write(tmp_path, ["0,0,0,0", "1,0,0,999", "2,20,0,999"]))
+    assert rec.length_m.tolist() == [0.0, 999.0, 999.0]  # no clock; then 50 m/s
 
 
 def test_a_missing_column_is_named(tmp_path):

@@ -21,6 +21,9 @@ from hde_link.io.text import finite_cells
 
 COLUMNS = ("index", "t_s", "dpsi_rad", "length_m")
 MAX_INDEX = 2.0**53  # a record number a double holds exactly
+#: Fastest travel taken over an interval with a clock, m/s (180 km/h: ten times a Segway's
+#: top speed; indoors nothing that HDE serves goes faster).
+MAX_SPEED_M_S = 50.0
 
 
 @dataclass
@@ -45,7 +48,8 @@ def read_intervals_csv(path: str | Path, *, lenient: bool = False) -> IntervalRe
 
     A bad row (too few cells, a cell that is not a number or not finite, an index that does
     not increase, a time that goes backwards, a heading change, travel or duration beyond
-    the core's bounds, or a first row that is not a start) raises `InputError` naming the
+    the core's bounds, travel faster than MAX_SPEED_M_S over a clocked interval, or a first
+    row that is not a start) raises `InputError` naming the
     line; with `lenient` a bad row after the first is skipped and counted.
 
     Raises:
@@ -95,4 +99,8 @@ def _parse_row(cells: list[str], idx: list[int], prev: list[float] | None, line:
     if not 0.0 <= length <= MAX_LENGTH_M:
         raise InputError(name, line, f"length_m is negative or beyond any mover ({length:g} "
                                      f"m; 0 .. {MAX_LENGTH_M:g})")
+    duration_s = t_s - prev[1]
+    if duration_s > 0 and length > MAX_SPEED_M_S * duration_s:
+        raise InputError(name, line, f"length_m is faster than any mover ({length:g} m in "
+                                     f"{duration_s:g} s; at most {MAX_SPEED_M_S:g} m/s)")
     return out
