@@ -95,8 +95,9 @@ class PoseOdometry:
         """The increment since the previous pose; None for the first pose.
 
         Raises:
-            PoseJumpError: the pose jumped from the previous one (`pose_jump`: more than 5 m or
-                150 deg): taken as an odometry reset, the next increment is from this pose.
+            PoseJumpError: the pose jumped from the previous one (`pose_jump`: more than 5 m,
+                or 50 m/s over `dt_s`, or 150 deg): taken as an odometry reset, the next
+                increment is from this pose.
             ValueError: a value that is not a finite real number, a pose beyond any
                 odometry, or an increment beyond any mover (`Increment.problem`); the
                 previous pose is kept.
@@ -107,9 +108,10 @@ class PoseOdometry:
             self._last = pose
             return None
         dx, dy, dth = pose[0] - last[0], pose[1] - last[1], pose[2] - last[2]
-        jump = pose_jump(dx, dy, dth)
+        if not (type(dt_s) is float and 0.0 <= dt_s <= MAX_DURATION_S):
+            _checked(Increment(dt_s, 0.0, 0.0, 0.0))  # a bad dt_s is refused before its use
+        jump = pose_jump(dx, dy, dth, dt_s=float(dt_s))
         if jump is not None:
-            _checked(Increment(dt_s, 0.0, 0.0, 0.0))  # a bad dt_s is refused as anywhere
             self._last = pose
             raise PoseJumpError(f"{jump}: taken as an odometry reset, the odometry goes on "
                                 f"from {pose} and the jump is not travel")

@@ -177,3 +177,16 @@ def test_an_early_close_and_a_regular_one_come_from_the_same_increment_in_order(
 def test_a_bad_start_value_is_a_clear_error_naming_it(make, named):
     with pytest.raises(ValueError, match=named.replace(".", r"\.").replace("(", r"\(")):
         make()
+
+
+def test_odometry_at_one_hertz_may_step_further_than_five_metres_but_not_faster_than_any_mover():
+    odo = PoseOdometry()
+    odo.push(0.0, 0.0, 0.0)
+    assert odo.push(5.5, 0.0, 0.0, 1.0).dx_m == pytest.approx(5.5)  # a Segway's top speed
+    with pytest.raises(PoseJumpError, match="more than 50 m"):
+        odo.push(65.5, 0.0, 0.0, 1.0)  # 60 m in a second
+    with pytest.raises(PoseJumpError, match="more than 5 m"):
+        odo.push(71.5, 0.0, 0.0)  # no clock: the 5 m of the CARMEN reader
+    with pytest.raises(ValueError, match="not a real number"):
+        odo.push(72.0, 0.0, 0.0, "1")
+    assert odo.push(72.0, 0.0, 0.0, 1).dx_m == pytest.approx(0.5)  # went on from 71.5

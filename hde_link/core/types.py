@@ -21,16 +21,20 @@ MAX_POSE_THETA_RAD = 1e4
 #: them the odometry was reset or corrupted, the step is not travel.
 MAX_POSE_STEP_M = 5.0
 MAX_POSE_TURN_RAD = math.radians(150.0)
+#: Fastest travel of any mover HDE serves, m/s (180 km/h: ten times a Segway's top speed).
+MAX_SPEED_M_S = 50.0
 
 
 def pose_jump(dx_m: float, dy_m: float, dtheta_rad: float,
-              since: str = "the previous pose") -> str | None:
+              since: str = "the previous pose", dt_s: float = 0.0) -> str | None:
     """Why a step (dx_m, dy_m, dtheta_rad) between consecutive odometry poses is not wheel
     odometry (a pose or heading jump), or None when it is one; `since` names the pose the
-    step is from, for the message."""
+    step is from, for the message. With the time between the poses (`dt_s` > 0, a clock
+    that is trusted), a step up to MAX_SPEED_M_S times it is travel too (odometry at 1 Hz)."""
     step_m = math.hypot(dx_m, dy_m)
-    if step_m > MAX_POSE_STEP_M:
-        return f"pose jumps more than {MAX_POSE_STEP_M:g} m ({step_m:.2f} m since {since})"
+    limit_m = max(MAX_POSE_STEP_M, MAX_SPEED_M_S * dt_s)
+    if step_m > limit_m:
+        return f"pose jumps more than {limit_m:g} m ({step_m:.2f} m since {since})"
     turn_rad = abs(math.remainder(dtheta_rad, math.tau))
     if turn_rad > MAX_POSE_TURN_RAD:
         return (f"heading jumps more than {math.degrees(MAX_POSE_TURN_RAD):g} deg "

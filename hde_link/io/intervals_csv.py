@@ -14,16 +14,13 @@ from pathlib import Path
 
 import numpy as np
 
-from hde_link.core.types import MAX_DPSI_RAD, MAX_DURATION_S, MAX_LENGTH_M
+from hde_link.core.types import MAX_DPSI_RAD, MAX_DURATION_S, MAX_LENGTH_M, MAX_SPEED_M_S
 from hde_link.io.errors import InputError, SkipCounter
 from hde_link.io.imu_csv import csv_with_columns
 from hde_link.io.text import finite_cells
 
 COLUMNS = ("index", "t_s", "dpsi_rad", "length_m")
 MAX_INDEX = 2.0**53  # a record number a double holds exactly
-#: Fastest travel taken over an interval with a clock, m/s (180 km/h: ten times a Segway's
-#: top speed; indoors nothing that HDE serves goes faster).
-MAX_SPEED_M_S = 50.0
 
 
 @dataclass
