@@ -16,7 +16,9 @@ from hde_link.core.types import (
     MAX_DURATION_S,
     MAX_LENGTH_M,
     MAX_POSE_M,
+    MAX_POSE_STEP_M,
     MAX_POSE_THETA_RAD,
+    MAX_POSE_TURN_RAD,
     Interval,
     pose_jump,
     real_number,
@@ -53,8 +55,10 @@ class Increment:
         except ValueError as exc:
             return str(exc)
         # NaN fails every comparison, so this also refuses what is not finite
+        # the travel as `length_m` computes it, so that an accepted increment's length is
+        # within the bound to the last bit (x*x + y*y may pass where hypot is over it)
         if (0.0 <= d <= MAX_DURATION_S and -MAX_DPSI_RAD <= a <= MAX_DPSI_RAD
-                and x * x + y * y <= MAX_LENGTH_M * MAX_LENGTH_M):
+                and math.hypot(x, y) <= MAX_LENGTH_M):
             return None
         if not all(math.isfinite(v) for v in (d, a, x, y)):
             return f"not finite: {self}"
@@ -86,7 +90,11 @@ def _pose(x_m: float, y_m: float, theta_rad: float) -> tuple[float, float, float
 
 
 class PoseOdometry:
-    """Consecutive odometry poses (x, y, theta), e.g. CARMEN ODOM lines."""
+    """Consecutive odometry poses (x, y, theta), e.g. CARMEN ODOM lines.
+
+    Live, one pose at a time, a jump is taken as a reset (`push`); so a single corrupt pose
+    costs two jumps and the travel between the poses around it, where the CARMEN reader,
+    which sees the lines after it, skips that one line (`read_carmen`, lenient)."""
 
     def __init__(self) -> None:
         self._last: tuple[float, float, float] | None = None
@@ -110,7 +118,9 @@ class PoseOdometry:
         dx, dy, dth = pose[0] - last[0], pose[1] - last[1], pose[2] - last[2]
         if not (type(dt_s) is float and 0.0 <= dt_s <= MAX_DURATION_S):
             _checked(Increment(dt_s, 0.0, 0.0, 0.0))  # a bad dt_s is refused before its use
-        jump = pose_jump(dx, dy, dth, dt_s=float(dt_s))
+        # most poses are a short step on: only a longer one needs the rule's full test
+        short = dx * dx + dy * dy <= MAX_POSE_STEP_M ** 2 and abs(dth) <= MAX_POSE_TURN_RAD
+        jump = None if short else pose_jump(dx, dy, dth, dt_s=float(dt_s))
         if jump is not None:
             self._last = pose
             raise PoseJumpError(f"{jump}: taken as an odometry reset, the odometry goes on "
@@ -220,13 +230,14 @@ class TravelIntervals:
         returns the intervals it closes: none, one, or two when the open interval had to be
         closed early (see the class) before this increment."""
         early = None
+        length_m = inc.length_m
         if self._count and not (self._t_s + inc.duration_s <= MAX_DURATION_S
                                 and abs(self._dpsi + inc.dpsi_rad) <= MAX_DPSI_RAD
-                                and self._len_m + inc.length_m <= MAX_LENGTH_M):
+                                and self._len_m + length_m <= MAX_LENGTH_M):
             early = self._close(self._last_index)
         self._t_s += inc.duration_s
         self._dpsi += inc.dpsi_rad
-        self._len_m += inc.length_m
+        self._len_m += length_m
         self._count += 1
         self._last_index = index
         if self._len_m >= self.interval_m or abs(self._dpsi) >= self.interval_rad:

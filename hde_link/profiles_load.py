@@ -77,13 +77,13 @@ def _locate(arg: str) -> tuple[str, str, str]:
     try:
         if path.is_file():
             return read_text(path), str(path), path.name.removesuffix(".toml")
+        if arg in profile_names():  # a folder named robot (data/robot) hides nothing
+            shipped = shipped_profile(arg)
+            return shipped.read_text(encoding="utf-8"), f"profile {arg} ({shipped})", arg
         if path.exists():
             raise ValueError(f"profile file {arg} is not a regular file")
     except OSError as exc:  # a name too long, a file that cannot be read
         raise ValueError(f"profile file {arg}: {exc.strerror or exc}") from None
-    if arg in profile_names():
-        shipped = shipped_profile(arg)
-        return shipped.read_text(encoding="utf-8"), f"profile {arg} ({shipped})", arg
     if path.suffix == ".toml" or "/" in arg:
         raise ValueError(f"profile file {arg} does not exist")
     raise ValueError(f"unknown profile {arg!r} (shipped: {', '.join(profile_names())}; "

@@ -152,7 +152,7 @@ def pdr_notes(result: PdrResult, rec: ImuRecording) -> list[str]:
 def refused_stride(exc: IntervalRefusedError, footfalls: Footfalls, rec: ImuRecording) -> str:
     """What to say of a stride the core refused (a time cell far off makes one last a
     month): its number, the data row it ends at and why."""
-    row = int(rec.file_row[footfalls.sample[exc.index]])
+    row = int(rec.file_row[footfalls.sample[np.searchsorted(footfalls.stride, exc.index)]])
     return f"stride {exc.index}, ending at data row {row}, is beyond any walker: {exc.why}"
 
 

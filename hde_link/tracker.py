@@ -5,6 +5,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+import numpy as np
+
 from hde_link.adapters.wheel_odometry import Increment, TravelIntervals
 from hde_link.core import Correction, Corrector, Interval, Settings, State
 from hde_link.core.types import MAX_POSE_M, within
@@ -47,6 +49,12 @@ class Health:
                    last=corrections[-1] if corrections else None)
 
 
+def _whole(index: object) -> bool:
+    """Whether `index` is a record number the core takes (an int or numpy integer)."""
+    return type(index) is int or (isinstance(index, int | np.integer)
+                                  and not isinstance(index, bool))
+
+
 class Tracker:
     """Applies HDE to a stream of increments, one corrected pose per record.
 
@@ -83,10 +91,11 @@ class Tracker:
         """One source record's increment; returns the pose after it.
 
         An increment no mover makes (`Increment.problem`: not finite real numbers, beyond
-        an interval's bounds) is counted in `health.rejected` and changes nothing.
+        an interval's bounds), or an index that is not a whole number, is counted in
+        `health.rejected` and changes nothing.
         """
         h = self.health
-        if inc.problem() is not None:
+        if inc.problem() is not None or not _whole(index):
             h.rejected += 1
             return self._pose
         h.records += 1

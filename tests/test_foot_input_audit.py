@@ -279,3 +279,46 @@ def test_eval_foot_names_a_refused_stride_and_notes_a_closed_gap(
     assert main(["eval", "foot", str(tmp_path)]) == 2
     assert re.search(rf"late.imu.csv: stride \d+, ending at data row {far}, is beyond any "
                      "walker: duration_s", capsys.readouterr().err)
+
+
+@pytest.mark.parametrize(("rows", "outliers"), [((0,), 1), ((5000, 5001), 2), ((1, 2, 3), 3)])
+def test_time_outliers_at_the_start_or_in_a_row_cost_only_themselves(
+        tmp_path: Path, data_dir: Path, rows: tuple[int, ...], outliers: int) -> None:
+    lines = _walk_lines(data_dir)
+    path = _write(tmp_path / "o.imu.csv",
+                  _with_times(lines, lambda k, t: 1e5 + k if k in rows else None))
+    rec = read_imu_csv(path, lenient=True)
+    assert rec.repairs["time_outliers"] == outliers and len(rec) == len(lines) - 1 - outliers
+    assert rec.repairs["backward_timestamps"] == rec.repairs["gaps"] == 0
+
+
+@pytest.mark.parametrize("damage", ["nan beside", "row twice"])
+def test_a_gyro_spike_beside_a_nan_or_written_twice_is_not_smeared_into_the_walk(
+        tmp_path: Path, data_dir: Path, damage: str) -> None:
+    lines = _walk_lines(data_dir)
+    cells = lines[5001].split(",")
+    cells[3] = "300"
+    lines[5001] = ",".join(cells)
+    if damage == "nan beside":
+        cells = lines[5000].split(",")
+        cells[3] = ""
+        lines[5000] = ",".join(cells)
+    else:
+        lines.insert(5002, lines[5001])
+    path = _write(tmp_path / "s.imu.csv", lines)
+    with pytest.raises(ValueError, match="line 500[12], column gz_rad_s: .* cannot be "
+                                         "interpolated"):
+        read_imu_csv(path)
+    clean = _replay(_write(tmp_path / "clean.imu.csv", _walk_lines(data_dir)))
+    assert math.degrees(abs(_replay(path).raw_heading_rad[-1]
+                            - clean.raw_heading_rad[-1])) < 0.5  # lenient: rows dropped
+
+
+def test_a_slow_imu_is_not_taken_for_gaps_also_when_lenient(tmp_path: Path,
+                                                            data_dir: Path) -> None:
+    lines = _walk_lines(data_dir)
+    path = _write(tmp_path / "r14.imu.csv", [lines[0], *lines[1::14]])
+    for lenient in (False, True):
+        with pytest.raises(ValueError, match=r"samples are 0.07 s apart \(median\), 785 of "
+                                             "785 steps more than max_gap_s"):
+            read_imu_csv(path, lenient=lenient)

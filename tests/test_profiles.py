@@ -104,3 +104,12 @@ def test_replay_uses_the_profile_and_reports_its_errors(
     assert main(["replay", str(log), "--profile", str(bad)]) == 2
     err = capsys.readouterr().err
     assert err.startswith("hde-link: error: ") and "bad.toml" in err and "window_metres" in err
+
+
+def test_a_folder_named_like_a_shipped_profile_does_not_hide_it(tmp_path: Path,
+                                                                monkeypatch) -> None:
+    (tmp_path / "robot").mkdir()  # as ../shared/data/robot beside a user's command
+    monkeypatch.chdir(tmp_path)
+    assert load_profile("robot").name == "robot"
+    with pytest.raises(ValueError, match="is not a regular file"):
+        load_profile("./robot")

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
 from hde_link.adapters.wheel_odometry import (
     Increment,
@@ -125,7 +126,7 @@ def test_a_reset_moves_the_odometry_without_travel_and_checks_the_pose():
 @pytest.mark.parametrize(("inc", "n"), [
     (Increment(3 * 24 * 3600.0, 0.0, 0.0, 0.0), 6),   # parked for two and a half weeks
     (Increment(0.0, 9.0, 0.0, 0.0), 12),               # spinning on the spot: 108 rad
-    (Increment(0.1, 0.0, 300.0, 0.0), 5),              # 1500 m, with an interval of 2 km
+    (Increment(0.1, 0.0, 300.0, 0.0), 5),              # 1500 m, with an interval of 1 km
 ])
 def test_good_increments_are_never_lost_to_an_interval_beyond_the_core(inc, n):
     intervals = TravelIntervals(interval_m=1000.0, interval_deg=3600.0)
@@ -190,3 +191,22 @@ def test_odometry_at_one_hertz_may_step_further_than_five_metres_but_not_faster_
     with pytest.raises(ValueError, match="not a real number"):
         odo.push(72.0, 0.0, 0.0, "1")
     assert odo.push(72.0, 0.0, 0.0, 1).dx_m == pytest.approx(0.5)  # went on from 71.5
+
+
+def test_the_tracker_counts_a_record_whose_index_is_no_whole_number_and_keeps_its_pose():
+    tr = Tracker(settings_for("robot"), TravelIntervals())
+    good = Increment(0.1, 0.3, 0.5, 0.0)
+    for index in (3.0, "3", None, True):
+        assert tr.push(good, index) == tr.pose
+    assert tr.health.rejected == 4 and tr.health.records == 0
+    pose = tr.push(good, np.int64(3))
+    assert pose.raw_heading_rad == pytest.approx(0.3) and tr.health.records == 1
+
+
+def test_an_increment_just_within_the_bound_by_x2_y2_but_not_by_hypot_is_refused():
+    inc = Increment(0.1, 0.0, 771.5518990737304, 636.1663831386568)
+    assert inc.length_m > 1000.0 and inc.problem() is not None
+    tr = Tracker(settings_for("robot"), TravelIntervals(1000.0, 3600.0))
+    tr.push(Increment(0.1, 0.0, 0.5, 0.0), 0)
+    tr.push(inc, 1)  # counted, not raised from the core
+    assert tr.health.rejected == 1

@@ -151,12 +151,12 @@ def _as_floats(interval: Interval) -> tuple[float, float, float]:
         index = interval.index
     except AttributeError:
         raise ValueError(f"not an Interval: {interval!r}") from None
-    if (type(values[0]) is float and type(values[1]) is float and type(values[2]) is float
-            and type(index) is int):
-        return values  # the live path: no call, no names
-    if isinstance(index, bool) or not isinstance(index, numbers.Integral):
+    if type(index) is not int and (isinstance(index, bool)
+                                   or not isinstance(index, int | np.integer | numbers.Integral)):
         raise ValueError(f"interval index {index!r}: not a whole number (the source's record "
                          f"number): {interval!r}")
+    if type(values[0]) is float and type(values[1]) is float and type(values[2]) is float:
+        return values  # the live path: no call, no names
     where = f"interval {interval.index!r}: "
     d, a, L = _t.real_numbers(tuple(where + n for n in _INTERVAL_FIELDS), values)
     return d, a, L

@@ -8,6 +8,7 @@ findings are counted in `ImuRecording.repairs`; see `read_imu_csv`.
 
 from __future__ import annotations
 
+import bisect
 import csv
 import io
 import math
@@ -46,7 +47,7 @@ REPAIR_KEYS = (
     "duplicate_rows",        # exact copies of the previous row, dropped (always, lossless)
     "repeated_timestamps",   # same time as the previous sample, other values: dropped
     "backward_timestamps",   # earlier than the last kept sample: dropped
-    "time_outliers",         # a lone time ahead of the samples on both sides (lenient): dropped
+    "time_outliers",         # a time ahead of the samples kept after it (lenient): dropped
     "short_rows",            # fewer cells than the columns read (truncated): dropped
     "invalid_values",        # inf or beyond MAX_GYRO_RAD_S / MAX_ACCEL_M_S2: treated as NaN
     "gyro_spikes",           # a lone gyro sample MAX_GYRO_SPIKE_RAD_S off both neighbours: NaN
@@ -333,7 +334,7 @@ def _repair_invalid(data: np.ndarray, lines: np.ndarray, cmap: dict[str, str], l
     """Interpolate isolated NaN / invalid cells; refuse (or, lenient, drop) the others."""
     limits = np.array([np.inf] + [MAX_GYRO_RAD_S] * 3 + [MAX_ACCEL_M_S2] * 3)
     bad = ~np.isfinite(data) | (np.abs(data) > limits)
-    spikes = _gyro_spikes(data[:, 1:4]) & ~bad[:, 1:4]
+    spikes = _gyro_spikes(data) & ~bad[:, 1:4]
     if not (bad.any() or spikes.any()):
         return data, lines
     repairs["invalid_values"] = int((bad & ~np.isnan(data)).sum())
@@ -362,16 +363,27 @@ def _repair_invalid(data: np.ndarray, lines: np.ndarray, cmap: dict[str, str], l
     return data[keep], lines[keep]
 
 
-def _gyro_spikes(gyro: np.ndarray) -> np.ndarray:
+def _gyro_spikes(data: np.ndarray) -> np.ndarray:
     """True at a lone gyro sample more than MAX_GYRO_SPIKE_RAD_S from both neighbours,
-    which agree with each other within that (a corrupt sample, not a rotation), (N, 3)."""
-    out = np.zeros(gyro.shape, dtype=bool)
-    if len(gyro) >= 3:
-        mid, before, after = gyro[1:-1], gyro[:-2], gyro[2:]
-        with np.errstate(invalid="ignore"):  # inf less inf: NaN, no spike
-            out[1:-1] = ((np.abs(mid - before) > MAX_GYRO_SPIKE_RAD_S)
-                         & (np.abs(mid - after) > MAX_GYRO_SPIKE_RAD_S)
-                         & (np.abs(after - before) < MAX_GYRO_SPIKE_RAD_S))
+    which agree with each other within that (a corrupt sample, not a rotation), (N, 3).
+    The neighbours are the nearest finite cells of that channel, an exact copy of the
+    previous row left out (a NaN beside a spike or a spike's row written twice); a spike's
+    copies are marked with it."""
+    out = np.zeros((len(data), 3), dtype=bool)
+    copy = np.r_[False, (data[1:] == data[:-1]).all(axis=1)]
+    for c in range(3):
+        g = data[:, 1 + c]
+        rows = np.flatnonzero(np.isfinite(g) & ~copy)
+        v = g[rows]
+        if len(v) >= 3:
+            lone = ((np.abs(v[1:-1] - v[:-2]) > MAX_GYRO_SPIKE_RAD_S)
+                    & (np.abs(v[1:-1] - v[2:]) > MAX_GYRO_SPIKE_RAD_S)
+                    & (np.abs(v[2:] - v[:-2]) < MAX_GYRO_SPIKE_RAD_S))
+            for k in rows[1:-1][lone]:
+                out[k, c] = True
+                while k + 1 < len(data) and copy[k + 1]:  # its copies are as corrupt
+                    k += 1
+                    out[k, c] = True
     return out
 
 
@@ -390,33 +402,64 @@ def _describe(value: float, column: int) -> str:
 
 def _repair_time(data: np.ndarray, lines: np.ndarray, t_col: str, lenient: bool,
                  repairs: dict[str, int], path: Path) -> tuple[np.ndarray, np.ndarray]:
+    """Samples in time order: exact copies of the previous sample dropped (both modes); a
+    time that repeats or goes back an error, or (lenient) the most samples in increasing
+    time kept and the others dropped and counted by how they stood to the sample kept
+    before them: repeated, backward, or ahead of the ones kept after them (an outlier)."""
     t = data[:, 0]
     if len(t) < 2 or np.all(np.diff(t) > 0):
         return data, lines
-    keep = np.ones(len(t), dtype=bool)
-    last = before = 0  # the last kept sample and the one kept before it
-    for k in range(1, len(t)):
-        if t[k] > t[last]:
-            before, last = last, k
-            continue
-        if lenient and before < last and t[before] < t[k] < t[last]:
-            # the last kept time was a lone one ahead of those around it: drop it, not
-            # every good sample after it
-            keep[last] = False
-            repairs["time_outliers"] += 1
-            last = k
-            continue
-        keep[k] = False
-        if t[k] == t[last] and np.array_equal(data[k], data[last]):
-            repairs["duplicate_rows"] += 1
-            continue
-        kind = "repeated" if t[k] == t[last] else "backward"
-        if not lenient:
-            raise ValueError(f"{path}: line {lines[k]}, column {t_col}: {kind} timestamp "
-                             f"{float(t[k])!r} after {float(t[last])!r} at line {lines[last]} "
-                             "(--lenient drops such samples)")
-        repairs[f"{kind}_timestamps"] += 1
+    if lenient:
+        keep = _most_in_order(t)
+    else:
+        keep = np.ones(len(t), dtype=bool)
+        last = 0
+        for k in range(1, len(t)):
+            if t[k] > t[last]:
+                last = k
+                continue
+            keep[k] = False
+            if t[k] != t[last] or not np.array_equal(data[k], data[last]):
+                kind = "repeated" if t[k] == t[last] else "backward"
+                raise ValueError(f"{path}: line {lines[k]}, column {t_col}: {kind} timestamp "
+                                 f"{float(t[k])!r} after {float(t[last])!r} at line "
+                                 f"{lines[last]} (--lenient drops such samples)")
+    kept = np.flatnonzero(keep)
+    for k in np.flatnonzero(~keep):
+        before = kept[np.searchsorted(kept, k) - 1] if k > kept[0] else None
+        if before is not None and t[k] == t[before]:
+            kind = "duplicate_rows" if np.array_equal(data[k], data[before]) else \
+                "repeated_timestamps"
+        elif before is not None and t[k] < t[before]:
+            kind = "backward_timestamps"
+        else:
+            kind = "time_outliers"
+        repairs[kind] += 1
     return data[keep], lines[keep]
+
+
+def _most_in_order(t: np.ndarray) -> np.ndarray:
+    """True at the samples of a longest run in strictly increasing time (of equal times the
+    first): what lenient reading keeps when the clock goes back, repeats or jumps ahead."""
+    tails: list[float] = []  # the smallest last time of an increasing run of each length
+    ends: list[int] = []  # the sample that ends it
+    prev = np.full(len(t), -1)
+    for k, v in enumerate(t.tolist()):
+        pos = bisect.bisect_left(tails, v)
+        if pos < len(tails) and tails[pos] == v:
+            continue  # as the run that ends at an earlier sample of this time
+        prev[k] = ends[pos - 1] if pos else -1
+        if pos == len(tails):
+            tails.append(v)
+            ends.append(k)
+        else:
+            tails[pos], ends[pos] = v, k
+    keep = np.zeros(len(t), dtype=bool)
+    k = ends[-1]
+    while k >= 0:
+        keep[k] = True
+        k = prev[k]
+    return keep
 
 
 def _check_gaps(t: np.ndarray, lines: np.ndarray, max_gap_s: float, lenient: bool,
@@ -424,7 +467,7 @@ def _check_gaps(t: np.ndarray, lines: np.ndarray, max_gap_s: float, lenient: boo
     dt = np.diff(t)
     repairs["dropouts"] = int((dt > 2.5 * np.median(dt)).sum())
     gaps = np.flatnonzero(dt > max_gap_s)
-    if len(gaps) > len(dt) // 4 and not lenient:  # not gaps: the sample period itself
+    if len(gaps) > len(dt) // 4:  # not gaps but the sample period: none to close up
         raise ValueError(f"{path}: the samples are {float(np.median(dt)):.3g} s apart "
                          f"(median), {len(gaps)} of {len(dt)} steps more than max_gap_s="
                          f"{max_gap_s} s: are the times in ms or us (--time-unit), or is "
