@@ -292,26 +292,30 @@ def test_time_outliers_at_the_start_or_in_a_row_cost_only_themselves(
     assert rec.repairs["backward_timestamps"] == rec.repairs["gaps"] == 0
 
 
-@pytest.mark.parametrize("damage", ["nan beside", "row twice"])
+@pytest.mark.parametrize("damage", ["nan beside", "impossible beside", "row twice"])
 def test_a_gyro_spike_beside_a_nan_or_written_twice_is_not_smeared_into_the_walk(
         tmp_path: Path, data_dir: Path, damage: str) -> None:
     lines = _walk_lines(data_dir)
     cells = lines[5001].split(",")
     cells[3] = "300"
     lines[5001] = ",".join(cells)
-    if damage == "nan beside":
+    if damage.endswith("beside"):
         cells = lines[5000].split(",")
-        cells[3] = ""
+        cells[3] = "" if damage == "nan beside" else "5000"
         lines[5000] = ",".join(cells)
     else:
         lines.insert(5002, lines[5001])
     path = _write(tmp_path / "s.imu.csv", lines)
-    with pytest.raises(ValueError, match="line 500[12], column gz_rad_s: .* cannot be "
-                                         "interpolated"):
-        read_imu_csv(path)
+    if damage.endswith("beside"):  # two bad cells side by side: none can be interpolated
+        with pytest.raises(ValueError, match="line 5001, column gz_rad_s: .* cannot be "
+                                             "interpolated"):
+            read_imu_csv(path)
+    else:  # the copy is dropped first, then the spike is a lone one
+        rec = read_imu_csv(path)
+        assert rec.repairs["duplicate_rows"] == rec.repairs["gyro_spikes"] == 1
     clean = _replay(_write(tmp_path / "clean.imu.csv", _walk_lines(data_dir)))
     assert math.degrees(abs(_replay(path).raw_heading_rad[-1]
-                            - clean.raw_heading_rad[-1])) < 0.5  # lenient: rows dropped
+                            - clean.raw_heading_rad[-1])) < 0.5
 
 
 def test_a_slow_imu_is_not_taken_for_gaps_also_when_lenient(tmp_path: Path,
@@ -322,3 +326,19 @@ def test_a_slow_imu_is_not_taken_for_gaps_also_when_lenient(tmp_path: Path,
         with pytest.raises(ValueError, match=r"samples are 0.07 s apart \(median\), 785 of "
                                              "785 steps more than max_gap_s"):
             read_imu_csv(path, lenient=lenient)
+
+
+def test_a_clock_gone_back_for_good_keeps_the_start_and_up_to_8_outliers_are_dropped(
+        tmp_path: Path, data_dir: Path) -> None:
+    lines = _walk_lines(data_dir)
+    n = len(lines) - 1
+    reset = int(0.4 * n)  # the clock starts again at 0 40 % in: the start must stay
+    path = _write(tmp_path / "r.imu.csv", _with_times(
+        lines, lambda k, t: t - 0.005 * reset if k >= reset else None))
+    rec = read_imu_csv(path, lenient=True)
+    assert len(rec) > reset - 10 and rec.t_s[0] == 0.0
+    assert rec.repairs["time_outliers"] == 0 and rec.repairs["backward_timestamps"] > 0
+    nine = _write(tmp_path / "n.imu.csv", _with_times(
+        lines, lambda k, t: 1e5 + k if 5000 <= k < 5009 else None))
+    rec = read_imu_csv(nine, lenient=True)  # nine ahead: the clock, not outliers
+    assert rec.repairs["time_outliers"] == 0 and len(rec) == 5009

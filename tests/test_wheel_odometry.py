@@ -210,3 +210,11 @@ def test_an_increment_just_within_the_bound_by_x2_y2_but_not_by_hypot_is_refused
     tr.push(Increment(0.1, 0.0, 0.5, 0.0), 0)
     tr.push(inc, 1)  # counted, not raised from the core
     assert tr.health.rejected == 1
+
+
+def test_a_clocked_step_beyond_any_interval_is_a_reset_however_long_the_wait():
+    odo = PoseOdometry()
+    odo.push(0.0, 0.0, 0.0)
+    with pytest.raises(PoseJumpError, match="more than 1000 m"):
+        odo.push(2000.0, 0.0, 0.0, 600.0)  # 2 km in ten minutes: a reset, not travel
+    assert odo.push(2000.5, 0.0, 0.0, 0.1).dx_m == pytest.approx(0.5)

@@ -30,9 +30,10 @@ def pose_jump(dx_m: float, dy_m: float, dtheta_rad: float,
     """Why a step (dx_m, dy_m, dtheta_rad) between consecutive odometry poses is not wheel
     odometry (a pose or heading jump), or None when it is one; `since` names the pose the
     step is from, for the message. With the time between the poses (`dt_s` > 0, a clock
-    that is trusted), a step up to MAX_SPEED_M_S times it is travel too (odometry at 1 Hz)."""
+    that is trusted), a step up to MAX_SPEED_M_S times it is travel too (odometry at 1 Hz),
+    up to the longest interval (MAX_LENGTH_M)."""
     step_m = math.hypot(dx_m, dy_m)
-    limit_m = max(MAX_POSE_STEP_M, MAX_SPEED_M_S * dt_s)
+    limit_m = min(max(MAX_POSE_STEP_M, MAX_SPEED_M_S * dt_s), MAX_LENGTH_M)
     if step_m > limit_m:
         return f"pose jumps more than {limit_m:g} m ({step_m:.2f} m since {since})"
     turn_rad = abs(math.remainder(dtheta_rad, math.tau))

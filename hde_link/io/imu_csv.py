@@ -8,7 +8,6 @@ findings are counted in `ImuRecording.repairs`; see `read_imu_csv`.
 
 from __future__ import annotations
 
-import bisect
 import csv
 import io
 import math
@@ -44,10 +43,10 @@ MAX_ACCEL_M_S2 = 10000.0
 # both, while they agree, is a corrupt sample (a flipped bit) and is treated as a NaN cell.
 MAX_GYRO_SPIKE_RAD_S = 50.0
 REPAIR_KEYS = (
-    "duplicate_rows",        # exact copies of the previous row, dropped (always, lossless)
+    "duplicate_rows",        # exact copies of the previous row, dropped first (always, lossless)
     "repeated_timestamps",   # same time as the previous sample, other values: dropped
     "backward_timestamps",   # earlier than the last kept sample: dropped
-    "time_outliers",         # a time ahead of the samples kept after it (lenient): dropped
+    "time_outliers",         # up to 8 times in a row ahead of the next one (lenient): dropped
     "short_rows",            # fewer cells than the columns read (truncated): dropped
     "invalid_values",        # inf or beyond MAX_GYRO_RAD_S / MAX_ACCEL_M_S2: treated as NaN
     "gyro_spikes",           # a lone gyro sample MAX_GYRO_SPIKE_RAD_S off both neighbours: NaN
@@ -239,6 +238,9 @@ def read_imu_csv(
     repairs = dict.fromkeys(REPAIR_KEYS, 0)
     data, lines, all_lines = _read_table(path, cmap, lenient, repairs)
     data *= scales
+    copy = np.r_[False, (data[1:] == data[:-1]).all(axis=1)]  # lossless to drop, both modes
+    repairs["duplicate_rows"] = int(copy.sum())
+    data, lines = data[~copy], lines[~copy]
     data, lines = _repair_invalid(data, lines, cmap, lenient, repairs, path)
     data, lines = _repair_time(data, lines, cmap["t"], lenient, repairs, path)
     if len(data) < 2:
@@ -334,7 +336,7 @@ def _repair_invalid(data: np.ndarray, lines: np.ndarray, cmap: dict[str, str], l
     """Interpolate isolated NaN / invalid cells; refuse (or, lenient, drop) the others."""
     limits = np.array([np.inf] + [MAX_GYRO_RAD_S] * 3 + [MAX_ACCEL_M_S2] * 3)
     bad = ~np.isfinite(data) | (np.abs(data) > limits)
-    spikes = _gyro_spikes(data) & ~bad[:, 1:4]
+    spikes = _gyro_spikes(data[:, 1:4], ~bad[:, 1:4])
     if not (bad.any() or spikes.any()):
         return data, lines
     repairs["invalid_values"] = int((bad & ~np.isnan(data)).sum())
@@ -363,27 +365,20 @@ def _repair_invalid(data: np.ndarray, lines: np.ndarray, cmap: dict[str, str], l
     return data[keep], lines[keep]
 
 
-def _gyro_spikes(data: np.ndarray) -> np.ndarray:
+def _gyro_spikes(gyro: np.ndarray, usable: np.ndarray) -> np.ndarray:
     """True at a lone gyro sample more than MAX_GYRO_SPIKE_RAD_S from both neighbours,
     which agree with each other within that (a corrupt sample, not a rotation), (N, 3).
-    The neighbours are the nearest finite cells of that channel, an exact copy of the
-    previous row left out (a NaN beside a spike or a spike's row written twice); a spike's
-    copies are marked with it."""
-    out = np.zeros((len(data), 3), dtype=bool)
-    copy = np.r_[False, (data[1:] == data[:-1]).all(axis=1)]
+    The neighbours are the nearest `usable` cells of that channel (past a NaN or an
+    impossible cell beside a spike)."""
+    out = np.zeros(gyro.shape, dtype=bool)
     for c in range(3):
-        g = data[:, 1 + c]
-        rows = np.flatnonzero(np.isfinite(g) & ~copy)
-        v = g[rows]
+        rows = np.flatnonzero(usable[:, c])
+        v = gyro[rows, c]
         if len(v) >= 3:
             lone = ((np.abs(v[1:-1] - v[:-2]) > MAX_GYRO_SPIKE_RAD_S)
                     & (np.abs(v[1:-1] - v[2:]) > MAX_GYRO_SPIKE_RAD_S)
                     & (np.abs(v[2:] - v[:-2]) < MAX_GYRO_SPIKE_RAD_S))
-            for k in rows[1:-1][lone]:
-                out[k, c] = True
-                while k + 1 < len(data) and copy[k + 1]:  # its copies are as corrupt
-                    k += 1
-                    out[k, c] = True
+            out[rows[1:-1][lone], c] = True
     return out
 
 
@@ -400,66 +395,49 @@ def _describe(value: float, column: int) -> str:
     return f"{value:g} {unit} (beyond any sensor: more than {limit:g} {unit})"
 
 
+#: Most samples in a row taken for outliers ahead of the clock (lenient): a longer run ahead
+#: of the next sample is the clock itself, gone back, and the samples behind it are dropped.
+MAX_TIME_OUTLIERS = 8
+
+
 def _repair_time(data: np.ndarray, lines: np.ndarray, t_col: str, lenient: bool,
                  repairs: dict[str, int], path: Path) -> tuple[np.ndarray, np.ndarray]:
-    """Samples in time order: exact copies of the previous sample dropped (both modes); a
-    time that repeats or goes back an error, or (lenient) the most samples in increasing
-    time kept and the others dropped and counted by how they stood to the sample kept
-    before them: repeated, backward, or ahead of the ones kept after them (an outlier)."""
+    """Samples in time order, from the first. A time that repeats or goes back is an error,
+    or (lenient) that sample is dropped and counted (repeated, backward); except that at a
+    step back, a run of up to MAX_TIME_OUTLIERS kept samples ahead of it, after one it
+    follows, is dropped instead (time_outliers: a corrupt time far ahead, also in the first
+    rows)."""
     t = data[:, 0]
     if len(t) < 2 or np.all(np.diff(t) > 0):
         return data, lines
-    if lenient:
-        keep = _most_in_order(t)
-    else:
-        keep = np.ones(len(t), dtype=bool)
-        last = 0
-        for k in range(1, len(t)):
-            if t[k] > t[last]:
-                last = k
-                continue
+    keep = np.ones(len(t), dtype=bool)
+    kept = [0]
+    for k in range(1, len(t)):
+        last = kept[-1]
+        if t[k] > t[last]:
+            kept.append(k)
+            continue
+        if not lenient:
+            kind = "repeated" if t[k] == t[last] else "backward"
+            raise ValueError(f"{path}: line {lines[k]}, column {t_col}: {kind} timestamp "
+                             f"{float(t[k])!r} after {float(t[last])!r} at line {lines[last]} "
+                             "(--lenient drops such samples)")
+        ahead = 1  # kept samples at the end of the run that lie ahead of this one
+        while ahead < len(kept) and ahead < MAX_TIME_OUTLIERS and t[kept[-1 - ahead]] > t[k]:
+            ahead += 1
+        # outliers only at the step back itself (once samples were dropped behind a clock
+        # gone back, the run ahead of them is the clock's own)
+        if (last == k - 1 and t[last] > t[k]
+                and (ahead == len(kept) or t[kept[-1 - ahead]] < t[k])):
+            for j in kept[-ahead:]:
+                keep[j] = False
+            del kept[-ahead:]
+            repairs["time_outliers"] += ahead
+            kept.append(k)
+        else:
             keep[k] = False
-            if t[k] != t[last] or not np.array_equal(data[k], data[last]):
-                kind = "repeated" if t[k] == t[last] else "backward"
-                raise ValueError(f"{path}: line {lines[k]}, column {t_col}: {kind} timestamp "
-                                 f"{float(t[k])!r} after {float(t[last])!r} at line "
-                                 f"{lines[last]} (--lenient drops such samples)")
-    kept = np.flatnonzero(keep)
-    for k in np.flatnonzero(~keep):
-        before = kept[np.searchsorted(kept, k) - 1] if k > kept[0] else None
-        if before is not None and t[k] == t[before]:
-            kind = "duplicate_rows" if np.array_equal(data[k], data[before]) else \
-                "repeated_timestamps"
-        elif before is not None and t[k] < t[before]:
-            kind = "backward_timestamps"
-        else:
-            kind = "time_outliers"
-        repairs[kind] += 1
+            repairs["repeated_timestamps" if t[k] == t[last] else "backward_timestamps"] += 1
     return data[keep], lines[keep]
-
-
-def _most_in_order(t: np.ndarray) -> np.ndarray:
-    """True at the samples of a longest run in strictly increasing time (of equal times the
-    first): what lenient reading keeps when the clock goes back, repeats or jumps ahead."""
-    tails: list[float] = []  # the smallest last time of an increasing run of each length
-    ends: list[int] = []  # the sample that ends it
-    prev = np.full(len(t), -1)
-    for k, v in enumerate(t.tolist()):
-        pos = bisect.bisect_left(tails, v)
-        if pos < len(tails) and tails[pos] == v:
-            continue  # as the run that ends at an earlier sample of this time
-        prev[k] = ends[pos - 1] if pos else -1
-        if pos == len(tails):
-            tails.append(v)
-            ends.append(k)
-        else:
-            tails[pos], ends[pos] = v, k
-    keep = np.zeros(len(t), dtype=bool)
-    k = ends[-1]
-    while k >= 0:
-        keep[k] = True
-        k = prev[k]
-    return keep
 
 
 def _check_gaps(t: np.ndarray, lines: np.ndarray, max_gap_s: float, lenient: bool,
