@@ -328,17 +328,59 @@ def test_a_slow_imu_is_not_taken_for_gaps_also_when_lenient(tmp_path: Path,
             read_imu_csv(path, lenient=lenient)
 
 
-def test_a_clock_gone_back_for_good_keeps_the_start_and_up_to_8_outliers_are_dropped(
+def test_a_clock_gone_back_for_good_ends_the_recording_and_a_run_of_outliers_is_dropped(
         tmp_path: Path, data_dir: Path) -> None:
     lines = _walk_lines(data_dir)
     n = len(lines) - 1
     reset = int(0.4 * n)  # the clock starts again at 0 40 % in: the start must stay
     path = _write(tmp_path / "r.imu.csv", _with_times(
         lines, lambda k, t: t - 0.005 * reset if k >= reset else None))
-    rec = read_imu_csv(path, lenient=True)
-    assert len(rec) > reset - 10 and rec.t_s[0] == 0.0
-    assert rec.repairs["time_outliers"] == 0 and rec.repairs["backward_timestamps"] > 0
-    nine = _write(tmp_path / "n.imu.csv", _with_times(
-        lines, lambda k, t: 1e5 + k if 5000 <= k < 5009 else None))
-    rec = read_imu_csv(nine, lenient=True)  # nine ahead: the clock, not outliers
-    assert rec.repairs["time_outliers"] == 0 and len(rec) == 5009
+    rec = read_imu_csv(path, lenient=True)  # what follows may be another recording: cut
+    assert len(rec) == reset and rec.t_s[0] == 0.0
+    assert rec.repairs["after_clock_reset"] == n - reset and rec.repairs["time_outliers"] == 0
+    back = _write(tmp_path / "b.imu.csv", _with_times(  # back by 1 s: 200 samples behind
+        lines, lambda k, t: t - 1.0 if k >= reset else None))
+    rec = read_imu_csv(back, lenient=True)
+    assert len(rec) == n - 200 and rec.repairs["after_clock_reset"] == 0
+    run = _write(tmp_path / "n.imu.csv", _with_times(
+        lines, lambda k, t: 1e5 + k if 5000 <= k < 5050 else None))
+    rec = read_imu_csv(run, lenient=True)  # fifty far ahead: they go, the walk stays
+    assert rec.repairs["time_outliers"] == 50 and len(rec) == n - 50
+
+
+@pytest.mark.parametrize(("change", "kept", "counts"), [
+    # an outlier, then a repeat of the time before it (other values)
+    ({5000: 1e5, 5001: "t4999"}, 2, {"time_outliers": 1, "repeated_timestamps": 1}),
+    ({5000: 1e5, 5001: 1e5}, 2, {"time_outliers": 2}),
+    ({5000: "-0.0125"}, 1, {"backward_timestamps": 1}),  # a small step back: it goes alone
+    ({3: -5.0}, 1, {"backward_timestamps": 1}),
+    ({k: 1e5 + k for k in range(9)}, 9, {"time_outliers": 9}),  # nine bad at the start
+])
+def test_lenient_time_repair_drops_the_fewest_samples(tmp_path: Path, data_dir: Path,
+                                                      change, kept, counts) -> None:
+    lines = _walk_lines(data_dir)
+    t = [float(line.split(",", 1)[0]) for line in lines[1:]]
+
+    def new(k: int, tk: float) -> float | None:
+        v = change.get(k)
+        if v == "t4999":
+            return t[4999]
+        if v == "-0.0125":
+            return tk - 0.0125
+        return v
+
+    rec = read_imu_csv(_write(tmp_path / "w.imu.csv", _with_times(lines, new)), lenient=True)
+    assert len(rec) == len(t) - kept
+    assert {k: v for k, v in rec.repairs.items() if v and k != "dropouts" and k != "gaps"} \
+        == counts
+    assert (np.diff(rec.t_s) > 0).all() and rec.repairs["gaps"] == 0
+
+
+def test_a_row_with_a_nan_written_twice_is_one_row(tmp_path: Path, data_dir: Path) -> None:
+    lines = _walk_lines(data_dir)
+    cells = lines[5001].split(",")
+    cells[3] = ""
+    lines[5001] = ",".join(cells)
+    lines.insert(5002, lines[5001])
+    rec = read_imu_csv(_write(tmp_path / "w.imu.csv", lines))
+    assert rec.repairs["duplicate_rows"] == 1 and rec.repairs["nan_interpolated"] == 1

@@ -8,6 +8,7 @@ findings are counted in `ImuRecording.repairs`; see `read_imu_csv`.
 
 from __future__ import annotations
 
+import bisect
 import csv
 import io
 import math
@@ -46,7 +47,8 @@ REPAIR_KEYS = (
     "duplicate_rows",        # exact copies of the previous row, dropped first (always, lossless)
     "repeated_timestamps",   # same time as the previous sample, other values: dropped
     "backward_timestamps",   # earlier than the last kept sample: dropped
-    "time_outliers",         # up to 8 times in a row ahead of the next one (lenient): dropped
+    "time_outliers",         # a time ahead of the samples kept after it (lenient): dropped
+    "after_clock_reset",     # from where the clock went back for good on (lenient): dropped
     "short_rows",            # fewer cells than the columns read (truncated): dropped
     "invalid_values",        # inf or beyond MAX_GYRO_RAD_S / MAX_ACCEL_M_S2: treated as NaN
     "gyro_spikes",           # a lone gyro sample MAX_GYRO_SPIKE_RAD_S off both neighbours: NaN
@@ -238,7 +240,7 @@ def read_imu_csv(
     repairs = dict.fromkeys(REPAIR_KEYS, 0)
     data, lines, all_lines = _read_table(path, cmap, lenient, repairs)
     data *= scales
-    copy = np.r_[False, (data[1:] == data[:-1]).all(axis=1)]  # lossless to drop, both modes
+    copy = np.r_[False, _same_rows(data[1:], data[:-1])]  # lossless to drop, both modes
     repairs["duplicate_rows"] = int(copy.sum())
     data, lines = data[~copy], lines[~copy]
     data, lines = _repair_invalid(data, lines, cmap, lenient, repairs, path)
@@ -395,49 +397,83 @@ def _describe(value: float, column: int) -> str:
     return f"{value:g} {unit} (beyond any sensor: more than {limit:g} {unit})"
 
 
-#: Most samples in a row taken for outliers ahead of the clock (lenient): a longer run ahead
-#: of the next sample is the clock itself, gone back, and the samples behind it are dropped.
-MAX_TIME_OUTLIERS = 8
+def _same_rows(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Per row, whether rows of a and b hold the same values (NaN the same as NaN)."""
+    return ((a == b) | (np.isnan(a) & np.isnan(b))).all(axis=1)
 
 
 def _repair_time(data: np.ndarray, lines: np.ndarray, t_col: str, lenient: bool,
                  repairs: dict[str, int], path: Path) -> tuple[np.ndarray, np.ndarray]:
-    """Samples in time order, from the first. A time that repeats or goes back is an error,
-    or (lenient) that sample is dropped and counted (repeated, backward); except that at a
-    step back, a run of up to MAX_TIME_OUTLIERS kept samples ahead of it, after one it
-    follows, is dropped instead (time_outliers: a corrupt time far ahead, also in the first
-    rows)."""
+    """Samples in increasing time. A time that repeats or goes back is an error. Lenient
+    reading ends the recording where its clock went back for good (`_clock_reset`: what
+    follows may be another recording; after_clock_reset), keeps the most samples in
+    increasing time before that (`_most_in_order`) and counts each one dropped by how it
+    stands to the sample kept before it: the same time and values (duplicate_rows), the
+    same time (repeated), earlier (backward), or later, so ahead of those kept after it
+    (time_outliers)."""
     t = data[:, 0]
     if len(t) < 2 or np.all(np.diff(t) > 0):
         return data, lines
-    keep = np.ones(len(t), dtype=bool)
-    kept = [0]
-    for k in range(1, len(t)):
-        last = kept[-1]
-        if t[k] > t[last]:
-            kept.append(k)
-            continue
-        if not lenient:
-            kind = "repeated" if t[k] == t[last] else "backward"
-            raise ValueError(f"{path}: line {lines[k]}, column {t_col}: {kind} timestamp "
-                             f"{float(t[k])!r} after {float(t[last])!r} at line {lines[last]} "
-                             "(--lenient drops such samples)")
-        ahead = 1  # kept samples at the end of the run that lie ahead of this one
-        while ahead < len(kept) and ahead < MAX_TIME_OUTLIERS and t[kept[-1 - ahead]] > t[k]:
-            ahead += 1
-        # outliers only at the step back itself (once samples were dropped behind a clock
-        # gone back, the run ahead of them is the clock's own)
-        if (last == k - 1 and t[last] > t[k]
-                and (ahead == len(kept) or t[kept[-1 - ahead]] < t[k])):
-            for j in kept[-ahead:]:
-                keep[j] = False
-            del kept[-ahead:]
-            repairs["time_outliers"] += ahead
-            kept.append(k)
-        else:
-            keep[k] = False
-            repairs["repeated_timestamps" if t[k] == t[last] else "backward_timestamps"] += 1
+    if not lenient:
+        k = int(np.argmax(np.diff(t) <= 0)) + 1
+        kind = "repeated" if t[k] == t[k - 1] else "backward"
+        raise ValueError(f"{path}: line {lines[k]}, column {t_col}: {kind} timestamp "
+                         f"{float(t[k])!r} after {float(t[k - 1])!r} at line {lines[k - 1]} "
+                         "(--lenient drops such samples)")
+    cut = _clock_reset(t)
+    repairs["after_clock_reset"] += len(t) - cut
+    keep = np.zeros(len(t), dtype=bool)
+    keep[:cut] = _most_in_order(t[:cut])
+    kept, dropped = np.flatnonzero(keep), np.flatnonzero(~keep[:cut])
+    at = np.searchsorted(kept, dropped) - 1
+    has = at >= 0
+    before = kept[np.maximum(at, 0)]
+    same_t = has & (t[dropped] == t[before])
+    same_row = same_t & _same_rows(data[dropped], data[before])
+    backward = has & (t[dropped] < t[before])
+    repairs["duplicate_rows"] += int(same_row.sum())
+    repairs["repeated_timestamps"] += int((same_t & ~same_row).sum())
+    repairs["backward_timestamps"] += int(backward.sum())
+    repairs["time_outliers"] += int((~same_t & ~backward).sum())
     return data[keep], lines[keep]
+
+
+#: A sample behind every one of the RESET_SAMPLES before it is the clock gone back for good
+#: (a logger started again), not corrupt times ahead of it: fewer corrupt times in a row
+#: are dropped by `_most_in_order`.
+RESET_SAMPLES = 256
+
+
+def _clock_reset(t: np.ndarray) -> int:
+    """The first sample at which the clock went back for good, or len(t) if it never did."""
+    for k in np.flatnonzero(np.diff(t) < 0) + 1:
+        if k >= RESET_SAMPLES and t[k] < t[k - RESET_SAMPLES:k].min():
+            return int(k)
+    return len(t)
+
+
+def _most_in_order(t: np.ndarray) -> np.ndarray:
+    """True at the samples of a longest run in strictly increasing time (of equal times
+    the first is taken)."""
+    tails: list[float] = []  # the smallest last time of an increasing run of each length
+    ends: list[int] = []  # the sample that ends it
+    prev = np.full(len(t), -1)
+    for k, v in enumerate(t.tolist()):
+        pos = bisect.bisect_left(tails, v)
+        if pos < len(tails) and tails[pos] == v:
+            continue  # as the run through an earlier sample of this time
+        prev[k] = ends[pos - 1] if pos else -1
+        if pos == len(tails):
+            tails.append(v)
+            ends.append(k)
+        else:
+            tails[pos], ends[pos] = v, k
+    keep = np.zeros(len(t), dtype=bool)
+    k = ends[-1]
+    while k >= 0:
+        keep[k] = True
+        k = prev[k]
+    return keep
 
 
 def _check_gaps(t: np.ndarray, lines: np.ndarray, max_gap_s: float, lenient: bool,
