@@ -355,6 +355,9 @@ def test_a_clock_gone_back_for_good_ends_the_recording_and_a_run_of_outliers_is_
     ({5000: "-0.0125"}, 1, {"backward_timestamps": 1}),  # a small step back: it goes alone
     ({3: -5.0}, 1, {"backward_timestamps": 1}),
     ({k: 1e5 + k for k in range(9)}, 9, {"time_outliers": 9}),  # nine bad at the start
+    ({5000: 0.0}, 1, {"backward_timestamps": 1}),  # one zeroed time: no clock reset
+    ({5000: -1e5}, 1, {"backward_timestamps": 1}),
+    ({5000: "-0.0025"}, 1, {"backward_timestamps": 1}),  # half a step behind 4999: 5000 goes
 ])
 def test_lenient_time_repair_drops_the_fewest_samples(tmp_path: Path, data_dir: Path,
                                                       change, kept, counts) -> None:
@@ -367,10 +370,14 @@ def test_lenient_time_repair_drops_the_fewest_samples(tmp_path: Path, data_dir: 
             return t[4999]
         if v == "-0.0125":
             return tk - 0.0125
+        if v == "-0.0025":
+            return t[4999] - 0.0025
         return v
 
     rec = read_imu_csv(_write(tmp_path / "w.imu.csv", _with_times(lines, new)), lenient=True)
     assert len(rec) == len(t) - kept
+    changed = [k for k in change if k < len(t)]
+    assert not set(changed) & set(rec.file_row.tolist()) or kept < len(changed)
     assert {k: v for k, v in rec.repairs.items() if v and k != "dropouts" and k != "gaps"} \
         == counts
     assert (np.diff(rec.t_s) > 0).all() and rec.repairs["gaps"] == 0

@@ -438,42 +438,46 @@ def _repair_time(data: np.ndarray, lines: np.ndarray, t_col: str, lenient: bool,
     return data[keep], lines[keep]
 
 
-#: A sample behind every one of the RESET_SAMPLES before it is the clock gone back for good
-#: (a logger started again), not corrupt times ahead of it: fewer corrupt times in a row
-#: are dropped by `_most_in_order`.
+#: The clock went back for good (a logger started again) where a sample is behind every one
+#: of the RESET_SAMPLES before it and the RESET_SAMPLES from it stay behind the time reached
+#: before: fewer corrupt times in a row, or a lone one far behind, `_most_in_order` drops.
 RESET_SAMPLES = 256
 
 
 def _clock_reset(t: np.ndarray) -> int:
     """The first sample at which the clock went back for good, or len(t) if it never did."""
+    reached = np.maximum.accumulate(t)
+    w = RESET_SAMPLES
     for k in np.flatnonzero(np.diff(t) < 0) + 1:
-        if k >= RESET_SAMPLES and t[k] < t[k - RESET_SAMPLES:k].min():
+        if k >= w and t[k] < t[k - w:k].min() and t[k:k + w].max() < reached[k - 1]:
             return int(k)
     return len(t)
 
 
 def _most_in_order(t: np.ndarray) -> np.ndarray:
-    """True at the samples of a longest run in strictly increasing time (of equal times
-    the first is taken)."""
-    tails: list[float] = []  # the smallest last time of an increasing run of each length
-    ends: list[int] = []  # the sample that ends it
-    prev = np.full(len(t), -1)
-    for k, v in enumerate(t.tolist()):
+    """True at the samples of a longest run in strictly increasing time. Of runs as long,
+    the one that keeps the earlier of two samples out of order (the later one stepped back,
+    as strict reading says), and of equal times the first."""
+    # a longest decreasing run of the times read backwards: of equally long ones it keeps
+    # the highest times, the earlier samples
+    u = (-t[::-1]).tolist()
+    tails: list[float] = []  # the smallest last value of an increasing run of each length
+    ends: list[int] = []  # the sample (reversed) that ends it
+    prev = np.full(len(u), -1)
+    for k, v in enumerate(u):
         pos = bisect.bisect_left(tails, v)
-        if pos < len(tails) and tails[pos] == v:
-            continue  # as the run through an earlier sample of this time
         prev[k] = ends[pos - 1] if pos else -1
         if pos == len(tails):
             tails.append(v)
             ends.append(k)
-        else:
+        else:  # also for an equal value: the later one reversed is the earlier sample
             tails[pos], ends[pos] = v, k
-    keep = np.zeros(len(t), dtype=bool)
+    keep = np.zeros(len(u), dtype=bool)
     k = ends[-1]
     while k >= 0:
         keep[k] = True
         k = prev[k]
-    return keep
+    return keep[::-1].copy()
 
 
 def _check_gaps(t: np.ndarray, lines: np.ndarray, max_gap_s: float, lenient: bool,
