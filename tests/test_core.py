@@ -236,13 +236,18 @@ def test_a_bad_interval_is_refused_and_leaves_the_state_as_it_was(bad):
     assert ok.tolist() == [True, False] and np.isnan(out[1]).all()
 
 
-@pytest.mark.parametrize("value", ["1.0", None, True, 1 + 0j, 2**2000, [1.0]])
-def test_an_interval_that_is_not_real_numbers_is_refused_and_leaves_the_state(value):
-    s = settings_for("foot")
+def _walked(s):
+    """A corrector with 30 strides of a walk behind it, and a copy of its state."""
     core = Corrector(s, 0.0)
     for iv in _walk(0.001, 30, 0.0):
         core.push(iv)
-    before = core.state
+    return core, core.state
+
+
+@pytest.mark.parametrize("value", ["1.0", None, True, 1 + 0j, 2**2000, [1.0]])
+def test_an_interval_that_is_not_real_numbers_is_refused_and_leaves_the_state(value):
+    s = settings_for("foot")
+    core, before = _walked(s)
     for bad in (Interval(9, value, 0.0, 1.0), Interval(9, 1.0, value, 1.0),
                 Interval(9, 1.0, 0.0, value)):
         with pytest.raises(ValueError, match="interval 9: .* is not a real number"):
@@ -258,10 +263,7 @@ def test_an_interval_that_is_not_real_numbers_is_refused_and_leaves_the_state(va
 @pytest.mark.parametrize("index", ["a", math.nan, 3.0, None, True])
 def test_an_interval_whose_index_is_not_a_whole_number_is_refused(index):
     s = settings_for("foot")
-    core = Corrector(s, 0.0)
-    for iv in _walk(0.001, 30, 0.0):
-        core.push(iv)
-    before = core.state
+    core, before = _walked(s)
     bad = Interval(index, 1.0, 0.0, 1.0)
     for call in (lambda: core.push(bad), lambda: step(s, before, bad), lambda: run(s, [bad])):
         with pytest.raises(ValueError, match=r"interval index .*: not a whole number"):
