@@ -141,7 +141,7 @@ def summary(track: Track, path: Path, fmt: str, profile: str, method: str) -> st
     skips = [n for n in track.notes if n.startswith("skipped")]
     repaired = any(n.startswith("IMU samples repaired") for n in track.notes)
     skipped = skips[0].removeprefix("skipped ") if skips else (
-        "IMU samples: see the note" if repaired else "nothing")
+        "IMU samples repaired or dropped: see the note" if repaired else "nothing")
     lines.append(f"  skipped   {skipped}")
     lines += [f"  note      {n}" for n in track.notes if not n.startswith("skipped")]
     return "\n".join(lines)
