@@ -391,3 +391,31 @@ def test_a_row_with_a_nan_written_twice_is_one_row(tmp_path: Path, data_dir: Pat
     lines.insert(5002, lines[5001])
     rec = read_imu_csv(_write(tmp_path / "w.imu.csv", lines))
     assert rec.repairs["duplicate_rows"] == 1 and rec.repairs["nan_interpolated"] == 1
+
+
+def _clock(change) -> np.ndarray:
+    t = np.arange(2000) * 0.005
+    change(t)
+    return t
+
+
+def _restart(at: int):
+    def change(t: np.ndarray) -> None:
+        t[at:] -= t[at]
+    return change
+
+
+@pytest.mark.parametrize(("change", "cut"), [
+    (_restart(800), 800),
+    (_restart(300), 300),
+    (_restart(1995), 1995),  # near the end: what is left stays behind
+    (lambda t: (_restart(800)(t), t.__setitem__(900, 1e3)), 800),  # a glitch after it
+    (lambda t: (_restart(800)(t), t.__setitem__(790, 0.0)), 790),  # a zero before it
+    (lambda t: t.__setitem__(1000, 0.0), 2000),  # a lone zero: no restart
+    (lambda t: t.__setitem__(slice(1000, None), t[1000:] - 1.0), 2000),  # 200 back: no
+    (lambda t: t.__setitem__(slice(1000, 1300), t[1000:1300] + 1e4), 2000),  # a run ahead
+])
+def test_a_clock_restart_is_told_from_corrupt_times_around_it(change, cut: int) -> None:
+    from hde_link.io.imu_csv import _clock_reset
+
+    assert _clock_reset(_clock(change)) == cut

@@ -438,18 +438,24 @@ def _repair_time(data: np.ndarray, lines: np.ndarray, t_col: str, lenient: bool,
     return data[keep], lines[keep]
 
 
-#: The clock went back for good (a logger started again) where a sample is behind every one
-#: of the RESET_SAMPLES before it and the RESET_SAMPLES from it stay behind the time reached
-#: before: fewer corrupt times in a row, or a lone one far behind, `_most_in_order` drops.
+#: The clock went back for good (a logger started again) where a sample is behind nine in
+#: ten of the RESET_SAMPLES before it and nine in ten of the RESET_SAMPLES from it stay
+#: behind the time nine in ten of those before reached (so a corrupt time among them hides
+#: nothing), and it is behind the middle of the recording so far (it does not end a run of
+#: corrupt times far ahead); fewer samples behind, or a lone one far behind,
+#: `_most_in_order` drops.
 RESET_SAMPLES = 256
 
 
 def _clock_reset(t: np.ndarray) -> int:
     """The first sample at which the clock went back for good, or len(t) if it never did."""
-    reached = np.maximum.accumulate(t)
     w = RESET_SAMPLES
     for k in np.flatnonzero(np.diff(t) < 0) + 1:
-        if k >= w and t[k] < t[k - w:k].min() and t[k:k + w].max() < reached[k - 1]:
+        if k < w:
+            continue
+        before, after = t[k - w:k], t[k:k + w]
+        if ((before > t[k]).mean() >= 0.9 and (after < np.quantile(before, 0.9)).mean() >= 0.9
+                and t[k] < np.median(t[:k:max(1, k // 1000)])):  # not after a run far ahead
             return int(k)
     return len(t)
 
