@@ -104,8 +104,8 @@ class PoseOdometry:
 
         Raises:
             PoseJumpError: the pose jumped from the previous one (`pose_jump`: more than 5 m,
-                or 50 m/s over `dt_s`, or 150 deg): taken as an odometry reset, the next
-                increment is from this pose.
+                or 50 m/s over `dt_s` up to 1000 m, or 150 deg): taken as an odometry reset,
+                the next increment is from this pose.
             ValueError: a value that is not a finite real number, a pose beyond any
                 odometry, or an increment beyond any mover (`Increment.problem`); the
                 previous pose is kept.
