@@ -5,11 +5,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-import numpy as np
-
 from hde_link.adapters.wheel_odometry import Increment, TravelIntervals
 from hde_link.core import Correction, Corrector, Interval, Settings, State
-from hde_link.core.types import MAX_POSE_M, within
+from hde_link.core.types import MAX_POSE_M, is_record_number, within
 
 
 @dataclass(frozen=True, slots=True)
@@ -47,12 +45,6 @@ class Health:
                    suspended_intervals=sum(c.suspended for c in corrections),
                    compliant_intervals=sum(c.compliant for c in corrections),
                    last=corrections[-1] if corrections else None)
-
-
-def _whole(index: object) -> bool:
-    """Whether `index` is a record number the core takes (an int or numpy integer)."""
-    return type(index) is int or (isinstance(index, int | np.integer)
-                                  and not isinstance(index, bool))
 
 
 class Tracker:
@@ -95,7 +87,7 @@ class Tracker:
         `health.rejected` and changes nothing.
         """
         h = self.health
-        if inc.problem() is not None or not _whole(index):
+        if inc.problem() is not None or not is_record_number(index):
             h.rejected += 1
             return self._pose
         h.records += 1

@@ -7,7 +7,6 @@ No I/O, no clock, no logging: time comes from the intervals.
 from __future__ import annotations
 
 import math
-import numbers
 from collections.abc import Iterable, Sequence
 from typing import NamedTuple
 
@@ -151,8 +150,7 @@ def _as_floats(interval: Interval) -> tuple[float, float, float]:
         index = interval.index
     except AttributeError:
         raise ValueError(f"not an Interval: {interval!r}") from None
-    if type(index) is not int and (isinstance(index, bool)
-                                   or not isinstance(index, int | np.integer | numbers.Integral)):
+    if not _t.is_record_number(index):
         raise ValueError(f"interval index {index!r}: not a whole number (the source's record "
                          f"number): {interval!r}")
     if type(values[0]) is float and type(values[1]) is float and type(values[2]) is float:

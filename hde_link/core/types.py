@@ -54,6 +54,13 @@ def real_number(name: str, value: object) -> float:
         raise ValueError(f"{name} is not a real number ({value!r})") from None
 
 
+def is_record_number(index: object) -> bool:
+    """Whether `index` can be an interval's record number: a whole number (a Python or
+    numpy integer; not a bool, a float or a string)."""
+    return type(index) is int or (isinstance(index, np.integer | numbers.Integral)
+                                  and not isinstance(index, bool))
+
+
 def within(name: str, value: object, limit: float, unit: str, what: str) -> float:
     """`value` as a float if it is a real number with |value| <= `limit` (so finite); else
     ValueError naming it, the `limit` in `unit` and `what` it must be (e.g. "any heading")."""
