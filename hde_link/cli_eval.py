@@ -23,8 +23,9 @@ def add_parsers(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> Non
     robot = sub.add_parser(
         "robot", help="score NAME.odom.log against NAME.reference.csv in DIR",
         description="Replay every NAME.odom.log that has a NAME.reference.csv beside it and "
-                    "score heading and position errors (data README rules: reference aligned "
-                    "over the first 50 m, first 20 m not scored).")
+                    "score heading and position errors (data README rules: the reference turned "
+                    "onto each track by their median heading offset over its first 50 m, "
+                    "the first 20 m not scored).")
     _common(robot, "robot")
     robot.add_argument("--filter-seeds", type=whole_number, metavar="N",
                        help="also score pf with seeds 0..N-1 of its random numbers: per log "

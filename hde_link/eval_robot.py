@@ -17,14 +17,30 @@ ALIGN_M = 50.0  # the reference is turned onto raw odometry over this first stre
 IGNORE_M = 20.0  # errors are not scored over this first stretch
 
 
-def fit_rigid(px: np.ndarray, py: np.ndarray, qx: np.ndarray,
-              qy: np.ndarray) -> tuple[float, float, float]:
-    """Rotation (rad) and shift (m) that best map points q onto points p (least squares)."""
-    pcx, pcy, qcx, qcy = px.mean(), py.mean(), qx.mean(), qy.mean()
-    ax, ay, bx, by = px - pcx, py - pcy, qx - qcx, qy - qcy
-    rot = float(np.arctan2(np.sum(bx * ay - by * ax), np.sum(bx * ax + by * ay)))
+def _shift(rot: float, px: np.ndarray, py: np.ndarray, qx: np.ndarray,
+           qy: np.ndarray) -> tuple[float, float]:
+    """The shift (m) that best maps points q, turned by `rot`, onto points p."""
     c, s = np.cos(rot), np.sin(rot)
-    return rot, float(pcx - (c * qcx - s * qcy)), float(pcy - (s * qcx + c * qcy))
+    return float(np.mean(px - (c * qx - s * qy))), float(np.mean(py - (s * qx + c * qy)))
+
+
+def heading_offset(heading_rad: np.ndarray, ref_theta_rad: np.ndarray) -> float:
+    """The offset (rad) that matches headings to reference headings: the median of their
+    differences (wrapped about their circular mean, so a spread across +-180 deg does not
+    split them). A median, for a heading that drifts or slips over the stretch is off for
+    some poses and right for the rest."""
+    diff = heading_rad - ref_theta_rad
+    centre = float(np.angle(np.mean(np.exp(1j * diff))))
+    return centre + float(np.median(wrap_rad_array(diff - centre)))
+
+
+def fit_frame(heading_rad: np.ndarray, x_m: np.ndarray, y_m: np.ndarray,
+              ref: dict[str, np.ndarray]) -> tuple[float, float, float]:
+    """Rotation (rad) and shift (m) that turn the reference into a track's frame, from poses
+    of one stretch: the heading offset of `heading_offset`, then the shift that best maps
+    the turned reference positions onto the track's."""
+    rot = heading_offset(heading_rad, ref["theta_rad"])
+    return (rot, *_shift(rot, x_m, y_m, ref["x_m"], ref["y_m"]))
 
 
 def _errors(heading: np.ndarray, x: np.ndarray, y: np.ndarray, ref: dict[str, np.ndarray],
@@ -42,9 +58,10 @@ def _errors(heading: np.ndarray, x: np.ndarray, y: np.ndarray, ref: dict[str, np
 def score(track: Track, ref: dict[str, np.ndarray]) -> dict[str, float]:
     """Heading and position errors of a track (raw and corrected) against a reference.
 
-    Each track is compared in its own frame: the reference is moved onto it by the rigid
-    transform that best fits the positions over the first ALIGN_M metres (for raw odometry
-    this is the data README's rule). Errors count after IGNORE_M; position error is
+    Each track is compared in its own frame: the reference is turned onto it by their
+    median heading offset over the first ALIGN_M metres and shifted onto its positions there
+    (`fit_frame`; for raw odometry this is the data README's rule, and gives the raw figures
+    issue 2 lists). Errors count after IGNORE_M; position error is
     |error| / distance travelled at that point, averaged, %. `hde_heading_deg_raw_frame`
     scores the corrected track in raw odometry's frame instead, which charges it with the
     drift raw odometry had over the first ALIGN_M metres.
@@ -69,7 +86,8 @@ def score(track: Track, ref: dict[str, np.ndarray]) -> dict[str, float]:
     for name, heading, x, y in (("raw", track.raw_heading_rad, track.raw_x_m, track.raw_y_m),
                                 ("hde", track.heading_rad, track.x_m, track.y_m)):
         h, px, py = heading[row], x[row], y[row]
-        frames[name] = fit_rigid(px[first], py[first], ref["x_m"][first], ref["y_m"][first])
+        frames[name] = fit_frame(h[first], px[first], py[first],
+                                 {k: v[first] for k, v in ref.items()})
         out[f"{name}_heading_deg"], out[f"{name}_position_pct"] = _errors(
             h, px, py, ref, frames[name], scored, dist)
     out["hde_heading_deg_raw_frame"], _ = _errors(

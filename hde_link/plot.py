@@ -38,10 +38,11 @@ def reference_beside(path: str | Path, track: Track, fmt: str) -> Reference | No
 
     NAME: the file's name less `.odom.log`, `.imu.csv` or `.intervals.csv`, else its stem
     (`io.paths.recording_name`). CARMEN: `NAME.truth.csv` (SITL: already in the odometry
-    frame) or `NAME.reference.csv` (SLAM: moved onto raw odometry over its first 50 m, the
-    data README's rule; the legend gives the figures of `hde-link eval robot`). Foot IMU:
-    `NAME.reference.csv` (`stride,x_m,y_m`), turned about the start onto the raw track; the
-    legend gives the final errors of `hde-link eval foot`; else (a SITL IMU walker's)
+    frame) or `NAME.reference.csv` (SLAM: turned onto raw odometry by the median heading
+    offset over its first 50 m, the data README's rule; the legend gives the figures of
+    `hde-link eval robot`). Foot IMU: `NAME.reference.csv` (`stride,x_m,y_m`), turned
+    about the start onto the raw track; the legend gives the final errors of
+    `hde-link eval foot`; else (a SITL IMU walker's)
     `NAME.truth.csv`, turned onto the start. Intervals (SITL): `NAME.truth.csv`, turned onto
     the start.
 
@@ -95,7 +96,7 @@ def _walker_truth(path: Path, track: Track, fmt: str) -> Reference:
 
 
 def _odometry_reference(path: Path, track: Track, aligned: bool) -> Reference:
-    from hde_link.eval_robot import ALIGN_M, IGNORE_M, fit_rigid, score
+    from hde_link.eval_robot import ALIGN_M, IGNORE_M, fit_frame, score
     from hde_link.io.carmen import read_reference
     from hde_link.io.errors import InputError
 
@@ -113,8 +114,9 @@ def _odometry_reference(path: Path, track: Track, aligned: bool) -> Reference:
                          f"poses in the log's first {ALIGN_M:g} m (2 needed; {keep.sum()} "
                          "at ODOM lines in all)")
     if aligned:
-        rot, tx, ty = fit_rigid(track.raw_x_m[row][first], track.raw_y_m[row][first],
-                                x[first], y[first])
+        rot, tx, ty = fit_frame(track.raw_heading_rad[row][first], track.raw_x_m[row][first],
+                                track.raw_y_m[row][first],
+                                {"theta_rad": th[first], "x_m": x[first], "y_m": y[first]})
         c, sn = np.cos(rot), np.sin(rot)
         x, y, th = c * x - sn * y + tx, sn * x + c * y + ty, th + rot
         label = f"reference ({path.name}, aligned over the first {ALIGN_M:.0f} m)"

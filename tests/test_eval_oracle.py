@@ -55,6 +55,20 @@ def test_reference_poses_at_odom_lines_the_track_does_not_have_are_left_out():
     assert score(oracle, ref)["hde_heading_deg"] < 1e-6
 
 
+def test_the_frame_follows_most_of_the_first_50_m_not_a_slip_in_it():
+    """The reference is turned onto a track by the median heading offset over its first
+    50 m: a track right on most of that stretch and a quarter turn off on the rest (a slip
+    within it, undone) is right from 20 m on, and scores zero."""
+    track, ref = _drifting_square(0.0)
+    heading = track.raw_heading_rad.copy()
+    heading[50:150] += np.pi / 2  # 5 m .. 15 m of the first 50 m
+    slipped = Track(track.index, track.t_s, heading, track.raw_heading_rad, track.x_m,
+                    track.y_m, track.raw_x_m, track.raw_y_m)
+    assert score(slipped, ref)["hde_heading_deg"] < 1e-6
+    heading[50:400] += 0.1  # from 5 m to 40 m, most of the first 50 m: it sets the frame
+    assert score(slipped, ref)["hde_heading_deg"] > 5.0
+
+
 def test_taking_over_late_costs_more_the_faster_the_drift():
     slow, ref = _drifting_square(0.5)
     fast, ref_fast = _drifting_square(3.0)

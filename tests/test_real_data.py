@@ -19,6 +19,14 @@ def robot_rows(request: pytest.FixtureRequest) -> dict[str, dict]:
     return {r["log"]: r for r in evaluate_dir(data, settings_for("robot"))}
 
 
+def test_robot_raw_scores_are_the_issues_measured_figures(robot_rows):
+    """The score's rule (reference turned onto each track by the median heading offset over
+    the first 50 m, errors after 20 m) gives raw odometry the figures issue 2 lists as
+    measured: a rigid fit of the positions gave csail 43.5 and fhw 90.8."""
+    raw = {name: round(r["raw_heading_deg"], 1) for name, r in robot_rows.items()}
+    assert raw == {"aces": 24.2, "intel": 88.3, "fhw": 90.2, "csail": 52.2}
+
+
 def test_robot_heading_improves_where_the_building_is_a_grid(robot_rows):
     aces, fhw = robot_rows["aces"], robot_rows["fhw"]
     assert aces["hde_heading_deg"] < 0.25 * aces["raw_heading_deg"]
