@@ -13,7 +13,7 @@ from hde_link.io.carmen import read_reference
 from hde_link.io.paths import beside, recording_name
 from hde_link.replay import Track, replay_carmen, rows_at
 
-ALIGN_M = 50.0  # the reference is turned onto raw odometry over this first stretch
+ALIGN_M = 50.0  # the reference is turned onto each track over this first stretch
 IGNORE_M = 20.0  # errors are not scored over this first stretch
 
 

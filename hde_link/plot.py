@@ -119,7 +119,8 @@ def _odometry_reference(path: Path, track: Track, aligned: bool) -> Reference:
                                 {"theta_rad": th[first], "x_m": x[first], "y_m": y[first]})
         c, sn = np.cos(rot), np.sin(rot)
         x, y, th = c * x - sn * y + tx, sn * x + c * y + ty, th + rot
-        label = f"reference ({path.name}, aligned over the first {ALIGN_M:.0f} m)"
+        label = (f"reference ({path.name}, turned by the median heading offset over the "
+                 f"first {ALIGN_M:.0f} m)")
         try:
             s = score(track, ref)
             legends = {
