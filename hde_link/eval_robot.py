@@ -64,7 +64,10 @@ def score(track: Track, ref: dict[str, np.ndarray]) -> dict[str, float]:
     issue 2 lists). Errors count after IGNORE_M; position error is
     |error| / distance travelled at that point, averaged, %. `hde_heading_deg_raw_frame`
     scores the corrected track in raw odometry's frame instead, which charges it with the
-    drift raw odometry had over the first ALIGN_M metres.
+    drift raw odometry had over the first ALIGN_M metres. `raw_heading_deg_late` and
+    `hde_heading_deg_late` score only the poses after ALIGN_M, each track in the frame that
+    fits those poses best (`_late_error`): what the heading is worth once the start is
+    behind.
 
     Raises:
         ValueError: fewer than 3 reference poses at ODOM lines of the track in its first
@@ -93,7 +96,21 @@ def score(track: Track, ref: dict[str, np.ndarray]) -> dict[str, float]:
     out["hde_heading_deg_raw_frame"], _ = _errors(
         track.heading_rad[row], track.x_m[row], track.y_m[row], ref, frames["raw"], scored, dist)
     out["heading_ratio"] = out["hde_heading_deg"] / max(out["raw_heading_deg"], 1e-9)
+    late = dist > ALIGN_M
+    for name, heading in (("raw", track.raw_heading_rad), ("hde", track.heading_rad)):
+        out[f"{name}_heading_deg_late"] = _late_error(heading[row][late],
+                                                      ref["theta_rad"][late])
     return out
+
+
+def _late_error(heading_rad: np.ndarray, ref_theta_rad: np.ndarray) -> float:
+    """Mean |heading error| (deg) over poses after ALIGN_M, the reference turned onto the
+    track by their median heading offset over those poses: how steady the heading is once
+    the first metres, and the frame they set, are behind. NaN for a log not longer."""
+    if not len(heading_rad):
+        return float("nan")
+    off = heading_offset(heading_rad, ref_theta_rad)
+    return float(np.degrees(np.abs(wrap_rad_array(heading_rad - ref_theta_rad - off)).mean()))
 
 
 def logs_with_references(data_dir: str | Path) -> list[tuple[str, Path, Path]]:
@@ -185,12 +202,14 @@ def _score_named(track: Track, ref: dict[str, np.ndarray], ref_path: Path) -> di
 
 
 def format_table(rows: list[dict]) -> str:
+    late = f"after {ALIGN_M:g} m raw/hde"
     head = (f"{'log':<8} {'km':>6} {'heading raw':>12} {'heading hde':>12} {'ratio':>6} "
-            f"{'pos raw %':>10} {'pos hde %':>10} {'hde in raw frame':>17}")
+            f"{'pos raw %':>10} {'pos hde %':>10} {'hde in raw frame':>17} {late:>20}")
     lines = [head, "-" * len(head)]
     for r in rows:
+        pair = f"{r['raw_heading_deg_late']:.1f}/{r['hde_heading_deg_late']:.1f} d"
         lines.append(f"{r['log']:<8} {r['km']:6.3f} {r['raw_heading_deg']:10.1f} d "
                      f"{r['hde_heading_deg']:10.1f} d {r['heading_ratio']:6.2f} "
                      f"{r['raw_position_pct']:10.1f} {r['hde_position_pct']:10.1f} "
-                     f"{r['hde_heading_deg_raw_frame']:15.1f} d")
+                     f"{r['hde_heading_deg_raw_frame']:15.1f} d {pair:>20}")
     return "\n".join(lines)

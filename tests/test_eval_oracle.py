@@ -69,6 +69,23 @@ def test_the_frame_follows_most_of_the_first_50_m_not_a_slip_in_it():
     assert score(slipped, ref)["hde_heading_deg"] > 5.0
 
 
+def test_the_late_score_judges_the_heading_after_50_m_in_its_own_best_frame():
+    """A track right over its first 50 m and a constant 30 deg off after them scores about
+    30 deg by the start's frame and 0 after 50 m (`*_heading_deg_late`); raw odometry that
+    drifts scores more than 0 there too. A log not longer than 50 m has no late figure."""
+    track, ref = _drifting_square(0.5)
+    heading = ref["theta_rad"].copy()
+    heading[500:] += np.radians(30.0)  # from 50 m on
+    off = Track(track.index, track.t_s, heading, track.raw_heading_rad, track.x_m,
+                track.y_m, track.raw_x_m, track.raw_y_m)
+    scored = score(off, ref)
+    assert 25.0 < scored["hde_heading_deg"] < 30.0
+    assert scored["hde_heading_deg_late"] < 1e-6
+    assert scored["raw_heading_deg_late"] > 5.0
+    short = {k: v[:450] for k, v in ref.items()}  # 45 m
+    assert np.isnan(score(off, short)["hde_heading_deg_late"])
+
+
 def test_taking_over_late_costs_more_the_faster_the_drift():
     slow, ref = _drifting_square(0.5)
     fast, ref_fast = _drifting_square(3.0)
