@@ -103,7 +103,7 @@ def run_robot(args: argparse.Namespace) -> int:
         print(f"\nmethod {m}" + (" (default)" if m == prof.core.method else ""))
         print(format_table(rows))
     if args.filter_seeds:
-        results["pf_seeds"] = _pf_seeds(args, prof)
+        results["pf_seeds"], results["pf_seeds_late"] = _pf_seeds(args, prof)
     scored = {log for _, log, _ in logs_with_references(args.data_dir)}
     for log in sorted(set(args.data_dir.glob("*.odom.log")) - scored):
         print(f"note: {log.name}: no {beside(log, '.reference.csv').name} beside it: "
@@ -145,19 +145,25 @@ def _evaluate(data_dir: Path, prof: Profile, seed: int | None = None) -> list[di
                         interval_deg=prof.intervals.interval_deg)
 
 
-def _pf_seeds(args: argparse.Namespace, prof: Profile) -> dict[str, list[float]]:
-    """pf's heading error per log for seeds 0..N-1 of its random numbers; prints a table."""
+def _pf_seeds(args: argparse.Namespace, prof: Profile
+              ) -> tuple[dict[str, list[float]], dict[str, list[float]]]:
+    """pf's heading error per log for seeds 0..N-1 of its random numbers: by the score's
+    rule, and after the first 50 m in each track's own best frame; prints a table of each."""
     p = prof.with_method("pf")
-    per_log: dict[str, list[float]] = {}
+    heading: dict[str, list[float]] = {}
+    late: dict[str, list[float]] = {}
     for seed in range(args.filter_seeds):
         for r in _evaluate(args.data_dir, p, seed):
-            per_log.setdefault(r["log"], []).append(round(r["hde_heading_deg"], 2))
-    print(f"\nmethod pf, seeds 0..{args.filter_seeds - 1}: heading error (deg)")
-    print(f"{'log':<8} {'mean':>7} {'worst':>7}  per seed")
-    for log, errs in per_log.items():
-        print(f"{log:<8} {sum(errs) / len(errs):7.1f} {max(errs):7.1f}  "
-              + " ".join(f"{e:.1f}" for e in errs))
-    return per_log
+            heading.setdefault(r["log"], []).append(round(r["hde_heading_deg"], 2))
+            late.setdefault(r["log"], []).append(round(r["hde_heading_deg_late"], 2))
+    for per_log, what in ((heading, "heading error"),
+                          (late, "heading error after 50 m, own frame")):
+        print(f"\nmethod pf, seeds 0..{args.filter_seeds - 1}: {what} (deg)")
+        print(f"{'log':<8} {'mean':>7} {'worst':>7}  per seed")
+        for log, errs in per_log.items():
+            print(f"{log:<8} {sum(errs) / len(errs):7.1f} {max(errs):7.1f}  "
+                  + " ".join(f"{e:.1f}" for e in errs))
+    return heading, late
 
 
 def run_oracles(args: argparse.Namespace) -> int:

@@ -382,8 +382,10 @@ def test_eval_robot_scores_filter_seeds_and_a_late_start(tmp_path: Path,
     out = tmp_path / "seeds.json"
     assert main(["eval", "robot", str(folder), "--method", "pf", "--filter-seeds", "2",
                  "--json", str(out)]) == 0
-    seeds = json.loads(out.read_text())["results"]["pf_seeds"]["run"]
-    assert len(seeds) == 2 and all(0 <= e < 180 for e in seeds)
+    results = json.loads(out.read_text())["results"]
+    for key in ("pf_seeds", "pf_seeds_late"):
+        seeds = results[key]["run"]
+        assert len(seeds) == 2 and all(0 <= e < 180 for e in seeds), key
     assert "seeds 0..1" in capsys.readouterr().out
     oracle = tmp_path / "oracle.json"
     assert main(["eval", "robot", str(folder), "--oracle-after-m", "0", "1e6",
