@@ -44,7 +44,9 @@ def main(argv: list[str] | None = None) -> int:
     """Print samples/s of both implementations, their ratio and their largest difference."""
     ap = argparse.ArgumentParser(prog="hde-link bench pdr",
                                  description=(__doc__ or "").split("\n\n")[0])
-    ap.add_argument("data_dir", nargs="?", type=Path, default=DEFAULT_DIR)
+    ap.add_argument("data_dir", nargs="?", type=Path, default=DEFAULT_DIR, metavar="DIR",
+                    help="folder of foot walks (*.imu.csv; default: the recorded walks in "
+                         "../shared/data/foot beside the project)")
     ap.add_argument("--repeat", type=int, default=3, help="timed runs of the kernel (best)")
     args = ap.parse_args(argv)
     if args.repeat < 1:

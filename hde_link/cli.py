@@ -43,7 +43,7 @@ def _bench_core(argv: list[str] | None) -> int:
 
 #: subcommands with their own argument parser: everything after them is handed over
 DELEGATED: dict[tuple[str, str], tuple[Main, str]] = {
-    ("eval", "sitl"): (_sitl_eval, "Table-3-like evaluation on simulated walks"),
+    ("eval", "sitl"): (_sitl_eval, "Table-3-like evaluation on simulated walks (and robots)"),
     ("sitl", "run"): (_sitl_run, "simulate a scenario and write its recording"),
     ("bench", "core"): (_bench_core, "interval updates/s of the HDE core, per method"),
     ("bench", "pdr"): (_bench_pdr, "IMU samples/s of the foot PDR: compiled vs NumPy"),

@@ -100,7 +100,7 @@ def run_robot(args: argparse.Namespace) -> int:
                            + (_simulated_hint(args.data_dir)
                               or _other_kind_hint(args.data_dir, "robot")))
         results[m] = rows
-        print(f"\nmethod {m}" + (" (default)" if m == prof.core.method else ""))
+        print(f"\nmethod {m}" + _default_of(m, prof, args.default_profile))
         print(format_table(rows))
     if args.filter_seeds:
         results["pf_seeds"], results["pf_seeds_late"] = _pf_seeds(args, prof)
@@ -111,6 +111,14 @@ def run_robot(args: argparse.Namespace) -> int:
     _write_json(args.json_out, {"kind": "robot", "data_dir": str(args.data_dir),
                                 "profile": prof.name, "results": results})
     return 0
+
+
+def _default_of(method: str, prof: Profile, default_profile: str) -> str:
+    """" (default)" after the profile's own method, " (profile NAME's)" when the profile is
+    not the command's default one, else ""."""
+    if method != prof.core.method:
+        return ""
+    return " (default)" if prof.name == default_profile else f" (profile {prof.name}'s)"
 
 
 def _simulated_hint(data_dir: Path) -> str:
@@ -202,7 +210,7 @@ def run_foot(args: argparse.Namespace) -> int:
         rows = [score_recording(p, r, correct, prof.pdr) for p, r in zip(paths, recs,
                                                                           strict=True)]
         results[m] = rows
-        print(f"\nmethod {m}" + (" (default)" if m == prof.core.method else ""))
+        print(f"\nmethod {m}" + _default_of(m, prof, args.default_profile))
         print(format_table(rows))
     notes = format_notes(rows)  # about the recordings: the same for every method
     if notes:

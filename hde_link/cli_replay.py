@@ -30,7 +30,8 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
                     "Without --out, prints a summary. Errors in the file name the line.")
     p.add_argument("input", type=Path, metavar="INPUT", help="recorded file")
     p.add_argument("--format", choices=sorted(FORMATS), help="input format (default: guessed "
-                   "from the content: ODOM lines = carmen, a t_s,gx_rad_s,... header = imu-csv, an "
+                   "from the content: ODOM lines = carmen, a header naming t_s and gz_rad_s (or "
+                   "the --column-map names) = imu-csv, an "
                    "index,t_s,dpsi_rad,length_m header = intervals)")
     p.add_argument("--profile", help=f"profile name ({', '.join(profile_names())}) or path of "
                    "a .toml file (default: robot for carmen, foot for imu-csv and intervals)")
@@ -141,7 +142,7 @@ def summary(track: Track, path: Path, fmt: str, profile: str, method: str) -> st
     skips = [n for n in track.notes if n.startswith("skipped")]
     repaired = any(n.startswith("IMU samples repaired") for n in track.notes)
     skipped = skips[0].removeprefix("skipped ") if skips else (
-        "IMU samples repaired or dropped: see the note" if repaired else "nothing")
+        "IMU samples repaired or found: see the note" if repaired else "nothing")
     lines.append(f"  skipped   {skipped}")
     lines += [f"  note      {n}" for n in track.notes if not n.startswith("skipped")]
     return "\n".join(lines)

@@ -221,12 +221,20 @@ def format_table(rows: list[dict[str, object]]) -> str:
     w = max([12, *(len(str(r["walk"])) + 1 for r in rows)])
     lines = [f"{'walk':<{w}}{'footfalls':>10}{'ref_ff':>7}{'dist_m':>9}{'mean_m':>9}"
              f"{'final_m':>9}{'final_%':>9}"]
+    loops = False
     for r in rows:
         ref = r.get("reference_last_stride")
+        mean = float(r["mean_error_m"])  # type: ignore[arg-type]
+        loop = ref is None and math.isnan(mean)  # a closed loop: the return error only
+        loops |= loop
         lines.append(
-            f"{r['walk']!s:<{w}}{r['footfalls']!s:>10}{'' if ref is None else ref + 1!s:>7}"
-            f"{r['distance_m']:>9.2f}{r['mean_error_m']:>9.3f}{r['final_error_m']:>9.3f}"
+            f"{str(r['walk']) + ('*' if loop else '')!s:<{w}}{r['footfalls']!s:>10}"
+            f"{'' if ref is None else ref + 1!s:>7}{r['distance_m']:>9.2f}"
+            f"{'-' if loop else f'{mean:.3f}':>9}{r['final_error_m']:>9.3f}"
             f"{r['final_error_pct']:>9.2f}")
+    if loops:
+        lines.append("* closed loop, no reference strides: final_m is the return error "
+                     "(distance from the start)")
     return "\n".join(lines)
 
 

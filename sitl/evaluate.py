@@ -369,13 +369,18 @@ def format_table(res: dict[str, Any]) -> str:
 def main_eval(argv: list[str] | None = None) -> int:
     """`hde-link eval sitl [--json OUT] [--sensor PRESET] [--seed N] [--scenario S [--seeds ..]]
     [--robots [--profile P]]`: returns the exit code."""
+    from hde_link.sitl.presets import IMU_PRESETS
+
     from hde_link.cli_args import whole_number
 
-    ap = argparse.ArgumentParser(prog="hde-link eval sitl",
-                                 description="Table-3-like evaluation on simulated walks.")
+    ap = argparse.ArgumentParser(
+        prog="hde-link eval sitl",
+        description="Table-3-like evaluation on simulated walks (with --scenario: one "
+                    "walker's scenario; with --robots: robots on the office floor).")
     ap.add_argument("--json", dest="json_out", metavar="OUT.json",
                     help="write the figures to this JSON file (its name ends in .json)")
-    ap.add_argument("--sensor", help="IMU preset of the Table-3 set (default: nimu)")
+    ap.add_argument("--sensor", choices=list(IMU_PRESETS),
+                    help="IMU preset of the Table-3 set (default: nimu)")
     ap.add_argument("--seed", type=whole_number,
                     help="seed of the Table-3 set's first walk (default: 100)")
     ap.add_argument("--scenario", help="score this walker's scenario instead (footfall or "
@@ -388,7 +393,7 @@ def main_eval(argv: list[str] | None = None) -> int:
     ap.add_argument("--profile", help="with --robots: replay with this profile (default: "
                     "the mover's: " + ", ".join(f"{k} -> {v}" for k, v in MOVER_PROFILES.items())
                     + ")")
-    ap.add_argument("--seeds", type=whole_number, nargs="+", metavar="S",
+    ap.add_argument("--seeds", type=whole_number, nargs="+", metavar="N",
                     help="with --scenario or --robots: run at each of these seeds and print a "
                          "table (a walker's scenario: one row per seed and the average)")
     args = ap.parse_args(argv)
