@@ -126,8 +126,8 @@ def _odometry_reference(path: Path, track: Track, aligned: bool) -> Reference:
             legends = {
                 "raw": f"mean {s['raw_heading_deg']:.1f} deg after {IGNORE_M:.0f} m",
                 "corrected": f"mean {s['hde_heading_deg_raw_frame']:.1f} deg after "
-                             f"{IGNORE_M:.0f} m; {s['hde_heading_deg']:.1f} in its own "
-                             "frame (eval robot)"}
+                             f"{IGNORE_M:.0f} m in raw's frame, as drawn; "
+                             f"{s['hde_heading_deg']:.1f} in its own frame (eval robot)"}
         except ValueError:
             pass  # too short to score: the legend gives the plain mean
     errors: dict[str, tuple[np.ndarray, str]] = {}
