@@ -228,7 +228,7 @@ def format_table(rows: list[dict[str, object]]) -> str:
         loop = ref is None and math.isnan(mean)  # a closed loop: the return error only
         loops |= loop
         lines.append(
-            f"{str(r['walk']) + ('*' if loop else '')!s:<{w}}{r['footfalls']!s:>10}"
+            f"{str(r['walk']) + ('*' if loop else ''):<{w}}{r['footfalls']!s:>10}"
             f"{'' if ref is None else ref + 1!s:>7}{r['distance_m']:>9.2f}"
             f"{'-' if loop else f'{mean:.3f}':>9}{r['final_error_m']:>9.3f}"
             f"{r['final_error_pct']:>9.2f}")
