@@ -29,7 +29,7 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
         description="Replay a recorded file through the same path as the live service. "
                     "Without --out, prints a summary. Errors in the file name the line.")
     p.add_argument("input", type=Path, metavar="INPUT", help="recorded file")
-    p.add_argument("--format", choices=sorted(FORMATS), help="input format (default: guessed "
+    p.add_argument("--format", choices=FORMATS, help="input format (default: guessed "
                    "from the content: ODOM lines = carmen, a header naming t_s and gz_rad_s (or "
                    "the --column-map names) = imu-csv, an "
                    "index,t_s,dpsi_rad,length_m header = intervals)")

@@ -309,3 +309,15 @@ def test_a_truncated_row_is_named_or_dropped_and_counted(tmp_path: Path) -> None
     rec = read_imu_csv(p, lenient=True)
     assert len(rec) == 9 and rec.repairs["short_rows"] == 1
     assert rec.file_row.tolist() == [0, 1, 2, 3, 5, 6, 7, 8, 9]
+
+
+@pytest.mark.parametrize(("lenient", "rows", "what"), [
+    (False, "", r"0 data rows after the header$"),
+    (True, "0.0,0.1,0.2\n", r"0 data rows after the header \(1 short rows dropped\)"),
+])
+def test_header_without_data_rows_is_a_clear_error(tmp_path: Path, lenient: bool, rows: str,
+                                                   what: str) -> None:
+    p = tmp_path / "w.imu.csv"
+    p.write_text(HEADER + "\n" + rows)
+    with pytest.raises(ValueError, match=f"fewer than 2 usable samples: {what}"):
+        read_imu_csv(p, lenient=lenient)

@@ -70,6 +70,8 @@ def test_a_byte_order_mark_does_not_hide_the_first_odom_line(tmp_path):
     ("ODOM 0.2 0 1e17 0 0 0 2 host 2", r"x.odom.log:4: ODOM theta is out of range"),
     ("ODOM 0.2 0 0 0 0 0 -1e308 host 2", r"x.odom.log:4: ODOM timestamp is out of range"),
     ("ODOM 0_2 0 0 0 0 0 2 host 2", r"x.odom.log:4: ODOM x is not a number"),
+    # cut inside its timestamp: what is left parses, but host and logger time are gone
+    ("ODOM 0.2 0 0 0 0 0 2", r"x.odom.log:4: ODOM line has 8 fields, the log's first has 10"),
 ])
 def test_a_damaged_or_impossible_odom_line_is_named_or_skipped_in_its_place(tmp_path, bad,
                                                                            pattern):
@@ -78,6 +80,16 @@ def test_a_damaged_or_impossible_odom_line_is_named_or_skipped_in_its_place(tmp_
         read_carmen(_log(tmp_path, lines))
     log = read_carmen(_log(tmp_path, lines), lenient=True)
     assert log.skips.total == 1 and log.line_index.tolist() == [0, 1, 3]
+
+
+@pytest.mark.parametrize("bad", ["%%%% junk", "0.2 0 0 0 0 0 2 host 2", "\x00\x00\x00"])
+def test_a_line_that_is_no_carmen_message_is_named_or_counted(tmp_path, bad):
+    lines = [_odom(0, 0, 0), _odom(1, 0.1, 1), bad, _odom(3, 0.3, 3)]
+    with pytest.raises(InputError, match=r"x.odom.log:4: not a CARMEN message"):
+        read_carmen(_log(tmp_path, lines))
+    log = read_carmen(_log(tmp_path, lines), lenient=True)
+    assert log.skips.total == 1 and "numbering after it is one short" in log.skips.report()
+    assert log.line_index.tolist() == [0, 1, 2]  # it may have been one: nothing says so
 
 
 def test_other_messages_are_skipped_but_a_byte_that_is_not_utf8_is_named(tmp_path):

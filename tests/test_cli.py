@@ -5,6 +5,7 @@ from __future__ import annotations
 import csv
 import json
 import math
+import re
 import shutil
 import subprocess
 import sys
@@ -121,6 +122,23 @@ def test_format_is_guessed_from_the_content(tmp_path: Path,
     err = capsys.readouterr().err
     assert err.startswith("hde-link: error: ") and "carmen" in err and "imu-csv" in err
     assert "intervals" in err
+
+
+@pytest.mark.parametrize(("text", "args", "said"), [
+    ("", [], r"empty\.csv: empty file$"),
+    ("# a log\n\n# more\n", [], r"only blank or # comment lines \(3 read\): no ODOM line"),
+    # a column map says the file is an IMU CSV: the reader then names the missing column
+    ("t_s,gx_rad_s,gy_rad_s,gz_rad_s,ax_m_s2,ay_m_s2,az_m_s2\n0,0,0,0,0,0,9.8\n",
+     ["--column-map", "t=time"], r"line 1: missing column\(s\) time \(header has: t_s,"),
+])
+def test_a_file_of_no_format_says_what_it_holds(tmp_path: Path, text: str, args: list[str],
+                                               said: str,
+                                               capsys: pytest.CaptureFixture[str]) -> None:
+    path = tmp_path / "empty.csv"
+    path.write_text(text)
+    assert main(["replay", str(path), *args]) == 2
+    err = capsys.readouterr().err.strip()
+    assert re.search(said, err) and len(err.splitlines()) == 1, err
 
 
 def test_bench_help_is_whole_and_an_empty_folder_is_an_error(

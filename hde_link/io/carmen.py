@@ -8,6 +8,7 @@ repeat them or stand still, so the robot adapter works on travel, not time.
 from __future__ import annotations
 
 import math
+import re
 from array import array
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -54,10 +55,16 @@ class OdomLog:
 Pose = tuple[float, float, float, float]  # x m, y m, theta rad, t s
 
 
-def _parse_odom(fields: list[str], lineno: int, path: str) -> Pose:
+def _parse_odom(fields: list[str], lineno: int, path: str, log_fields: int) -> Pose:
+    """The pose of an ODOM line; `log_fields`: how many fields the log's first accepted ODOM
+    line has (0 before it): a line with fewer was cut short (a last line the logger did not
+    finish), even where what is left would parse."""
     if len(fields) < 8:
         raise InputError(path, lineno, f"ODOM line has too few fields ({len(fields)}, "
                                        "expected at least 8)")
+    if len(fields) < log_fields:
+        raise InputError(path, lineno, f"ODOM line has {len(fields)} fields, the log's first "
+                                       f"has {log_fields}: a truncated line")
     cells = dict(zip(MAX_ABS, (fields[1], fields[2], fields[3], fields[7]), strict=True))
     values = []
     for name, cell in cells.items():
@@ -98,17 +105,24 @@ def _odom_name(word: str) -> bool:
     return any(long_[:i] + long_[i + 1:] == short for i in range(len(long_)))
 
 
+#: The first word of a CARMEN message line: its name (ODOM, FLASER, ROBOTLASER1, PARAM, ...).
+_MESSAGE_NAME = re.compile(r"[A-Z][A-Z0-9_]*")
+
+
 def read_carmen(path: str | Path, *, lenient: bool = False, strict_time: bool = False) -> OdomLog:
     """Read the ODOM lines of a CARMEN log.
 
     A bad line (a damaged message name: ODOM with a letter changed, added, lost or swapped;
-    too few fields, a cell that is not a number, not finite or out of range, a pose or
-    heading jump since the previous accepted line; any line that is not UTF-8) raises
-    `InputError` naming it; with `lenient=True` it is skipped and counted in `skips`, and the
-    ODOM numbering (`line_index`) still counts it. After a line skipped for a jump, a line
-    that follows on from the skipped one (an odometry reset) is taken, marked in `restart`,
-    so a reset costs one line. A timestamp that goes backwards or stands still is counted in
-    `time_notes`, or raises with `strict_time=True`.
+    too few fields, or fewer than the log's first ODOM line (a truncated line), a cell that
+    is not a number, not finite or out of range, a pose or heading jump since the previous
+    accepted line; any line that is not UTF-8) raises `InputError` naming it; with
+    `lenient=True` it is skipped and counted in `skips`, and the ODOM numbering
+    (`line_index`) still counts it. A line that is no CARMEN message at all (it starts with
+    neither a message name nor `#`) is named or skipped the same way, but not numbered: if it
+    was an ODOM line, the numbering after it is one short, as the reason says. After a line
+    skipped for a jump, a line that follows on from the skipped one (an odometry reset) is
+    taken, marked in `restart`, so a reset costs one line. A timestamp that goes backwards or
+    stands still is counted in `time_notes`, or raises with `strict_time=True`.
 
     Raises:
         InputError: a bad line (strict mode), or no ODOM line at all.
@@ -121,6 +135,7 @@ def read_carmen(path: str | Path, *, lenient: bool = False, strict_time: bool = 
     last: Pose | None = None
     skips = SkipCounter()
     odom_no = -1
+    log_fields = 0  # fields of the first accepted ODOM line
     # lenient: the pose of the last line skipped for a jump; a line that follows on from it
     # (an odometry reset) is taken as a restart, so one reset costs one line, not the rest
     jumped: Pose | None = None
@@ -137,17 +152,25 @@ def read_carmen(path: str | Path, *, lenient: bool = False, strict_time: bool = 
             else:
                 err = None
             fields = line.split()
-            if not fields or not _odom_name(fields[0]):
+            if not fields or fields[0].startswith("#"):
+                continue
+            if not _odom_name(fields[0]):
+                if err is None and not _MESSAGE_NAME.fullmatch(fields[0]):
+                    err = InputError(name, lineno, "not a CARMEN message; if it was an ODOM "
+                                     "line, the ODOM numbering after it is one short (it "
+                                     f"starts {fields[0][:20]!r})")
+                    if not lenient:
+                        raise err
                 if err is not None:
                     skips.add(err)
-                continue  # comments and other message types
+                continue  # other message types
             odom_no += 1  # a damaged ODOM line still counts as one
             try:
                 if err is not None:
                     raise err
                 if fields[0] != "ODOM":
                     raise InputError(name, lineno, f"message name is not ODOM ({fields[0]!r})")
-                cur = _parse_odom(fields, lineno, name)
+                cur = _parse_odom(fields, lineno, name, log_fields)
             except InputError as err:
                 if not lenient:
                     raise
@@ -163,6 +186,7 @@ def read_carmen(path: str | Path, *, lenient: bool = False, strict_time: bool = 
                 continue
             jumped = None
             last = cur
+            log_fields = log_fields or len(fields)
             for col, v in zip(cols, cur, strict=True):
                 col.append(v)
             restart.append(is_restart)

@@ -239,6 +239,10 @@ def read_imu_csv(
     path = Path(path)
     repairs = dict.fromkeys(REPAIR_KEYS, 0)
     data, lines, all_lines = _read_table(path, cmap, lenient, repairs)
+    if len(data) < 2:
+        dropped = len(all_lines) - len(data)
+        raise ValueError(f"{path}: fewer than 2 usable samples: {len(data)} data rows after "
+                         "the header" + (f" ({dropped} short rows dropped)" if dropped else ""))
     data *= scales
     copy = np.r_[False, _same_rows(data[1:], data[:-1])]  # lossless to drop, both modes
     repairs["duplicate_rows"] = int(copy.sum())
