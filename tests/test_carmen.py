@@ -118,11 +118,25 @@ def test_a_log_whose_every_odom_line_is_bad_says_what_was_skipped(tmp_path):
     (["0,0,-2e7,0"], r"ref.csv:2: y_m is out of range"),
     (["0,0,0,9e300"], r"ref.csv:2: theta_rad is out of range \(9e\+300; \|theta_rad\| <= 10000"),
     (["1e30,0,0,0"], r"ref.csv:2: odom_index is out of range \(1e\+30;"),
+    (["0,0,0,0", "1,0.1,x,0"], r"ref.csv:3: y_m is not a number \('x'\)"),
+    (["0,0,0,nan"], r"ref.csv:2: theta_rad is not finite \('nan'\)"),
+    (["0,0,0,0", "1,0.1"], r"ref.csv:3: a truncated row \(2 cells, 4 needed\)"),
 ])
 def test_a_reference_out_of_order_or_empty_is_an_error_naming_the_line(tmp_path, rows,
                                                                         pattern):
     path = tmp_path / "ref.csv"
     path.write_text("\n".join(["odom_index,x_m,y_m,theta_rad", *rows]) + "\n")
+    with pytest.raises(InputError, match=pattern):
+        read_reference(path)
+
+
+@pytest.mark.parametrize(("text", "pattern"), [
+    ("", r"ref.csv: empty file; a reference starts with the header odom_index,x_m,y_m,theta"),
+    ("index,x,y,theta\n0,0,0,0\n", r"ref.csv:1: the header is 'index,x,y,theta', not odom_"),
+])
+def test_a_reference_without_its_header_says_which_it_needs(tmp_path, text, pattern):
+    path = tmp_path / "ref.csv"
+    path.write_text(text)
     with pytest.raises(InputError, match=pattern):
         read_reference(path)
 

@@ -48,6 +48,7 @@ def test_a_simulated_walk_at_footfall_level_replays_and_hde_holds_its_heading(tm
     (["0,0,0,0", "1,1,0"], r"w.intervals.csv:3: a truncated row"),
     (["0,0,0,0", "1,1,x,1"], r"w.intervals.csv:3: dpsi_rad is not a number \('x'\)"),
     (["0,0,0,0", "1,1,nan,1"], r"w.intervals.csv:3: dpsi_rad is not finite"),
+    (["0,0,0,0", "1,1,0.1,"], r"w.intervals.csv:3: length_m is empty"),
     (["0,0,0,0", "1,1,0,1", "1,2,0,1"], r"w.intervals.csv:4: index does not increase"),
     (["0,0,0,0", "1,1,0,1", "2,0.5,0,1"], r"w.intervals.csv:4: t_s goes backwards"),
     (["0,0,0,0", "1,1,0,-1"], r"w.intervals.csv:3: length_m is negative"),

@@ -17,7 +17,7 @@ import numpy as np
 
 from hde_link.core.types import MAX_DURATION_S, MAX_POSE_M, MAX_POSE_THETA_RAD, pose_jump
 from hde_link.io.errors import InputError, SkipCounter
-from hde_link.io.text import parse_number, read_text, regular_file
+from hde_link.io.text import finite_cells, parse_number, read_text, regular_file
 
 #: Largest |x|, |y| (m), |theta| (rad) and |timestamp| (s) taken for a pose (the core's
 #: bounds of an odometry pose).
@@ -233,20 +233,19 @@ def read_reference(path: str | Path) -> dict[str, np.ndarray]:
     """
     name = str(path)
     lines = read_text(path).splitlines()
-    header = lines[0].strip().split(",") if lines else []
     want = ["odom_index", "x_m", "y_m", "theta_rad"]
+    if not lines:
+        raise InputError(name, 0, f"empty file; a reference starts with the header "
+                                  f"{','.join(want)}")
+    header = [h.strip() for h in lines[0].split(",")]
     if header[:4] != want:
-        raise InputError(name, 1, f"header {header} is not {want}")
+        raise InputError(name, 1, f"the header is {','.join(header)[:80]!r}, not "
+                                  f"{','.join(want)}")
     vals: list[list[float]] = []
     for lineno, line in enumerate(lines[1:], start=2):
         if not line.strip():
             continue
-        try:
-            row = [parse_number(c.strip()) for c in line.split(",")[:4]]
-        except ValueError:
-            raise InputError(name, lineno, "cell is not a number") from None
-        if len(row) < 4 or not all(math.isfinite(v) for v in row):
-            raise InputError(name, lineno, "row is short or not finite")
+        row = finite_cells(line.split(","), tuple(want), [0, 1, 2, 3], lineno, name)
         for col, v, limit in zip(want, row, (MAX_ODOM_INDEX, *REFERENCE_MAX_ABS), strict=True):
             if abs(v) > limit:
                 raise InputError(name, lineno, f"{col} is out of range ({v:g}; |{col}| <= "

@@ -57,8 +57,8 @@ def finite_cells(cells: list[str], columns: tuple[str, ...], idx: list[int], lin
     """The cells at `idx` of one CSV row as finite numbers, in the order of `columns`.
 
     Raises:
-        InputError: naming file `name` and `line`: a truncated row, a cell that is not a
-            number or not finite (naming its column).
+        InputError: naming file `name` and `line`: a truncated row, a cell that is empty,
+            not a number or not finite (naming its column).
     """
     if len(cells) <= max(idx):
         raise InputError(name, line, f"a truncated row ({len(cells)} cells, "
@@ -66,6 +66,8 @@ def finite_cells(cells: list[str], columns: tuple[str, ...], idx: list[int], lin
     out = []
     for col, i in zip(columns, idx, strict=True):
         cell = cells[i].strip()
+        if not cell:
+            raise InputError(name, line, f"{col} is empty")
         try:
             v = parse_number(cell)
         except ValueError:
