@@ -215,6 +215,10 @@ def _unit_hint(t_s: np.ndarray, gyro_rad_s: np.ndarray, accel_m_s2: np.ndarray) 
     if 7.0 < force < 13.0 and rate > 0.5:
         return (f"; the gyro reads {rate:.2f} rad/s while the accelerometer stands still: in "
                 "deg/s (--gyro-unit deg/s)?")
+    if not 7.0 < force < 13.0:
+        return (f"; the accelerometer reads {force:.3g} m/s^2 at the start, where a foot "
+                "standing still reads about 9.8: are its columns the accelerometer's "
+                "(--column-map)?")
     return ""
 
 

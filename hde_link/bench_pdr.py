@@ -47,7 +47,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("data_dir", nargs="?", type=Path, default=DEFAULT_DIR, metavar="DIR",
                     help="folder of foot walks (*.imu.csv; default: the recorded walks in "
                          "../shared/data/foot beside the project)")
-    ap.add_argument("--repeat", type=int, default=3, help="timed runs of the kernel (best)")
+    ap.add_argument("--repeat", type=int, default=3,
+                    help="timed runs of the kernel, the best one counts (default: 3)")
     args = ap.parse_args(argv)
     if args.repeat < 1:
         ap.error("--repeat must be >= 1")

@@ -49,6 +49,14 @@ def whole_number(text: str) -> int:
     return value
 
 
+def count(text: str) -> int:
+    """argparse type: a whole number >= 1 (how many of something), in plain digits."""
+    value = whole_number(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be a whole number >= 1, got {text!r}")
+    return value
+
+
 def distance_m(text: str) -> float:
     """argparse type: a distance, m, finite and >= 0."""
     value = finite(text)

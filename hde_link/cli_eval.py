@@ -10,7 +10,7 @@ import argparse
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from hde_link.cli_args import distance_m, drift_deg_h, whole_number
+from hde_link.cli_args import count, distance_m, drift_deg_h, whole_number
 from hde_link.io.paths import beside, no_input
 
 if TYPE_CHECKING:
@@ -26,8 +26,9 @@ def add_parsers(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> Non
                     "score heading and position errors (data README rules: the reference turned "
                     "onto each track by their median heading offset over its first 50 m, "
                     "the first 20 m not scored).")
-    _common(robot, "robot")
-    robot.add_argument("--filter-seeds", type=whole_number, metavar="N",
+    _common(robot, "robot", "folder of NAME.odom.log with NAME.reference.csv beside each "
+                            "(e.g. ../shared/data/robot)")
+    robot.add_argument("--filter-seeds", type=count, metavar="N",
                        help="also score pf with seeds 0..N-1 of its random numbers: per log "
                             "the mean and the worst heading error (how much luck is in one run)")
     robot.add_argument("--oracle-after-m", type=distance_m, nargs="+", metavar="M",
@@ -43,7 +44,8 @@ def add_parsers(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> Non
                     "scenario such as office_imu_walk), or else the return error of a "
                     "closed loop. A footfall-level walker's NAME.intervals.csv is scored by "
                     "`hde-link eval sitl --scenario`.")
-    _common(foot, "foot")
+    _common(foot, "foot", "folder of NAME.imu.csv walks, each with NAME.reference.csv or "
+                          "NAME.truth.csv beside it, or a closed loop (e.g. ../shared/data/foot)")
     from hde_link.adapters.gyro_drift import MAX_DRIFT_DEG_H
 
     foot.add_argument("--inject-gyro-drift-deg-h", type=drift_deg_h, default=0.0, metavar="R",
@@ -55,10 +57,10 @@ def add_parsers(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> Non
     foot.set_defaults(run=run_foot)
 
 
-def _common(p: argparse.ArgumentParser, profile: str) -> None:
+def _common(p: argparse.ArgumentParser, profile: str, dir_help: str) -> None:
     from hde_link.core import METHODS
 
-    p.add_argument("data_dir", type=Path, metavar="DIR")
+    p.add_argument("data_dir", type=Path, metavar="DIR", help=dir_help)
     p.add_argument("--json", dest="json_out", type=Path, metavar="OUT.json",
                    help="also write the figures here (its name ends in .json)")
     p.add_argument("--method", choices=METHODS, help="score only this method")

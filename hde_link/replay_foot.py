@@ -131,7 +131,7 @@ def replay_recording(rec: ImuRecording, path: str | Path, settings: Settings,
 
 def pdr_notes(result: PdrResult, rec: ImuRecording) -> list[str]:
     """What a user should know of a walk the PDR ran through: an IMU too slow, a gyro that
-    never turns like a foot (a unit mistake), gaps closed up."""
+    never turns like a foot (a unit mistake), no stride at all, gaps closed up."""
     notes = []
     rate_hz = 1.0 / float(np.median(np.diff(rec.t_s)))
     if rate_hz < MIN_FOOT_IMU_HZ:
@@ -143,6 +143,10 @@ def pdr_notes(result: PdrResult, rec: ImuRecording) -> list[str]:
         notes.append(f"the gyro never reads more than {peak_rad_s:.2f} rad/s over {strides} "
                      "strides, where a foot swings at several rad/s: is it in rad/s already "
                      "(--gyro-unit)?")
+    if strides == 0:
+        still_s = float(rec.t_s[-1] - rec.t_s[0])
+        notes.append(f"no stride found in {still_s:.1f} s: the foot never left the ground "
+                     "(standing only, or a sensor not on a foot)")
     if result.gaps_closed:
         notes.append(f"{result.gaps_closed} gap(s) in time closed up by the PDR "
                      f"({result.gap_time_lost_s:.3g} s in all): motion during them is lost")

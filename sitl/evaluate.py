@@ -389,7 +389,7 @@ def main_eval(argv: list[str] | None = None) -> int:
     ap.add_argument("--robots", action="store_true",
                     help="score robots driving the office floor for an hour instead "
                          f"({ROBOT_SCENARIO}, seeds {ROBOT_SEEDS[0]}-{ROBOT_SEEDS[-1]}: "
-                         "1 to 6 minutes on this 2-core machine, as fast as it is that day)")
+                         "24 simulated hours: minutes of CPU)")
     ap.add_argument("--profile", help="with --robots: replay with this profile (default: "
                     "the mover's: " + ", ".join(f"{k} -> {v}" for k, v in MOVER_PROFILES.items())
                     + ")")

@@ -32,8 +32,10 @@ def main_run(argv: list[str] | None = None) -> int:
     """`hde-link sitl run SCENARIO --out DIR [--list]`: returns the exit code."""
     ap = argparse.ArgumentParser(prog="hde-link sitl run",
                                  description="Simulate a scenario and write its recording.")
-    ap.add_argument("scenario", nargs="?", help="scenario name or path to a .toml file")
-    ap.add_argument("--out", default="out/sitl", help="output directory (default: out/sitl)")
+    ap.add_argument("scenario", nargs="?", metavar="SCENARIO",
+                    help="scenario name (--list shows them) or path to a .toml file")
+    ap.add_argument("--out", default="out/sitl", metavar="DIR",
+                    help="output directory (default: out/sitl)")
     ap.add_argument("--list", action="store_true", help="list the packaged scenarios")
     args = ap.parse_args(argv)
     if args.list:

@@ -21,7 +21,7 @@ from hde_link.sitl.robot import Drive
 from hde_link.sitl.walker_footfall import Gait
 from hde_link.sitl.walker_imu import SwingModel
 
-from hde_link.io.text import is_file, read_text
+from hde_link.io.text import is_dir, is_file, read_text
 
 SCENARIOS_DIR = Path(__file__).parent / "scenarios"
 MOVERS = ("walker", "imu_walker", "robot", "segway")
@@ -241,6 +241,9 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
     p = Path(name_or_path)
     if p.suffix == ".toml" and not is_file(p):
         raise ValueError(f"scenario file {str(name_or_path)!r} not found")
+    if p.suffix != ".toml" and is_dir(p):
+        raise ValueError(f"scenario {str(name_or_path)!r} is a folder: give a scenario's name "
+                         f"or its .toml file (known: {', '.join(scenario_names())})")
     if p.suffix != ".toml":
         p = SCENARIOS_DIR / f"{name_or_path}.toml"
         if not is_file(p):

@@ -321,3 +321,11 @@ def test_header_without_data_rows_is_a_clear_error(tmp_path: Path, lenient: bool
     p.write_text(HEADER + "\n" + rows)
     with pytest.raises(ValueError, match=f"fewer than 2 usable samples: {what}"):
         read_imu_csv(p, lenient=lenient)
+
+
+def test_a_recording_without_a_stride_says_so(tmp_path: Path,
+                                              capsys: pytest.CaptureFixture[str]) -> None:
+    still = _walk(steps=0, still_s=15.0)
+    assert main(["replay", str(_write(tmp_path / "still.imu.csv", still))]) == 0
+    out = capsys.readouterr().out
+    assert "0 strides" in out and "no stride found in 16.0 s" in out

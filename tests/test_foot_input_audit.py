@@ -201,6 +201,7 @@ def _scaled(lines: list[str], columns: slice, factor: float) -> list[str]:
     (slice(1, 4), 180 / math.pi, [], r"gyro reads 3.9\d rad/s .*--gyro-unit deg/s"),
     (slice(4, 7), 1 / 9.80665, [], r"accelerometer reads 1.00 at the start: in g"),
     (slice(4, 7), 1.0, ["--accel-unit", "g"], r"reads 96 m/s\^2 .*--accel-unit m/s2"),
+    (slice(4, 7), 0.0, [], r"accelerometer reads 0 m/s\^2 at the start, .* about 9.8"),
     (slice(0, 1), 1.0, ["--time-unit", "ms"], r"samples are 5e-06 s apart.*--time-unit"),
     (slice(0, 1), 1000.0, [], r"samples are 5 s apart \(median\), 10999 of 10999 steps"),
 ])

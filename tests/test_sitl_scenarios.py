@@ -139,6 +139,8 @@ def test_main_run_writes_files_and_reports_errors(tmp_path, capsys):
     assert (tmp_path / "office_challenge.intervals.csv").exists()
     assert main_run(["no_such_scenario", "--out", str(tmp_path)]) == 2
     assert "unknown scenario" in capsys.readouterr().err
+    assert main_run([str(tmp_path), "--out", str(tmp_path)]) == 2
+    assert "is a folder: give a scenario's name or its .toml file" in capsys.readouterr().err
 
 
 def test_the_package_entry_points_are_the_functions_also_after_their_modules_load():

@@ -114,10 +114,10 @@ class Settings:
 
     def __post_init__(self) -> None:
         if self.method not in METHODS:
-            raise ValueError(f"method: {self.method!r} is not one of {METHODS}")
+            raise ValueError(f"method: {self.method!r} is not one of {', '.join(METHODS)}")
         if self.progress_unit not in PROGRESS_UNITS:
             raise ValueError(
-                f"progress_unit: {self.progress_unit!r} is not one of {PROGRESS_UNITS}")
+                f"progress_unit: {self.progress_unit!r} is not one of {', '.join(PROGRESS_UNITS)}")
         if self.dominant_directions not in (0, 4, 8):
             raise ValueError(f"dominant_directions: {self.dominant_directions} is not 0, 4 or 8")
         for f in fields(self):

@@ -78,6 +78,14 @@ def finite_cells(cells: list[str], columns: tuple[str, ...], idx: list[int], lin
     return out
 
 
+def is_dir(path: Path) -> bool:
+    """Whether `path` is a folder; False also for a name the system refuses (see `is_file`)."""
+    try:
+        return path.is_dir()
+    except (OSError, ValueError):
+        return False
+
+
 def is_file(path: Path) -> bool:
     """Whether `path` is a file; False also for a name the system refuses (too long, a NUL
     byte), where `Path.is_file` raises."""
