@@ -113,6 +113,13 @@ def replay_file(path: Path, fmt: str | None = None, profile: str | None = None,
             opts = ImuCsvOptions(**given, drift_deg_h=drift)  # type: ignore[arg-type]
             track = replay_imu_csv(path, prof.core, prof.pdr, opts, lenient=lenient,
                                    progress=callback)
+    unit_note = {("carmen", "s"): "drift per second: right where the log's heading comes "
+                                  "from a gyro; wheel odometry's drifts per metre (profile "
+                                  "robot)",
+                 ("imu-csv", "m"): "drift per metre, but a foot IMU's gyro drifts per second "
+                                   "(profile foot)"}.get((fmt, prof.core.progress_unit))
+    if unit_note:
+        track.notes.append(f"profile {prof.name} takes {unit_note}")
     return track, fmt, prof
 
 

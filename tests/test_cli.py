@@ -601,3 +601,15 @@ def test_eval_names_the_other_eval_and_the_logs_it_does_not_score(
     out = capsys.readouterr().out
     assert "note: x.odom.log: no x.reference.csv beside it: not scored" in out
     assert "note: y.odom.log" not in out
+
+
+@pytest.mark.parametrize(("profile", "note"), [
+    ("foot", "profile foot takes drift per second: right where the log's heading comes from"),
+    ("robot", None),
+])
+def test_a_profile_whose_drift_unit_is_not_the_inputs_gets_a_note(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str], profile: str,
+        note: str | None) -> None:
+    assert main(["replay", str(write_log(tmp_path, odom_lines())), "--profile", profile]) == 0
+    out = capsys.readouterr().out
+    assert (note in out) if note else ("takes drift per" not in out)
