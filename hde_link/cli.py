@@ -35,6 +35,12 @@ def _bench_pdr(argv: list[str] | None) -> int:
     return bench_pdr_main(argv)
 
 
+def _bench_replay(argv: list[str] | None) -> int:
+    from hde_link.bench_replay import main as bench_replay_main
+
+    return bench_replay_main(argv)
+
+
 def _bench_core(argv: list[str] | None) -> int:
     from hde_link.bench_core import main as bench_core_main
 
@@ -47,11 +53,12 @@ DELEGATED: dict[tuple[str, str], tuple[Main, str]] = {
     ("sitl", "run"): (_sitl_run, "simulate a scenario and write its recording"),
     ("bench", "core"): (_bench_core, "interval updates/s of the HDE core, per method"),
     ("bench", "pdr"): (_bench_pdr, "IMU samples/s of the foot PDR: compiled vs NumPy"),
+    ("bench", "replay"): (_bench_replay, "CPU seconds to replay the CARMEN logs of a folder"),
 }
 
 
 #: the delegated subcommands that run the core (every other subcommand does)
-USE_CORE = {("eval", "sitl"), ("bench", "core")}
+USE_CORE = {("eval", "sitl"), ("bench", "core"), ("bench", "replay")}
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from hde_link.sitl.presets import ImuParams
-from scipy.signal import lfilter
+from numba import njit
 
 G_M_S2 = 9.80665
 _DEG = math.pi / 180.0
@@ -32,6 +32,18 @@ class Temperature:
     wander_c: float = 1.0
 
 
+@njit(cache=True)
+def _ar1_from_rest(w: np.ndarray, a: float, b: float) -> np.ndarray:
+    """y_k = a y_{k-1} + b w_k from y_{-1} = 0 (a first-order recursive filter, as
+    scipy.signal.lfilter([b], [1, -a], w) computes it, to the bit)."""
+    y = np.empty_like(w)
+    prev = 0.0
+    for k in range(w.shape[0]):
+        prev = b * w[k] + a * prev
+        y[k] = prev
+    return y
+
+
 def gauss_markov(t_s: np.ndarray, sigma: float, tau_s: float, rng: np.random.Generator,
                  ) -> np.ndarray:
     """First-order Gauss-Markov process sampled at times t_s (exact discretisation)."""
@@ -43,7 +55,7 @@ def gauss_markov(t_s: np.ndarray, sigma: float, tau_s: float, rng: np.random.Gen
     dt = np.diff(t_s, prepend=t_s[0])
     if n > 2 and np.allclose(dt[1:], dt[1]):
         a = math.exp(-dt[1] / tau_s)
-        x = lfilter([sigma * math.sqrt(1 - a * a)], [1.0, -a], w[1:])
+        x = _ar1_from_rest(w[1:], a, sigma * math.sqrt(1 - a * a))
         out[0] = sigma * w[0]
         out[1:] = x + out[0] * a ** np.arange(1, n)
         return out

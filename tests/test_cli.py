@@ -55,7 +55,7 @@ def test_help_of_every_command_exits_zero(capsys: pytest.CaptureFixture[str]) ->
     for command in ("replay", "demo", "eval", "bench", "sitl"):
         assert command in top
     for argv in (["replay"], ["demo"], ["eval", "robot"], ["eval", "foot"], ["eval", "sitl"],
-                 ["bench", "core"], ["bench", "pdr"], ["sitl", "run"]):
+                 ["bench", "core"], ["bench", "pdr"], ["bench", "replay"], ["sitl", "run"]):
         assert main([*argv, "--help"]) == 0, argv
         assert "usage: hde-link " + " ".join(argv) in capsys.readouterr().out
 
@@ -147,6 +147,21 @@ def test_bench_help_is_whole_and_an_empty_folder_is_an_error(
     assert "and of the functional `step`." in capsys.readouterr().out.replace("\n", " ")
     assert main(["bench", "pdr", str(tmp_path)]) == 2
     assert capsys.readouterr().err == f"hde-link: error: {tmp_path}: no *.imu.csv\n"
+    assert main(["bench", "replay", str(tmp_path)]) == 2
+    assert capsys.readouterr().err == f"hde-link: error: {tmp_path}: no *.odom.log\n"
+
+
+def test_bench_replay_times_every_log_and_a_fresh_process(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    for name in ("a", "b"):
+        write_log(tmp_path, odom_lines(n_side=20), name=f"{name}.odom.log")
+    assert main(["bench", "replay", str(tmp_path), "--repeat", "1"]) == 0
+    out = capsys.readouterr().out
+    assert re.search(r"^a\.odom\.log +\d+\.\d\d s CPU$", out, re.M)
+    assert re.search(r"^all 2 logs +\d+\.\d\d s CPU", out, re.M)
+    fresh = re.search(r"^a fresh process +(\d+\.\d\d) s CPU", out, re.M)
+    assert fresh and float(fresh[1]) > 0  # its Python start alone costs CPU
+    assert out.count("target: under 2 s of CPU") == 2
 
 
 @pytest.mark.parametrize(("bad", "reason"), [
