@@ -29,3 +29,12 @@ def test_the_python_example_corrects_the_drift_as_the_readme_says() -> None:
                                                       strict=True))
     raw, corrected = numbers[:2]
     assert abs(raw - 1080) > 20 and abs(corrected - 1080) < 5
+
+
+def test_the_readme_lists_every_shipped_scenario_and_no_other() -> None:
+    from hde_link.sitl.scenario import scenario_names
+
+    text = README.read_text(encoding="utf-8")
+    listed = re.search(r"Scenarios \(`hde-link sitl run --list`.*?\)(.*?)S may also", text, re.S)
+    assert listed is not None
+    assert sorted(re.findall(r"`([a-z0-9_]+)`", listed.group(1))) == scenario_names()
