@@ -168,6 +168,9 @@ def evaluate_oracles(data_dir: str | Path, starts_m: list[float]) -> list[dict]:
         for start in starts_m:
             row[f"after_{start:g}_m"] = score(oracle_after(track, ref, start), ref)[
                 "hde_heading_deg"]
+        # the same perfect corrector from the start, scored in raw odometry's frame
+        row["perfect_raw_frame_deg"] = score(oracle_after(track, ref, 0.0), ref)[
+            "hde_heading_deg_raw_frame"]
         rows.append(row)
     return rows
 
@@ -175,12 +178,15 @@ def evaluate_oracles(data_dir: str | Path, starts_m: list[float]) -> list[dict]:
 def format_oracles(rows: list[dict]) -> str:
     keys = [k for k in rows[0] if k.startswith("after_")] if rows else []
     head = f"{'log':<8} {'raw':>7}" + "".join(
-        f"{'from ' + k[6:-2] + ' m':>11}" for k in keys)
+        f"{'from ' + k[6:-2] + ' m':>11}" for k in keys) + f"{'in raw frame':>14}"
     lines = ["heading error (deg) of a perfect corrector that takes over only after N m "
              "(raw before)", head, "-" * len(head)]
     for r in rows:
         lines.append(f"{r['log']:<8} {r['raw_heading_deg']:7.1f}"
-                     + "".join(f"{r[k]:11.1f}" for k in keys))
+                     + "".join(f"{r[k]:11.1f}" for k in keys)
+                     + f"{r['perfect_raw_frame_deg']:14.1f}")
+    lines.append("in raw frame: from 0 m, the reference turned onto raw odometry (as eval "
+                 "robot's `hde in raw frame`)")
     return "\n".join(lines)
 
 

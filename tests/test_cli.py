@@ -427,6 +427,8 @@ def test_eval_robot_scores_filter_seeds_and_a_late_start(tmp_path: Path,
     assert row["raw_heading_deg"] > 20.0
     assert row["after_0_m"] < 0.05 * row["raw_heading_deg"]
     assert row["after_1e+06_m"] == row["raw_heading_deg"]
+    assert row["perfect_raw_frame_deg"] >= row["after_0_m"]
+    assert "in raw frame" in capsys.readouterr().out
 
 
 def test_the_readme_synopsis_of_demo_lists_its_options() -> None:

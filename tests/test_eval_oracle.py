@@ -86,6 +86,14 @@ def test_the_late_score_judges_the_heading_after_50_m_in_its_own_best_frame():
     assert np.isnan(score(off, short)["hde_heading_deg_late"])
 
 
+def test_a_perfect_corrector_in_raw_frame_is_charged_with_raws_drift_over_the_first_50_m():
+    track, ref = _drifting_square(0.5)
+    perfect = score(oracle_after(track, ref, 0.0), ref)
+    # raw's frame is turned by its median drift over the first 50 m (0.5 deg/m * ~25 m)
+    assert perfect["hde_heading_deg"] < 0.1
+    assert 10.0 < perfect["hde_heading_deg_raw_frame"] < 15.0
+
+
 def test_taking_over_late_costs_more_the_faster_the_drift():
     slow, ref = _drifting_square(0.5)
     fast, ref_fast = _drifting_square(3.0)
