@@ -66,23 +66,21 @@ def _time_api(api: str, settings: object, arrays: tuple[np.ndarray, ...], repeat
 
 def main(argv: list[str] | None = None) -> int:
     """Print updates/s per method for both APIs, with ratios against `none`."""
-    from hde_link.cli_args import whole_number
+    from hde_link.cli_args import count, whole_number
     from hde_link.core import METHODS, run_arrays, settings_for
 
     ap = argparse.ArgumentParser(prog="hde-link bench core",
                                  description=(__doc__ or "").split("\n\n")[0])
-    ap.add_argument("--intervals", type=int, default=1_000_000,
+    ap.add_argument("--intervals", type=count, default=1_000_000,
                     help="intervals in the run_arrays stream (default: 1,000,000)")
-    ap.add_argument("--step-intervals", type=int, default=100_000,
+    ap.add_argument("--step-intervals", type=count, default=100_000,
                     help="intervals pushed one by one through Corrector.push and step() "
                          "(default: 100,000)")
-    ap.add_argument("--repeat", type=int, default=3,
+    ap.add_argument("--repeat", type=count, default=3,
                     help="timed runs per figure, the best one counts (default: 3)")
     ap.add_argument("--seed", type=whole_number, default=0,
                     help="seed of the synthetic stream (default: 0)")
     args = ap.parse_args(argv)
-    if min(args.intervals, args.step_intervals, args.repeat) < 1:
-        ap.error("--intervals, --step-intervals and --repeat must be >= 1")
     stream = synthetic_stream(args.intervals, args.seed)
     short = tuple(a[: args.step_intervals] for a in stream)
     t0 = time.perf_counter()

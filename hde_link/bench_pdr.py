@@ -17,6 +17,7 @@ import numpy as np
 from hde_link.adapters.foot_pdr import run_pdr
 from hde_link.adapters.zupt_kernel import zupt_filter
 from hde_link.adapters.zupt_numpy import zupt_filter_numpy
+from hde_link.cli_args import count
 from hde_link.io.imu_csv import read_imu_csv
 from hde_link.io.paths import no_input
 
@@ -47,11 +48,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("data_dir", nargs="?", type=Path, default=DEFAULT_DIR, metavar="DIR",
                     help="folder of foot walks (*.imu.csv; default: the recorded walks in "
                          "../shared/data/foot beside the project)")
-    ap.add_argument("--repeat", type=int, default=3,
+    ap.add_argument("--repeat", type=count, default=3,
                     help="timed runs of the kernel, the best one counts (default: 3)")
     args = ap.parse_args(argv)
-    if args.repeat < 1:
-        ap.error("--repeat must be >= 1")
     paths = sorted(args.data_dir.glob("*.imu.csv"))
     if not paths:
         raise no_input(args.data_dir, "*.imu.csv")

@@ -51,7 +51,10 @@ def whole_number(text: str) -> int:
 
 def count(text: str) -> int:
     """argparse type: a whole number >= 1 (how many of something), in plain digits."""
-    value = whole_number(text)
+    try:
+        value = whole_number(text)
+    except argparse.ArgumentTypeError:
+        value = 0
     if value < 1:
         raise argparse.ArgumentTypeError(f"must be a whole number >= 1, got {text!r}")
     return value
