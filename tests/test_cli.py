@@ -632,3 +632,17 @@ def test_a_profile_whose_drift_unit_is_not_the_inputs_gets_a_note(
     assert main(["replay", str(write_log(tmp_path, odom_lines())), "--profile", profile]) == 0
     out = capsys.readouterr().out
     assert (note in out) if note else ("takes drift per" not in out)
+
+
+def test_an_output_that_is_a_hard_link_of_the_input_is_refused(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    log = write_log(tmp_path, odom_lines(), "x.odom.log")
+    before = log.read_bytes()
+    for option, name in (("--out", "hard.csv"), ("--plot", "hard.png")):
+        (tmp_path / name).hardlink_to(log)
+        assert main(["replay", str(log), option, str(tmp_path / name)]) == 2
+        assert "(hard links), perhaps an input" in capsys.readouterr().err
+    (tmp_path / "hard.json").hardlink_to(log)
+    assert main(["eval", "robot", str(tmp_path), "--json", str(tmp_path / "hard.json")]) == 2
+    assert "(hard links), perhaps an input" in capsys.readouterr().err
+    assert log.read_bytes() == before

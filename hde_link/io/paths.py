@@ -27,8 +27,9 @@ def check_output(option: str, path: Path, others: tuple[tuple[str, Path], ...] =
                  suffix: str | None = None) -> None:
     """Raise ValueError naming `option` when `path` cannot be written as a file: it is a
     folder, a part of its folder path is a file, it is one of the `others` ((name, path) of
-    files read or written before it: they would be overwritten), or it, or the file it
-    links to, does not end in `suffix`. Missing folders are fine (they are made)."""
+    files read or written before it: they would be overwritten), it is an existing file with
+    other names (hard links: one may be an input), or it, or the file it links to, does not
+    end in `suffix`. Missing folders are fine (they are made)."""
     if suffix is not None and path.suffix.lower() != suffix:
         raise ValueError(f"{option}: {path} must end in {suffix}")
     if suffix is not None and path.resolve().suffix.lower() != suffix:  # a link to another file
@@ -44,6 +45,18 @@ def check_output(option: str, path: Path, others: tuple[tuple[str, Path], ...] =
     for name, other in others:
         if path.resolve() == other.resolve():
             raise ValueError(f"{option}: {path} is {name} too: it would be overwritten")
+    if _hard_links(path) > 1:
+        raise ValueError(f"{option}: {path} is one file with {_hard_links(path) - 1} other "
+                         "name(s) (hard links), perhaps an input: writing it would change "
+                         "them too; give a new file name")
+
+
+def _hard_links(path: Path) -> int:
+    """How many names the file at `path` has (0 if there is none)."""
+    try:
+        return path.stat().st_nlink if path.is_file() else 0
+    except (OSError, ValueError):
+        return 0
 
 
 def no_input(folder: Path, wanted: str) -> ValueError:
