@@ -212,7 +212,7 @@ def _unit_hint(t_s: np.ndarray, gyro_rad_s: np.ndarray, accel_m_s2: np.ndarray) 
     if 70.0 < force < 130.0:
         return (f"; the accelerometer reads {force:.0f} m/s^2 at the start: already in m/s^2 "
                 "(--accel-unit m/s2)?")
-    if 7.0 < force < 13.0 and rate > 0.5:
+    if 7.0 < force < 13.0 and rate > 0.2:  # a still foot: a bias of 0.001-0.05 rad/s
         return (f"; the gyro reads {rate:.2f} rad/s while the accelerometer stands still: in "
                 "deg/s (--gyro-unit deg/s)?")
     if not 7.0 < force < 13.0:

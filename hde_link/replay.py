@@ -114,7 +114,7 @@ def replay_intervals_csv(path: str | Path, settings: Settings, *, lenient: bool 
 
     rec = read_intervals_csv(path, lenient=lenient)
     intervals = [Interval(int(i), float(d), float(a), float(L)) for i, d, a, L in zip(
-        rec.index[1:], np.diff(rec.t_s), rec.dpsi_rad[1:], rec.length_m[1:], strict=True)]
+        rec.index[1:], rec.duration_s[1:], rec.dpsi_rad[1:], rec.length_m[1:], strict=True)]
     corr = run(settings, intervals)
     if progress is not None:
         progress(1, 1)
@@ -124,5 +124,9 @@ def replay_intervals_csv(path: str | Path, settings: Settings, *, lenient: bool 
     raw_x, raw_y = dead_reckon(rec.length_m[1:], raw[1:])
     health = Health.of_run(len(rec.index), corr)
     notes = [rec.skips.report() + "; their heading changes are lost"] if rec.skips.total else []
+    if rec.clock_restarts:
+        notes.append(f"t_s went back or jumped more than a week at {len(rec.clock_restarts)} "
+                     f"row(s), first at line {rec.clock_restarts[0]}: taken for a clock set "
+                     "again, those intervals kept with a duration of 0 s")
     return Track(rec.index, rec.t_s, heading, raw, x, y, raw_x, raw_y, health=health,
                  notes=notes)

@@ -42,6 +42,16 @@ def test_a_clock_going_backwards_is_reported_or_refused(tmp_path):
         read_carmen(_log(tmp_path, lines), strict_time=True)
 
 
+def test_strict_time_names_the_first_bad_line_whichever_way_it_is_bad(tmp_path):
+    lines = [_odom(i, 0.1 * i, i) for i in range(10)]
+    lines[4] = _odom(4, 0.4, 1e7)  # one line a month ahead, the next ones back on time
+    with pytest.raises(InputError, match=r"x.odom.log:6: timestamp jumps ahead more than"):
+        read_carmen(_log(tmp_path, lines), strict_time=True)
+    notes = read_carmen(_log(tmp_path, lines)).time_notes
+    assert any("jumps ahead" in n and "line 6" in n for n in notes)
+    assert any("goes backwards" in n and "line 7" in n for n in notes)
+
+
 def test_a_file_without_odom_lines_is_an_error(tmp_path):
     with pytest.raises(InputError, match="no ODOM line"):
         read_carmen(_log(tmp_path, ["FLASER 1 2 3", "# nothing"]))

@@ -260,7 +260,7 @@ def test_an_interval_that_is_not_real_numbers_is_refused_and_leaves_the_state(va
     assert np.array_equal(core.state.particles, before.particles, equal_nan=True)
 
 
-@pytest.mark.parametrize("index", ["a", math.nan, 3.0, None, True])
+@pytest.mark.parametrize("index", ["a", math.nan, 3.0, None, True, -1, np.int64(-5)])
 def test_an_interval_whose_index_is_not_a_whole_number_is_refused(index):
     s = settings_for("foot")
     core, before = _walked(s)

@@ -76,6 +76,23 @@ def test_lenient_skips_and_counts_a_bad_row_and_says_its_turn_is_lost(tmp_path, 
     assert "1 x dpsi_rad is not a number" in out and "heading changes are lost" in out
 
 
+@pytest.mark.parametrize("t_jump", ["1e7", "0.5"])  # a month ahead, or back
+def test_lenient_takes_a_clock_set_again_and_keeps_the_rest_of_the_file(tmp_path, capsys,
+                                                                        t_jump):
+    rows = ["0,0,0,0", "1,1,0.1,1", f"2,{t_jump},0.2,1"]
+    rows += [f"{k},{float(t_jump) + k - 2},0.01,1" for k in range(3, 50)]
+    path = _write(tmp_path, rows)
+    with pytest.raises(InputError, match=r"w.intervals.csv:4: t_s goes backwards or jumps"):
+        read_intervals_csv(path)
+    rec = read_intervals_csv(path, lenient=True)
+    assert len(rec.index) == 50 and rec.skips.total == 0 and rec.clock_restarts == [4]
+    assert rec.duration_s.tolist() == [0.0, 1.0, 0.0] + [1.0] * 47
+    assert main(["replay", str(path), "--lenient", "--method", "none"]) == 0
+    out = capsys.readouterr().out
+    assert "at 1 row(s), first at line 4: taken for a clock set again" in out
+    assert "49 intervals" in out
+
+
 def test_travel_without_a_clock_or_at_a_mover_s_speed_is_taken(tmp_path):
     rec = read_intervals_csv(_write(tmp_path, ["0,0,0,0", "1,0,0,999", "2,20,0,999"]))
     assert rec.length_m.tolist() == [0.0, 999.0, 999.0]  # no clock; then 50 m/s

@@ -151,8 +151,8 @@ def _as_floats(interval: Interval) -> tuple[float, float, float]:
     except AttributeError:
         raise ValueError(f"not an Interval: {interval!r}") from None
     if not _t.is_record_number(index):
-        raise ValueError(f"interval index {index!r}: not a whole number (the source's record "
-                         f"number): {interval!r}")
+        raise ValueError(f"interval index {index!r}: not a whole number >= 0 (the source's "
+                         f"record number): {interval!r}")
     if type(values[0]) is float and type(values[1]) is float and type(values[2]) is float:
         return values  # the live path: no call, no names
     where = f"interval {interval.index!r}: "

@@ -55,10 +55,12 @@ def real_number(name: str, value: object) -> float:
 
 
 def is_record_number(index: object) -> bool:
-    """Whether `index` can be an interval's record number: a whole number (a Python or
-    numpy integer; not a bool, a float or a string)."""
-    return type(index) is int or (isinstance(index, np.integer | numbers.Integral)
-                                  and not isinstance(index, bool))
+    """Whether `index` can be an interval's record number: a whole number >= 0 (a Python or
+    numpy integer; not a bool, a float or a string), as a file's line or a stride counts."""
+    if type(index) is int:
+        return index >= 0
+    return (isinstance(index, np.integer | numbers.Integral) and not isinstance(index, bool)
+            and int(index) >= 0)
 
 
 def within(name: str, value: object, limit: float, unit: str, what: str) -> float:
@@ -97,7 +99,7 @@ def real_numbers(names: tuple[str, ...], values: tuple[object, ...]) -> tuple[fl
 class Interval:
     """One stretch of motion between two consecutive updates.
 
-    index: the source's own record number of the interval's end (footfall, ODOM line).
+    index: the source's own record number of the interval's end, >= 0 (footfall, ODOM line).
     duration_s: time the interval took, s (0 .. MAX_DURATION_S; 0 when the source has no
         usable clock).
     dpsi_rad: measured heading change over the interval, rad, counter-clockwise positive

@@ -212,14 +212,16 @@ def _check_time(log: OdomLog, strict: bool, path: str) -> list[str]:
     """
     dt = np.diff(log.t_s)
     notes = []
-    for bad, what in ((dt < 0, "goes backwards"), (dt == 0, "stands still"),
-                      (dt > MAX_DURATION_S, f"jumps ahead more than {MAX_DURATION_S:g} s")):
-        if bad.any():
-            first = int(np.argmax(bad)) + 1
-            if strict:
-                raise InputError(path, int(log.file_line[first]), f"timestamp {what}")
-            notes.append(f"timestamp {what} at {int(bad.sum())} ODOM line(s), first at line "
-                         f"{log.file_line[first]} (not used: intervals are of travel)")
+    kinds = [(bad, what) for bad, what in (
+        (dt < 0, "goes backwards"), (dt == 0, "stands still"),
+        (dt > MAX_DURATION_S, f"jumps ahead more than {MAX_DURATION_S:g} s")) if bad.any()]
+    if strict and kinds:  # the first line that is wrong, whichever way
+        bad, what = min(kinds, key=lambda k: int(np.argmax(k[0])))
+        raise InputError(path, int(log.file_line[int(np.argmax(bad)) + 1]), f"timestamp {what}")
+    for bad, what in kinds:
+        first = int(np.argmax(bad)) + 1
+        notes.append(f"timestamp {what} at {int(bad.sum())} ODOM line(s), first at line "
+                     f"{log.file_line[first]} (not used: intervals are of travel)")
     return notes
 
 
