@@ -72,7 +72,9 @@ def test_a_lone_time_far_ahead_is_dropped_not_the_good_samples_after_it(
     clean = _replay(_write(tmp_path / "clean.imu.csv", lines))
     assert float(_replay(path).distance_m[-1]) == pytest.approx(float(clean.distance_m[-1]),
                                                                rel=0.01)
-    with pytest.raises(ValueError, match="backward timestamp"):
+    # strict: the error names the line that is wrong, not the good one after it
+    with pytest.raises(ValueError, match=r"line 5002, column t_s: timestamp 30.0 is ahead of "
+                                         r"the samples on both sides"):
         read_imu_csv(path)
 
 

@@ -67,7 +67,8 @@ def test_comment_lines_before_the_header_are_skipped(tmp_path: Path) -> None:
     with pytest.raises(ValueError, match="line 6, column ax_m_s2: not a number"):
         read_imu_csv(p)
     p = _write(tmp_path, [], "# only a comment")
-    with pytest.raises(ValueError, match=r"line 1: missing column.*header has: \)"):
+    with pytest.raises(ValueError, match=r"imu.csv: no header: the file is empty or holds "
+                                         r"only blank and # comment lines"):
         read_imu_csv(p)
 
 

@@ -279,6 +279,9 @@ def _read_table(path: Path, cmap: dict[str, str], lenient: bool, repairs: dict[s
     records = csv_records(text, path, first)
     head_line, row = next(records, (1, []))  # the preamble gone, the first record is it
     header = [h.strip() for h in row]
+    if not any(header):
+        raise ValueError(f"{path}: no header: the file is empty or holds only blank and # "
+                         "comment lines")
     missing = [cmap[f] for f in FIELDS if cmap[f] not in header]
     if missing:
         raise ValueError(f"{path}: line {head_line}: missing column(s) {', '.join(missing)} "
@@ -420,6 +423,11 @@ def _repair_time(data: np.ndarray, lines: np.ndarray, t_col: str, lenient: bool,
         return data, lines
     if not lenient:
         k = int(np.argmax(np.diff(t) <= 0)) + 1
+        if k >= 2 and t[k - 2] < t[k] < t[k - 1]:  # the sample before is the odd one
+            raise ValueError(f"{path}: line {lines[k - 1]}, column {t_col}: timestamp "
+                             f"{float(t[k - 1])!r} is ahead of the samples on both sides "
+                             f"({float(t[k - 2])!r} at line {lines[k - 2]}, {float(t[k])!r} "
+                             f"at line {lines[k]}; --lenient drops such samples)")
         kind = "repeated" if t[k] == t[k - 1] else "backward"
         raise ValueError(f"{path}: line {lines[k]}, column {t_col}: {kind} timestamp "
                          f"{float(t[k])!r} after {float(t[k - 1])!r} at line {lines[k - 1]} "
