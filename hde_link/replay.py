@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from hde_link.adapters.wheel_odometry import Increment, PoseOdometry, TravelIntervals
+from hde_link.adapters.wheel_odometry import PoseOdometry, TravelIntervals
 from hde_link.core import Settings
 from hde_link.core.types import MAX_DURATION_S
 from hde_link.io.carmen import read_carmen
@@ -76,12 +76,10 @@ def replay_carmen(path: str | Path, settings: Settings, *, interval_m: float = 0
             log.x_m, log.y_m, log.theta_rad, log.t_s, log.line_index, log.restart))
         for k in range(1, stop - start + 1):
             dt_s = min(max(ts[k] - ts[k - 1], 0.0), MAX_DURATION_S)  # noted by read_carmen
-            if restart[k]:  # odometry reset (lenient): the jump to the new pose is not travel
-                odom.reset(xs[k], ys[k], ths[k])
-                inc = Increment(dt_s, 0.0, 0.0, 0.0)
-            else:
-                inc = odom.push(xs[k], ys[k], ths[k], dt_s)
-                assert inc is not None
+            if restart[k]:  # odometry reset (lenient): the jump to the skipped line's pose
+                odom.reset(*log.restart_from[start - 1 + k])  # is not travel, the step on is
+            inc = odom.push(xs[k], ys[k], ths[k], dt_s)
+            assert inc is not None
             p = tracker.push(inc, index[k])
             j = start - 1 + k
             cols[:, j] = p.heading_rad, p.raw_heading_rad, p.x_m, p.y_m, p.raw_x_m, p.raw_y_m

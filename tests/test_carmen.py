@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from hde_link.io.carmen import read_carmen, read_reference
@@ -170,8 +171,11 @@ def test_a_lenient_odometry_reset_costs_one_line_and_the_track_does_not_jump(tmp
     assert log.skips.total == 1 and len(log.x_m) == 199
     assert 50 not in log.line_index.tolist()
     assert log.restart.tolist().count(True) == 1 and bool(log.restart[50])
+    assert log.restart_from[50].tolist() == [25.0, 0.0, 0.0]  # the skipped line's pose
+    assert np.isnan(log.restart_from[49]).all()
     track = replay_carmen(path, Settings(), lenient=True)
-    assert float(track.distance_m[-1]) == pytest.approx(0.1 * 197, abs=1e-6)  # not 20 m more
+    # 199 steps less the jump: the step on from the skipped line is travel; not 20 m more
+    assert float(track.distance_m[-1]) == pytest.approx(0.1 * 198, abs=1e-6)
     assert any("taken up again" in n and "line 53" in n for n in track.notes)
 
 
@@ -183,7 +187,7 @@ def test_a_reset_of_kilometres_and_a_clock_jump_of_months_replay_in_lenient(tmp_
              for i in range(200)]
     path = _log(tmp_path, lines)
     track = replay_carmen(path, Settings(), lenient=True)
-    assert float(track.distance_m[-1]) == pytest.approx(0.1 * 197, abs=1e-6)
+    assert float(track.distance_m[-1]) == pytest.approx(0.1 * 198, abs=1e-6)
     assert track.health is not None and track.health.rejected == 0
     assert any("jumps ahead more than 604800 s" in n and "line 152" in n for n in track.notes)
     with pytest.raises(InputError, match=r"x.odom.log:152: timestamp jumps ahead"):

@@ -38,7 +38,8 @@ class OdomLog:
     skips: what was skipped in lenient mode, with the reasons.
     restart: per pose, True where lenient reading took up the odometry again after a
     skipped jump (a reset): this pose continues from the skipped line's, not the previous
-    accepted one's, so the step to it is not travel.
+    accepted one's. restart_from: per pose, the skipped line's pose (x m, y m, theta rad)
+    where `restart` is True, NaN elsewhere: the step from it is travel, the jump to it not.
     """
 
     line_index: np.ndarray
@@ -50,6 +51,7 @@ class OdomLog:
     file_line: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
     time_notes: list[str] = field(default_factory=list)
     restart: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool))
+    restart_from: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
 
 
 Pose = tuple[float, float, float, float]  # x m, y m, theta rad, t s
@@ -121,7 +123,8 @@ def read_carmen(path: str | Path, *, lenient: bool = False, strict_time: bool = 
     neither a message name nor `#`) is named or skipped the same way, but not numbered: if it
     was an ODOM line, the numbering after it is one short, as the reason says. After a line
     skipped for a jump, a line that follows on from the skipped one (an odometry reset) is
-    taken, marked in `restart`, so a reset costs one line. A timestamp that goes backwards or
+    taken, marked in `restart` (and the skipped line's pose in `restart_from`), so a reset
+    costs one line. A timestamp that goes backwards or
     stands still is counted in `time_notes`, or raises with `strict_time=True`.
 
     Raises:
@@ -132,6 +135,7 @@ def read_carmen(path: str | Path, *, lenient: bool = False, strict_time: bool = 
     # plain typed arrays, not lists of tuples: 8 bytes a number (a log of millions of lines)
     cols = [array("d") for _ in range(4)]  # x, y, theta, t
     index, file_lines, restart = array("q"), array("q"), array("b")
+    restart_from = array("d")  # x, y, theta of the skipped line a restart goes on from
     last: Pose | None = None
     skips = SkipCounter()
     odom_no = -1
@@ -184,6 +188,7 @@ def read_carmen(path: str | Path, *, lenient: bool = False, strict_time: bool = 
                 skips.add(InputError(name, lineno, jump))
                 jumped = cur
                 continue
+            restart_from.extend(jumped[:3] if is_restart and jumped else (math.nan,) * 3)
             jumped = None
             last = cur
             log_fields = log_fields or len(fields)
@@ -198,7 +203,8 @@ def read_carmen(path: str | Path, *, lenient: bool = False, strict_time: bool = 
     x, y, theta, t = (np.frombuffer(c, dtype=np.float64) for c in cols)
     log = OdomLog(np.frombuffer(index, dtype=np.int64), x, y, theta, t, skips,
                   np.frombuffer(file_lines, dtype=np.int64),
-                  restart=np.frombuffer(restart, dtype=np.int8).astype(bool))
+                  restart=np.frombuffer(restart, dtype=np.int8).astype(bool),
+                  restart_from=np.frombuffer(restart_from, dtype=np.float64).reshape(-1, 3))
     log.time_notes = _check_time(log, strict_time, name)
     return log
 
