@@ -106,6 +106,12 @@ def run_robot(args: argparse.Namespace) -> int:
         print(format_table(rows))
     if args.filter_seeds:
         results["pf_seeds"], results["pf_seeds_late"] = _pf_seeds(args, prof)
+    for row in next(iter(results.values())):
+        unused = int(row["reference_poses"] - row["reference_poses_at_log"])
+        if unused:
+            print(f"note: {row['log']}.reference.csv: {unused} of {int(row['reference_poses'])} "
+                  "poses are at ODOM lines the log does not have (skipped, or past its end): "
+                  "not scored")
     scored = {log for _, log, _ in logs_with_references(args.data_dir)}
     for log in sorted(set(args.data_dir.glob("*.odom.log")) - scored):
         print(f"note: {log.name}: no {beside(log, '.reference.csv').name} beside it: "

@@ -67,7 +67,8 @@ def score(track: Track, ref: dict[str, np.ndarray]) -> dict[str, float]:
     drift raw odometry had over the first ALIGN_M metres. `raw_heading_deg_late` and
     `hde_heading_deg_late` score only the poses after ALIGN_M, each track in the frame that
     fits those poses best (`_late_error`): what the heading is worth once the start is
-    behind.
+    behind. `reference_poses` and `reference_poses_at_log`: how many poses the reference
+    has, and how many of them are at ODOM lines of the track (the others are not scored).
 
     Raises:
         ValueError: fewer than 3 reference poses at ODOM lines of the track in its first
@@ -84,7 +85,8 @@ def score(track: Track, ref: dict[str, np.ndarray]) -> dict[str, float]:
             f"the log ({first.sum()} in its first {ALIGN_M:g} m, {scored.sum()} after "
             f"{IGNORE_M:g} m; the log is {track.distance_m[-1]:.1f} m long): the score needs "
             f"3 poses to align on and one to score")
-    out = {"km": float(track.distance_m[-1] / 1000.0)}
+    out = {"km": float(track.distance_m[-1] / 1000.0), "reference_poses": float(len(keep)),
+           "reference_poses_at_log": float(keep.sum())}
     frames = {}
     for name, heading, x, y in (("raw", track.raw_heading_rad, track.raw_x_m, track.raw_y_m),
                                 ("hde", track.heading_rad, track.x_m, track.y_m)):

@@ -646,3 +646,14 @@ def test_an_output_that_is_a_hard_link_of_the_input_is_refused(
     assert main(["eval", "robot", str(tmp_path), "--json", str(tmp_path / "hard.json")]) == 2
     assert "(hard links), perhaps an input" in capsys.readouterr().err
     assert log.read_bytes() == before
+
+
+def test_eval_robot_notes_reference_poses_the_log_does_not_have(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    folder = _log_with_reference(tmp_path)
+    ref = folder / "run.reference.csv"
+    ref.write_text(ref.read_text() + "99999,1,2,0\n100000,1,2,0\n")  # past the log's end
+    assert main(["eval", "robot", str(folder), "--method", "none"]) == 0
+    out = capsys.readouterr().out
+    assert "note: run.reference.csv: 2 of 722 poses are at ODOM lines the log does not have" \
+        in out
