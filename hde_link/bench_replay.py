@@ -48,7 +48,7 @@ def fresh_process_cpu_s(paths: list[Path]) -> float:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Print CPU seconds per log and in all, and the process's CPU since it started."""
+    """Print CPU seconds per log and in all (once loaded), and of a fresh process."""
     from hde_link.cli_args import count
 
     ap = argparse.ArgumentParser(prog="hde-link bench replay",

@@ -124,8 +124,8 @@ def read_carmen(path: str | Path, *, lenient: bool = False, strict_time: bool = 
     was an ODOM line, the numbering after it is one short, as the reason says. After a line
     skipped for a jump, a line that follows on from the skipped one (an odometry reset) is
     taken, marked in `restart` (and the skipped line's pose in `restart_from`), so a reset
-    costs one line. A timestamp that goes backwards or
-    stands still is counted in `time_notes`, or raises with `strict_time=True`.
+    costs one line. A timestamp that goes backwards or stands still is counted in
+    `time_notes`, or raises with `strict_time=True`.
 
     Raises:
         InputError: a bad line (strict mode), or no ODOM line at all.
