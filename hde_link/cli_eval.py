@@ -23,9 +23,9 @@ def add_parsers(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> Non
     robot = sub.add_parser(
         "robot", help="score NAME.odom.log against NAME.reference.csv in DIR",
         description="Replay every NAME.odom.log that has a NAME.reference.csv beside it and "
-                    "score heading and position errors (data README rules: the reference turned "
-                    "onto each track by their median heading offset over its first 50 m, "
-                    "the first 20 m not scored).")
+                    "score heading and position errors (the rules of ../shared/data/README.md: "
+                    "the reference turned onto each track by their median heading offset over "
+                    "its first 50 m, the first 20 m not scored).")
     _common(robot, "robot", "folder of NAME.odom.log with NAME.reference.csv beside each "
                             "(e.g. ../shared/data/robot)")
     robot.add_argument("--filter-seeds", type=count, metavar="N",
@@ -45,7 +45,8 @@ def add_parsers(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> Non
                     "closed loop. A footfall-level walker's NAME.intervals.csv is scored by "
                     "`hde-link eval sitl --scenario`.")
     _common(foot, "foot", "folder of NAME.imu.csv walks, each with NAME.reference.csv or "
-                          "NAME.truth.csv beside it, or a closed loop (e.g. ../shared/data/foot)")
+                          "NAME.truth.csv beside it, or walks that end where they started, "
+                          "scored by their return error (e.g. ../shared/data/foot)")
     from hde_link.adapters.gyro_drift import MAX_DRIFT_DEG_H
 
     foot.add_argument("--inject-gyro-drift-deg-h", type=drift_deg_h, default=0.0, metavar="R",

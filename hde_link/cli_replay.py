@@ -45,8 +45,9 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
     p.add_argument("--lenient", action="store_true",
                    help="skip (and count) bad records instead of stopping at the first")
     p.add_argument("--strict-time", action="store_true",
-                   help="carmen only: a timestamp going backwards or standing still is an "
-                   "error (an IMU CSV's always is, unless --lenient)")
+                   help="carmen only: a timestamp going backwards, standing still or jumping "
+                   "ahead more than a week is an error (in IMU CSVs and intervals it always "
+                   "is, unless --lenient)")
     g = p.add_argument_group("imu-csv options")
     g.add_argument("--column-map", metavar="MAP",
                    help="map other column names: t=time,gx=GyroX,...,az=AccZ")

@@ -40,9 +40,15 @@ def duration_s(text: str) -> float:
     return value
 
 
+def _description() -> str:
+    """The module docstring without its `hde-link demo: ` and backticks, for --help."""
+    text = (__doc__ or "").split(": ", 1)[-1].replace("`", "")
+    return text[:1].upper() + text[1:]
+
+
 def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser("demo", help="simulate a robot with drifting odometry and correct it",
-                       description=(__doc__ or "").split(": ", 1)[1].replace("`", ""))
+                       description=_description())
     p.add_argument("--out", type=Path, default=Path("hde-link-demo"), metavar="DIR",
                    help="folder for the recording, CSV and plot (default: ./hde-link-demo)")
     p.add_argument("--seed", type=whole_number, default=0, help="seed of route and odometry errors "

@@ -380,9 +380,11 @@ def main_eval(argv: list[str] | None = None) -> int:
     ap.add_argument("--json", dest="json_out", metavar="OUT.json",
                     help="write the figures to this JSON file (its name ends in .json)")
     ap.add_argument("--sensor", choices=list(IMU_PRESETS),
-                    help="IMU preset of the Table-3 set (default: nimu)")
+                    help="IMU preset of the Table-3 set (default: nimu; not with --scenario "
+                         "or --robots, whose scenario names its sensor)")
     ap.add_argument("--seed", type=whole_number,
-                    help="seed of the Table-3 set's first walk (default: 100)")
+                    help="seed of the Table-3 set's first walk (default: 100; --scenario and "
+                         "--robots take --seeds)")
     ap.add_argument("--scenario", help="score this walker's scenario instead (footfall or "
                     "IMU level; with --robots: this wheeled scenario instead of the office "
                     "robots)")

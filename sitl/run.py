@@ -35,7 +35,7 @@ def main_run(argv: list[str] | None = None) -> int:
     ap.add_argument("scenario", nargs="?", metavar="SCENARIO",
                     help="scenario name (--list shows them) or path to a .toml file")
     ap.add_argument("--out", default="out/sitl", metavar="DIR",
-                    help="output directory (default: out/sitl)")
+                    help="output directory (default: ./out/sitl, under the current folder)")
     ap.add_argument("--list", action="store_true", help="list the packaged scenarios")
     args = ap.parse_args(argv)
     if args.list:

@@ -657,3 +657,21 @@ def test_eval_robot_notes_reference_poses_the_log_does_not_have(
     out = capsys.readouterr().out
     assert "note: run.reference.csv: 2 of 722 poses are at ODOM lines the log does not have" \
         in out
+
+
+@pytest.mark.parametrize(("content", "said"), [
+    (b"\x1f\x8b\x08\x00rest", r"x\.log: gzip-compressed: uncompress it first \(gunzip\)"),
+    (b"odom_index,x_m,y_m,theta_rad\n0,0,0,0\n", r"x\.log:1: a reference \(its header "
+                                                  r"odom_index,x_m,y_m,theta_rad\), not a"),
+    (b"stride,x_m,y_m\n0,0,0\n", r"x\.log:1: a reference \(its header stride,x_m,y_m\)"),
+    (b"t_s;gx_rad_s;gy_rad_s;gz_rad_s\n", r"x\.log:1: columns separated by ';': hde-link "
+                                         r"reads comma-separated files"),
+])
+def test_a_compressed_file_a_reference_or_another_separator_is_named(
+        tmp_path: Path, content: bytes, said: str,
+        capsys: pytest.CaptureFixture[str]) -> None:
+    path = tmp_path / "x.log"
+    path.write_bytes(content)
+    assert main(["replay", str(path)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert re.search(said, err) and len(err.splitlines()) == 1, err

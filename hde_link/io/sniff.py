@@ -50,6 +50,15 @@ def guess_format(path: str | Path, column_map: str | None = None) -> str:
                     return "intervals"
                 if column_map and len(cells) > 1:
                     return "imu-csv"
+                if cells[:3] in (["odom_index", "x_m", "y_m"], ["stride", "x_m", "y_m"]):
+                    raise InputError(str(path), lineno, "a reference (its header "
+                                     f"{','.join(cells)[:50]}), not a recording: give the "
+                                     "recording beside it (NAME.odom.log, NAME.imu.csv)")
+                for sep in (";", "\t"):
+                    if sep in text and "," not in text:
+                        raise InputError(str(path), lineno, f"columns separated by {sep!r}: "
+                                         "hde-link reads comma-separated files (replace "
+                                         f"{sep!r} with ',')")
     if not_text is not None:
         raise not_text
     if not lines:

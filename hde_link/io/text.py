@@ -28,16 +28,29 @@ def read_text(path: str | Path) -> str:
 
 def regular_file(path: str | Path) -> Path:
     """`path`, if it names a regular file (or a link to one). A folder, a device or a pipe
-    is refused: /dev/zero never ends and a pipe with no writer never answers.
+    is refused: /dev/zero never ends and a pipe with no writer never answers; so is a
+    compressed file (gzip, bzip2, xz, zip, zstd), named as such.
 
     Raises:
-        InputError: it exists but is not a regular file. OSError: it does not exist or
-            cannot be read.
+        InputError: it exists but is not a regular file, or it is compressed. OSError: it
+            does not exist or cannot be read.
     """
     p = Path(path)
     if not p.is_file() and p.exists():
         raise InputError(str(p), 0, "not a regular file (a folder, a device or a pipe)")
+    if p.is_file():
+        with open(p, "rb") as fh:
+            magic = fh.read(4)
+        for head, kind, tool in _COMPRESSED:
+            if magic.startswith(head):
+                raise InputError(str(p), 0, f"{kind}-compressed: uncompress it first ({tool})")
     return p
+
+
+#: the first bytes of compressed files a recording may come as: (magic, kind, tool)
+_COMPRESSED = ((b"\x1f\x8b", "gzip", "gunzip"), (b"BZh", "bzip2", "bunzip2"),
+               (b"\xfd7zX", "xz", "unxz"), (b"PK\x03\x04", "zip", "unzip"),
+               (b"\x28\xb5\x2f\xfd", "zstd", "unzstd"))
 
 
 def parse_number(cell: str) -> float:
