@@ -19,9 +19,9 @@ from hde_link.adapters.zupt_kernel import zupt_filter
 from hde_link.adapters.zupt_numpy import zupt_filter_numpy
 from hde_link.cli_args import count
 from hde_link.io.imu_csv import read_imu_csv
-from hde_link.io.paths import no_input
+from hde_link.io.paths import no_input, recorded_data_dir
 
-DEFAULT_DIR = Path(__file__).resolve().parents[1] / ".." / "shared" / "data" / "foot"
+DEFAULT_DIR = recorded_data_dir() / "foot"
 
 
 def _pdr(path: Path, rec, filter_fn=zupt_filter):
@@ -46,8 +46,8 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="hde-link bench pdr",
                                  description=(__doc__ or "").split("\n\n")[0])
     ap.add_argument("data_dir", nargs="?", type=Path, default=DEFAULT_DIR, metavar="DIR",
-                    help="folder of foot walks (*.imu.csv; default: the recorded walks in "
-                         "../shared/data/foot beside the project)")
+                    help="folder of foot walks (*.imu.csv; default: the recorded walks, "
+                         f"{DEFAULT_DIR}; $HDE_LINK_DATA/foot if that is set)")
     ap.add_argument("--repeat", type=count, default=3,
                     help="timed runs of the kernel, the best one counts (default: 3)")
     args = ap.parse_args(argv)

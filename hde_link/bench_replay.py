@@ -17,9 +17,9 @@ import sys
 import time
 from pathlib import Path
 
-from hde_link.io.paths import no_input
+from hde_link.io.paths import no_input, recorded_data_dir
 
-DEFAULT_DIR = Path(__file__).resolve().parents[1] / ".." / "shared" / "data" / "robot"
+DEFAULT_DIR = recorded_data_dir() / "robot"
 TARGET_CPU_S = 2.0  # the four robot logs of ../shared/data/robot together, in CPU seconds
 
 
@@ -55,7 +55,7 @@ def main(argv: list[str] | None = None) -> int:
                                  description=(__doc__ or "").split("\n\n")[0])
     ap.add_argument("data_dir", nargs="?", type=Path, default=DEFAULT_DIR, metavar="DIR",
                     help="folder of CARMEN logs (*.odom.log; default: the recorded robot "
-                         "logs in ../shared/data/robot beside the project)")
+                         f"logs, {DEFAULT_DIR}; $HDE_LINK_DATA/robot if that is set)")
     ap.add_argument("--repeat", type=count, default=3,
                     help="timed replays of the whole folder, the best one counts (default: 3)")
     args = ap.parse_args(argv)

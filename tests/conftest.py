@@ -6,11 +6,13 @@ from pathlib import Path
 
 import pytest
 
-DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data"
+from hde_link.io.paths import recorded_data_dir
+
+DATA = recorded_data_dir()
 
 
 @pytest.fixture
 def data_dir() -> Path:
     if not DATA.is_dir():
-        pytest.skip(f"recorded data not found at {DATA}")
+        pytest.skip(f"recorded data not found at {DATA} (HDE_LINK_DATA may name its folder)")
     return DATA

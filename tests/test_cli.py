@@ -14,9 +14,10 @@ from pathlib import Path
 import pytest
 
 from hde_link.cli import main
+from hde_link.io.paths import recorded_data_dir
 from hde_link.io.sniff import guess_format
 
-DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data"
+DATA = recorded_data_dir()
 ROBOT, FOOT = DATA / "robot", DATA / "foot"
 needs_robot = pytest.mark.skipif(not ROBOT.is_dir(), reason=f"no robot logs at {ROBOT}")
 needs_foot = pytest.mark.skipif(not FOOT.is_dir(), reason=f"no foot IMU walks at {FOOT}")

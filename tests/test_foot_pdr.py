@@ -18,8 +18,9 @@ from hde_link.adapters.zupt_numpy import zupt_filter_numpy
 
 from hde_link.eval_foot import evaluate_walk, fit_rotation, read_stride_reference
 from hde_link.io.imu_csv import ImuRecording, read_imu_csv
+from hde_link.io.paths import recorded_data_dir
 
-DATA = Path(__file__).resolve().parents[1] / ".." / "shared" / "data" / "foot"
+DATA = recorded_data_dir() / "foot"
 needs_data = pytest.mark.skipif(not DATA.is_dir(), reason=f"recorded walks not found at {DATA}")
 GDINAV = ["gdinav-20", "gdinav-31", "gdinav-32", "gdinav-33", "gdinav-36"]
 

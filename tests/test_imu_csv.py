@@ -8,9 +8,10 @@ import numpy as np
 import pytest
 
 from hde_link.io.imu_csv import parse_column_map, read_imu_csv
+from hde_link.io.paths import recorded_data_dir
 
 HEADER = "t_s,gx_rad_s,gy_rad_s,gz_rad_s,ax_m_s2,ay_m_s2,az_m_s2"
-DATA = Path(__file__).resolve().parents[1] / ".." / "shared" / "data" / "foot"
+DATA = recorded_data_dir() / "foot"
 
 
 def _rows(n: int = 10, dt: float = 0.005) -> list[list[float]]:

@@ -2,18 +2,17 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import pytest
 
 from hde_link.core import settings_for
 from hde_link.eval_foot import evaluate_walks, hde_corrector, identity
 from hde_link.eval_robot import evaluate_dir
+from hde_link.io.paths import recorded_data_dir
 
 
 @pytest.fixture(scope="module")
 def robot_rows(request: pytest.FixtureRequest) -> dict[str, dict]:
-    data = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "robot"
+    data = recorded_data_dir() / "robot"
     if not data.is_dir():
         pytest.skip(f"recorded data not found at {data}")
     return {r["log"]: r for r in evaluate_dir(data, settings_for("robot"))}

@@ -3,6 +3,7 @@ that a typo costs nothing."""
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 #: endings of recorded files; NAME names the files beside one (NAME.reference.csv, ...)
@@ -57,6 +58,13 @@ def _hard_links(path: Path) -> int:
         return path.stat().st_nlink if path.is_file() else 0
     except (OSError, ValueError):
         return 0
+
+
+def recorded_data_dir() -> Path:
+    """The recorded data of ../shared/data (its README): beside the project's folder, or
+    where the environment variable HDE_LINK_DATA says (a clone elsewhere)."""
+    given = os.environ.get("HDE_LINK_DATA")
+    return Path(given) if given else Path(__file__).resolve().parents[2].parent / "shared" / "data"
 
 
 def no_input(folder: Path, wanted: str) -> ValueError:
