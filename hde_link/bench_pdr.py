@@ -53,7 +53,9 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     paths = sorted(args.data_dir.glob("*.imu.csv"))
     if not paths:
-        raise no_input(args.data_dir, "*.imu.csv")
+        raise no_input(args.data_dir, "*.imu.csv" + (
+            " (it holds *.odom.log: `hde-link bench replay DIR` times those)"
+            if any(args.data_dir.glob("*.odom.log")) else ""))
     recs = [read_imu_csv(p, lenient=True) for p in paths]
     n = sum(len(r) for r in recs)
     t0 = time.perf_counter()

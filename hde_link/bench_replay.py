@@ -61,7 +61,9 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     paths = sorted(args.data_dir.glob("*.odom.log"))
     if not paths:
-        raise no_input(args.data_dir, "*.odom.log")
+        raise no_input(args.data_dir, "*.odom.log" + (
+            " (it holds *.imu.csv: `hde-link bench pdr DIR` times those)"
+            if any(args.data_dir.glob("*.imu.csv")) else ""))
     replay_all(paths[:1])  # loads (or compiles) the core: not counted
     best = min((replay_all(paths) for _ in range(args.repeat)), key=sum)
     for p, t in zip(paths, best, strict=True):

@@ -150,6 +150,10 @@ def test_bench_help_is_whole_and_an_empty_folder_is_an_error(
     assert capsys.readouterr().err == f"hde-link: error: {tmp_path}: no *.imu.csv\n"
     assert main(["bench", "replay", str(tmp_path)]) == 2
     assert capsys.readouterr().err == f"hde-link: error: {tmp_path}: no *.odom.log\n"
+    write_log(tmp_path, odom_lines(n_side=5))
+    assert main(["bench", "pdr", str(tmp_path)]) == 2
+    assert "(it holds *.odom.log: `hde-link bench replay DIR` times those)" in \
+        capsys.readouterr().err
 
 
 def test_bench_replay_times_every_log_and_a_fresh_process(
