@@ -122,6 +122,11 @@ def replay_intervals_csv(path: str | Path, settings: Settings, *, lenient: bool 
     raw_x, raw_y = dead_reckon(rec.length_m[1:], raw[1:])
     health = Health.of_run(len(rec.index), corr)
     notes = [rec.skips.report() + "; their heading changes are lost"] if rec.skips.total else []
+    turned = np.flatnonzero(np.abs(rec.dpsi_rad) > 2.0 * np.pi)
+    if len(turned):
+        notes.append(f"dpsi_rad turns more than a full turn in one interval at {len(turned)} "
+                     f"row(s), first at index {int(rec.index[turned[0]])}: is it radians "
+                     "(not degrees)?")
     if rec.clock_restarts:
         notes.append(f"t_s went back or jumped more than a week at {len(rec.clock_restarts)} "
                      f"row(s), first at line {rec.clock_restarts[0]}: taken for a clock set "

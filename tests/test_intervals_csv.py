@@ -103,3 +103,10 @@ def test_a_missing_column_is_named(tmp_path):
     path.write_text("index,t_s,dpsi_rad\n0,0,0\n")
     with pytest.raises(InputError, match=r"w.csv:1: missing column\(s\) length_m"):
         read_intervals_csv(path)
+
+
+def test_turns_of_more_than_a_full_turn_get_a_note_asking_for_radians(tmp_path, capsys):
+    path = _write(tmp_path, ["0,0,0,0", "1,1,0.1,1", "2,2,45,1", "3,3,-30,1"])
+    assert main(["replay", str(path), "--method", "none"]) == 0
+    out = capsys.readouterr().out
+    assert "more than a full turn in one interval at 2 row(s), first at index 2" in out
