@@ -8,7 +8,6 @@ is measured on the first call and printed, not counted.
 
 from __future__ import annotations
 
-import argparse
 import time
 from pathlib import Path
 
@@ -17,9 +16,9 @@ import numpy as np
 from hde_link.adapters.foot_pdr import run_pdr
 from hde_link.adapters.zupt_kernel import zupt_filter
 from hde_link.adapters.zupt_numpy import zupt_filter_numpy
-from hde_link.cli_args import count
+from hde_link.cli_args import bench_inputs
 from hde_link.io.imu_csv import read_imu_csv
-from hde_link.io.paths import no_input, recorded_data_dir
+from hde_link.io.paths import recorded_data_dir
 
 DEFAULT_DIR = recorded_data_dir() / "foot"
 
@@ -43,25 +42,14 @@ def _time_all(paths: list[Path], recs: list, filter_fn, repeat: int) -> tuple[fl
 
 def main(argv: list[str] | None = None) -> int:
     """Print samples/s of both implementations, their ratio and their largest difference."""
-    ap = argparse.ArgumentParser(prog="hde-link bench pdr",
-                                 description=(__doc__ or "").split("\n\n")[0])
-    ap.add_argument("data_dir", nargs="?", type=Path, default=DEFAULT_DIR, metavar="DIR",
-                    help="folder of foot walks (*.imu.csv; default: the recorded walks, "
-                         f"{DEFAULT_DIR}; $HDE_LINK_DATA/foot if that is set)")
-    ap.add_argument("--repeat", type=count, default=3,
-                    help="timed runs of the kernel, the best one counts (default: 3)")
-    args = ap.parse_args(argv)
-    paths = sorted(args.data_dir.glob("*.imu.csv"))
-    if not paths:
-        raise no_input(args.data_dir, "*.imu.csv" + (
-            " (it holds *.odom.log: `hde-link bench replay DIR` times those)"
-            if any(args.data_dir.glob("*.odom.log")) else ""))
+    paths, repeat = bench_inputs("pdr", __doc__ or "", DEFAULT_DIR, "timed runs of the kernel",
+                                 argv)
     recs = [read_imu_csv(p, lenient=True) for p in paths]
     n = sum(len(r) for r in recs)
     t0 = time.perf_counter()
     _pdr(paths[0], recs[0])
     print(f"kernel compile/cache load + first walk: {time.perf_counter() - t0:.2f} s (not timed)")
-    t_nb, res_nb = _time_all(paths, recs, zupt_filter, args.repeat)
+    t_nb, res_nb = _time_all(paths, recs, zupt_filter, repeat)
     t_np, res_np = _time_all(paths, recs, zupt_filter_numpy, 1)
     diff = max(float(np.abs(a.pos_m - b.pos_m).max()) for a, b in zip(res_nb, res_np, strict=True))
     same_ff = all(np.array_equal(a.footfalls.sample, b.footfalls.sample)

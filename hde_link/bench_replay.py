@@ -10,14 +10,13 @@ log once, its start-up (imports, numba's load or compile of the core) included.
 
 from __future__ import annotations
 
-import argparse
 import resource
 import subprocess
 import sys
 import time
 from pathlib import Path
 
-from hde_link.io.paths import no_input, recorded_data_dir
+from hde_link.io.paths import recorded_data_dir
 
 DEFAULT_DIR = recorded_data_dir() / "robot"
 TARGET_CPU_S = 2.0  # the four robot logs of ../shared/data/robot together, in CPU seconds
@@ -49,27 +48,16 @@ def fresh_process_cpu_s(paths: list[Path]) -> float:
 
 def main(argv: list[str] | None = None) -> int:
     """Print CPU seconds per log and in all (once loaded), and of a fresh process."""
-    from hde_link.cli_args import count
+    from hde_link.cli_args import bench_inputs
 
-    ap = argparse.ArgumentParser(prog="hde-link bench replay",
-                                 description=(__doc__ or "").split("\n\n")[0])
-    ap.add_argument("data_dir", nargs="?", type=Path, default=DEFAULT_DIR, metavar="DIR",
-                    help="folder of CARMEN logs (*.odom.log; default: the recorded robot "
-                         f"logs, {DEFAULT_DIR}; $HDE_LINK_DATA/robot if that is set)")
-    ap.add_argument("--repeat", type=count, default=3,
-                    help="timed replays of the whole folder, the best one counts (default: 3)")
-    args = ap.parse_args(argv)
-    paths = sorted(args.data_dir.glob("*.odom.log"))
-    if not paths:
-        raise no_input(args.data_dir, "*.odom.log" + (
-            " (it holds *.imu.csv: `hde-link bench pdr DIR` times those)"
-            if any(args.data_dir.glob("*.imu.csv")) else ""))
+    paths, repeat = bench_inputs("replay", __doc__ or "", DEFAULT_DIR,
+                                 "timed replays of the whole folder", argv)
     replay_all(paths[:1])  # loads (or compiles) the core: not counted
-    best = min((replay_all(paths) for _ in range(args.repeat)), key=sum)
+    best = min((replay_all(paths) for _ in range(repeat)), key=sum)
     for p, t in zip(paths, best, strict=True):
         print(f"{p.name:<24}{t:8.2f} s CPU")
     total = sum(best)
-    print(f"{'all ' + str(len(paths)) + ' logs':<24}{total:8.2f} s CPU (best of {args.repeat}; "
+    print(f"{'all ' + str(len(paths)) + ' logs':<24}{total:8.2f} s CPU (best of {repeat}; "
           "the compiled core loaded)")
     fresh = fresh_process_cpu_s(paths)
     print(f"{'a fresh process':<24}{fresh:8.2f} s CPU (Python's start, the imports, numba's "

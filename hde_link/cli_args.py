@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import math
+from pathlib import Path
 
 from hde_link.adapters.gyro_drift import MAX_DRIFT_DEG_H
 
@@ -58,6 +59,38 @@ def count(text: str) -> int:
     if value < 1:
         raise argparse.ArgumentTypeError(f"must be a whole number >= 1, got {text!r}")
     return value
+
+
+#: what each bench times: its files, and the bench for the other kind
+BENCH_FILES = {"pdr": ("*.imu.csv", "foot walks"), "replay": ("*.odom.log", "CARMEN logs")}
+
+
+def bench_inputs(bench: str, doc: str, default_dir: Path, repeat_help: str,
+                 argv: list[str] | None) -> tuple[list[Path], int]:
+    """`hde-link bench BENCH [DIR] [--repeat R]`: the files it times, sorted, and R.
+
+    Raises:
+        ValueError: DIR holds none of its files (naming the other bench when DIR holds
+            that one's).
+    """
+    from hde_link.io.paths import no_input
+
+    pattern, what = BENCH_FILES[bench]
+    other = next(b for b in BENCH_FILES if b != bench)
+    ap = argparse.ArgumentParser(prog=f"hde-link bench {bench}",
+                                 description=doc.split("\n\n")[0])
+    ap.add_argument("data_dir", nargs="?", type=Path, default=default_dir, metavar="DIR",
+                    help=f"folder of {what} ({pattern}; default: the recorded ones, "
+                         f"{default_dir}; under $HDE_LINK_DATA if that is set)")
+    ap.add_argument("--repeat", type=count, default=3,
+                    help=f"{repeat_help}, the best one counts (default: 3)")
+    args = ap.parse_args(argv)
+    paths = sorted(args.data_dir.glob(pattern))
+    if not paths:
+        hint = (f" (it holds {BENCH_FILES[other][0]}: `hde-link bench {other} DIR` times "
+                "those)" if any(args.data_dir.glob(BENCH_FILES[other][0])) else "")
+        raise no_input(args.data_dir, pattern + hint)
+    return paths, args.repeat
 
 
 def distance_m(text: str) -> float:
