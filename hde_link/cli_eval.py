@@ -23,9 +23,11 @@ def add_parsers(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> Non
     robot = sub.add_parser(
         "robot", help="score NAME.odom.log against NAME.reference.csv in DIR",
         description="Replay every NAME.odom.log that has a NAME.reference.csv beside it and "
-                    "score heading and position errors (the rules of ../shared/data/README.md: "
-                    "the reference turned onto each track by their median heading offset over "
-                    "its first 50 m, the first 20 m not scored).")
+                    "score heading and position errors as ../shared/data/README.md says (the "
+                    "first 20 m not scored), but with the reference turned onto each track, "
+                    "raw and corrected, by their median heading offset over its first 50 m; "
+                    "the 'hde in raw frame' column turns it onto raw odometry for both, as "
+                    "that README reads literally.")
     _common(robot, "robot", "folder of NAME.odom.log with NAME.reference.csv beside each "
                             "(e.g. ../shared/data/robot)")
     robot.add_argument("--filter-seeds", type=count, metavar="N",
@@ -108,9 +110,9 @@ def run_robot(args: argparse.Namespace) -> int:
     if args.filter_seeds:
         results["pf_seeds"], results["pf_seeds_late"] = _pf_seeds(args, prof)
     for row in next(iter(results.values())):
-        unused = int(row["reference_poses"] - row["reference_poses_at_log"])
+        unused = row["reference_poses"] - row["reference_poses_at_log"]
         if unused:
-            print(f"note: {row['log']}.reference.csv: {unused} of {int(row['reference_poses'])} "
+            print(f"note: {row['log']}.reference.csv: {unused} of {row['reference_poses']} "
                   "poses are at ODOM lines the log does not have (skipped, or past its end): "
                   "not scored")
     scored = {log for _, log, _ in logs_with_references(args.data_dir)}

@@ -177,7 +177,12 @@ def run_replay(args: argparse.Namespace) -> int:
         others = (*inputs, *([("--out", args.out)] if args.out else []))
         check_output("--plot", args.plot, others, suffix=".png")
     imu = {k: getattr(args, k) for k in IMU_ONLY}
-    track, fmt, prof = replay_file(args.input, args.format, args.profile, args.method,
+    fmt = args.format or guess_format(args.input, imu["column_map"])
+    if args.plot is not None:  # a bad reference is said before the replay, not after it
+        from hde_link.plot import check_reference_beside
+
+        check_reference_beside(args.input, fmt)
+    track, fmt, prof = replay_file(args.input, fmt, args.profile, args.method,
                                    lenient=args.lenient, strict_time=args.strict_time, imu=imu)
     profile, method = prof.name, prof.core.method
     if args.out is None:

@@ -35,7 +35,7 @@ from hde_link.io.imu_csv import (
     ImuRecording,
     csv_records,
     read_imu_csv,
-    repair_note,
+    reading_notes,
 )
 from hde_link.io.paths import beside, recording_name
 from hde_link.io.text import parse_number, read_text
@@ -169,8 +169,7 @@ def score_recording(imu_path: Path, rec: ImuRecording, correct: HeadingFn = iden
     xy = np.column_stack([x - x[0], y - y[0]])
     lengths = np.array([iv.length_m for iv in intervals])
     row: dict[str, object] = {"walk": recording_name(imu_path), "footfalls": len(ff),
-                              "note": "; ".join(filter(None, [repair_note(rec.repairs),
-                                                              *pdr_notes(result, rec)]))}
+                              "note": "; ".join([*reading_notes(rec), *pdr_notes(result, rec)])}
     ref_path, truth_path = beside(imu_path, ".reference.csv"), beside(imu_path, ".truth.csv")
     if ref_path.exists():
         strides, ref = read_stride_reference(ref_path, len(ff) - 1)

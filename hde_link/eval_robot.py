@@ -1,4 +1,9 @@
-"""Score replays of robot odometry logs against their SLAM references (data README rules)."""
+"""Score replays of robot odometry logs against their SLAM references.
+
+As the data README says (offset over the first 50 m, the first 20 m not scored), except
+that each track, raw and corrected, gets its own frame (`score`); the literal rule, the
+reference turned onto raw odometry for both, is the `hde_heading_deg_raw_frame` figure.
+"""
 
 from __future__ import annotations
 
@@ -55,7 +60,7 @@ def _errors(heading: np.ndarray, x: np.ndarray, y: np.ndarray, ref: dict[str, np
     return float(np.degrees(err.mean())), float(100.0 * np.mean(pos / dist[scored]))
 
 
-def score(track: Track, ref: dict[str, np.ndarray]) -> dict[str, float]:
+def score(track: Track, ref: dict[str, np.ndarray]) -> dict[str, float | int]:
     """Heading and position errors of a track (raw and corrected) against a reference.
 
     Each track is compared in its own frame: the reference is turned onto it by their
@@ -85,8 +90,9 @@ def score(track: Track, ref: dict[str, np.ndarray]) -> dict[str, float]:
             f"the log ({first.sum()} in its first {ALIGN_M:g} m, {scored.sum()} after "
             f"{IGNORE_M:g} m; the log is {track.distance_m[-1]:.1f} m long): the score needs "
             f"3 poses to align on and one to score")
-    out = {"km": float(track.distance_m[-1] / 1000.0), "reference_poses": float(len(keep)),
-           "reference_poses_at_log": float(keep.sum())}
+    out: dict[str, float | int] = {"km": float(track.distance_m[-1] / 1000.0),
+                                   "reference_poses": len(keep),
+                                   "reference_poses_at_log": int(keep.sum())}
     frames = {}
     for name, heading, x, y in (("raw", track.raw_heading_rad, track.raw_x_m, track.raw_y_m),
                                 ("hde", track.heading_rad, track.x_m, track.y_m)):

@@ -50,18 +50,53 @@ def reference_beside(path: str | Path, track: Track, fmt: str) -> Reference | No
         InputError, ValueError: a reference file that cannot be read or does not fit the
             track (naming the file and line).
     """
+    found = _reference_file(Path(path), fmt)
+    if found is None:
+        return None
+    ref, kind = found
+    if kind == "footprints":
+        return _footprints(ref, track)
+    if kind == "walker":
+        return _walker_truth(ref, track, fmt)
+    return _odometry_reference(ref, track, aligned=kind == "slam")
+
+
+def check_reference_beside(path: str | Path, fmt: str) -> None:
+    """Reads the reference `reference_beside` would read, on its own: a bad file is then an
+    error before a replay rather than after it (it is read again with the track, a few kB;
+    what needs the track, such as a stride beyond the walk, is checked then).
+
+    Raises:
+        InputError, ValueError: the reference cannot be read (naming the file and line).
+    """
+    from hde_link.eval_foot import read_stride_reference
+    from hde_link.io.carmen import read_reference
+    from hde_link.io.walker_truth import read_walker_truth
+
+    found = _reference_file(Path(path), fmt)
+    if found is not None:
+        ref, kind = found
+        if kind == "footprints":
+            read_stride_reference(ref)
+        elif kind == "walker":
+            read_walker_truth(ref)
+        else:
+            read_reference(ref)
+
+
+def _reference_file(path: Path, fmt: str) -> tuple[Path, str] | None:
+    """(file, kind) of the reference beside `path` (`reference_beside`): kind "truth" (a
+    SITL robot's, in the odometry frame), "slam" (a SLAM reference, to be turned onto the
+    track), "footprints" (a foot walk's strides) or "walker" (a SITL walker's truth)."""
     from hde_link.io.paths import beside
 
-    path = Path(path)
     truth, reference = beside(path, ".truth.csv"), beside(path, ".reference.csv")
     if fmt == "carmen":
-        for ref, aligned in ((truth, False), (reference, True)):
-            if ref.is_file():
-                return _odometry_reference(ref, track, aligned)
-        return None
+        return next(((f, k) for f, k in ((truth, "truth"), (reference, "slam")) if f.is_file()),
+                    None)
     if fmt == "imu-csv" and reference.is_file():
-        return _footprints(reference, track)
-    return _walker_truth(truth, track, fmt) if truth.is_file() else None
+        return reference, "footprints"
+    return (truth, "walker") if truth.is_file() else None
 
 
 def _walker_truth(path: Path, track: Track, fmt: str) -> Reference:

@@ -92,7 +92,7 @@ def replay_carmen(path: str | Path, settings: Settings, *, interval_m: float = 0
         first = int(log.file_line[int(np.argmax(log.restart))])
         notes.append(f"odometry taken up again after a jump at {int(log.restart.sum())} ODOM "
                      f"line(s), first at line {first} (the track continues without the jump)")
-    notes += log.time_notes
+    notes += log.notes
     return Track(log.line_index, log.t_s, *cols, health=tracker.health, notes=notes)
 
 
@@ -108,7 +108,8 @@ def replay_intervals_csv(path: str | Path, settings: Settings, *, lenient: bool 
     """
     from hde_link.adapters.foot_pdr import dead_reckon
     from hde_link.core import Interval, run
-    from hde_link.io.intervals_csv import read_intervals_csv
+    from hde_link.io.imu_csv import unused_note
+    from hde_link.io.intervals_csv import COLUMNS, read_intervals_csv
 
     rec = read_intervals_csv(path, lenient=lenient)
     intervals = [Interval(int(i), float(d), float(a), float(L)) for i, d, a, L in zip(
@@ -131,5 +132,7 @@ def replay_intervals_csv(path: str | Path, settings: Settings, *, lenient: bool 
         notes.append(f"t_s went back or jumped more than a week at {len(rec.clock_restarts)} "
                      f"row(s), first at line {rec.clock_restarts[0]}: taken for a clock set "
                      "again, those intervals kept with a duration of 0 s")
+    if rec.unused_columns:
+        notes.append(unused_note(rec.unused_columns, f"an intervals CSV has {', '.join(COLUMNS)}"))
     return Track(rec.index, rec.t_s, heading, raw, x, y, raw_x, raw_y, health=health,
                  notes=notes)

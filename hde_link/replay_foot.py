@@ -28,7 +28,7 @@ from hde_link.adapters.foot_pdr import (
 )
 from hde_link.core import IntervalRefusedError, Settings, run
 from hde_link.io.errors import InputError
-from hde_link.io.imu_csv import ImuRecording, read_imu_csv, repair_note
+from hde_link.io.imu_csv import ImuRecording, read_imu_csv, reading_notes
 from hde_link.replay import Progress, Track
 from hde_link.tracker import Health
 
@@ -81,8 +81,7 @@ def read_for_replay(path: str | Path, options: ImuCsvOptions | None = None, *,
     o = options or ImuCsvOptions()
     rec = read_imu_csv(path, o.column_map, o.time_unit, o.gyro_unit, o.accel_unit,
                        lenient=lenient, max_gap_s=o.max_gap_s)
-    note = repair_note(rec.repairs)
-    notes = [note] if note else []
+    notes = reading_notes(rec)
     if o.drift_deg_h:
         from hde_link.adapters.gyro_drift import inject_gyro_drift
 

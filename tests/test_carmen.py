@@ -38,7 +38,7 @@ def test_a_clock_going_backwards_is_reported_or_refused(tmp_path):
     lines[4] = _odom(4, 0.4, 1.5)
     log = read_carmen(_log(tmp_path, lines))
     assert len(log.x_m) == 10
-    assert any("goes backwards" in n and "line 6" in n for n in log.time_notes)
+    assert any("goes backwards" in n and "line 6" in n for n in log.notes)
     with pytest.raises(InputError, match=r"x.odom.log:6: timestamp goes backwards"):
         read_carmen(_log(tmp_path, lines), strict_time=True)
 
@@ -48,7 +48,7 @@ def test_strict_time_names_the_first_bad_line_whichever_way_it_is_bad(tmp_path):
     lines[4] = _odom(4, 0.4, 1e7)  # one line a month ahead, the next ones back on time
     with pytest.raises(InputError, match=r"x.odom.log:6: timestamp jumps ahead more than"):
         read_carmen(_log(tmp_path, lines), strict_time=True)
-    notes = read_carmen(_log(tmp_path, lines)).time_notes
+    notes = read_carmen(_log(tmp_path, lines)).notes
     assert any("jumps ahead" in n and "line 6" in n for n in notes)
     assert any("goes backwards" in n and "line 7" in n for n in notes)
 
@@ -212,3 +212,14 @@ def test_skips_of_one_kind_but_different_size_are_reported_as_one_reason(tmp_pat
     assert "1 x ODOM line has too few fields (" in report
     with pytest.raises(InputError, match=r"x.odom.log:6: pose jumps more than 5 m \(19.70 m "):
         read_carmen(_log(tmp_path, lines))
+
+
+def test_odom_fields_after_the_tenth_are_unknown_fields_read_around_and_noted(tmp_path):
+    lines = [_odom(i, 0.1 * i, i) for i in range(6)]
+    lines[3] += " 7.5 extra"
+    log = read_carmen(_log(tmp_path, lines))
+    assert len(log.x_m) == 6 and log.x_m[3] == pytest.approx(0.3)
+    assert [n for n in log.notes if "more than the 10 fields" in n] == [
+        "1 ODOM line(s) have more than the 10 fields of an ODOM message, first at line 5 "
+        "(12 fields): the fields after the 10th are not read"]
+    assert not read_carmen(_log(tmp_path, lines[:3])).notes  # ten fields: nothing to say

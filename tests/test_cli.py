@@ -279,6 +279,23 @@ def test_a_bad_foot_reference_beside_a_walk_is_an_error_naming_it(
     assert f"{ref}: line 3: stride 999 is beyond the walk" in capsys.readouterr().err
 
 
+@pytest.mark.parametrize(("name", "content", "said"), [
+    ("run.reference.csv", "odom_index,x_m,y_m,theta_rad\n0,0,0,0\n1,x,0,0\n",
+     "run.reference.csv:3: x_m is not a number ('x')"),
+    ("run.truth.csv", "odom_index,x_m,y_m\n", "run.truth.csv:1: the header is"),
+])
+def test_a_bad_reference_beside_the_input_is_refused_before_the_replay_writes_anything(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str], name: str, content: str,
+        said: str) -> None:
+    log = write_log(tmp_path, odom_lines())
+    (tmp_path / name).write_text(content)
+    out = tmp_path / "run.hde.csv"
+    assert main(["replay", str(log), "--out", str(out), "--plot", str(tmp_path / "r.png")]) == 2
+    err = capsys.readouterr()
+    assert said in err.err and "wrote" not in err.out
+    assert not out.exists()
+
+
 @needs_robot
 @needs_foot
 def test_the_plots_error_legend_gives_the_eval_figures(tmp_path: Path) -> None:
@@ -658,10 +675,13 @@ def test_eval_robot_notes_reference_poses_the_log_does_not_have(
     folder = _log_with_reference(tmp_path)
     ref = folder / "run.reference.csv"
     ref.write_text(ref.read_text() + "99999,1,2,0\n100000,1,2,0\n")  # past the log's end
-    assert main(["eval", "robot", str(folder), "--method", "none"]) == 0
+    out_json = tmp_path / "scores.json"
+    assert main(["eval", "robot", str(folder), "--method", "none", "--json", str(out_json)]) == 0
     out = capsys.readouterr().out
     assert "note: run.reference.csv: 2 of 722 poses are at ODOM lines the log does not have" \
         in out
+    row = json.loads(out_json.read_text())["results"]["none"][0]
+    assert (row["reference_poses"], row["reference_poses_at_log"]) == (722, 720)  # counts
 
 
 @pytest.mark.parametrize(("content", "said"), [

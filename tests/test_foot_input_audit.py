@@ -91,7 +91,9 @@ def test_a_clock_that_goes_back_for_good_still_drops_what_is_behind(tmp_path: Pa
 ])
 def test_a_column_named_twice_is_an_error_naming_it(tmp_path: Path, header: str) -> None:
     rows = [",".join(["0.1"] * (header.count(",") + 1))] * 3
-    with pytest.raises(InputError, match=r"w.csv:1: column\(s\) (gz_rad_s|t_s) stand twice"):
+    # as every error of an IMU CSV's header and cells: `FILE: line N: ...`
+    with pytest.raises(ValueError, match=r"w.csv: line 1: column\(s\) (gz_rad_s|t_s) stand "
+                                         r"twice"):
         read_imu_csv(_write(tmp_path / "w.csv", [header, *rows]), lenient=True)
 
 

@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hde_link.io.imu_csv import parse_column_map, read_imu_csv
+from hde_link.io.imu_csv import parse_column_map, read_imu_csv, reading_notes
 from hde_link.io.paths import recorded_data_dir
 
 HEADER = "t_s,gx_rad_s,gy_rad_s,gz_rad_s,ax_m_s2,ay_m_s2,az_m_s2"
@@ -186,3 +186,15 @@ def test_refusals_name_the_command_line_option_lenient(tmp_path: Path) -> None:
                           strict=True):
         message = error(rows)
         assert says in message and "lenient=True" not in message
+
+
+def test_columns_it_does_not_read_are_noted(tmp_path: Path) -> None:
+    rows = [[*r, 21.5, 0.3] for r in _rows()]
+    rec = read_imu_csv(_write(tmp_path, rows, HEADER + ",temp_c,mag_x"))
+    assert rec.unused_columns == ("temp_c", "mag_x")
+    assert reading_notes(rec) == ["column(s) temp_c, mag_x not read (only the time, gyro and "
+                                  "accelerometer columns are; --column-map picks them)"]
+    # a column the map reads under another name is read; the default one it replaces is not
+    mapped = read_imu_csv(_write(tmp_path, rows, HEADER + ",temp_c,mag_x"), "az=mag_x")
+    assert mapped.unused_columns == ("az_m_s2", "temp_c")
+    assert reading_notes(read_imu_csv(_write(tmp_path, _rows()))) == []

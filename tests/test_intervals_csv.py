@@ -110,3 +110,14 @@ def test_turns_of_more_than_a_full_turn_get_a_note_asking_for_radians(tmp_path, 
     assert main(["replay", str(path), "--method", "none"]) == 0
     out = capsys.readouterr().out
     assert "more than a full turn in one interval at 2 row(s), first at index 2" in out
+
+
+def test_columns_it_does_not_read_get_a_note_and_a_trailing_comma_none(tmp_path, capsys):
+    path = tmp_path / "w.intervals.csv"
+    path.write_text("index,t_s,dpsi_rad,length_m,speed_m_s,\n0,0,0,0,0,\n1,1,0.1,1,1,\n")
+    assert read_intervals_csv(path).unused_columns == ("speed_m_s",)
+    assert main(["replay", str(path), "--method", "none"]) == 0
+    out = capsys.readouterr().out
+    assert "column(s) speed_m_s not read (an intervals CSV has index, t_s, dpsi_rad, " \
+           "length_m)" in out
+    assert read_intervals_csv(_write(tmp_path, ["0,0,0,0", "1,1,0.1,1"])).unused_columns == ()

@@ -27,6 +27,9 @@ REFERENCE_MAX_ABS = (MAX_ABS["x"], MAX_ABS["y"], MAX_ABS["theta"])
 #: Largest odom_index of a reference pose: beyond it a float no longer holds whole numbers
 #: (and no log has so many lines).
 MAX_ODOM_INDEX = float(2**53)
+#: Fields of an ODOM line, its name included (`ODOM x y theta tv rv accel timestamp host
+#: logger_timestamp`): the reader needs the first 8; more are unknown fields, noted.
+ODOM_FIELDS = 10
 
 
 @dataclass
@@ -36,6 +39,8 @@ class OdomLog:
     line_index: 0-based ODOM line number (counting ODOM lines only, as the reference does).
     x_m, y_m, theta_rad: raw odometry pose; t_s: the recorded timestamp, s (not trusted).
     skips: what was skipped in lenient mode, with the reasons.
+    notes: what reading found that is worth a word: timestamps that go backwards, stand
+    still or jump (not used), ODOM lines with more fields than an ODOM message has.
     restart: per pose, True where lenient reading took up the odometry again after a
     skipped jump (a reset): this pose continues from the skipped line's, not the previous
     accepted one's. restart_from: per pose, the skipped line's pose (x m, y m, theta rad)
@@ -49,7 +54,7 @@ class OdomLog:
     t_s: np.ndarray
     skips: SkipCounter = field(default_factory=SkipCounter)
     file_line: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
-    time_notes: list[str] = field(default_factory=list)
+    notes: list[str] = field(default_factory=list)
     restart: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool))
     restart_from: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
 
@@ -125,7 +130,8 @@ def read_carmen(path: str | Path, *, lenient: bool = False, strict_time: bool = 
     skipped for a jump, a line that follows on from the skipped one (an odometry reset) is
     taken, marked in `restart` (and the skipped line's pose in `restart_from`), so a reset
     costs one line. A timestamp that goes backwards or stands still is counted in
-    `time_notes`, or raises with `strict_time=True`.
+    `notes`, or raises with `strict_time=True`; so are ODOM lines with fields after the
+    10th (unknown fields, not read).
 
     Raises:
         InputError: a bad line (strict mode), or no ODOM line at all.
@@ -140,6 +146,7 @@ def read_carmen(path: str | Path, *, lenient: bool = False, strict_time: bool = 
     skips = SkipCounter()
     odom_no = -1
     log_fields = 0  # fields of the first accepted ODOM line
+    longer: list[tuple[int, int]] = []  # (line, fields) of accepted lines with unknown fields
     # lenient: the pose of the last line skipped for a jump; a line that follows on from it
     # (an odometry reset) is taken as a restart, so one reset costs one line, not the rest
     jumped: Pose | None = None
@@ -192,6 +199,8 @@ def read_carmen(path: str | Path, *, lenient: bool = False, strict_time: bool = 
             jumped = None
             last = cur
             log_fields = log_fields or len(fields)
+            if len(fields) > ODOM_FIELDS:
+                longer.append((lineno, len(fields)))
             for col, v in zip(cols, cur, strict=True):
                 col.append(v)
             restart.append(is_restart)
@@ -205,7 +214,11 @@ def read_carmen(path: str | Path, *, lenient: bool = False, strict_time: bool = 
                   np.frombuffer(file_lines, dtype=np.int64),
                   restart=np.frombuffer(restart, dtype=np.int8).astype(bool),
                   restart_from=np.frombuffer(restart_from, dtype=np.float64).reshape(-1, 3))
-    log.time_notes = _check_time(log, strict_time, name)
+    log.notes = _check_time(log, strict_time, name)
+    if longer:
+        log.notes.append(f"{len(longer)} ODOM line(s) have more than the {ODOM_FIELDS} fields "
+                         f"of an ODOM message, first at line {longer[0][0]} ({longer[0][1]} "
+                         f"fields): the fields after the {ODOM_FIELDS}th are not read")
     return log
 
 

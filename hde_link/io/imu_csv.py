@@ -76,6 +76,8 @@ class ImuRecording:
     max_gap_s: longest step between samples integrated as it is, s; the PDR closes up a
         longer one (a gap let through by lenient reading) to one ordinary step: the motion
         during a gap is lost, none is invented.
+    unused_columns: the file's named columns that were not read (a magnetometer, a
+        temperature, a column the map did not name), for a note.
     """
 
     t_s: np.ndarray
@@ -86,6 +88,7 @@ class ImuRecording:
     source: str = ""
     file_row: np.ndarray | None = None
     max_gap_s: float = 0.05
+    unused_columns: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         """Checks what the compiled PDR will read without bounds checks: at least 2 samples,
@@ -135,10 +138,29 @@ def parse_column_map(text: str) -> dict[str, str]:
     return out
 
 
-def repair_note(repairs: dict[str, int]) -> str:
-    """`IMU samples repaired or found: 2 x gaps; ...`, or "" when there is nothing to say."""
-    found = [f"{repairs[k]} x {k.replace('_', ' ')}" for k in REPAIR_KEYS if repairs.get(k)]
-    return f"IMU samples repaired or found: {'; '.join(found)}" if found else ""
+def reading_notes(rec: ImuRecording) -> list[str]:
+    """What reading found that a user should hear of: `IMU samples repaired or found: 2 x
+    gaps; ...` and the columns not read; [] when there is nothing to say."""
+    found = [f"{rec.repairs[k]} x {k.replace('_', ' ')}" for k in REPAIR_KEYS
+             if rec.repairs.get(k)]
+    notes = [f"IMU samples repaired or found: {'; '.join(found)}"] if found else []
+    if rec.unused_columns:
+        notes.append(unused_note(rec.unused_columns, "only the time, gyro and accelerometer "
+                                                     "columns are; --column-map picks them"))
+    return notes
+
+
+def unused_columns(header: list[str], read: Iterable[str]) -> tuple[str, ...]:
+    """The header's named columns that are not in `read` (an empty name, as a trailing
+    comma makes, is no column)."""
+    used = set(read)
+    return tuple(h for h in header if h and h not in used)
+
+
+def unused_note(columns: tuple[str, ...], hint: str) -> str:
+    """The note for columns a reader does not read: unknown fields are reported."""
+    shown = ", ".join(columns[:8]) + (f" and {len(columns) - 8} more" if len(columns) > 8 else "")
+    return f"column(s) {shown} not read ({hint})"
 
 
 def csv_records(text: str, path: Path, first_line: int = 1
@@ -178,16 +200,17 @@ def csv_with_columns(path: str | Path, columns: tuple[str, ...], what: str
     missing = [c for c in columns if c not in header]
     if missing:
         raise InputError(str(path), head_line, f"missing column(s) {', '.join(missing)}{what}")
-    _no_twice(header, columns, str(path), head_line)
+    twice = _twice(header, columns)
+    if twice:
+        raise InputError(str(path), head_line, twice)
     return header, records
 
 
-def _no_twice(header: list[str], columns: Iterable[str], path: str, line: int) -> None:
-    """Raises InputError when a column that is read stands twice in the header (which of
-    the two holds the values is anyone's guess)."""
+def _twice(header: list[str], columns: Iterable[str]) -> str:
+    """Why the header cannot be read when a column that is read stands twice in it (which
+    of the two holds the values is anyone's guess), else ""."""
     twice = [c for c in dict.fromkeys(columns) if header.count(c) > 1]
-    if twice:
-        raise InputError(path, line, f"column(s) {', '.join(twice)} stand twice in the header")
+    return f"column(s) {', '.join(twice)} stand twice in the header" if twice else ""
 
 
 def read_imu_csv(
@@ -238,7 +261,7 @@ def read_imu_csv(
     scales = _unit_scales(time_unit, gyro_unit, accel_unit)
     path = Path(path)
     repairs = dict.fromkeys(REPAIR_KEYS, 0)
-    data, lines, all_lines = _read_table(path, cmap, lenient, repairs)
+    data, lines, all_lines, unused = _read_table(path, cmap, lenient, repairs)
     if len(data) < 2:
         dropped = len(all_lines) - len(data)
         raise ValueError(f"{path}: fewer than 2 usable samples: {len(data)} data rows after "
@@ -258,7 +281,7 @@ def read_imu_csv(
     return ImuRecording(
         t_s=data[:, 0], gyro_rad_s=data[:, 1:4], accel_m_s2=data[:, 4:7], repairs=repairs,
         saturated=saturated, source=str(path), file_row=np.searchsorted(all_lines, lines),
-        max_gap_s=max_gap_s)
+        max_gap_s=max_gap_s, unused_columns=unused)
 
 
 def _unit_scales(time_unit: str, gyro_unit: str, accel_unit: str) -> np.ndarray:
@@ -272,9 +295,10 @@ def _unit_scales(time_unit: str, gyro_unit: str, accel_unit: str) -> np.ndarray:
 
 
 def _read_table(path: Path, cmap: dict[str, str], lenient: bool, repairs: dict[str, int]
-                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray, tuple[str, ...]]:
     """Rows of the 7 fields as floats (empty / 'nan' cells -> NaN), their file line numbers,
-    and the line numbers of all data rows (the short rows, which lenient drops, too)."""
+    the line numbers of all data rows (the short rows, which lenient drops, too) and the
+    header's columns not read."""
     text, first = _skip_preamble(read_text(path))
     records = csv_records(text, path, first)
     head_line, row = next(records, (1, []))  # the preamble gone, the first record is it
@@ -286,7 +310,9 @@ def _read_table(path: Path, cmap: dict[str, str], lenient: bool, repairs: dict[s
     if missing:
         raise ValueError(f"{path}: line {head_line}: missing column(s) {', '.join(missing)} "
                          f"(header has: {', '.join(header)})")
-    _no_twice(header, (cmap[f] for f in FIELDS), str(path), head_line)
+    twice = _twice(header, (cmap[f] for f in FIELDS))
+    if twice:
+        raise ValueError(f"{path}: line {head_line}: {twice}")
     idx = [header.index(cmap[f]) for f in FIELDS]
     rows: list[list[float]] = []
     lines: list[int] = []
@@ -306,7 +332,7 @@ def _read_table(path: Path, cmap: dict[str, str], lenient: bool, repairs: dict[s
         rows.append(_parse_row(row, idx, line, path, cmap))
         lines.append(line)
     return (np.array(rows, dtype=float).reshape(-1, 7), np.array(lines, dtype=int),
-            np.array(all_lines, dtype=int))
+            np.array(all_lines, dtype=int), unused_columns(header, cmap.values()))
 
 
 def _skip_preamble(text: str) -> tuple[str, int]:

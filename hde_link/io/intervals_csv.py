@@ -16,7 +16,7 @@ import numpy as np
 
 from hde_link.core.types import MAX_DPSI_RAD, MAX_DURATION_S, MAX_LENGTH_M, MAX_SPEED_M_S
 from hde_link.io.errors import InputError, SkipCounter
-from hde_link.io.imu_csv import csv_with_columns
+from hde_link.io.imu_csv import csv_with_columns, unused_columns
 from hde_link.io.text import finite_cells
 
 COLUMNS = ("index", "t_s", "dpsi_rad", "length_m")
@@ -43,6 +43,8 @@ class IntervalRecording:
     or 0 where lenient reading found the clock gone back or ahead by more than a week."""
     clock_restarts: list[int] = field(default_factory=list)
     """File lines of the rows whose clock went back or jumped (lenient), kept with 0 s."""
+    unused_columns: tuple[str, ...] = ()
+    """The header's named columns other than COLUMNS (not read)."""
 
 
 def read_intervals_csv(path: str | Path, *, lenient: bool = False) -> IntervalRecording:
@@ -88,7 +90,7 @@ def read_intervals_csv(path: str | Path, *, lenient: bool = False) -> IntervalRe
         raise InputError(name, 0, "no interval: the start row and at least one more are needed")
     a = np.asarray(rows, dtype=float)
     return IntervalRecording(a[:, 0].astype(np.int64), a[:, 1], a[:, 2], a[:, 3], skips,
-                             np.asarray(durations), restarts)
+                             np.asarray(durations), restarts, unused_columns(header, COLUMNS))
 
 
 def _parse_row(cells: list[str], idx: list[int], prev: list[float] | None, line: int,
