@@ -19,6 +19,7 @@ from hde_link.core.types import (
     MAX_POSE_STEP_M,
     MAX_POSE_THETA_RAD,
     MAX_POSE_TURN_RAD,
+    MAX_SPEED_M_S,
     Interval,
     pose_jump,
     real_number,
@@ -45,6 +46,14 @@ class Increment:
     def length_m(self) -> float:
         return math.hypot(self.dx_m, self.dy_m)
 
+    def as_floats(self) -> Increment:
+        """This increment with Python floats (itself when it has them): a numpy float16 or
+        float32 kept in the sums of a long stream would round them, to a standstill."""
+        values = (self.duration_s, self.dpsi_rad, self.dx_m, self.dy_m)
+        if all(type(v) is float for v in values):
+            return self
+        return Increment(*real_numbers(("duration_s", "dpsi_rad", "dx_m", "dy_m"), values))
+
     def problem(self) -> str | None:
         """Why no mover makes this increment (a field that is not a finite real number, a
         negative or week-long duration, a heading change or travel beyond an `Interval`'s
@@ -67,10 +76,11 @@ class Increment:
 
 
 def _checked(inc: Increment) -> Increment:
+    """`inc` with Python floats, if no mover's increment is beyond it; else ValueError."""
     problem = inc.problem()
     if problem is not None:
         raise ValueError(f"record refused, the state is kept: {problem}")
-    return inc
+    return inc.as_floats()
 
 
 class PoseJumpError(ValueError):
@@ -138,20 +148,32 @@ class PoseOdometry:
         self._last = _pose(x_m, y_m, theta_rad)
 
 
-#: Largest track width of `WheelDistances`, m (a mining truck's is under 10 m).
-MAX_TRACK_WIDTH_M = 100.0
+#: Track widths of `WheelDistances`, m: from a toy robot's (wheels 1 cm apart) to beyond a
+#: mining truck's (under 10 m).
+MIN_TRACK_WIDTH_M, MAX_TRACK_WIDTH_M = 0.01, 100.0
 
 
 class WheelDistances:
-    """Left and right wheel travel per record with a track width (differential drive)."""
+    """Left and right wheel travel per record with a track width (differential drive).
+
+    `track_width_m` may be set again (a calibration); it is checked as in the constructor.
+    """
 
     def __init__(self, track_width_m: float, psi0_rad: float = 0.0) -> None:
-        width = real_number("track_width_m", track_width_m)
-        if not 0 < width <= MAX_TRACK_WIDTH_M:
-            raise ValueError(f"track_width_m: {track_width_m!r} must be a positive number of "
-                             f"metres, at most {MAX_TRACK_WIDTH_M:g}")
-        self.track_width_m = width
+        self.track_width_m = track_width_m
         self._psi_rad = within("psi0_rad", psi0_rad, MAX_POSE_THETA_RAD, "rad", "any heading")
+
+    @property
+    def track_width_m(self) -> float:
+        return self._track_width_m
+
+    @track_width_m.setter
+    def track_width_m(self, value: float) -> None:
+        width = real_number("track_width_m", value)
+        if not MIN_TRACK_WIDTH_M <= width <= MAX_TRACK_WIDTH_M:
+            raise ValueError(f"track_width_m: {value!r} must be a positive number of metres, "
+                             f"{MIN_TRACK_WIDTH_M:g} .. {MAX_TRACK_WIDTH_M:g}")
+        self._track_width_m = width
 
     def push(self, d_left_m: float, d_right_m: float, dt_s: float = 0.0) -> Increment:
         """The increment for wheel travels (m) since the previous record.
@@ -178,9 +200,12 @@ class SpeedYawRate:
             ValueError: a value that is not a finite real number, or an increment beyond
                 any mover (`Increment.problem`); the state is kept.
         """
-        dt = real_number("dt_s", dt_s)
-        return _arc(self, real_number("speed_m_s", speed_m_s) * dt,
-                    real_number("yaw_rate_rad_s", yaw_rate_rad_s) * dt, dt)
+        dt, speed = real_number("dt_s", dt_s), real_number("speed_m_s", speed_m_s)
+        if not abs(speed) <= MAX_SPEED_M_S:
+            raise ValueError(f"record refused, the state is kept: speed_m_s {speed!r} is not "
+                             f"finite or faster than any mover (|speed| <= {MAX_SPEED_M_S:g} "
+                             "m/s)")
+        return _arc(self, speed * dt, real_number("yaw_rate_rad_s", yaw_rate_rad_s) * dt, dt)
 
 
 def _arc(src: WheelDistances | SpeedYawRate, ds_m: float, dpsi_rad: float,
@@ -209,21 +234,39 @@ class TravelIntervals:
 
     An interval is also closed early, before the increment that would take it beyond the
     core's bounds (a week parked, ten turns on the spot): good increments are never lost
-    to a refused interval.
+    to a refused interval. `interval_m` and `interval_deg` may be set again; they are
+    checked as in the constructor.
     """
 
     def __init__(self, interval_m: float = 0.3, interval_deg: float = 15.0) -> None:
-        m, deg = real_number("interval_m", interval_m), real_number("interval_deg", interval_deg)
-        if not 0 <= m <= MAX_INTERVAL_M:
-            raise ValueError(f"interval_m: {interval_m!r} must be 0 .. {MAX_INTERVAL_M:g} m")
-        if not 0 < deg <= MAX_INTERVAL_DEG:
-            raise ValueError(f"interval_deg: {interval_deg!r} must be more than 0, at most "
-                             f"{MAX_INTERVAL_DEG:g} deg")
-        self.interval_m = m
-        self.interval_rad = math.radians(deg)
+        self.interval_m = interval_m
+        self.interval_deg = interval_deg
         self._t_s = self._dpsi = self._len_m = 0.0
         self._count = 0
         self._last_index = 0
+
+    @property
+    def interval_m(self) -> float:
+        return self._interval_m
+
+    @interval_m.setter
+    def interval_m(self, value: float) -> None:
+        m = real_number("interval_m", value)
+        if not 0 <= m <= MAX_INTERVAL_M:
+            raise ValueError(f"interval_m: {value!r} must be 0 .. {MAX_INTERVAL_M:g} m")
+        self._interval_m = m
+
+    @property
+    def interval_deg(self) -> float:
+        return math.degrees(self._interval_rad)
+
+    @interval_deg.setter
+    def interval_deg(self, value: float) -> None:
+        deg = real_number("interval_deg", value)
+        if not 0 < deg <= MAX_INTERVAL_DEG:
+            raise ValueError(f"interval_deg: {value!r} must be more than 0, at most "
+                             f"{MAX_INTERVAL_DEG:g} deg")
+        self._interval_rad = math.radians(deg)
 
     def push(self, inc: Increment, index: int) -> tuple[Interval, ...]:
         """Adds one increment (record `index`, `inc` within `Increment.problem`'s bounds);
@@ -240,7 +283,7 @@ class TravelIntervals:
         self._len_m += length_m
         self._count += 1
         self._last_index = index
-        if self._len_m >= self.interval_m or abs(self._dpsi) >= self.interval_rad:
+        if self._len_m >= self._interval_m or abs(self._dpsi) >= self._interval_rad:
             last = self._close(index)
             return (last,) if early is None else (early, last)
         return () if early is None else (early,)

@@ -79,25 +79,38 @@ class Tracker:
         """A copy of the core's state."""
         return self._core.state
 
-    def push(self, inc: Increment, index: int) -> Pose:
+    def push(self, inc: Increment | None, index: int) -> Pose:
         """One source record's increment; returns the pose after it.
 
-        An increment no mover makes (`Increment.problem`: not finite real numbers, beyond
-        an interval's bounds), or an index that is not a whole number, is counted in
+        None is a record without an increment (the first pose of `PoseOdometry`): counted
+        in `health.records`, nothing moves. An increment no mover makes
+        (`Increment.problem`: not finite real numbers, beyond an interval's bounds), what
+        is not an Increment, or an index that is not a whole number, is counted in
         `health.rejected` and changes nothing.
         """
         h = self.health
-        if inc.problem() is not None or not is_record_number(index):
+        if not (isinstance(inc, Increment | None) and is_record_number(index)) or (
+                inc is not None and inc.problem() is not None):
             h.rejected += 1
             return self._pose
         h.records += 1
+        if inc is None:
+            return self._pose
+        inc = inc.as_floats()
         self._raw_rad += inc.dpsi_rad
         for interval in self._intervals.push(inc, index):
             self._apply(interval)
         return self._advance(inc)
 
     def finish(self, index: int) -> Pose:
-        """Closes the interval in progress at the end of a stream."""
+        """Closes the interval in progress at the end of a stream.
+
+        Raises:
+            ValueError: `index` is not a whole number >= 0; the interval stays open.
+        """
+        if not is_record_number(index):
+            raise ValueError(f"index {index!r}: not a whole number >= 0 (the source's record "
+                             "number); the interval in progress stays open")
         interval = self._intervals.flush(index)
         if interval is not None:
             self._apply(interval)

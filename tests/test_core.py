@@ -20,6 +20,7 @@ from hde_link.core import (
     settings_for,
     step,
 )
+from hde_link.core.layout import RING, S_RING_HEAD
 
 DEG = math.pi / 180.0
 
@@ -306,12 +307,21 @@ def _damaged_states(s, st):
             State(st.params, np.zeros(len(st.vector), dtype=np.int64), st.particles),
             State(st.params, st.vector.astype(np.float32), st.particles),
             State(other.params, st.vector, st.particles), State(changed, st.vector, st.particles),
-            (st.params, st.vector, st.particles), None]
+            (st.params, st.vector, st.particles), None,
+            *(State(st.params, _with(st.vector, S_RING_HEAD, head), st.particles)
+              for head in (1e9, -1.0, 2.5, math.nan, float(RING)))]
+
+
+def _with(vector: np.ndarray, at: int, value: float) -> np.ndarray:
+    out = vector.copy()
+    out[at] = value
+    return out
 
 
 def test_a_damaged_state_is_refused_before_the_kernel_sees_it():
     """A state the core did not make with these settings is a ValueError: the kernel would
-    run the other settings, or read and write past the arrays' ends (and kill the process)."""
+    run the other settings, or read and write past the arrays' ends (and kill the process;
+    a ring head of 1e9, as a state restored wrongly may hold, did)."""
     s = settings_for("robot", "pf")
     st = initial_state(s)
     for iv in _walk(0.002, 50, 0.0, turn_every=25):
@@ -398,6 +408,31 @@ def test_a_kept_state_goes_on_the_same_way_however_far_the_stream_went_since():
             state, c = step(s, state, iv)
             again.append(c.heading_rad)
         assert again == headings[k:]
+
+
+def test_settings_take_numpy_numbers_and_refuse_bools_and_fractional_whole_numbers():
+    s = Settings(window_m=np.float32(4.0), dominant_directions=np.int64(4), seed=np.uint8(3))
+    assert (type(s.window_m), s.window_m, type(s.dominant_directions), s.seed) == (
+        float, 4.0, int, 3)
+    assert initial_state(s).params.tobytes() == initial_state(Settings(
+        window_m=4.0, dominant_directions=4, seed=3)).params.tobytes()
+    for kw, said in (({"seed": 1.5}, "seed: 1.5 must be a whole number"),
+                     ({"seed": True}, "seed: True is not a number"),
+                     ({"dominant_directions": False}, "dominant_directions: False is not"),
+                     ({"straight_ratio": True}, "straight_ratio: True is not a number"),
+                     ({"window_m": 10**400}, r"window_m: 1000.*\.\.\. \(401 characters\) is")):
+        with pytest.raises(ValueError, match=said):
+            Settings(**kw)
+
+
+def test_a_huge_int_or_an_array_is_named_shortly():
+    with pytest.raises(ValueError, match=r"duration_s is not a real number \(1000.{30,50}"
+                                         r"\(401 characters\)\)"):
+        Corrector(settings_for("robot")).push(Interval(0, 10**400, 0.0, 0.0))
+    st = initial_state(settings_for("robot"))
+    with pytest.raises(ValueError, match="psi0_rad is not a real number"):
+        run_arrays(settings_for("robot"), np.ones(2), np.zeros(2), np.ones(2),
+                   psi0_rad=np.zeros(2), state=st)
 
 
 def test_settings_name_the_bad_key():

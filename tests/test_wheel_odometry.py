@@ -160,7 +160,8 @@ def test_an_early_close_and_a_regular_one_come_from_the_same_increment_in_order(
     (lambda: WheelDistances(True), "track_width_m is not a real number"),
     (lambda: WheelDistances(math.nan), "track_width_m: nan must be a positive"),
     (lambda: WheelDistances(-0.5), "track_width_m: -0.5 must be a positive"),
-    (lambda: WheelDistances(1e6), "at most 100"),
+    (lambda: WheelDistances(1e6), "0.01 .. 100"),
+    (lambda: WheelDistances(5e-324), "0.01 .. 100"),  # every turn would be refused
     (lambda: WheelDistances(0.5, math.nan), "psi0_rad: nan is not finite"),
     (lambda: WheelDistances(0.5, "0"), "psi0_rad is not a real number"),
     (lambda: SpeedYawRate(math.inf), "psi0_rad: inf is not finite"),
@@ -218,3 +219,67 @@ def test_a_clocked_step_beyond_any_interval_is_a_reset_however_long_the_wait():
     with pytest.raises(PoseJumpError, match="more than 1000 m"):
         odo.push(2000.0, 0.0, 0.0, 600.0)  # 2 km in ten minutes: a reset, not travel
     assert odo.push(2000.5, 0.0, 0.0, 0.1).dx_m == pytest.approx(0.5)
+
+
+def _twin_poses(pushes, tracker=None):
+    t = tracker or Tracker(settings_for("robot"), TravelIntervals())
+    return t, [t.push(inc, k) for k, inc in enumerate(pushes)]
+
+
+def test_the_first_pose_s_none_is_a_record_and_what_is_no_increment_is_a_rejection():
+    odo = PoseOdometry()
+    t = Tracker(settings_for("robot"), TravelIntervals())
+    for k, (x, th) in enumerate([(0.0, 0.0), (0.1, 0.01), (0.2, 0.02)]):
+        t.push(odo.push(x, 0.0, th), k)  # the natural loop: the first push gives None
+    assert (t.health.records, t.health.rejected) == (3, 0)
+    assert t.pose.raw_x_m == pytest.approx(0.2)
+    for junk, index in (((0.1, 0.0, 0.0, 0.0), 3), ("inc", 3),
+                        (Increment(0.1, 0.0, 0.1, 0.0), np.timedelta64(3, "s"))):
+        before = t.pose
+        assert t.push(junk, index) == before  # type: ignore[arg-type]
+    assert (t.health.records, t.health.rejected) == (3, 3)
+
+
+def test_numpy_float16_increments_give_what_floats_give():
+    """Kept as given, float16 sums stalled at 128 m after 1,280 records of 0.1 m."""
+    steps = [Increment(0.05, 0.0, 0.1, 0.0)] * 4000
+    _, plain = _twin_poses(steps)
+    _, small = _twin_poses([Increment(*(np.float16(v) for v in (0.05, 0.0, 0.1, 0.0)))] * 4000)
+    assert type(small[-1].raw_x_m) is float
+    assert small[-1].raw_x_m == pytest.approx(plain[-1].raw_x_m, rel=1e-3)
+    assert type(WheelDistances(0.5).push(0.1, 0.1, np.float16(0.1)).duration_s) is float
+
+
+def test_finish_with_a_bad_index_keeps_the_interval_open():
+    steps = [Increment(0.1, 0.0, 0.05, 0.0)] * 5
+    a, _ = _twin_poses(steps)
+    b, _ = _twin_poses(steps)
+    with pytest.raises(ValueError, match="index -1: not a whole number"):
+        a.finish(-1)
+    assert a.finish(5) == b.finish(5)
+    assert a.health.intervals == b.health.intervals == 1
+
+
+def test_a_track_width_or_interval_set_again_is_checked_as_at_the_start():
+    w = WheelDistances(0.5)
+    w.push(0.1, 0.2)
+    for bad in (0.0, -0.4, "0.5"):
+        with pytest.raises(ValueError, match="track_width_m"):
+            w.track_width_m = bad
+    assert w.track_width_m == 0.5
+    w.track_width_m = 0.6  # a calibration
+    assert w.push(0.0, 0.06).dpsi_rad == pytest.approx(0.1)
+    ti = TravelIntervals()
+    with pytest.raises(ValueError, match="interval_m"):
+        ti.interval_m = "0.3"
+    with pytest.raises(ValueError, match="interval_deg"):
+        ti.interval_deg = 0.0
+    ti.interval_deg = 30.0
+    assert (ti.interval_m, ti.interval_deg) == (0.3, pytest.approx(30.0))
+
+
+def test_a_speed_no_mover_reaches_is_refused_and_the_heading_kept():
+    src = SpeedYawRate()
+    with pytest.raises(ValueError, match=r"speed_m_s 999000.0 is not finite or faster"):
+        src.push(999000.0, 0.5, 0.001)
+    assert src.push(1.0, 0.5, 0.1).dpsi_rad == pytest.approx(0.05)

@@ -107,9 +107,17 @@ def _checked(settings: Settings, state: State) -> State:
                 and vector.dtype == _F64 and particles.dtype == _F64
                 and particles.shape == ((_l.PARTICLES_SIZE,) if settings.method == "pf"
                                         else (0,))
-                and params.tobytes() == known[1]):
+                and params.tobytes() == known[1] and _ring_head_ok(vector)):
             return state
     raise _not_a_state(settings, state)
+
+
+def _ring_head_ok(vector: np.ndarray) -> bool:
+    """The one number of a state that the kernel uses as an index into its own vector
+    (unchecked, compiled): a whole number in 0 .. RING-1, or a state changed or restored
+    with other values would have the kernel write out of its bounds."""
+    head = float(vector[_l.S_RING_HEAD])
+    return 0.0 <= head < _l.RING and head == int(head)
 
 
 _VECTOR_SHAPE = (_l.STATE_SIZE,)
@@ -127,6 +135,11 @@ def _not_a_state(settings: Settings, state: object) -> ValueError:
                               f"(float64, {n} values; got "
                               f"{getattr(a, 'dtype', type(a).__name__)}, "
                               f"{getattr(a, 'shape', '?')}): make one with initial_state")
+    if not _ring_head_ok(state.vector):
+        return ValueError(f"state.vector: its ring head (index {_l.S_RING_HEAD}) is "
+                          f"{state.vector[_l.S_RING_HEAD]!r}, not a whole number 0 .. "
+                          f"{_l.RING - 1}: not a state this core made (changed or restored "
+                          "wrongly)")
     return ValueError("state: made with other settings than these (or its params were "
                       "changed): step and run_arrays need the settings of initial_state")
 
@@ -260,10 +273,11 @@ def run_arrays(settings: Settings, duration_s: np.ndarray, dpsi_rad: np.ndarray,
     if len({a.shape for a in arrays}) != 1:
         raise ValueError("run_arrays: duration_s, dpsi_rad and length_m must be 1-D arrays of "
                          f"one length (shapes {', '.join(str(a.shape) for a in arrays)})")
-    if state is not None and psi0_rad != 0.0:
+    psi0 = _t.within("psi0_rad", psi0_rad, _t.MAX_POSE_THETA_RAD, "rad", "any heading")
+    if state is not None and psi0 != 0.0:
         raise ValueError("run_arrays: psi0_rad is for a run from the start; a state has its "
                          "own heading")
-    st = initial_state(settings, psi0_rad) if state is None else _checked(settings, state)
+    st = initial_state(settings, psi0) if state is None else _checked(settings, state)
     vector, particles = st.vector.copy(), st.particles.copy()
     out, ok = _k.run_arrays(st.params, vector, particles, *arrays)
     return State(st.params, vector, particles), out, ok

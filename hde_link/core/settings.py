@@ -8,6 +8,7 @@ from dataclasses import dataclass, fields, replace
 import numpy as np
 
 from hde_link.core.layout import N_PARAMS
+from hde_link.core.types import real_number, shown
 
 #: "none" passes the input through; "paper" is Borenstein & Ojeda's binary I-controller;
 #: "pf" is our particle filter on grid offset, drift and turn scale (docs/methods.md).
@@ -16,6 +17,8 @@ METHODS = ("none", "paper", "pf")
 PROGRESS_UNITS = ("s", "m")
 
 
+#: Settings that are whole numbers (the others, but method and progress_unit, are floats)
+WHOLE = ("dominant_directions", "seed")
 #: Largest value of the settings that have no bound of their own: beyond them the filter's
 #: variances overflow (a sigma of 1e200 deg squared is inf) and no sensor is that poor.
 #: Angles and their walks deg, lengths m (an interval's bound), scales 1.
@@ -118,6 +121,20 @@ class Settings:
         if self.progress_unit not in PROGRESS_UNITS:
             raise ValueError(
                 f"progress_unit: {self.progress_unit!r} is not one of {', '.join(PROGRESS_UNITS)}")
+        for f in fields(self):  # numbers as Python's (numpy's taken), whole ones as ints
+            if f.name in ("method", "progress_unit"):
+                continue
+            value = getattr(self, f.name)
+            try:
+                number = real_number(f.name, value)
+            except ValueError:
+                raise ValueError(f"{f.name}: {shown(value)} is not a number") from None
+            if f.name in WHOLE:
+                if not (math.isfinite(number) and number == int(number)):
+                    raise ValueError(f"{f.name}: {shown(value)} must be a whole number")
+                object.__setattr__(self, f.name, int(number))
+            else:
+                object.__setattr__(self, f.name, number)
         if self.dominant_directions not in (0, 4, 8):
             raise ValueError(f"dominant_directions: {self.dominant_directions} is not 0, 4 or 8")
         for f in fields(self):
@@ -125,14 +142,13 @@ class Settings:
             if f.name in ("method", "progress_unit", "grid_offset_deg", "dominant_directions",
                           "evidence_min"):
                 continue
-            if not (isinstance(value, int | float) and math.isfinite(value) and value >= 0):
+            if not (math.isfinite(value) and value >= 0):
                 raise ValueError(f"{f.name}: {value!r} must be a finite number >= 0")
         offset = self.grid_offset_deg
-        if not (isinstance(offset, int | float) and (math.isnan(offset)
-                                                     or abs(offset) <= 360.0)):
+        if not (math.isnan(offset) or abs(offset) <= 360.0):
             raise ValueError(f"grid_offset_deg: {offset!r} must be a direction, -360 to 360 "
                              "deg, or NaN (= find from the data)")
-        if not (isinstance(self.evidence_min, int | float) and math.isfinite(self.evidence_min)):
+        if not math.isfinite(self.evidence_min):
             raise ValueError(f"evidence_min: {self.evidence_min!r} must be a finite number")
         for name in ("straight_ratio", "on_grid_prior", "building_change_per_run"):
             if getattr(self, name) > 1:

@@ -51,7 +51,13 @@ def real_number(name: str, value: object) -> float:
             raise TypeError
         return float(value)
     except (TypeError, OverflowError):
-        raise ValueError(f"{name} is not a real number ({value!r})") from None
+        raise ValueError(f"{name} is not a real number ({shown(value)})") from None
+
+
+def shown(value: object, most: int = 60) -> str:
+    """`repr(value)`, cut to `most` characters for a message (an int of 400 digits)."""
+    text = repr(value)
+    return text if len(text) <= most else f"{text[:most - 15]}... ({len(text)} characters)"
 
 
 def is_record_number(index: object) -> bool:
@@ -59,8 +65,9 @@ def is_record_number(index: object) -> bool:
     numpy integer; not a bool, a float or a string), as a file's line or a stride counts."""
     if type(index) is int:
         return index >= 0
-    return (isinstance(index, np.integer | numbers.Integral) and not isinstance(index, bool)
-            and int(index) >= 0)
+    # numpy's timedelta64 is a numpy integer that int() refuses: a duration, no record number
+    return (isinstance(index, np.integer | numbers.Integral)
+            and not isinstance(index, bool | np.timedelta64) and int(index) >= 0)
 
 
 def within(name: str, value: object, limit: float, unit: str, what: str) -> float:
