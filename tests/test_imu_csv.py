@@ -7,7 +7,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hde_link.io.imu_csv import parse_column_map, read_imu_csv, reading_notes
+from hde_link.io.imu_csv import (
+    ImuRecording,
+    _all_at_once,
+    parse_column_map,
+    read_imu_csv,
+    reading_notes,
+)
 from hde_link.io.paths import recorded_data_dir
 
 HEADER = "t_s,gx_rad_s,gy_rad_s,gz_rad_s,ax_m_s2,ay_m_s2,az_m_s2"
@@ -198,3 +204,67 @@ def test_columns_it_does_not_read_are_noted(tmp_path: Path) -> None:
     mapped = read_imu_csv(_write(tmp_path, rows, HEADER + ",temp_c,mag_x"), "az=mag_x")
     assert mapped.unused_columns == ("az_m_s2", "temp_c")
     assert reading_notes(read_imu_csv(_write(tmp_path, _rows()))) == []
+
+
+
+def _both_readers(path: Path, monkeypatch: pytest.MonkeyPatch, **kw: object
+                  ) -> tuple[ImuRecording, ImuRecording, bool]:
+    """(the recording read as usual, read row by row, whether all rows were read at once)."""
+    import hde_link.io.imu_csv as reader
+
+    taken: list[bool] = []
+
+    def spy(*args: object) -> np.ndarray | None:
+        table = _all_at_once(*args)  # type: ignore[arg-type]
+        taken.append(table is not None)
+        return table
+
+    with monkeypatch.context() as patch:
+        patch.setattr(reader, "_all_at_once", spy)
+        usual = read_imu_csv(path, **kw)  # type: ignore[arg-type]
+        patch.setattr(reader, "_all_at_once", lambda *args: None)
+        by_row = read_imu_csv(path, **kw)  # type: ignore[arg-type]
+    return usual, by_row, taken[0]
+
+
+def _same(a: ImuRecording, b: ImuRecording) -> bool:
+    return all(np.array_equal(getattr(a, k), getattr(b, k)) for k in (
+        "t_s", "gyro_rad_s", "accel_m_s2", "saturated", "file_row")) and (
+        a.repairs, a.unused_columns) == (b.repairs, b.unused_columns)
+
+
+def test_rows_read_at_once_are_the_rows_read_one_by_one(tmp_path: Path,
+                                                        monkeypatch: pytest.MonkeyPatch) -> None:
+    """Plain rows go through numpy's reader in one call (an hour at 200 Hz: 6.5 s -> 1.3 s,
+    and the replay 636 -> 281 MB); every double and line number is the row reader's."""
+    rng = np.random.default_rng(1)
+    rows = [[f"{0.005 * k:.6f}", *(f"{v:.9e}" for v in rng.normal(0, 3, 6)), "21.5"]
+            for k in range(400)]
+    p = tmp_path / "imu.csv"
+    p.write_bytes(("\ufeff# logger v2\r\n\r\n" + HEADER + ",temp_c\r\n" + "".join(
+        ",".join(r) + "\r\n" for r in rows)).encode())
+    usual, by_row, at_once = _both_readers(p, monkeypatch)
+    assert at_once and _same(usual, by_row) and usual.unused_columns == ("temp_c",)
+    # a blank line, a NaN or an empty cell, a quoted cell, an underscore: row by row
+    for row, cell in ((None, None), (200, "nan"), (200, ""), (200, '"0.1"'), (200, "0.1_0")):
+        edited = [list(r) for r in rows]
+        if row is not None:
+            edited[row][3] = cell
+        lines = [HEADER + ",temp_c", *(",".join(r) for r in edited)]
+        if row is None:
+            lines.insert(10, "")
+        p.write_text("\n".join(lines) + "\n")
+        try:
+            usual, by_row, at_once = _both_readers(p, monkeypatch, lenient=True)
+        except ValueError as exc:  # refused by the row reader, naming the line
+            assert cell == "0.1_0" and "line 202" in str(exc)
+            continue
+        assert not at_once and _same(usual, by_row)
+    assert usual.repairs["invalid_values"] == 0 and len(usual) == 400  # "0.1" quoted: 0.1
+
+
+@pytest.mark.skipif(not DATA.is_dir(), reason="recorded data not present")
+def test_the_recorded_walks_read_at_once_as_one_by_one(monkeypatch: pytest.MonkeyPatch) -> None:
+    for path in sorted(DATA.glob("*.imu.csv")):
+        usual, by_row, at_once = _both_readers(path, monkeypatch, lenient=True)
+        assert at_once and _same(usual, by_row), path.name

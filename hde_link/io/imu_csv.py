@@ -13,6 +13,7 @@ import csv
 import io
 import math
 import re
+import warnings
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -300,7 +301,9 @@ def _read_table(path: Path, cmap: dict[str, str], lenient: bool, repairs: dict[s
     the line numbers of all data rows (the short rows, which lenient drops, too) and the
     header's columns not read."""
     text, first = _skip_preamble(read_text(path))
-    records = csv_records(text, path, first)
+    end = _LINE.match(text).end()  # type: ignore[union-attr]  # (it matches "" too)
+    one_line = '"' not in text[:end]  # a quoted header cell may run on over lines
+    records = csv_records(text[:end] if one_line else text, path, first)
     head_line, row = next(records, (1, []))  # the preamble gone, the first record is it
     header = [h.strip() for h in row]
     if not any(header):
@@ -314,10 +317,17 @@ def _read_table(path: Path, cmap: dict[str, str], lenient: bool, repairs: dict[s
     if twice:
         raise ValueError(f"{path}: line {head_line}: {twice}")
     idx = [header.index(cmap[f]) for f in FIELDS]
+    need = max(idx) + 1
+    unused = unused_columns(header, cmap.values())
+    table = _all_at_once(path, head_line, text, end, need) if one_line else None
+    if table is not None:
+        lines_at = np.arange(head_line + 1, head_line + 1 + len(table))
+        return np.ascontiguousarray(table[:, idx]), lines_at, lines_at.copy(), unused
+    if one_line:
+        records = csv_records(text[end:], path, head_line + 1)
     rows: list[list[float]] = []
     lines: list[int] = []
     all_lines: list[int] = []
-    need = max(idx) + 1
     for line, row in records:
         if not row or all(not c.strip() for c in row):
             continue
@@ -332,7 +342,36 @@ def _read_table(path: Path, cmap: dict[str, str], lenient: bool, repairs: dict[s
         rows.append(_parse_row(row, idx, line, path, cmap))
         lines.append(line)
     return (np.array(rows, dtype=float).reshape(-1, 7), np.array(lines, dtype=int),
-            np.array(all_lines, dtype=int), unused_columns(header, cmap.values()))
+            np.array(all_lines, dtype=int), unused)
+
+
+def _all_at_once(path: Path, head_line: int, text: str, start: int,
+                 need: int) -> np.ndarray | None:
+    """Every data row at once, by numpy's C reader (a fifth of the time and a tenth of the
+    memory of reading row by row: an hour at 400 Hz is 1.4 M rows), when the rows are
+    plain: one line each, a finite number in every cell, at least `need` cells, no quote,
+    no underscore, no blank line (the rows: `text` from `start`, the file after line
+    `head_line`). Else None: they are read row by row, which names what is wrong or
+    repairs it. Where both read a cell they read the same double (both round correctly);
+    numpy refuses what Python's float() alone takes (digits of other scripts), and that
+    goes row by row."""
+    if (_NOT_SPACE.search(text, start) is None or text.find('"', start) >= 0
+            or text.find("_", start) >= 0):
+        return None
+    rows = text.count("\n", start) + (not text.endswith("\n"))  # as numpy counts lines
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")  # e.g. "input contained no data"
+            table = np.loadtxt(path, delimiter=",", comments=None, dtype=np.float64,
+                               ndmin=2, skiprows=head_line, encoding="utf-8-sig")
+    except (ValueError, UnicodeError, Warning):
+        return None
+    if table.shape[0] != rows or table.shape[1] < need or not np.isfinite(table).all():
+        # a blank line numpy skipped (the lines would not be the file's), short rows, or
+        # NaN / inf cells, which the row reader counts (and a cell of 200,000 digits, inf
+        # here, it refuses as the csv module does)
+        return None
+    return table
 
 
 def _skip_preamble(text: str) -> tuple[str, int]:
@@ -351,6 +390,7 @@ def _skip_preamble(text: str) -> tuple[str, int]:
 
 
 _LINE = re.compile(r"[^\r\n]*(?:\r\n|\r|\n|$)")
+_NOT_SPACE = re.compile(r"\S")
 
 
 def _parse_row(row: list[str], idx: list[int], line: int, path: Path,
