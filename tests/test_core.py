@@ -498,3 +498,14 @@ def test_the_core_compiles_into_a_folder_named_by_all_its_sources(monkeypatch, t
     monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path / "mine"))
     with _cache.compiled_cache():
         assert folder() == before
+
+
+def test_a_number_whose_conversion_fails_is_refused_as_no_real_number():
+    class Gone(float):
+        def __float__(self) -> float:
+            raise RuntimeError("sensor gone")
+
+    core, before = _walked(settings_for("foot"))
+    with pytest.raises(ValueError, match=r"duration_s is not a real number \(0\.1\)"):
+        core.push(Interval(99, Gone(0.1), 0.0, 0.1))
+    assert np.array_equal(core.state.vector, before.vector, equal_nan=True)

@@ -45,12 +45,13 @@ def pose_jump(dx_m: float, dy_m: float, dtheta_rad: float,
 
 def real_number(name: str, value: object) -> float:
     """`value` as a float, if it is a real number (int, float, numpy's); else ValueError
-    naming it (a string, None, a bool, a complex number, ...). Not checked: finiteness."""
+    naming it (a string, None, a bool, a complex number, a number that cannot be made a
+    float: too large, or its type's conversion fails). Not checked: finiteness."""
     try:
         if isinstance(value, bool) or not isinstance(value, numbers.Real):
             raise TypeError
         return float(value)
-    except (TypeError, OverflowError):
+    except Exception:  # also a number type whose __float__ fails its own way
         raise ValueError(f"{name} is not a real number ({shown(value)})") from None
 
 
