@@ -129,6 +129,9 @@ class Settings:
                 number = real_number(f.name, value)
             except ValueError:
                 raise ValueError(f"{f.name}: {shown(value)} is not a number") from None
+            if f.name not in ("grid_offset_deg", "dominant_directions", "evidence_min") and not (
+                    math.isfinite(number) and number >= 0):
+                raise ValueError(f"{f.name}: {shown(value)} must be a finite number >= 0")
             if f.name in WHOLE:
                 if not (math.isfinite(number) and number == int(number)):
                     raise ValueError(f"{f.name}: {shown(value)} must be a whole number")
@@ -137,13 +140,6 @@ class Settings:
                 object.__setattr__(self, f.name, number)
         if self.dominant_directions not in (0, 4, 8):
             raise ValueError(f"dominant_directions: {self.dominant_directions} is not 0, 4 or 8")
-        for f in fields(self):
-            value = getattr(self, f.name)
-            if f.name in ("method", "progress_unit", "grid_offset_deg", "dominant_directions",
-                          "evidence_min"):
-                continue
-            if not (math.isfinite(value) and value >= 0):
-                raise ValueError(f"{f.name}: {value!r} must be a finite number >= 0")
         offset = self.grid_offset_deg
         if not (math.isnan(offset) or abs(offset) <= 360.0):
             raise ValueError(f"grid_offset_deg: {offset!r} must be a direction, -360 to 360 "
