@@ -272,6 +272,7 @@ class TravelIntervals:
         """Adds one increment (record `index`, `inc` within `Increment.problem`'s bounds);
         returns the intervals it closes: none, one, or two when the open interval had to be
         closed early (see the class) before this increment."""
+        inc = inc.as_floats()  # numpy's float16 sums would stall
         early = None
         length_m = inc.length_m
         if self._count and not (self._t_s + inc.duration_s <= MAX_DURATION_S

@@ -15,6 +15,7 @@ from hde_link.profiles import profile_names
 from hde_link.progress import ProgressBar
 
 if TYPE_CHECKING:
+    from hde_link.plot import Reference
     from hde_link.profiles_load import Profile
     from hde_link.replay import Track
 
@@ -185,6 +186,11 @@ def run_replay(args: argparse.Namespace) -> int:
     track, fmt, prof = replay_file(args.input, fmt, args.profile, args.method,
                                    lenient=args.lenient, strict_time=args.strict_time, imu=imu)
     profile, method = prof.name, prof.core.method
+    ref = None
+    if args.plot is not None:  # what needs the track too, before anything is written
+        from hde_link.plot import reference_beside
+
+        ref = reference_beside(args.input, track, fmt)
     if args.out is None:
         print(summary(track, args.input, fmt, profile, method))
     else:  # the CSV on standard output: what is said about it goes to standard error
@@ -196,17 +202,17 @@ def run_replay(args: argparse.Namespace) -> int:
         for note in track.notes:
             print(f"note: {note}", file=said)
     if args.plot is not None:
-        write_plot(track, args.input, fmt, profile, method, args.plot)
+        write_plot(track, args.input, fmt, profile, method, args.plot, ref)
         print(f"wrote {args.plot}", file=sys.stderr if to_stdout else sys.stdout)
     return 0
 
 
 def write_plot(track: Track, path: Path, fmt: str, profile: str, method: str,
-               out_png: Path) -> Path:
-    """The replay's plot, with the reference beside the input when there is one."""
-    from hde_link.plot import plot_track, reference_beside
+               out_png: Path, ref: Reference | None) -> Path:
+    """The replay's plot, with `ref` (the reference beside the input, `reference_beside`)
+    when there is one."""
+    from hde_link.plot import plot_track
 
-    ref = reference_beside(path, track, fmt)
     title = f"{path.name}: {fmt}, profile {profile}, method {method}"
     title += "".join(f"; {n}" for n in track.notes if n.startswith("injected"))
     return plot_track(track, out_png, title, ref)

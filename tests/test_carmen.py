@@ -223,3 +223,6 @@ def test_odom_fields_after_the_tenth_are_unknown_fields_read_around_and_noted(tm
         "1 ODOM line(s) have more than the 10 fields of an ODOM message, first at line 5 "
         "(12 fields): the fields after the 10th are not read"]
     assert not read_carmen(_log(tmp_path, lines[:3])).notes  # ten fields: nothing to say
+    lines[0] += " 7.5"  # on the first line too: the others are not "cut short" for it
+    log = read_carmen(_log(tmp_path, lines))
+    assert len(log.x_m) == 6 and "2 ODOM line(s) have more than the 10 fields" in log.notes[0]

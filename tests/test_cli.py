@@ -283,6 +283,8 @@ def test_a_bad_foot_reference_beside_a_walk_is_an_error_naming_it(
     ("run.reference.csv", "odom_index,x_m,y_m,theta_rad\n0,0,0,0\n1,x,0,0\n",
      "run.reference.csv:3: x_m is not a number ('x')"),
     ("run.truth.csv", "odom_index,x_m,y_m\n", "run.truth.csv:1: the header is"),
+    ("run.reference.csv", "odom_index,x_m,y_m,theta_rad\n99999,0,0,0\n",  # needs the track
+     "run.reference.csv: none of its 1 poses is at an ODOM line of the log"),
 ])
 def test_a_bad_reference_beside_the_input_is_refused_before_the_replay_writes_anything(
         tmp_path: Path, capsys: pytest.CaptureFixture[str], name: str, content: str,

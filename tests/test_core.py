@@ -509,3 +509,18 @@ def test_a_number_whose_conversion_fails_is_refused_as_no_real_number():
     with pytest.raises(ValueError, match=r"duration_s is not a real number \(0\.1\)"):
         core.push(Interval(99, Gone(0.1), 0.0, 0.1))
     assert np.array_equal(core.state.vector, before.vector, equal_nan=True)
+
+
+def test_a_state_whose_numbers_the_kernel_cannot_run_is_a_value_error():
+    from hde_link.core.layout import S_GAP_U
+
+    s = settings_for("robot")
+    st = initial_state(s)
+    st = type(st)(st.params, _with(st.vector, S_GAP_U, math.nan), st.particles)
+    with pytest.raises(ValueError, match="state: the core cannot run it"):
+        for k in range(200):
+            st, _ = step(s, st, Interval(k, 0.6, 0.0, 0.3))
+    with pytest.raises(ValueError, match="state: the core cannot run it"):
+        run_arrays(s, np.full(200, 0.6), np.zeros(200), np.full(200, 0.3),
+                   state=type(st)(st.params, _with(initial_state(s).vector, S_GAP_U, math.nan),
+                                  st.particles))

@@ -268,3 +268,10 @@ def test_the_recorded_walks_read_at_once_as_one_by_one(monkeypatch: pytest.Monke
     for path in sorted(DATA.glob("*.imu.csv")):
         usual, by_row, at_once = _both_readers(path, monkeypatch, lenient=True)
         assert at_once and _same(usual, by_row), path.name
+
+
+def test_a_header_of_only_commas_is_named_at_its_line(tmp_path: Path) -> None:
+    p = tmp_path / "imu.csv"
+    p.write_text("# logger\n,,,\n0,0,0,0,0,0,9.8\n")
+    with pytest.raises(ValueError, match=r"imu.csv: line 2: the header names no column"):
+        read_imu_csv(p)

@@ -248,6 +248,10 @@ def test_numpy_float16_increments_give_what_floats_give():
     assert type(small[-1].raw_x_m) is float
     assert small[-1].raw_x_m == pytest.approx(plain[-1].raw_x_m, rel=1e-3)
     assert type(WheelDistances(0.5).push(0.1, 0.1, np.float16(0.1)).duration_s) is float
+    ti = TravelIntervals(interval_m=1000.0)  # pushed to directly, as the README shows
+    for k in range(4000):
+        ti.push(Increment(np.float16(0.05), 0.0, 0.0, 0.0), k)
+    assert ti.flush(4000).duration_s == pytest.approx(200.0, rel=1e-3)  # float16: 32 s
 
 
 def test_finish_with_a_bad_index_keeps_the_interval_open():

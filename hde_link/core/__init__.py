@@ -144,6 +144,14 @@ def _not_a_state(settings: Settings, state: object) -> ValueError:
                       "changed): step and run_arrays need the settings of initial_state")
 
 
+def _unrunnable() -> ValueError:
+    """The error for a state of the right sizes and settings whose numbers the kernel cannot
+    run (it divided by zero): the core checks a state's layout, not every number in it."""
+    return ValueError("state: the core cannot run it (a division by zero): its numbers are "
+                      "not ones this core makes (changed, or restored wrongly); the state "
+                      "given is kept as it was")
+
+
 def _correction(index: int, row: np.ndarray) -> Correction:
     heading, raw, dpsi, drift, atten, straight, compliant, suspended = row.tolist()
     return Correction(index, heading, raw, dpsi, drift, atten, straight > 0, compliant > 0,
@@ -191,8 +199,11 @@ def step(settings: Settings, state: State, interval: Interval) -> tuple[State, C
     vector = _checked(settings, state).vector.copy()
     # `out` is only read when the update succeeds, and then every field is written
     out = np.empty(_l.OUT_SIZE)
-    particles = _k.update_copying(state.params, vector, state.particles, duration_s, dpsi_rad,
-                                  length_m, out)
+    try:
+        particles = _k.update_copying(state.params, vector, state.particles, duration_s,
+                                      dpsi_rad, length_m, out)
+    except ZeroDivisionError:
+        raise _unrunnable() from None
     if particles is None:
         raise _refused(interval)
     return State(state.params, vector, particles), _correction(interval.index, out)
@@ -279,7 +290,10 @@ def run_arrays(settings: Settings, duration_s: np.ndarray, dpsi_rad: np.ndarray,
                          "own heading")
     st = initial_state(settings, psi0) if state is None else _checked(settings, state)
     vector, particles = st.vector.copy(), st.particles.copy()
-    out, ok = _k.run_arrays(st.params, vector, particles, *arrays)
+    try:
+        out, ok = _k.run_arrays(st.params, vector, particles, *arrays)
+    except ZeroDivisionError:
+        raise _unrunnable() from None
     return State(st.params, vector, particles), out, ok
 
 

@@ -64,8 +64,8 @@ Pose = tuple[float, float, float, float]  # x m, y m, theta rad, t s
 
 def _parse_odom(fields: list[str], lineno: int, path: str, log_fields: int) -> Pose:
     """The pose of an ODOM line; `log_fields`: how many fields the log's first accepted ODOM
-    line has (0 before it): a line with fewer was cut short (a last line the logger did not
-    finish), even where what is left would parse."""
+    line has, up to ODOM_FIELDS (0 before it): a line with fewer was cut short (a last line
+    the logger did not finish), even where what is left would parse."""
     if len(fields) < 8:
         raise InputError(path, lineno, f"ODOM line has too few fields ({len(fields)}, "
                                        "expected at least 8)")
@@ -145,7 +145,7 @@ def read_carmen(path: str | Path, *, lenient: bool = False, strict_time: bool = 
     last: Pose | None = None
     skips = SkipCounter()
     odom_no = -1
-    log_fields = 0  # fields of the first accepted ODOM line
+    log_fields = 0  # fields of the first accepted ODOM line, up to ODOM_FIELDS
     longer: list[tuple[int, int]] = []  # (line, fields) of accepted lines with unknown fields
     # lenient: the pose of the last line skipped for a jump; a line that follows on from it
     # (an odometry reset) is taken as a restart, so one reset costs one line, not the rest
@@ -198,7 +198,7 @@ def read_carmen(path: str | Path, *, lenient: bool = False, strict_time: bool = 
             restart_from.extend(jumped[:3] if is_restart and jumped else (math.nan,) * 3)
             jumped = None
             last = cur
-            log_fields = log_fields or len(fields)
+            log_fields = log_fields or min(len(fields), ODOM_FIELDS)  # unknown ones aside
             if len(fields) > ODOM_FIELDS:
                 longer.append((lineno, len(fields)))
             for col, v in zip(cols, cur, strict=True):

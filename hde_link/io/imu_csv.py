@@ -307,8 +307,9 @@ def _read_table(path: Path, cmap: dict[str, str], lenient: bool, repairs: dict[s
     head_line, row = next(records, (1, []))  # the preamble gone, the first record is it
     header = [h.strip() for h in row]
     if not any(header):
-        raise ValueError(f"{path}: no header: the file is empty or holds only blank and # "
-                         "comment lines")
+        raise ValueError(f"{path}: line {head_line}: the header names no column (only "
+                         "commas)" if row else f"{path}: no header: the file is empty or "
+                         "holds only blank and # comment lines")
     missing = [cmap[f] for f in FIELDS if cmap[f] not in header]
     if missing:
         raise ValueError(f"{path}: line {head_line}: missing column(s) {', '.join(missing)} "
