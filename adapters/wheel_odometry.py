@@ -49,10 +49,11 @@ class Increment:
     def as_floats(self) -> Increment:
         """This increment with Python floats (itself when it has them): a numpy float16 or
         float32 kept in the sums of a long stream would round them, to a standstill."""
-        values = (self.duration_s, self.dpsi_rad, self.dx_m, self.dy_m)
-        if all(type(v) is float for v in values):
-            return self
-        return Increment(*real_numbers(("duration_s", "dpsi_rad", "dx_m", "dy_m"), values))
+        if (type(self.duration_s) is float and type(self.dpsi_rad) is float
+                and type(self.dx_m) is float and type(self.dy_m) is float):
+            return self  # the live path: no tuple, no call
+        return Increment(*real_numbers(("duration_s", "dpsi_rad", "dx_m", "dy_m"), (
+            self.duration_s, self.dpsi_rad, self.dx_m, self.dy_m)))
 
     def problem(self) -> str | None:
         """Why no mover makes this increment (a field that is not a finite real number, a

@@ -47,6 +47,9 @@ class Health:
                    last=corrections[-1] if corrections else None)
 
 
+_INCREMENT_OR_NONE = (Increment, type(None))
+
+
 class Tracker:
     """Applies HDE to a stream of increments, one corrected pose per record.
 
@@ -89,7 +92,7 @@ class Tracker:
         `health.rejected` and changes nothing.
         """
         h = self.health
-        if not (isinstance(inc, Increment | None) and is_record_number(index)) or (
+        if not (isinstance(inc, _INCREMENT_OR_NONE) and is_record_number(index)) or (
                 inc is not None and inc.problem() is not None):
             h.rejected += 1
             return self._pose
