@@ -17,6 +17,7 @@ from hde_link.sitl.building import Building, Corridor, Hall, Region, Room, Wall,
 from hde_link.sitl.geometry import (
     Point,
     arc_points,
+    distance_to_polygon_edge,
     intersection_params,
     point_in_polygon,
     polygon_area_m2,
@@ -33,6 +34,11 @@ BUILDINGS_DIR = Path(__file__).parent / "buildings"
 MAX_COORD_M = 1e4
 #: Doors closer than this are one door given twice (each adds a link to the walking graph)
 DOOR_APART_M = 0.01
+#: Widest corridor, room or hall side of a plan, m; largest angle, deg (ten turns)
+MAX_WIDTH_M, MAX_ANGLE_DEG = 1000.0, 3600.0
+#: A room's or hall's door farther than this from its outline is not in its walls, m (a
+#: round hall's outline is a polygon: its doors stand up to 0.2 m off it)
+DOOR_ON_WALL_M = 0.5
 
 _TOP = {"name", "description", "grid_spacing_deg", "grid_offset_deg", "footprint_m",
         "transform", "corridor", "walkway", "room", "room_row", "hall", "wall", "part"}
@@ -73,7 +79,9 @@ class _Ctx:
                 raise self.fail(where, f"unknown key {k!r} (allowed: {', '.join(sorted(allowed))})")
 
     def num(self, table: dict[str, Any], key: str, where: str, default: float | None = None,
-            positive: bool = False, nonneg: bool = False) -> float:
+            positive: bool = False, nonneg: bool = False, most: float = MAX_COORD_M) -> float:
+        """A finite number, |v| <= `most` (a length or coordinate within the plan's 10 km,
+        an angle within ten turns)."""
         if key not in table:
             if default is None:
                 raise self.fail(where, f"missing key {key!r}")
@@ -85,6 +93,8 @@ class _Ctx:
             raise self.fail(where, f"key {key!r} must be > 0, got {v!r}")
         if nonneg and v < 0:
             raise self.fail(where, f"key {key!r} must be >= 0, got {v!r}")
+        if abs(v) > most:
+            raise self.fail(where, f"key {key!r} must be at most {most:g} in size, got {v!r}")
         return float(v)
 
     def count(self, table: dict[str, Any], key: str, where: str, default: int | None = None,
@@ -142,31 +152,41 @@ def _coordinate(c: Any) -> bool:
     return _finite(c) and abs(c) <= MAX_COORD_M
 
 
-def _name(table: dict[str, Any], kind: str, i: int) -> str:
-    return str(table.get("name", f"{kind}[{i}]"))
+def _name(ctx: _Ctx, table: dict[str, Any], kind: str, i: int) -> str:
+    name = table.get("name", f"{kind}[{i}]")
+    if not isinstance(name, str) or not name:
+        raise ctx.fail(f"{kind}[{i}]", f"key 'name' must be a non-empty string, got {name!r}")
+    return name
 
 
 def _corridor(ctx: _Ctx, t: dict[str, Any], i: int, kind: str) -> Corridor:
-    where = f"{kind} {_name(t, kind, i)!r}"
+    where = f"{kind} {_name(ctx, t, kind, i)!r}"
     ctx.keys(t, _KEYS["corridor"], where)
-    width = ctx.num(t, "width_m", where, positive=True)
+    width = ctx.num(t, "width_m", where, positive=True, most=MAX_WIDTH_M)
+    if "arc" in t and "points_m" in t:
+        raise ctx.fail(where, "give 'points_m' or 'arc', not both")
     if "arc" in t:
         a = ctx.table(t, "arc", where)
         ctx.keys(a, _KEYS["arc"], where + " arc")
+        start, end = (ctx.num(a, k, where + " arc", most=MAX_ANGLE_DEG)
+                      for k in ("start_deg", "end_deg"))
+        if start == end:
+            raise ctx.fail(where + " arc", "start_deg and end_deg are the same: no arc")
         pts = arc_points(ctx.point(a, "center_m", where + " arc"),
-                         ctx.num(a, "radius_m", where, positive=True),
-                         ctx.num(a, "start_deg", where), ctx.num(a, "end_deg", where),
+                         ctx.num(a, "radius_m", where + " arc", positive=True), start, end,
                          ctx.count(a, "segments", where, default=24))
     else:
         pts = ctx.points(t, "points_m", where, 2)
-    return Corridor(_name(t, kind, i), width, tuple(pts), kind)
+    if any(math.dist(p, q) < 1e-6 for p, q in zip(pts[:-1], pts[1:], strict=True)):
+        raise ctx.fail(where, "two consecutive points are the same (a segment of no length)")
+    return Corridor(_name(ctx, t, kind, i), width, tuple(pts), kind)
 
 
 def _room_row(ctx: _Ctx, t: dict[str, Any], i: int) -> list[Room]:
-    where = f"room_row {_name(t, 'room_row', i)!r}"
+    where = f"room_row {_name(ctx, t, 'room_row', i)!r}"
     ctx.keys(t, _KEYS["room_row"], where)
     x0, y = ctx.num(t, "x0_m", where), ctx.num(t, "y_m", where)
-    w, d = ctx.num(t, "width_m", where, positive=True), ctx.num(t, "depth_m", where, positive=True)
+    w, d = (ctx.num(t, k, where, positive=True, most=MAX_WIDTH_M) for k in ("width_m", "depth_m"))
     count = ctx.count(t, "count", where)
     side = t.get("side", "+y")
     if side not in ("+y", "-y"):
@@ -181,60 +201,67 @@ def _room_row(ctx: _Ctx, t: dict[str, Any], i: int) -> list[Room]:
                 (xa + 0.7 * w, y + s * 0.75 * d), (xa + 0.3 * w, y + s * 0.75 * d))
         cab = ((xa + 0.05 * w, y + s * 0.25 * d), (xa + 0.2 * w, y + s * 0.25 * d),
                (xa + 0.2 * w, y + s * 0.45 * d), (xa + 0.05 * w, y + s * 0.45 * d))
-        rooms.append(Room(f"{_name(t, 'room_row', i)}{k + 1}", poly, ((xa + xb) / 2, y),
+        rooms.append(Room(f"{_name(ctx, t, 'room_row', i)}{k + 1}", poly, ((xa + xb) / 2, y),
                           (desk, cab)))
     return rooms
 
 
 def _parse(ctx: _Ctx, d: dict[str, Any]) -> Building:
     ctx.keys(d, _TOP, "top level")
+    for key in ("name", "description"):
+        if key in d and not isinstance(d[key], str):
+            raise ctx.fail("top level", f"key {key!r} must be a string, got {d[key]!r}")
     name = str(d.get("name", Path(ctx.source).stem))
     b = Building(name, ctx.source)
     for kind in ("corridor", "walkway"):
         b.corridors += [_corridor(ctx, t, i, kind) for i, t in enumerate(ctx.tables(d, kind))]
     for i, t in enumerate(ctx.tables(d, "room")):
-        where = f"room {_name(t, 'room', i)!r}"
+        where = f"room {_name(ctx, t, 'room', i)!r}"
         ctx.keys(t, _KEYS["room"], where)
         furn = t.get("furniture_m", [])
         if not isinstance(furn, list):
             raise ctx.fail(where, f"key 'furniture_m' must be a list of polygons, got {furn!r}")
-        b.rooms.append(Room(_name(t, "room", i), ctx.polygon(t, "polygon_m", where),
+        b.rooms.append(Room(_name(ctx, t, "room", i), ctx.polygon(t, "polygon_m", where),
                             ctx.point(t, "door_m", where),
                             tuple(ctx.polygon({"furniture_m": f}, "furniture_m", where)
                                   for f in furn)))
     for i, t in enumerate(ctx.tables(d, "room_row")):
         b.rooms += _room_row(ctx, t, i)
     for i, t in enumerate(ctx.tables(d, "hall")):
-        where = f"hall {_name(t, 'hall', i)!r}"
+        where = f"hall {_name(ctx, t, 'hall', i)!r}"
         ctx.keys(t, _KEYS["hall"], where)
-        b.halls.append(Hall(_name(t, "hall", i), ctx.polygon(t, "polygon_m", where),
+        b.halls.append(Hall(_name(ctx, t, "hall", i), ctx.polygon(t, "polygon_m", where),
                             tuple(ctx.points(t, "doors_m", where, 2))))
     for i, t in enumerate(ctx.tables(d, "wall")):
-        where = f"wall {_name(t, 'wall', i)!r}"
+        where = f"wall {_name(ctx, t, 'wall', i)!r}"
         ctx.keys(t, _KEYS["wall"], where)
-        b.walls.append(Wall(_name(t, "wall", i), tuple(ctx.points(t, "points_m", where, 2))))
+        b.walls.append(Wall(_name(ctx, t, "wall", i), tuple(ctx.points(t, "points_m", where, 2))))
     if "footprint_m" in d:
-        spacing = ctx.num(d, "grid_spacing_deg", "top level", default=90.0, nonneg=True)
+        spacing = ctx.num(d, "grid_spacing_deg", "top level", default=90.0, nonneg=True,
+                          most=360.0)
         if spacing and (spacing < 1 or abs(360.0 / spacing - round(360.0 / spacing)) > 1e-9):
             raise ctx.fail("top level", f"grid_spacing_deg must be 0 (no grid) or divide 360 "
                                         f"(at least 1 deg), got {spacing:g}")
         b.regions.append(Region(name, ctx.polygon(d, "footprint_m", "top level"),
-                                spacing, ctx.num(d, "grid_offset_deg", "top level", default=0.0)))
+                                spacing, ctx.num(d, "grid_offset_deg", "top level", default=0.0,
+                                                 most=MAX_ANGLE_DEG)))
     for i, t in enumerate(ctx.tables(d, "part")):
-        where = f"part {_name(t, 'part', i)!r}"
+        where = f"part {_name(ctx, t, 'part', i)!r}"
         ctx.keys(t, _KEYS["part"], where)
         if not isinstance(t.get("building"), str):
             raise ctx.fail(where, "key 'building' must be a plan name or path, got "
                                   f"{t.get('building')!r}")
         sub = _load_part(ctx, t["building"], where)
         merge(b, transformed(sub, ctx.point(t, "origin_m", where, (0.0, 0.0)),
-                             ctx.num(t, "rotation_deg", where, default=0.0),
-                             _name(t, "part", i) + "/"))
+                             ctx.num(t, "rotation_deg", where, default=0.0,
+                                     most=MAX_ANGLE_DEG),
+                             _name(ctx, t, "part", i) + "/"))
     if "transform" in d:
         t = ctx.table(d, "transform", "top level")
         ctx.keys(t, _KEYS["transform"], "transform")
         b = transformed(b, ctx.point(t, "origin_m", "transform", (0.0, 0.0)),
-                        ctx.num(t, "rotation_deg", "transform", default=0.0), "")
+                        ctx.num(t, "rotation_deg", "transform", default=0.0,
+                                most=MAX_ANGLE_DEG), "")
     return b
 
 
@@ -288,6 +315,26 @@ def _check(b: Building) -> None:
         for f in r.furniture_m:
             if not all(point_in_polygon(p, r.polygon_m) for p in f):
                 raise ValueError(f"{b.source}: room {r.name!r}: furniture is outside the room")
+    places = [("room", r.name, r.polygon_m, (r.door_m,)) for r in b.rooms]
+    places += [("hall", h.name, h.polygon_m, h.doors_m) for h in b.halls]
+    for kind, name, poly, doors in places:
+        for door in doors:
+            off = distance_to_polygon_edge(door, poly)
+            if off > DOOR_ON_WALL_M:
+                raise ValueError(f"{b.source}: {kind} {name!r}: door ({door[0]:g}, {door[1]:g}) "
+                                 f"m is {off:.2f} m from its walls (at most {DOOR_ON_WALL_M} m)")
+        for w in b.walls:  # movers cross halls and search rooms, as if no wall stood in them
+            if any(segment_enters_polygon(p, q, poly)
+                   for p, q in zip(w.points_m[:-1], w.points_m[1:], strict=True)):
+                raise ValueError(f"{b.source}: wall {w.name!r} goes through {kind} {name!r}")
+    for kind, names in (("corridor or walkway", [c.name for c in b.corridors
+                                                 if c.kind != "door"]),
+                        ("room", [r.name for r in b.rooms]), ("hall", [h.name for h in b.halls]),
+                        ("wall", [w.name for w in b.walls])):
+        twice = sorted({n for n in names if names.count(n) > 1})
+        if twice:
+            raise ValueError(f"{b.source}: {kind} name(s) {', '.join(map(repr, twice))} given "
+                             "twice (each names one element)")
 
 
 def building_from_dict(d: dict[str, Any], source: str = "<dict>") -> Building:

@@ -34,7 +34,10 @@ class Graph:
     room_doors: dict[int, list[str]] = field(default_factory=dict)  # corridor node -> rooms
 
     def node_near(self, p: Point) -> int:
-        return min(range(len(self.nodes)), key=lambda i: math.dist(self.nodes[i], p))
+        """The node nearest `p` that leads somewhere without entering a room (a room's door
+        end leads only into its room: a route from there has nowhere to go)."""
+        return min((i for i in range(len(self.nodes)) if self.neighbours(i)),
+                   key=lambda i: math.dist(self.nodes[i], p))
 
     def neighbours(self, n: int, allow_rooms: bool = False) -> list[tuple[int, int]]:
         """(neighbour, edge id) pairs; the links into rooms only when `allow_rooms`."""

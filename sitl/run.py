@@ -43,8 +43,12 @@ def main_run(argv: list[str] | None = None) -> int:
         return 0
     if not args.scenario:
         ap.error("SCENARIO required (--list shows them)")
+    out = Path(args.out)
+    blocked = next((q for q in (out, *out.parents) if q.exists() and not q.is_dir()), None)
+    if blocked is not None:  # said before the simulation runs, not after it
+        ap.error(f"--out: {blocked} is a file, not a folder (for {out})")
     try:
-        meta = run_scenario(args.scenario, args.out)
+        meta = run_scenario(args.scenario, out)
     except (ValueError, OSError) as exc:
         from hde_link.cli import print_error
 

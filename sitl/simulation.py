@@ -14,6 +14,7 @@ from hde_link.sitl.behaviour import Leg, plan
 from hde_link.sitl.building import Building
 from hde_link.sitl.building_load import load_building
 from hde_link.sitl.errors import GyroErrors
+from hde_link.sitl.geometry import distance_to_polygon_edge, point_in_polygon
 from hde_link.sitl.graph import build_graph
 from hde_link.sitl.robot import Motion, OdometryLog, drive, wheel_odometry
 from hde_link.sitl.scenario import Scenario, load_scenario
@@ -62,6 +63,12 @@ def simulate(scenario: Scenario | str | Path) -> Recording:
         raise ValueError(f"{sc.source}: start.position_m: ({x:g}, {y:g}) m is outside building "
                          f"{b.name!r} ({b.source}): more than {START_REACH_M:g} m from every "
                          "corridor, room and hall")
+    room = next((r.name for r in b.rooms if point_in_polygon((x, y), r.polygon_m)
+                 and distance_to_polygon_edge((x, y), r.polygon_m) > START_REACH_M), None)
+    if room is not None:
+        raise ValueError(f"{sc.source}: start.position_m: ({x:g}, {y:g}) m is inside room "
+                         f"{room!r} of {b.name!r}: movers start on a corridor or in a hall "
+                         "(rooms are visited from there)")
     rng_plan, rng_gait, rng_err, rng_meas = (np.random.default_rng(s) for s in
                                              np.random.SeedSequence(sc.seed).spawn(4))
     g = build_graph(b)

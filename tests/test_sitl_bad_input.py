@@ -88,6 +88,22 @@ def test_start_outside_the_building_is_refused(mover, position):
         simulate(sc)
 
 
+def test_a_start_inside_a_room_is_refused_and_one_by_a_door_runs():
+    sc = scenario_from_dict({**BASE, "start": {"position_m": [5, 10]}}, "s.toml")
+    with pytest.raises(ValueError, match=r"s\.toml: start\.position_m: \(5, 10\) m is inside "
+                                         r"room 'S1' of 'office': movers start on a corridor"):
+        simulate(sc)  # an IndexError before
+    sc = scenario_from_dict({**BASE, "start": {"position_m": [60, 30]}}, "s.toml")
+    assert simulate(sc).legs  # the nearest node is a room's door: the route starts beside it
+
+
+def test_an_output_folder_that_is_a_file_is_refused_before_the_run(tmp_path, capsys):
+    (tmp_path / "afile").write_text("")
+    with pytest.raises(SystemExit):
+        main_run(["office_walk", "--out", str(tmp_path / "afile" / "sub")])
+    assert "--out: " in capsys.readouterr().err and not (tmp_path / "afile").is_dir()
+
+
 def test_every_packaged_scenario_starts_inside_its_building_and_runs():
     for n in scenario_names():
         sc = load_scenario(n)
@@ -125,6 +141,28 @@ def test_cli_reports_a_bad_scenario_without_a_traceback(tmp_path, capsys):
     ({"corridor": [{"name": "c", "width_m": 2, "arc": 3}]}, "corridor 'c': key 'arc' must be"),
     ({"room": [{"name": "r", "polygon_m": [[0, 1], [4, 1], [4, 5], [0, 5]], "door_m": 7}]},
      r"room 'r': key 'door_m' must be an \[x, y\] pair within \+-10000 m, got 7"),
+    # found by an adversarial run of plans (2026-12-21): accepted before, impossible
+    ({"room": [{"name": "r", "polygon_m": [[0, 1], [4, 1], [4, 5], [0, 5]],
+                "door_m": [20, 1.5]}]}, r"room 'r': door \(20, 1\.5\) m is 16\.00 m from its"),
+    ({"room": [{"name": "r", "polygon_m": [[0, 1], [4, 1], [4, 5], [0, 5]], "door_m": [2, 1]}],
+      "wall": [{"name": "w", "points_m": [[1, 3], [3, 3]]}]}, r"wall 'w' goes through room 'r'"),
+    ({"corridor": [*PLAN["corridor"], {"name": "main", "width_m": 2,
+                                        "points_m": [[0, 0], [0, 10]]}]},
+     r"corridor or walkway name\(s\) 'main' given twice"),
+    ({"corridor": [{"name": "c", "width_m": 1e6, "points_m": [[0, 0], [40, 0]]}]},
+     r"corridor 'c': key 'width_m' must be at most 1000 in size"),
+    ({"corridor": [{"name": "c", "width_m": 2, "points_m": [[0, 0], [0, 0], [40, 0]]}]},
+     r"corridor 'c': two consecutive points are the same"),
+    ({"corridor": [{"name": "c", "width_m": 2, "points_m": [[0, 0], [40, 0]],
+                    "arc": {"center_m": [0, 0], "radius_m": 5, "start_deg": 0,
+                            "end_deg": 90}}]}, r"corridor 'c': give 'points_m' or 'arc'"),
+    ({"corridor": [{"name": "c", "width_m": 2, "arc": {"center_m": [0, 0], "radius_m": 5,
+                                                       "start_deg": 10, "end_deg": 10}}]},
+     r"corridor 'c' arc: start_deg and end_deg are the same"),
+    ({"grid_spacing_deg": 1e300}, r"key 'grid_spacing_deg' must be at most 360"),
+    ({"name": [1, 2]}, r"top level: key 'name' must be a string"),
+    ({"corridor": [{"name": 5, "width_m": 2, "points_m": [[0, 0], [40, 0]]}]},
+     r"corridor\[0\]: key 'name' must be a non-empty string, got 5"),
 ])
 def test_bad_building_names_the_element(change, pattern):
     with pytest.raises(ValueError, match=rf"^b\.toml: .*{pattern}"):
