@@ -224,9 +224,15 @@ def _imu_walk_figures(rec: Recording, methods: tuple[str, ...]) -> dict[str, Any
     prof = load_profile("foot")
     with tempfile.TemporaryDirectory(prefix="hde-link-imu-walk-") as tmp:
         imu = Path(write_recording(rec, Path(tmp))["files"]["imu"])
-        imu_rec, notes = read_for_replay(imu)
-        for m in methods:
-            track = replay_recording(imu_rec, imu, prof.with_method(m).core, prof.pdr, notes)
+        try:
+            imu_rec, notes = read_for_replay(imu)
+            tracks = [replay_recording(imu_rec, imu, prof.with_method(m).core, prof.pdr, notes)
+                      for m in methods]
+        except ValueError as exc:  # named by the scenario, not the temporary file
+            raise ValueError(f"{rec.scenario.source} (seed {rec.scenario.seed}): the foot PDR "
+                             "cannot replay its simulated IMU: "
+                             f"{str(exc).removeprefix(str(imu) + ': ')}") from None
+        for m, track in zip(methods, tracks, strict=True):
             ref = reference_beside(imu, track, "imu-csv")
             assert ref is not None  # the truth was written beside it
             rpe = math.hypot(track.x_m[-1] - ref.x_m[-1], track.y_m[-1] - ref.y_m[-1])

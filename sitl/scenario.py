@@ -69,11 +69,15 @@ LIMITS: dict[str, tuple[float, float]] = {
     # recording overflows, or is not one any sensor makes: the replay refuses it)
     "sensor_params.arw_deg_rt_h": (0.0, 100.0),
     "sensor_params.bias_instability_deg_h": (0.0, 10000.0),
-    "sensor_params.turn_on_bias_deg_s": (0.0, 100.0),
+    # a turn-on bias up to 30 deg/s (a consumer part's datasheet gives +-20 at most), an
+    # accelerometer noise up to 0.02 m/s^2/rt(Hz) (five times the poorest MEMS part's 0.004):
+    # more leaves the foot PDR no standstill to find at 150 Hz (0.05 did), and no real
+    # sensor is that poor
+    "sensor_params.turn_on_bias_deg_s": (0.0, 30.0),
     "sensor_params.temp_coef_deg_s_c": (0.0, 1.0),
     "sensor_params.scale_factor_ppm": (0.0, 1e5),
     "sensor_params.g_sens_deg_s_g": (0.0, 10.0),
-    "sensor_params.accel_noise_m_s2_rt_hz": (0.0, 1.0),
+    "sensor_params.accel_noise_m_s2_rt_hz": (0.0, 0.02),
     "sensor_params.accel_bias_m_s2": (0.0, 5.0),
     "sensor_params.stride_length_scale": (0.0, 0.5),
     "sensor_params.stride_length_noise_m": (0.0, 0.5),
@@ -222,13 +226,17 @@ def scenario_from_dict(d: dict[str, Any], source: str = "<dict>") -> Scenario:
             raise _fail(source, f"gait.{sd}", f"must be at most {MAX_SPREAD:g} x gait.{mean} "
                         f"({getattr(gait, mean):g}), got {getattr(gait, sd):g}: a wider spread "
                         "draws strides of negative length or duration")
+    swing = _apply(source, "swing", SwingModel(), d.get("swing", {}))
+    if swing.min_swing_s > swing.max_swing_s:
+        raise _fail(source, "swing.min_swing_s", f"must be at most swing.max_swing_s "
+                    f"({swing.max_swing_s:g}), got {swing.min_swing_s:g}")
     return Scenario(
         name=d.get("name", Path(source).stem), source=source, building=d["building"],
         mover=mover, behaviour_name=beh_name, behaviour=beh, imu=imu, odometry=odo,
         duration_s=duration, seed=seed, bias_time_s=bias_time,
         gait=gait,
         drive=_apply(source, "drive", drive, d.get("drive", {})),
-        swing=_apply(source, "swing", SwingModel(), d.get("swing", {})),
+        swing=swing,
         temperature=_apply(source, "temperature", Temperature(), d.get("temperature", {})))
 
 

@@ -59,6 +59,10 @@ PLAN = {"footprint_m": [[-5, -5], [50, -5], [50, 20], [-5, 20]],
      r"behaviour_params\.room_visit_prob: must be between 0 and 1"),
     ({"behaviour_params": {"stand_s": [10, 1]}},
      r"behaviour_params\.stand_s: must be \[low, high\] with low <= high, got \[10, 1\]"),
+    ({"swing": {"min_swing_s": 2, "max_swing_s": 0.1}},
+     r"swing\.min_swing_s: must be at most swing\.max_swing_s \(0\.1\), got 2"),
+    ({"mover": "imu_walker", "sensor_params": {"turn_on_bias_deg_s": 100}},
+     r"sensor_params\.turn_on_bias_deg_s: must be between 0 and 30"),
     ({"sensor_params": {"rate_hz": float("nan")}},
      r"sensor_params\.rate_hz: must be a finite number, got nan"),
     # a name that would write outside --out
@@ -181,3 +185,15 @@ def test_building_file_not_utf8_names_file_and_line(tmp_path):
     p.write_bytes(b'name = "\xff"\n')
     with pytest.raises(ValueError, match=r"b\.toml:1: not UTF-8 text"):
         load_building(str(p))
+
+
+def test_a_simulated_imu_the_pdr_cannot_replay_is_named_by_its_scenario(tmp_path):
+    from hde_link.sitl.evaluate import score_scenario
+
+    p = tmp_path / "noisy.toml"
+    p.write_text('building = "office"\nmover = "imu_walker"\nduration_s = 60\nseed = 3\n'
+                 'bias_time_s = 25\n[sensor_params]\naccel_noise_m_s2_rt_hz = 0.02\n'
+                 'rate_hz = 2000\n')
+    with pytest.raises(ValueError, match=r"noisy\.toml \(seed 3\): the foot PDR cannot replay "
+                                         r"its simulated IMU: no standstill at the start"):
+        score_scenario(str(p))  # named the temporary .imu.csv and --gyro-unit before
