@@ -230,12 +230,18 @@ def scenario_from_dict(d: dict[str, Any], source: str = "<dict>") -> Scenario:
     if swing.min_swing_s > swing.max_swing_s:
         raise _fail(source, "swing.min_swing_s", f"must be at most swing.max_swing_s "
                     f"({swing.max_swing_s:g}), got {swing.min_swing_s:g}")
+    drive = _apply(source, "drive", drive, d.get("drive", {}))
+    if mover in ("robot", "segway"):  # the route is planned at the speed it is driven at
+        if "speed_m_s" in d.get("behaviour_params", {}):
+            raise _fail(source, "behaviour_params.speed_m_s", f"a {mover} drives at "
+                        "drive.speed_m_s: give its speed there")
+        beh = replace(beh, speed_m_s=drive.speed_m_s)
     return Scenario(
         name=d.get("name", Path(source).stem), source=source, building=d["building"],
         mover=mover, behaviour_name=beh_name, behaviour=beh, imu=imu, odometry=odo,
         duration_s=duration, seed=seed, bias_time_s=bias_time,
         gait=gait,
-        drive=_apply(source, "drive", drive, d.get("drive", {})),
+        drive=drive,
         swing=swing,
         temperature=_apply(source, "temperature", Temperature(), d.get("temperature", {})))
 

@@ -59,6 +59,8 @@ PLAN = {"footprint_m": [[-5, -5], [50, -5], [50, 20], [-5, 20]],
      r"behaviour_params\.room_visit_prob: must be between 0 and 1"),
     ({"behaviour_params": {"stand_s": [10, 1]}},
      r"behaviour_params\.stand_s: must be \[low, high\] with low <= high, got \[10, 1\]"),
+    ({"mover": "robot", "behaviour_params": {"speed_m_s": 10}},
+     r"behaviour_params\.speed_m_s: a robot drives at drive\.speed_m_s"),
     ({"swing": {"min_swing_s": 2, "max_swing_s": 0.1}},
      r"swing\.min_swing_s: must be at most swing\.max_swing_s \(0\.1\), got 2"),
     ({"mover": "imu_walker", "sensor_params": {"turn_on_bias_deg_s": 100}},
@@ -197,3 +199,13 @@ def test_a_simulated_imu_the_pdr_cannot_replay_is_named_by_its_scenario(tmp_path
     with pytest.raises(ValueError, match=r"noisy\.toml \(seed 3\): the foot PDR cannot replay "
                                          r"its simulated IMU: no standstill at the start"):
         score_scenario(str(p))  # named the temporary .imu.csv and --gyro-unit before
+
+
+def test_a_robot_s_route_is_planned_at_the_speed_it_drives():
+    """A route planned at the walkers' 1.25 m/s (or a behaviour speed) and driven at the
+    drive's took 1806 s for 120 s asked."""
+    sc = scenario_from_dict({**BASE, "mover": "robot", "duration_s": 120,
+                             "drive": {"speed_m_s": 2.0}}, "s.toml")
+    assert sc.behaviour.speed_m_s == 2.0
+    motion = simulate(sc).motion
+    assert motion is not None and 100 < motion.t_s[-1] - motion.t_s[0] < 240
