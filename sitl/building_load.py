@@ -362,12 +362,18 @@ def _read_toml(p: Path) -> dict[str, Any]:
         raise ValueError(f"{p}: not valid TOML ({exc})") from None
 
 
-def _raw_file(name: str, referrer: str) -> Path:
+def _raw_file(name: str, referrer: str, beside: Path | None = None) -> Path:
+    """The plan file `name` stands for: a `.toml` path (relative: beside the file that names
+    it, `beside`, else from the current folder) or a shipped plan's name."""
     p = Path(name)
     if p.suffix == ".toml":
-        if not is_file(p):
-            raise ValueError(f"{referrer}: building file {name!r} not found")
-        return p
+        tried = [beside / p] if beside is not None and not p.is_absolute() else []
+        tried.append(p)
+        found = next((q for q in tried if is_file(q)), None)
+        if found is None:
+            raise ValueError(f"{referrer}: building file {name!r} not found (looked for "
+                             f"{' and '.join(str(q) for q in dict.fromkeys(tried))})")
+        return found
     cand = BUILDINGS_DIR / f"{name}.toml"
     if not is_file(cand):
         known = ", ".join(sorted(f.stem for f in BUILDINGS_DIR.glob("*.toml")))
@@ -377,22 +383,24 @@ def _raw_file(name: str, referrer: str) -> Path:
 
 def _load_part(ctx: _Ctx, name: str, where: str) -> Building:
     """A sub-building for a part, without door links (added once on the whole plan)."""
-    p = _raw_file(name, ctx.source)
+    p = _raw_file(name, ctx.source, Path(ctx.source).parent)
     if p.resolve() in ctx.chain:
         files = " -> ".join(str(f) for f in (*ctx.chain, p.resolve()))
         raise ctx.fail(where, f"building {name!r} includes itself ({files})")
     return _parse(_Ctx(str(p), ctx.chain), _read_toml(p))
 
 
-def load_building(name_or_path: str, referrer: str = "load_building") -> Building:
-    """Load a plan by name (`sitl/buildings/NAME.toml`) or by path to a TOML file.
+def load_building(name_or_path: str, referrer: str = "load_building",
+                  beside: Path | None = None) -> Building:
+    """Load a plan by name (`sitl/buildings/NAME.toml`) or by path to a TOML file (a
+    relative one looked for in `beside`, the folder of the file that names it, first).
     `referrer` (the scenario file and key that name it) starts the message of an unknown one.
 
     Raises:
         ValueError: unknown building or missing file, unknown key, bad value or impossible
             geometry.
     """
-    return _load_path(_raw_file(name_or_path, referrer))
+    return _load_path(_raw_file(name_or_path, referrer, beside))
 
 
 @lru_cache(maxsize=32)

@@ -57,7 +57,7 @@ def simulate(scenario: Scenario | str | Path) -> Recording:
     if not isinstance(scenario, Scenario | str | Path):
         raise ValueError(f"scenario: {scenario!r} is not a Scenario, a name or a path")
     sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
-    b = load_building(sc.building, f"{sc.source}: building")
+    b = load_building(sc.building, f"{sc.source}: building", Path(sc.source).parent)
     x, y = sc.behaviour.start_m
     if b.element_at((x, y), margin_m=START_REACH_M) is None:
         raise ValueError(f"{sc.source}: start.position_m: ({x:g}, {y:g}) m is outside building "

@@ -209,3 +209,18 @@ def test_a_robot_s_route_is_planned_at_the_speed_it_drives():
     assert sc.behaviour.speed_m_s == 2.0
     motion = simulate(sc).motion
     assert motion is not None and 100 < motion.t_s[-1] - motion.t_s[0] < 240
+
+
+def test_a_plan_named_by_a_relative_path_is_found_beside_the_scenario(tmp_path, monkeypatch):
+    from hde_link.sitl.building_load import BUILDINGS_DIR
+
+    (tmp_path / "plans").mkdir()
+    (tmp_path / "plans" / "mine.toml").write_text((BUILDINGS_DIR / "office.toml").read_text())
+    sc = tmp_path / "walk.toml"
+    sc.write_text('building = "plans/mine.toml"\nmover = "walker"\nduration_s = 60\nseed = 1\n')
+    monkeypatch.chdir("/")  # not from the current folder
+    assert simulate(str(sc)).building.name == "office"
+    sc.write_text('building = "plans/gone.toml"\nmover = "walker"\nduration_s = 60\nseed = 1\n')
+    with pytest.raises(ValueError, match=r"building file 'plans/gone\.toml' not found \(looked "
+                                         r"for .*plans/gone\.toml and plans/gone\.toml\)"):
+        simulate(str(sc))
