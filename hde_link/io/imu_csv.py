@@ -355,7 +355,9 @@ def _all_at_once(path: Path, head_line: int, text: str, start: int,
     `head_line`). Else None: they are read row by row, which names what is wrong or
     repairs it. Where both read a cell they read the same double (both round correctly);
     numpy refuses what Python's float() alone takes (digits of other scripts), and that
-    goes row by row."""
+    goes row by row. numpy reads the file again rather than `text` (from the page cache:
+    a StringIO of the text held 300 MB for a 50 MB file); the row count taken from `text`
+    makes sure both saw the same lines."""
     if (_NOT_SPACE.search(text, start) is None or text.find('"', start) >= 0
             or text.find("_", start) >= 0):
         return None
