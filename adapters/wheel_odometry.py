@@ -52,16 +52,20 @@ class Increment:
         if (type(self.duration_s) is float and type(self.dpsi_rad) is float
                 and type(self.dx_m) is float and type(self.dy_m) is float):
             return self  # the live path: no tuple, no call
-        return Increment(*real_numbers(("duration_s", "dpsi_rad", "dx_m", "dy_m"), (
-            self.duration_s, self.dpsi_rad, self.dx_m, self.dy_m)))
+        return Increment(*self._floats())
+
+    def _floats(self) -> tuple[float, ...]:
+        """The four fields as floats (`real_numbers`: ValueError naming one that is not a
+        real number)."""
+        return real_numbers(("duration_s", "dpsi_rad", "dx_m", "dy_m"), (
+            self.duration_s, self.dpsi_rad, self.dx_m, self.dy_m))
 
     def problem(self) -> str | None:
         """Why no mover makes this increment (a field that is not a finite real number, a
         negative or week-long duration, a heading change or travel beyond an `Interval`'s
         bounds), or None when it is fine."""
         try:
-            d, a, x, y = real_numbers(("duration_s", "dpsi_rad", "dx_m", "dy_m"), (
-                self.duration_s, self.dpsi_rad, self.dx_m, self.dy_m))
+            d, a, x, y = self._floats()
         except ValueError as exc:
             return str(exc)
         # NaN fails every comparison, so this also refuses what is not finite
