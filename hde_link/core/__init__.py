@@ -154,8 +154,13 @@ def _unrunnable() -> ValueError:
 
 def _correction(index: int, row: np.ndarray) -> Correction:
     heading, raw, dpsi, drift, atten, straight, compliant, suspended = row.tolist()
-    return Correction(index, heading, raw, dpsi, drift, atten, straight > 0, compliant > 0,
-                      suspended > 0)
+    # tuple.__new__: the named tuple's own __new__ (a Python function) costs 0.3 us of the
+    # 3 us a live `push` takes; the fields are the same
+    return _new_tuple(Correction, (index, heading, raw, dpsi, drift, atten, straight > 0,
+                                   compliant > 0, suspended > 0))
+
+
+_new_tuple = tuple.__new__
 
 
 def _as_floats(interval: Interval) -> tuple[float, float, float]:
