@@ -85,6 +85,7 @@ def _check_json(args: argparse.Namespace) -> None:
 
 
 def run_robot(args: argparse.Namespace) -> int:
+    from hde_link.eval_foot import format_notes
     from hde_link.eval_robot import format_table, logs_with_references
     from hde_link.profiles_load import load_profile
 
@@ -109,7 +110,11 @@ def run_robot(args: argparse.Namespace) -> int:
         print(format_table(rows))
     if args.filter_seeds:
         results["pf_seeds"], results["pf_seeds_late"] = _pf_seeds(args, prof)
-    for row in next(iter(results.values())):
+    first = next(iter(results.values()))
+    notes = format_notes(first, "log")  # about the logs: the same for every method
+    if notes:
+        print("\n" + notes)
+    for row in first:
         unused = row["reference_poses"] - row["reference_poses_at_log"]
         if unused:
             print(f"note: {row['log']}.reference.csv: {unused} of {row['reference_poses']} "

@@ -237,9 +237,11 @@ def format_table(rows: list[dict[str, object]]) -> str:
     return "\n".join(lines)
 
 
-def format_notes(rows: list[dict[str, object]]) -> str:
-    """A `note:` line for every walk whose IMU samples were repaired ("" when none was)."""
-    return "\n".join(f"note: {r['walk']}: {r['note']}" for r in rows if r.get("note"))
+def format_notes(rows: list[dict[str, object]], name_key: str = "walk") -> str:
+    """A `note:` line for every recording (named by row[name_key]) whose reading found
+    something worth a word ("" when none did): repaired IMU samples, a robot log's
+    timestamps."""
+    return "\n".join(f"note: {r[name_key]}: {r['note']}" for r in rows if r.get("note"))
 
 
 def hde_corrector(method: str | None = None) -> HeadingFn:

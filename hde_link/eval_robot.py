@@ -203,7 +203,8 @@ def evaluate_dir(data_dir: str | Path, settings: Settings, **replay_opts: object
     rows = []
     for name, log, ref_path in logs_with_references(data_dir):
         track = replay_carmen(log, settings, **replay_opts)  # type: ignore[arg-type]
-        rows.append({"log": name, **_score_named(track, read_reference(ref_path), ref_path)})
+        rows.append({"log": name, **_score_named(track, read_reference(ref_path), ref_path),
+                     "note": "; ".join(track.notes)})
     return rows
 
 

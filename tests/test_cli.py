@@ -686,6 +686,21 @@ def test_eval_robot_notes_reference_poses_the_log_does_not_have(
     assert (row["reference_poses"], row["reference_poses_at_log"]) == (722, 720)  # counts
 
 
+def test_eval_robot_says_what_reading_a_log_found(tmp_path: Path,
+                                                  capsys: pytest.CaptureFixture[str]) -> None:
+    folder = _log_with_reference(tmp_path)
+    log = folder / "run.odom.log"
+    lines = log.read_text().splitlines()
+    lines[5] = lines[4]  # a timestamp that stands still (and no move: no jump)
+    log.write_text("\n".join(lines) + "\n")
+    out_json = tmp_path / "scores.json"
+    assert main(["eval", "robot", str(folder), "--method", "none", "--json", str(out_json)]) == 0
+    out = capsys.readouterr().out
+    assert "note: run: timestamp stands still at 1 ODOM line(s), first at line 6" in out
+    assert "timestamp stands still" in json.loads(out_json.read_text())["results"]["none"][0][
+        "note"]
+
+
 @pytest.mark.parametrize(("content", "said"), [
     (b"\x1f\x8b\x08\x00rest", r"x\.log: gzip-compressed: uncompress it first \(gunzip\)"),
     (b"odom_index,x_m,y_m,theta_rad\n0,0,0,0\n", r"x\.log:1: a reference \(its header "
