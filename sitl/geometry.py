@@ -83,6 +83,72 @@ def segment_enters_polygon(a: Point, b: Point, poly: Sequence[Point]) -> bool:
                for q in (a, b, mid))
 
 
+def _deep_inside(p: Point, poly: Sequence[Point], margin_m: float) -> bool:
+    return point_in_polygon(p, poly) and distance_to_polygon_edge(p, poly) > margin_m
+
+
+def polygons_overlap_at(pa: Sequence[Point], pb: Sequence[Point],
+                        margin_m: float) -> Point | None:
+    """A point where the areas of pa and pb overlap by more than `margin_m`, or None.
+
+    Polygons that share an edge, touch, or overlap by at most `margin_m` give None. Each
+    outline is cut where it meets the other's; a corner or the middle of a piece that lies
+    inside the other polygon, more than `margin_m` from its outline, is an overlap. When
+    neither outline enters the other, the floors are apart or the same: a point just inside
+    pa's longest edge tells which.
+    """
+    if any(min(c[k] for c in pa) >= max(c[k] for c in pb) - margin_m or
+           min(c[k] for c in pb) >= max(c[k] for c in pa) - margin_m for k in (0, 1)):
+        return None  # the bounding boxes overlap by at most the margin
+    for p, q in ((pa, pb), (pb, pa)):
+        n, m = len(p), len(q)
+        for i in range(n):
+            a, b = p[i], p[(i + 1) % n]
+            ts = {0.0, 1.0}
+            for k in range(m):
+                hit = intersection_params(a, b, q[k], q[(k + 1) % m])
+                if hit is not None:
+                    ts.add(hit[0])
+            cuts = sorted(ts)
+            for t in cuts + [(t0 + t1) / 2 for t0, t1 in zip(cuts[:-1], cuts[1:], strict=True)]:
+                pt = (a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1]))
+                if _deep_inside(pt, q, margin_m):
+                    return pt
+    i = max(range(len(pa)), key=lambda k: math.dist(pa[k], pa[(k + 1) % len(pa)]))
+    (ax, ay), (bx, by) = pa[i], pa[(i + 1) % len(pa)]
+    length_m = math.hypot(bx - ax, by - ay)
+    inward = 2 * margin_m / length_m * (1.0 if polygon_area_m2(pa) > 0 else -1.0)
+    pt = ((ax + bx) / 2 - inward * (by - ay), (ay + by) / 2 + inward * (bx - ax))
+    return pt if _deep_inside(pt, pa, margin_m) and _deep_inside(pt, pb, margin_m) else None
+
+
+def alongside(a: Point, b: Point, u: Point, v: Point,
+              within_m: float) -> tuple[float, Point] | None:
+    """(length_m, middle) of the part of segment u-v within `within_m` of segment a-b and
+    beside it (between the perpendiculars at a and b); length_m is measured along a-b, so a
+    part across a-b counts little and one along it counts in full. None: no part is there."""
+    length_ab = math.dist(a, b)
+    ex, ey = (b[0] - a[0]) / length_ab, (b[1] - a[1]) / length_ab
+
+    def along_across(p: Point) -> tuple[float, float]:
+        dx, dy = p[0] - a[0], p[1] - a[1]
+        return dx * ex + dy * ey, dy * ex - dx * ey
+
+    (s0, y0), (s1, y1) = along_across(u), along_across(v)
+    lo, hi = 0.0, 1.0  # the part is u + k (v - u) for k in [lo, hi]
+    for f0, f1, low, high in ((s0, s1, 0.0, length_ab), (y0, y1, -within_m, within_m)):
+        if f0 == f1:
+            if not low <= f0 <= high:
+                return None
+            continue
+        k0, k1 = sorted(((low - f0) / (f1 - f0), (high - f0) / (f1 - f0)))
+        lo, hi = max(lo, k0), min(hi, k1)
+    if lo > hi:
+        return None
+    k = (lo + hi) / 2
+    return abs(s1 - s0) * (hi - lo), (u[0] + k * (v[0] - u[0]), u[1] + k * (v[1] - u[1]))
+
+
 def polygon_area_m2(poly: Sequence[Point]) -> float:
     """Signed area (positive counter-clockwise), m^2."""
     n = len(poly)

@@ -1,0 +1,59 @@
+"""Plane geometry of the floor plans: where two areas overlap, where a wall runs beside a line."""
+
+from __future__ import annotations
+
+import pytest
+from hde_link.sitl.geometry import alongside, polygons_overlap_at
+
+SQUARE = [(0.0, 0.0), (4.0, 0.0), (4.0, 4.0), (0.0, 4.0)]
+
+
+def _box(x0, y0, x1, y1):
+    return [(x0, y0), (x1, y0), (x1, y1), (x0, y1)]
+
+
+@pytest.mark.parametrize("other", [
+    _box(4, 0, 8, 4),  # side by side: one wall
+    _box(4, 1, 6, 2),  # a small room against the wall of a big one
+    _box(4, 4, 6, 6),  # corner to corner
+    _box(10, 0, 14, 4),  # apart
+    _box(3.95, 0, 8, 4),  # 5 cm over: within the 0.1 m margin
+    [(4, 4), (6, 4), (6, 6)],  # a triangle touching a corner
+])
+def test_areas_that_touch_or_barely_overlap_do_not_overlap(other):
+    assert polygons_overlap_at(SQUARE, other, 0.1) is None
+    assert polygons_overlap_at(other, SQUARE, 0.1) is None
+
+
+@pytest.mark.parametrize("other", [
+    _box(3, 0, 8, 4),  # 1 m over
+    _box(2, 0, 6, 4),  # outlines meet only at corners and along walls
+    _box(1, 1, 2, 2),  # inside
+    _box(-1, -1, 5, 5),  # around
+    _box(1, -1, 3, 5),  # across: no corner of either is inside the other
+    SQUARE,  # the same twice
+    SQUARE[::-1],  # the same, clockwise
+    [(0, 0), (0, 0), (2, 0), (4, 0), (4, 4), (0, 4)],  # the same, a corner given twice
+])
+def test_areas_that_overlap_give_a_point_inside_both(other):
+    for a, b in ((SQUARE, other), (other, SQUARE)):
+        at = polygons_overlap_at(a, b, 0.1)
+        assert at is not None
+        assert -1e-9 <= at[0] <= 4 + 1e-9 and -1e-9 <= at[1] <= 4 + 1e-9
+
+
+def test_an_l_shaped_hall_and_the_room_in_its_notch():
+    ell = [(0, 0), (6, 0), (6, 2), (2, 2), (2, 6), (0, 6)]
+    assert polygons_overlap_at(ell, _box(2, 2, 6, 6), 0.1) is None
+    assert polygons_overlap_at(ell, _box(1, 1, 5, 5), 0.1) is not None
+
+
+def test_alongside_measures_the_part_of_a_wall_beside_a_line_along_it():
+    a, b = (0.0, 0.0), (10.0, 0.0)
+    length_m, middle = alongside(a, b, (-5, 0.2), (20, 0.2), 0.5)
+    assert length_m == pytest.approx(10.0) and middle == pytest.approx((5.0, 0.2))
+    assert alongside(a, b, (2, 0.6), (8, 0.6), 0.5) is None  # beside, but farther off
+    assert alongside(a, b, (12, 0), (20, 0), 0.5) is None  # on the line, past its end
+    assert alongside(a, b, (5, -3), (5, 3), 0.5)[0] == pytest.approx(0.0)  # across
+    assert alongside(a, b, (4, -1), (6, 1), 0.5)[0] == pytest.approx(1.0)  # 45 deg across
+    assert alongside(a, b, (5, 0.1), (5, 0.1), 0.5)[0] == 0.0  # a wall of no length
