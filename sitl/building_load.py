@@ -16,11 +16,13 @@ from typing import Any
 from hde_link.sitl.building import Building, Corridor, Hall, Region, Room, Wall, merge, transformed
 from hde_link.sitl.geometry import (
     Point,
+    alongside,
     arc_points,
     distance_to_polygon_edge,
     intersection_params,
     point_in_polygon,
     polygon_area_m2,
+    polygons_overlap_at,
     project,
     segment_enters_polygon,
     segments_cross,
@@ -39,6 +41,15 @@ MAX_WIDTH_M, MAX_ANGLE_DEG = 1000.0, 3600.0
 #: A room's or hall's door farther than this from its outline is not in its walls, m (a
 #: round hall's outline is a polygon: its doors stand up to 0.2 m off it)
 DOOR_ON_WALL_M = 0.5
+#: Rooms and halls may overlap by this much, m: neighbours share a wall's line, and one drawn
+#: to the far face of a wall (0.1 m thick) or rounded to the decimetre reaches this far over
+OVERLAP_M = 0.1
+#: A wall nearer a corridor's centre line than this part of its width, along more than
+#: WALL_ALONG_CENTRE_M of it, stands in the movers' way: robots drive the centre line and
+#: walkers wander about it (0.11 m 1-sigma, `wander_m` in walker_footfall), while a wall at
+#: the corridor's side is 0.5 of its width off (0.25: halfway, sides drawn a little in are
+#: fine). Shorter stretches are wall ends and corners at junctions.
+WALL_OFF_CENTRE_OF_WIDTH, WALL_ALONG_CENTRE_M = 0.25, 0.5
 
 _TOP = {"name", "description", "grid_spacing_deg", "grid_offset_deg", "footprint_m",
         "transform", "corridor", "walkway", "room", "room_row", "hall", "wall", "part"}
@@ -305,6 +316,17 @@ def _check(b: Building) -> None:
                         raise ValueError(f"{b.source}: {c.kind} {c.name!r} goes through wall "
                                          f"{w.name!r} at ({p[0] + t * (q[0] - p[0]):.1f}, "
                                          f"{p[1] + t * (q[1] - p[1]):.1f}) m")
+            band_m = WALL_OFF_CENTRE_OF_WIDTH * c.width_m
+            parts = [part for p, q in segs
+                     for u, v in zip(w.points_m[:-1], w.points_m[1:], strict=True)
+                     if (part := alongside(p, q, u, v, band_m))]
+            along_m = sum(length_m for length_m, _ in parts)
+            if along_m > WALL_ALONG_CENTRE_M:
+                x, y = max(parts)[1]
+                raise ValueError(f"{b.source}: wall {w.name!r} runs along the centre line of "
+                                 f"{c.kind} {c.name!r} at ({x:.1f}, {y:.1f}) m: within "
+                                 f"{band_m:.2f} m of it for {along_m:.2f} m (at most "
+                                 f"{WALL_ALONG_CENTRE_M} m)")
         if c.kind == "door":
             continue
         for r in b.rooms:
@@ -317,7 +339,7 @@ def _check(b: Building) -> None:
                 raise ValueError(f"{b.source}: room {r.name!r}: furniture is outside the room")
     places = [("room", r.name, r.polygon_m, (r.door_m,)) for r in b.rooms]
     places += [("hall", h.name, h.polygon_m, h.doors_m) for h in b.halls]
-    for kind, name, poly, doors in places:
+    for i, (kind, name, poly, doors) in enumerate(places):
         for door in doors:
             off = distance_to_polygon_edge(door, poly)
             if off > DOOR_ON_WALL_M:
@@ -327,6 +349,11 @@ def _check(b: Building) -> None:
             if any(segment_enters_polygon(p, q, poly)
                    for p, q in zip(w.points_m[:-1], w.points_m[1:], strict=True)):
                 raise ValueError(f"{b.source}: wall {w.name!r} goes through {kind} {name!r}")
+        for kind2, name2, poly2, _ in places[:i]:
+            at = polygons_overlap_at(poly, poly2, OVERLAP_M)
+            if at is not None:
+                raise ValueError(f"{b.source}: {kind} {name!r} overlaps {kind2} {name2!r} at "
+                                 f"({at[0]:.1f}, {at[1]:.1f}) m (they may share a wall, not floor)")
     for kind, names in (("corridor or walkway", [c.name for c in b.corridors
                                                  if c.kind != "door"]),
                         ("room", [r.name for r in b.rooms]), ("hall", [h.name for h in b.halls]),

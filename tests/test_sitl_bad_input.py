@@ -14,6 +14,8 @@ from hde_link.sitl.simulation import simulate
 BASE = {"name": "t", "building": "office", "mover": "walker", "duration_s": 60, "seed": 1}
 PLAN = {"footprint_m": [[-5, -5], [50, -5], [50, 20], [-5, 20]],
         "corridor": [{"name": "main", "width_m": 2.0, "points_m": [[0, 0], [40, 0]]}]}
+HALL = {"name": "h", "polygon_m": [[10, 1], [20, 1], [20, 8], [10, 8]],
+        "doors_m": [[12, 1], [18, 1]]}
 
 
 @pytest.mark.parametrize(("change", "pattern"), [
@@ -152,6 +154,18 @@ def test_cli_reports_a_bad_scenario_without_a_traceback(tmp_path, capsys):
                 "door_m": [20, 1.5]}]}, r"room 'r': door \(20, 1\.5\) m is 16\.00 m from its"),
     ({"room": [{"name": "r", "polygon_m": [[0, 1], [4, 1], [4, 5], [0, 5]], "door_m": [2, 1]}],
       "wall": [{"name": "w", "points_m": [[1, 3], [3, 3]]}]}, r"wall 'w' goes through room 'r'"),
+    # overlapping rooms and halls, a wall along a corridor's centre line (2026-12-21)
+    ({"room": [{"name": "r1", "polygon_m": [[0, 1], [4, 1], [4, 5], [0, 5]], "door_m": [2, 1]},
+               {"name": "r2", "polygon_m": [[3, 1], [7, 1], [7, 5], [3, 5]], "door_m": [5, 1]}]},
+     r"room 'r2' overlaps room 'r1' at \(3\.0, 3\.0\) m \(they may share a wall, not floor\)"),
+    ({"room": [{"name": "r", "polygon_m": [[14, 1], [16, 1], [16, 4], [14, 4]],
+                "door_m": [15, 1]}], "hall": [HALL]},
+     r"hall 'h' overlaps room 'r' at \(16\.0, 4\.0\) m"),
+    ({"hall": [HALL, {"name": "h2", "polygon_m": [[19, 1], [30, 1], [30, 8], [19, 8]],
+                      "doors_m": [[25, 1], [28, 1]]}]}, r"hall 'h2' overlaps hall 'h' at"),
+    ({"wall": [{"name": "w", "points_m": [[10, 0.2], [20, 0.2]]}]},
+     r"wall 'w' runs along the centre line of corridor 'main' at \(15\.0, 0\.2\) m: within "
+     r"0\.50 m of it for 10\.00 m \(at most 0\.5 m\)"),
     ({"corridor": [*PLAN["corridor"], {"name": "main", "width_m": 2,
                                         "points_m": [[0, 0], [0, 10]]}]},
      r"corridor or walkway name\(s\) 'main' given twice"),
@@ -173,6 +187,16 @@ def test_cli_reports_a_bad_scenario_without_a_traceback(tmp_path, capsys):
 def test_bad_building_names_the_element(change, pattern):
     with pytest.raises(ValueError, match=rf"^b\.toml: .*{pattern}"):
         building_from_dict({**PLAN, **change}, "b.toml")
+
+
+def test_rooms_and_halls_may_share_walls_and_walls_may_stand_beside_or_across_corridors():
+    rooms = [{"name": f"r{k}", "polygon_m": [[x, 1], [x + 4, 1], [x + 4, 5], [x, 5]],
+              "door_m": [x + 2, 1]} for k, x in enumerate((-2, 2, 5.95))]  # 5 cm over: fine
+    walls = [{"name": "side", "points_m": [[10, 1], [20, 1]]},  # along the corridor's side
+             {"name": "stub", "points_m": [[30, 3], [30, 0.3]]},  # across, short of the line
+             {"name": "end", "points_m": [[24, 0.4], [24.4, 0.4]]}]  # 0.4 m beside the line
+    b = building_from_dict({**PLAN, "room": rooms, "hall": [HALL], "wall": walls}, "b.toml")
+    assert len(b.rooms) == 3 and len(b.walls) == 3
 
 
 def test_building_part_that_includes_itself_is_refused(tmp_path):
