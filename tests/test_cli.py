@@ -11,6 +11,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from hde_link.cli import main
@@ -234,7 +235,9 @@ def test_strict_time_on_an_imu_csv_is_an_error(
             in capsys.readouterr().err)
 
 
-def test_plot_with_and_without_a_reference(tmp_path: Path) -> None:
+def test_plot_with_and_without_a_reference(tmp_path: Path, plotted: dict[str, object]) -> None:
+    from hde_link.plot import Reference
+
     log = write_log(tmp_path, odom_lines())
     assert main(["replay", str(log), "--plot", str(tmp_path / "a.png")]) == 0
     ref = tmp_path / "run.reference.csv"
@@ -243,6 +246,13 @@ def test_plot_with_and_without_a_reference(tmp_path: Path) -> None:
     assert main(["replay", str(log), "--plot", str(tmp_path / "b.png")]) == 0
     for name in ("a.png", "b.png"):
         assert (tmp_path / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert plotted["a.png"] is None  # no reference beside the log: none drawn
+    beside_ref = plotted["b.png"]  # the reference beside the log, its 12 poses, both errors
+    assert isinstance(beside_ref, Reference)
+    assert list(beside_ref.rows) == list(range(0, 60, 5))
+    for key in ("raw", "corrected"):
+        errors, _ = beside_ref.errors[key]
+        assert len(errors) == 12 and np.isfinite(errors).all(), key
 
 
 def test_a_reference_that_does_not_fit_is_an_error_naming_it(
@@ -349,11 +359,22 @@ def test_replay_of_a_foot_walk_keeps_the_output_contract(tmp_path: Path) -> None
     assert out.read_text() == again.read_text()  # same seed, same drift
 
 
-def test_demo_writes_its_files_and_scores(tmp_path: Path,
-                                         capsys: pytest.CaptureFixture[str]) -> None:
-    assert main(["demo", "--out", str(tmp_path), "--duration-s", "120"]) == 0
+def test_demo_writes_its_files_and_corrects_the_drift(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    # the README's main command, as a new user runs it (ten minutes of drive, 3-5 s here)
+    assert main(["demo", "--out", str(tmp_path)]) == 0
     out = capsys.readouterr().out
-    assert "mean |heading error|" in out and "final position error" in out
+    figures = {}
+    for label, unit in (("mean |heading error|", "deg"), ("final position error", "m")):
+        line = next(ln for ln in out.splitlines() if ln.startswith(label))
+        figures[label] = [float(v) for v in re.findall(rf"([0-9.]+) {unit}", line)]
+    # raw odometry's heading drifts to 84 deg off over the 300 m: a mean of 40.5 deg, and
+    # 38.4 m off at the end; corrected 3.4 deg and 3.8 m (measured 2026-12-21): a corrector
+    # that did not find the corridors would keep most of the drift
+    raw_deg, hde_deg = figures["mean |heading error|"]
+    raw_m, hde_m = figures["final position error"]
+    assert raw_deg > 20 and hde_deg < 0.2 * raw_deg, out
+    assert raw_m > 20 and hde_m < 0.2 * raw_m, out
     for name in ("demo_robot.odom.log", "demo_robot.hde.csv", "demo_robot.png"):
         assert (tmp_path / name).is_file(), name
     header, rows = read_csv(tmp_path / "demo_robot.hde.csv")
@@ -442,9 +463,14 @@ def test_eval_robot_scores_filter_seeds_and_a_late_start(tmp_path: Path,
     assert main(["eval", "robot", str(folder), "--method", "pf", "--filter-seeds", "2",
                  "--json", str(out)]) == 0
     results = json.loads(out.read_text())["results"]
-    for key in ("pf_seeds", "pf_seeds_late"):
+    row = results["pf"][0]
+    for key, default, raw in (("pf_seeds", "hde_heading_deg", "raw_heading_deg"),
+                              ("pf_seeds_late", "hde_heading_deg_late", "raw_heading_deg_late")):
         seeds = results[key]["run"]
-        assert len(seeds) == 2 and all(0 <= e < 180 for e in seeds), key
+        # seed 0 is the default's own run; each seed corrects the squares' 1 deg/m drift
+        # (measured: 9.5 and 12.5 deg against raw 75.2)
+        assert len(seeds) == 2 and seeds[0] == round(row[default], 2), key
+        assert all(e < 0.25 * row[raw] for e in seeds), (key, seeds, row[raw])
     assert "seeds 0..1" in capsys.readouterr().out
     oracle = tmp_path / "oracle.json"
     assert main(["eval", "robot", str(folder), "--oracle-after-m", "0", "1e6",

@@ -21,7 +21,8 @@ def robot_rows(request: pytest.FixtureRequest) -> dict[str, dict]:
 def test_robot_raw_scores_are_the_issues_measured_figures(robot_rows):
     """The score's rule (reference turned onto each track by the median heading offset over
     the first 50 m, errors after 20 m) gives raw odometry the figures issue 2 lists as
-    measured: a rigid fit of the positions gave csail 43.5 and fhw 90.8."""
+    measured (24.2, 88.3, 90.2, 52.2); the rigid fit of the positions used before gave csail
+    43.5 and fhw 90.8, so the test tells the two rules apart."""
     raw = {name: round(r["raw_heading_deg"], 1) for name, r in robot_rows.items()}
     assert raw == {"aces": 24.2, "intel": 88.3, "fhw": 90.2, "csail": 52.2}
 
@@ -34,7 +35,10 @@ def test_robot_heading_improves_where_the_building_is_a_grid(robot_rows):
         assert r["hde_position_pct"] < 0.6 * r["raw_position_pct"]
 
 
-def test_robot_heading_is_no_worse_where_the_building_is_not_a_grid(robot_rows):
+def test_robot_heading_is_no_worse_by_the_score_where_the_building_is_not_a_grid(robot_rows):
+    """Issue 2's target for csail, by its score. After the first 50 m alone pf is worse
+    than raw there (30.0 against 19.1 deg, the README's known limit): not asserted either
+    way."""
     csail = robot_rows["csail"]
     assert csail["hde_heading_deg"] <= csail["raw_heading_deg"]
     assert csail["hde_position_pct"] <= csail["raw_position_pct"]

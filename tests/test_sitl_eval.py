@@ -24,8 +24,9 @@ def test_table3_set_has_the_paper_shape():
     assert abs(sum(s["duration_s"] for s in sc) / 8 / 60 - 36.0) < 0.1
 
 
-def test_uncorrected_pdr_errors_are_of_the_papers_size(tmp_path):
-    """nIMU-like gyro, 8 walks: PDR-only heading error ~33 deg, return error ~140 m (paper)."""
+def test_table3_set_pdr_errors_are_of_the_papers_size_and_hde_removes_them(tmp_path):
+    """nIMU-like gyro, 8 walks: PDR-only heading error ~33 deg, return error ~140 m (paper);
+    with HDE the paper's own walks came to 2.1 deg and 0.34 %."""
     out = tmp_path / "eval.json"
     assert main_eval(["--json", str(out)]) == 0
     res = json.loads(out.read_text())
@@ -39,6 +40,10 @@ def test_uncorrected_pdr_errors_are_of_the_papers_size(tmp_path):
     assert 70 < avg["none"]["rpe_m"] < 220
     for m in res["methods"]:
         assert set(avg[m]) >= {"heading_err_deg", "rpe_m"}
+    # measured 2026-12-21: paper 9.7 deg (its oscillation, docs/methods.md), pf 1.42 deg and
+    # 0.217 %: pf must stay better than the paper's own figures for its walks
+    assert avg["paper"]["heading_err_deg"] < 0.5 * avg["none"]["heading_err_deg"]
+    assert avg["pf"]["heading_err_deg"] < 2.1 and avg["pf"]["rpe_pct"] < 0.34
 
 
 def test_ideal_gyro_gives_no_error_without_correction():

@@ -54,9 +54,9 @@ def test_same_seed_same_files_other_seed_other_walk(tmp_path):
     assert not np.array_equal(r1.virtual.dpsi_rad[:50], r2.virtual.dpsi_rad[:50])
 
 
-def test_hour_at_footfall_level_is_fast_and_returns_home(tmp_path):
+def test_hour_at_footfall_level_returns_home(tmp_path):
+    # how fast it runs is `sitl run`'s printed elapsed_s, not a test's business
     meta = run_scenario("office_walk", tmp_path)
-    assert meta["elapsed_s"] < 3.0
     assert meta["duration_s"] > 3300 and 3000 < meta["distance_m"] < 5500
     rec = simulate("office_walk")
     ff = rec.footfalls

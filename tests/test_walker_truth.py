@@ -46,7 +46,7 @@ def test_eval_foot_scores_a_simulated_imu_walk_at_every_footfall_against_its_tru
     assert row["distance_m"] > 50.0
 
 
-def test_replay_plots_a_simulated_imu_walk_against_its_truth(sim_walk):
+def test_replay_plots_a_simulated_imu_walk_against_its_truth(sim_walk, plotted):
     """The truth is turned onto the start (the PDR's frame, the sensor's, starts 30 deg off
     the building's): the raw heading then agrees with it to a degree or two."""
     from hde_link.core import settings_for
@@ -63,6 +63,9 @@ def test_replay_plots_a_simulated_imu_walk_against_its_truth(sim_walk):
     png = sim_walk / "walk.png"
     assert main(["replay", str(imu), "--plot", str(png)]) == 0
     assert png.stat().st_size > 10_000
+    drawn = plotted["walk.png"]  # the command drew the same truth
+    assert drawn is not None and drawn.label == ref.label  # type: ignore[attr-defined]
+    assert list(drawn.rows) == list(ref.rows)  # type: ignore[attr-defined]
 
 
 def test_rows_at_samples_take_the_last_landing_at_or_before_each_footfall(tmp_path):
