@@ -113,9 +113,13 @@ def test_pf_takes_out_a_fast_drift_along_the_first_corridor_before_it_knows_the_
     raw = np.array([c.raw_heading_rad for c in out])
     assert all(c.suspended for c in out)  # the grid is not known yet
     assert np.degrees(raw[-1] - truth[-1]) > 170.0
-    assert _err_deg(heading, np.array(truth))[-1] < 0.5 * np.degrees(raw[-1] - truth[-1])
+    # measured: 76.7 deg off at the end against raw's 180 (53.8 at 20 m, 73.5 at 40 m: the
+    # drift is learnt over the first 20-30 m and then held); 80 leaves 3 deg of margin
+    assert _err_deg(heading, np.array(truth))[-1] < 80.0
     last_20_m = len(out) - round(20.0 / 0.3)
-    assert abs(np.degrees(heading[-1] - heading[last_20_m])) < 15.0  # raw turns 60 deg there
+    # raw turns 60 deg (3 deg/m) over the last 20 m; measured: the output 3.1 deg (0.16
+    # deg/m), so the drift estimate takes out 95 % of it; 6 deg allows 0.3 deg/m
+    assert abs(np.degrees(heading[-1] - heading[last_20_m])) < 6.0
 
 
 def test_pf_with_eight_directions_locks_and_removes_drift_on_an_octagon_loop():
@@ -153,11 +157,15 @@ def test_pf_does_no_harm_where_corridors_run_every_way():
     raw = np.array([c.raw_heading_rad for c in out])
     hde = np.array([c.heading_rad for c in out])
     # the grid explains nothing here: the core holds its corrections (suspended) and the
-    # heading follows the raw increments; a run that fits the grid by chance can let one
-    # bounded fix through, so the output stays within one fix of the input
+    # heading follows the raw increments; a run that fits the grid by chance can let a
+    # small fix through. Measured: suspended 96 % of the time; the output at most 2.86 deg
+    # from the input (one early fix, kept as an offset: its mean 2.62 deg); its mean error
+    # 59.5 deg against raw's 56.9, +2.6 deg. "No harm" here means no more than that fix:
+    # within 4 deg of the input everywhere and at most 3 deg worse on average (an offset
+    # of more than 7 deg either way on top of that fix fails: 9.2 deg after interval 30 did)
     assert np.mean([c.suspended for c in out]) > 0.8
-    assert np.degrees(np.abs(hde - raw)).max() <= s.fix_max_deg
-    assert _err_deg(hde, t).mean() <= _err_deg(raw, t).mean() + s.fix_max_deg
+    assert np.degrees(np.abs(hde - raw)).max() < 4.0
+    assert _err_deg(hde, t).mean() <= _err_deg(raw, t).mean() + 3.0
 
 
 def _campus_walk(turn_b_deg: float, drift_rad_per_s: float) -> tuple[list[Interval], np.ndarray,
@@ -274,14 +282,38 @@ def test_an_interval_whose_index_is_not_a_whole_number_is_refused(index):
 
 
 def test_ints_and_numpy_scalars_give_what_floats_give():
+    """Every field as np.float64, np.float32 or int (the slow path of `_as_floats`) gives,
+    interval after interval, the Corrections that Python floats of the same values give."""
     s = settings_for("robot")
-    ivs = _walk(0.002, 60, 0.0, turn_every=25)
-    plain = [Corrector(s, 0.0).push(iv) for iv in ivs[:1]]
-    other = Corrector(s, 0.0)
-    first = ivs[0]
-    assert other.push(Interval(first.index, np.float32(first.duration_s),
-                               np.float64(first.dpsi_rad), first.length_m)).heading_rad \
-        == pytest.approx(plain[0].heading_rad, abs=1e-7)
+
+    def pushed(ivs: list[Interval], kind=lambda v: v) -> list:
+        core = Corrector(s, 0.0)
+        return [core.push(Interval(iv.index, kind(iv.duration_s), kind(iv.dpsi_rad),
+                                   kind(iv.length_m))) for iv in ivs]
+
+    ivs = _walk(0.002, 60, 0.0, turn_every=25)  # two turns: the filter locks and corrects
+    plain = pushed(ivs)
+    assert not plain[-1].suspended and plain[-1].heading_rad != plain[-1].raw_heading_rad
+    assert pushed(ivs, np.float64) == plain  # the same numbers: the same Corrections
+    # float32: the same as the floats its values are, exactly ...
+    f32 = pushed(ivs, np.float32)
+    assert f32 == pushed(ivs, lambda v: float(np.float32(v)))
+    # ... and near the float64 run: the inputs' rounding (< 6e-8 of each, 4e-8 rad on the
+    # raw heading after 60 intervals, measured) moves the filter's weights and so its
+    # fixes; measured at most 1.1e-3 rad (0.06 deg) apart, same flags. A field lost or
+    # changed on this path moves the heading by degrees.
+    assert [c.raw_heading_rad for c in f32] == pytest.approx(
+        [c.raw_heading_rad for c in plain], abs=1e-7)
+    assert [c.heading_rad for c in f32] == pytest.approx([c.heading_rad for c in plain],
+                                                         abs=3e-3)
+    assert [c[6:] for c in f32] == [c[6:] for c in plain]  # straight, compliant, suspended
+    # ints: a walk of whole seconds and metres, dpsi a whole number where it is 0
+    whole = [Interval(iv.index, 1, iv.dpsi_rad if iv.dpsi_rad % 1 else 0, 1)
+             for iv in _walk(0.0, 60, 0.0, turn_every=25)]
+    whole += [Interval(61 + k, 1, 0.002, 2) for k in range(40)]  # then a drift, 2 m steps
+    as_int = pushed(whole)
+    assert as_int == pushed(whole, float)
+    assert any(not c.suspended for c in as_int)
     assert Corrector(s, 0.0).push(Interval(1, 1, 0, 1)) == Corrector(s, 0.0).push(
         Interval(1, 1.0, 0.0, 1.0))
 
@@ -477,8 +509,10 @@ def test_the_settings_vector_has_one_number_per_layout_slot():
 
 
 def test_the_core_compiles_into_a_folder_named_by_all_its_sources(monkeypatch, tmp_path):
-    """A kernel reads the layout from another file, which numba's own cache check misses."""
-    import hashlib
+    """A kernel reads the layout from another file, which numba's own cache check misses:
+    the folder's name changes with the bytes of any source file of the core (layout.py
+    here), and only with them."""
+    import shutil
 
     import numba
 
@@ -488,16 +522,36 @@ def test_the_core_compiles_into_a_folder_named_by_all_its_sources(monkeypatch, t
         return numba.config.CACHE_DIR
 
     monkeypatch.delenv("NUMBA_CACHE_DIR", raising=False)
-    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
-    core = Path(_cache.__file__).parent
-    want = hashlib.sha256(b"".join(p.read_bytes() for p in sorted(core.glob("*.py"))))
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))
+    real = _cache.cache_folder()
+    assert real.parent == tmp_path / "cache" / "hde-link" and real.name.startswith("core-")
     before = folder()
     with _cache.compiled_cache():
-        assert folder() == str(tmp_path / "hde-link" / f"core-{want.hexdigest()[:16]}")
+        assert folder() == str(real)
     assert folder() == before  # other numba code keeps its own setting
     monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path / "mine"))
     with _cache.compiled_cache():
         assert folder() == before
+    monkeypatch.delenv("NUMBA_CACHE_DIR")
+
+    # a copy of the core's sources: `cache_folder` hashes the folder its own file is in
+    core = tmp_path / "core"
+    shutil.copytree(Path(_cache.__file__).parent, core, ignore=shutil.ignore_patterns(
+        "__pycache__"))
+    monkeypatch.setattr(_cache, "__file__", str(core / "_cache.py"))
+    assert _cache.cache_folder() == real  # the same sources, the same folder
+    layout = core / "layout.py"
+    source = layout.read_bytes()
+    layout.write_bytes(source.replace(b"= 0", b"= 1", 1))  # one constant changed
+    assert source != layout.read_bytes()
+    moved = _cache.cache_folder()
+    assert moved.parent == real.parent and moved != real
+    layout.write_bytes(source)
+    assert _cache.cache_folder() == real  # back as it was: the same folder again
+    (core / "notes.txt").write_text("not a source")
+    assert _cache.cache_folder() == real
+    (core / "extra.py").write_text("X = 1\n")  # a new source file
+    assert _cache.cache_folder() not in (real, moved)
 
 
 def test_a_number_whose_conversion_fails_is_refused_as_no_real_number():

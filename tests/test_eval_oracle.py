@@ -102,12 +102,33 @@ def test_taking_over_late_costs_more_the_faster_the_drift():
     assert 0.5 < late[0] < late[1]
 
 
-def test_the_command_rejects_negative_numbers_and_a_folder_without_logs(tmp_path):
+def test_the_command_rejects_negative_numbers(tmp_path, capsys):
+    """With a log and its reference beside it (which the command scores: exit 0), a negative
+    distance or seed count is refused by the option itself, before any log is read."""
+    from test_cli import _log_with_reference
+
     from hde_link.cli import main
 
-    assert main(["eval", "robot", str(tmp_path), "--oracle-after-m", "-3"]) == 2
+    folder = _log_with_reference(tmp_path)
+    assert main(["eval", "robot", str(folder), "--oracle-after-m", "10"]) == 0
+    assert "run " in capsys.readouterr().out  # the log's row
+    for bad, message in ((["--oracle-after-m", "-3"],
+                          "argument --oracle-after-m: must be a distance >= 0 m, got '-3'"),
+                         (["--oracle-after-m", "10", "-3"],
+                          "argument --oracle-after-m: must be a distance >= 0 m, got '-3'"),
+                         (["--filter-seeds", "-1"],
+                          "argument --filter-seeds: must be a whole number >= 1, got '-1'")):
+        assert main(["eval", "robot", str(folder), *bad]) == 2, bad
+        captured = capsys.readouterr()
+        assert message in captured.err and "usage:" in captured.err, bad
+        assert captured.out == "", bad  # nothing scored
+
+
+def test_the_command_rejects_a_folder_without_logs(tmp_path, capsys):
+    from hde_link.cli import main
+
     assert main(["eval", "robot", str(tmp_path), "--oracle-after-m", "10"]) == 2
-    assert main(["eval", "robot", str(tmp_path), "--filter-seeds", "-1"]) == 2
+    assert f"{tmp_path}: no NAME.odom.log with a NAME.reference.csv" in capsys.readouterr().err
 
 
 def test_a_reference_that_does_not_fit_the_log_is_refused_not_scored_as_nan():

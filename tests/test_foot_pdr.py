@@ -74,16 +74,38 @@ def test_virtual_gyro_and_rebuild_round_trip() -> None:
 
 
 def test_drift_injection_is_seeded_and_about_the_vertical() -> None:
+    """docs/foot-pdr.md, adapters/gyro_drift.py: b(t) = b_on + s sigma [t >= t_move] + x(t)
+    about the standing foot's vertical u, sigma = drift_deg_h deg/h; b_on ~ N(0, sigma),
+    s = +-1, x Gauss-Markov with standard deviation sigma (correlation 300 s)."""
     rec = _still(20.0)
-    rec.gyro_rad_s[2000:2005, 0] += 2.0  # "starts moving" at 10 s
+    rec.gyro_rad_s[2000:2005, 0] += 2.0  # "starts moving" at 10 s (sample 2000)
     a, b = inject_gyro_drift(rec, 300.0, seed=7), inject_gyro_drift(rec, 300.0, seed=7)
     assert np.array_equal(a.gyro_rad_s, b.gyro_rad_s)
     added = a.gyro_rad_s - rec.gyro_rad_s
-    up = rec.accel_m_s2[:200].mean(axis=0)
+    up = rec.accel_m_s2[rec.t_s - rec.t_s[0] <= 1.0].mean(axis=0)  # the first second
+    up /= np.linalg.norm(up)
     along = added / np.linalg.norm(added, axis=1, keepdims=True)
-    assert np.abs(np.cross(along, up / np.linalg.norm(up))).max() < 1e-3  # about the vertical
-    shift = np.linalg.norm(added[-1]) - np.linalg.norm(added[0])
-    assert abs(shift) < 3 * np.radians(300.0) / 3600.0
+    assert np.abs(np.cross(along, up)).max() < 1e-3  # about the vertical
+
+    sigma = np.radians(300.0) / 3600.0
+    seeds = range(400)  # 1 s: the standard deviations below to within 3.5 % (1 sigma)
+    bias = np.array([(inject_gyro_drift(rec, 300.0, seed=k).gyro_rad_s - rec.gyro_rad_s) @ up
+                     for k in seeds]) / sigma  # the bias about u, in units of sigma
+    assert len(np.unique(bias[:, 0])) == len(seeds)  # another seed, another drift
+    # at the start b_on + x: sqrt(2) sigma (measured 1.41); at the end the g-sensitivity
+    # shift adds sigma: sqrt(3) (measured 1.63); its change over the 20 s s sigma + x(T) -
+    # x(0): sqrt(1 + 2 (1 - exp(-10 s / 300 s))) = 1.03 sigma (measured 1.05). Within 15 %.
+    assert np.std(bias[:, 0]) == pytest.approx(np.sqrt(2.0), rel=0.15)
+    assert np.std(bias[:, -1]) == pytest.approx(np.sqrt(3.0), rel=0.15)
+    change = np.sqrt(1.0 + 2.0 * (1.0 - np.exp(-10.0 / 300.0)))
+    assert np.std(bias[:, -1] - bias[:, 0]) == pytest.approx(change, rel=0.15)
+    # the g-sensitivity step: +-sigma at the first sample turning faster than 1 rad/s, in
+    # every run (x moves 0.006 sigma a sample: measured 0.98 .. 1.02), either way (measured
+    # + in 54 %); before it, no sample steps by more than x's noise (measured 0.028)
+    step = bias[:, 2000] - bias[:, 1999]
+    assert np.abs(np.abs(step) - 1.0).max() < 0.05
+    assert 0.35 < np.mean(step > 0) < 0.65
+    assert np.abs(np.diff(bias[:, :2000], axis=1)).max() < 0.05
 
 
 @needs_data

@@ -21,7 +21,23 @@ def test_every_packaged_plan_loads_and_is_connected():
         assert want in names
     for n in names:
         b = load_building(n)
-        assert build_graph(b).nodes
+        assert build_graph(b).nodes  # build_graph refuses a plan that is not connected
+
+
+def test_a_plan_whose_corridors_do_not_meet_is_refused_naming_where():
+    """Two corridors 20 m apart: the walking graph has two parts, and nothing leads from the
+    first node (0, 0) to the first corner of the other corridor (50, 10). The plan loads;
+    its walking graph (built by `simulate`) is refused."""
+    apart = {**OFFICE, "footprint_m": [[-5, -5], [90, -5], [90, 20], [-5, 20]],
+             "corridor": [{"name": "west", "width_m": 2.0, "points_m": [[0, 0], [30, 0]]},
+                          {"name": "east", "width_m": 2.0, "points_m": [[50, 10], [80, 10]]}]}
+    b = building_from_dict(apart, "apart.toml")
+    with pytest.raises(ValueError, match=r"^apart\.toml: the plan is not connected: nothing "
+                                         r"leads to \(50\.0, 10\.0\) m$"):
+        build_graph(b)
+    joined = {**apart, "corridor": [*apart["corridor"], {
+        "name": "link", "width_m": 2.0, "points_m": [[30, 0], [50, 0], [50, 10]]}]}
+    assert len(build_graph(building_from_dict(joined, "joined.toml")).nodes) >= 4
 
 
 def test_dominant_directions_are_ground_truth_per_building():

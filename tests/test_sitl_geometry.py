@@ -3,7 +3,12 @@
 from __future__ import annotations
 
 import pytest
-from hde_link.sitl.geometry import alongside, polygons_overlap_at
+from hde_link.sitl.geometry import (
+    alongside,
+    distance_to_polygon_edge,
+    point_in_polygon,
+    polygons_overlap_at,
+)
 
 SQUARE = [(0.0, 0.0), (4.0, 0.0), (4.0, 4.0), (0.0, 4.0)]
 
@@ -36,10 +41,19 @@ def test_areas_that_touch_or_barely_overlap_do_not_overlap(other):
     [(0, 0), (0, 0), (2, 0), (4, 0), (4, 4), (0, 4)],  # the same, a corner given twice
 ])
 def test_areas_that_overlap_give_a_point_inside_both(other):
+    """The point is in both areas (inside or on the outline) and more than the margin inside
+    at least one: the documented search returns a corner or a piece of one outline that lies
+    more than the margin inside the other polygon (measured: on one outline, 1 or 2 m inside
+    the other), or, for the same floor twice, a point 0.2 m inside both."""
+    def depth(pt, poly):  # > 0 inside, 0 on the outline, < 0 outside
+        d = distance_to_polygon_edge(pt, poly)
+        return d if point_in_polygon(pt, poly) or d < 1e-9 else -d
+
     for a, b in ((SQUARE, other), (other, SQUARE)):
         at = polygons_overlap_at(a, b, 0.1)
         assert at is not None
-        assert -1e-9 <= at[0] <= 4 + 1e-9 and -1e-9 <= at[1] <= 4 + 1e-9
+        depths = depth(at, a), depth(at, b)
+        assert min(depths) > -1e-9 and max(depths) > 0.1, (at, depths)
 
 
 def test_an_l_shaped_hall_and_the_room_in_its_notch():

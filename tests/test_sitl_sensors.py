@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 import math
+import re
 from pathlib import Path
 
 import numpy as np
+import pytest
 from hde_link.sitl.errors import GyroErrors, Temperature, gauss_markov
-from hde_link.sitl.presets import IMU_PRESETS, NIMU, imu_preset
+from hde_link.sitl.presets import IMU_PRESETS, NIMU, imu_preset, odom_preset
 from hde_link.sitl.scenario import scenario_from_dict
 from hde_link.sitl.simulation import simulate
 
@@ -34,14 +36,17 @@ def test_nimu_heading_drift_over_an_hour_has_the_expected_size():
     for seed in range(150):
         e = GyroErrors(p, np.random.default_rng(seed), Temperature(wander_c=0.0))
         finals.append(np.degrees(np.sum(e.interval_error_rad(edges, zero, zero, zero, 25.0))))
-    s, tau, T = 80.0 / 3600, 600.0, 3600.0
+    # the preset's own numbers (paper Table 2: 80 deg/h, 600 s; 4.4 deg/rt-h)
+    s, tau, T = p.bias_instability_deg_h / 3600, p.bias_corr_time_s, 3600.0
     gm = s**2 * (2 * tau * T - 2 * tau**2 * (1 - math.exp(-T / tau)) + T**2
                  - 2 * T * tau * (1 - math.exp(-T / tau)))
-    arw = 4.4 / 60.0
-    expected = math.sqrt(gm + (arw / 5.0 * T) ** 2 + arw**2 * T)
-    rms = float(np.sqrt(np.mean(np.square(finals))))
+    arw = p.arw_deg_rt_h / 60.0  # deg/rt-s
+    expected = math.sqrt(gm + (arw / math.sqrt(25.0) * T) ** 2 + arw**2 * T)  # 94.1 deg
+    rms = float(np.sqrt(np.mean(np.square(finals))))  # measured 86.3 deg
     assert 0.8 * expected < rms < 1.2 * expected
-    assert 60 < expected < 120  # degrees after an hour: why HDE is needed
+    # docs/sitl.md: "over an hour the nIMU without g-sensitivity or temperature drifts ~90
+    # deg RMS" (why HDE is needed): the simulated sensor does
+    assert 80.0 < rms < 100.0
 
 
 def test_every_preset_is_documented():
@@ -89,8 +94,20 @@ def test_imu_walk_starts_standing_and_strapdown_returns_the_footfalls():
     assert len(errs) > 5 and max(errs) < 0.05
 
 
-def test_preset_override_checks_the_key():
+def test_preset_override_checks_the_key_and_the_value():
     assert imu_preset("nimu", g_sens_deg_s_g=0.2).g_sens_deg_s_g == 0.2
+    assert imu_preset("nimu", rate_hz=400).rate_hz == 400.0
+    with pytest.raises(ValueError, match=r"^unknown sensor key 'g_sens_deg_s_g2' \(known: "
+                                         r"accel_bias_m_s2, .*, g_sens_deg_s_g, rate_hz, "):
+        imu_preset("nimu", g_sens_deg_s_g2=0.2)
+    with pytest.raises(ValueError, match=r"^unknown sensor key 'source' "):
+        imu_preset("nimu", source=1.0)  # where the numbers come from: not a number to set
+    for bad in (-0.1, True, "0.2"):
+        with pytest.raises(ValueError, match=r"^sensor key 'g_sens_deg_s_g' must be a number "
+                                             rf">= 0, got {re.escape(repr(bad))}$"):
+            imu_preset("nimu", g_sens_deg_s_g=bad)
+    with pytest.raises(ValueError, match=r"^unknown sensor key 'arw_deg_rt_h' "):
+        odom_preset("pioneer", arw_deg_rt_h=1.0)  # an IMU's key, not odometry's
 
 
 def test_a_simulated_nimu_walk_replays_through_the_foot_pdr(tmp_path):
