@@ -56,6 +56,11 @@ class Tracker:
     Between interval ends the heading moves with the raw increments and keeps the
     correction of the last interval; at an interval end the core's heading takes over.
     Positions are the raw displacements turned by the current correction (eq. 15).
+
+    One Tracker (and one source of increments) per stream, fed in the stream's order from
+    one thread at a time: a link whose callbacks may run on several threads hands each
+    stream's records over under a lock of its own (nothing here locks, so that a stream
+    costs no lock per record).
     """
 
     def __init__(self, settings: Settings, intervals: TravelIntervals, psi0_rad: float = 0.0,

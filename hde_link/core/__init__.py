@@ -240,6 +240,8 @@ class Corrector:
 
     `push` gives what `step` gives for the same intervals, without copying the state at
     every interval (the service path; `step` keeps every state for whoever needs them).
+    Pushed from one thread at a time (as `hde_link.tracker.Tracker`): two threads pushing
+    into one Corrector at once could be handed each other's Correction.
     """
 
     __slots__ = ("_out", "_params", "_particles", "_vector", "settings")
