@@ -102,25 +102,30 @@ def _checked(settings: Settings, state: State) -> State:
         _PACKED[id(settings)] = known
     if isinstance(state, State):
         params, vector, particles = state
+        # ndim and len: what `shape == (n,)` says, without making a tuple (the live path)
         if (type(params) is np.ndarray and type(vector) is np.ndarray
-                and type(particles) is np.ndarray and vector.shape == _VECTOR_SHAPE
-                and vector.dtype == _F64 and particles.dtype == _F64
-                and particles.shape == ((_l.PARTICLES_SIZE,) if settings.method == "pf"
-                                        else (0,))
+                and type(particles) is np.ndarray and vector.ndim == 1
+                and len(vector) == _l.STATE_SIZE and particles.ndim == 1
+                and len(particles) == (_l.PARTICLES_SIZE if settings.method == "pf" else 0)
+                and _is_f64(vector.dtype) and _is_f64(particles.dtype)
                 and params.tobytes() == known[1] and _ring_head_ok(vector)):
             return state
     raise _not_a_state(settings, state)
+
+
+def _is_f64(dtype: np.dtype) -> bool:
+    return dtype is _F64 or dtype == _F64  # `is`: the usual case, without a comparison
 
 
 def _ring_head_ok(vector: np.ndarray) -> bool:
     """The one number of a state that the kernel uses as an index into its own vector
     (unchecked, compiled): a whole number in 0 .. RING-1, or a state changed or restored
     with other values would have the kernel write out of its bounds."""
-    head = float(vector[_l.S_RING_HEAD])
-    return 0.0 <= head < _l.RING and head == int(head)
+    head: float = vector.item(_RING_HEAD)
+    return 0.0 <= head < _RING and head.is_integer()
 
 
-_VECTOR_SHAPE = (_l.STATE_SIZE,)
+_RING_HEAD, _RING = _l.S_RING_HEAD, _l.RING
 
 
 def _not_a_state(settings: Settings, state: object) -> ValueError:
@@ -211,7 +216,8 @@ def step(settings: Settings, state: State, interval: Interval) -> tuple[State, C
         raise _unrunnable() from None
     if particles is None:
         raise _refused(interval)
-    return State(state.params, vector, particles), _correction(interval.index, out)
+    return _new_tuple(State, (state.params, vector, particles)), _correction(interval.index,
+                                                                              out)
 
 
 class IntervalRefusedError(ValueError):
