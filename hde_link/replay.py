@@ -96,6 +96,25 @@ def replay_carmen(path: str | Path, settings: Settings, *, interval_m: float = 0
     return Track(log.line_index, log.t_s, *cols, health=tracker.health, notes=notes)
 
 
+def too_fine_note(mean_length_m: float, settings: Settings) -> str:
+    """What intervals of `mean_length_m` on average cost the core, "" if nothing: it judges
+    straight travel on its last RING - 1 interval ends, which must span a straight run
+    (`run_max_m`), and hold at least half a window (`window_m`) for any window to count."""
+    from hde_link.core.layout import RING
+
+    span_m = (RING - 1) * mean_length_m
+    if span_m >= settings.run_max_m:
+        return ""
+    cost = ("no window can be judged straight: no correction at all"
+            if span_m < 0.5 * settings.window_m else
+            f"straight runs are measured over at most that (window_m {settings.window_m:g} m, "
+            f"run_max_m {settings.run_max_m:g} m): weaker corrections")
+    return (f"the intervals are {mean_length_m:.3g} m long on average: the core looks back "
+            f"over its last {RING - 1} ({span_m:.3g} m), so {cost}; intervals of "
+            f"{settings.run_max_m / (RING - 1):.2g} m or more avoid it (the wheel adapter "
+            "groups odometry into a profile's interval_m, 0.3 or 0.5 m)")
+
+
 def replay_intervals_csv(path: str | Path, settings: Settings, *, lenient: bool = False,
                          progress: Progress | None = None) -> Track:
     """Replay an intervals CSV (`hde_link.io.intervals_csv`); one row per row of the file.
@@ -134,5 +153,8 @@ def replay_intervals_csv(path: str | Path, settings: Settings, *, lenient: bool 
                      "again, those intervals kept with a duration of 0 s")
     if rec.unused_columns:
         notes.append(unused_note(rec.unused_columns, f"an intervals CSV has {', '.join(COLUMNS)}"))
+    fine = too_fine_note(float(rec.length_m[1:].mean()), settings)
+    if fine:
+        notes.append(fine)
     return Track(rec.index, rec.t_s, heading, raw, x, y, raw_x, raw_y, health=health,
                  notes=notes)

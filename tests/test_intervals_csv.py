@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 from pathlib import Path
 
 import numpy as np
@@ -121,3 +122,34 @@ def test_columns_it_does_not_read_get_a_note_and_a_trailing_comma_none(tmp_path,
     assert "column(s) speed_m_s not read (an intervals CSV has index, t_s, dpsi_rad, " \
            "length_m)" in out
     assert read_intervals_csv(_write(tmp_path, ["0,0,0,0", "1,1,0.1,1"])).unused_columns == ()
+
+
+def _square_rows(length_m: float) -> list[str]:
+    """A robot driving four laps of a 20 m square in rows of `length_m`, its heading
+    drifting 0.5 deg/m, at 0.5 m/s; each corner a row turning 90 deg on the spot."""
+    rows, k, t = ["0,0,0,0"], 0, 0.0
+    per_side = round(20.0 / length_m)
+    for _ in range(16):
+        for _ in range(per_side):
+            k, t = k + 1, t + length_m / 0.5
+            rows.append(f"{k},{t:.4f},{math.radians(0.5) * length_m:.9e},{length_m}")
+        k, t = k + 1, t + 2.0
+        rows.append(f"{k},{t:.4f},{math.pi / 2:.9e},0")
+    return rows
+
+
+def test_intervals_too_fine_for_the_core_get_a_note_saying_what_it_costs(tmp_path, capsys):
+    """The core judges straight travel on its last 63 interval ends: rows of 3 mm (a wheel
+    log written record by record) give it no straight window at all, which the summary's
+    counters show and a note explains; rows of 0.3 m (the wheel adapter's) are corrected."""
+    for length_m, compliant in ((0.3, True), (0.003, False)):
+        path = _write(tmp_path, _square_rows(length_m))
+        assert main(["replay", str(path), "--profile", "robot"]) == 0
+        out = capsys.readouterr().out
+        counters = next(ln for ln in out.splitlines() if ln.strip().startswith("core"))
+        assert (" 0 compliant" not in counters) == compliant, counters
+        said = "no window can be judged straight: no correction at all; intervals of 0.19 m"
+        assert (said in out) != compliant, out
+        final = float(re.search(r"corrected (-?[0-9.]+) deg", out).group(1))  # true: 1440
+        # raw ends 160 deg off; measured: 3.8 deg off with 0.3 m rows, 160 with 3 mm rows
+        assert (abs(final - 1440.0) < 10.0) == compliant, final

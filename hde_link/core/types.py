@@ -116,7 +116,9 @@ class Interval:
 
     The core refuses an interval outside these bounds (or not finite) and keeps its state:
     no mover turns ten times or travels a kilometre between two updates, and a stream
-    silent for more than a week is not one interval.
+    silent for more than a week is not one interval. It judges straight travel on its last
+    63 intervals, which must span a straight run (`Settings.run_max_m`, 12 m): intervals of
+    a few centimetres are too fine (group records with `TravelIntervals`: 0.3 m, 0.5 m).
     """
 
     index: int
