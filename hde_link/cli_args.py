@@ -93,6 +93,17 @@ def bench_inputs(bench: str, doc: str, default_dir: Path, repeat_help: str,
     return paths, args.repeat
 
 
+def track_width_m(text: str) -> float:
+    """argparse type: a differential drive's track width, m (`WheelDistances`' range)."""
+    from hde_link.adapters.wheel_odometry import MAX_TRACK_WIDTH_M, MIN_TRACK_WIDTH_M
+
+    value = finite(text)
+    if not MIN_TRACK_WIDTH_M <= value <= MAX_TRACK_WIDTH_M:
+        raise argparse.ArgumentTypeError(f"must be a track width of {MIN_TRACK_WIDTH_M:g} .. "
+                                         f"{MAX_TRACK_WIDTH_M:g} m, got {text!r}")
+    return value
+
+
 def distance_m(text: str) -> float:
     """argparse type: a distance, m, finite and >= 0."""
     value = finite(text)

@@ -9,7 +9,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from hde_link.adapters.gyro_drift import MAX_DRIFT_DEG_H
-from hde_link.cli_args import drift_deg_h, positive_s, whole_number
+from hde_link.cli_args import drift_deg_h, positive_s, track_width_m, whole_number
 from hde_link.io.sniff import FORMATS, guess_format
 from hde_link.profiles import profile_names
 from hde_link.progress import ProgressBar
@@ -19,27 +19,33 @@ if TYPE_CHECKING:
     from hde_link.profiles_load import Profile
     from hde_link.replay import Track
 
-DEFAULT_PROFILE = {"carmen": "robot", "imu-csv": "foot", "intervals": "foot"}
+DEFAULT_PROFILE = {"carmen": "robot", "imu-csv": "foot", "intervals": "foot",
+                   "wheels": "robot", "speed-yaw": "segway"}
 IMU_ONLY = ("column_map", "time_unit", "gyro_unit", "accel_unit", "max_gap_s",
             "inject_gyro_drift_deg_h", "seed")
 
 
 def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser(
-        "replay", help="correct a recorded file offline (CARMEN odometry, foot IMU CSV, intervals)",
+        "replay", help="correct a recorded file offline (CARMEN odometry, foot IMU CSV, "
+                       "intervals, wheel-odometry CSVs)",
         description="Replay a recorded file through the same path as the live service. "
                     "Without --out, prints a summary. Errors in the file name the line.")
     p.add_argument("input", type=Path, metavar="INPUT", help="recorded file")
     p.add_argument("--format", choices=FORMATS, help="input format (default: guessed "
                    "from the content: ODOM lines = carmen, a header naming t_s and gz_rad_s (or "
                    "the --column-map names) = imu-csv, an "
-                   "index,t_s,dpsi_rad,length_m header = intervals)")
+                   "index,t_s,dpsi_rad,length_m header = intervals, t_s,left_m,right_m = "
+                   "wheels (each wheel's travel since the row before; needs --track-width-m), "
+                   "t_s,speed_m_s,yaw_rate_rad_s = speed-yaw)")
     p.add_argument("--profile", help=f"profile name ({', '.join(profile_names())}) or path of "
-                   "a .toml file (default: robot for carmen, foot for imu-csv and intervals)")
+                   "a .toml file (default: robot for carmen and wheels, segway for speed-yaw, "
+                   "foot for imu-csv and intervals)")
     p.add_argument("--method", choices=_methods(), help="core method (default: the profile's)")
     p.add_argument("--out", type=Path, metavar="OUT.csv",
                    help="write the corrected track to this CSV (- for standard output): one "
-                        "row per ODOM line or footfall, headings in degrees (README: Output CSV)")
+                        "row per ODOM line, CSV row or footfall, headings in degrees (README: "
+                        "Output CSV)")
     p.add_argument("--plot", type=Path, metavar="OUT.png",
                    help="write a plot of the track to this PNG, with the errors against "
                         "NAME.reference.csv or NAME.truth.csv when one sits beside INPUT")
@@ -49,6 +55,10 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
                    help="carmen only: a timestamp going backwards, standing still or jumping "
                    "ahead more than a week is an error (in IMU CSVs and intervals it always "
                    "is, unless --lenient)")
+    w = p.add_argument_group("wheels options")
+    w.add_argument("--track-width-m", type=track_width_m, metavar="W",
+                   help="distance between the wheels' contact points, m (0.01 .. 100): "
+                        "needed for a wheels CSV")
     g = p.add_argument_group("imu-csv options")
     g.add_argument("--column-map", metavar="MAP",
                    help="map other column names: t=time,gx=GyroX,...,az=AccZ")
@@ -73,11 +83,12 @@ def _methods() -> tuple[str, ...]:
 
 def replay_file(path: Path, fmt: str | None = None, profile: str | None = None,
                 method: str | None = None, *, lenient: bool = False, strict_time: bool = False,
-                imu: dict[str, object] | None = None, progress: bool = True
-                ) -> tuple[Track, str, Profile]:
+                imu: dict[str, object] | None = None, track_width_m: float | None = None,
+                progress: bool = True) -> tuple[Track, str, Profile]:
     """Replay one file; returns (track, format, the profile with the method applied).
 
     imu: imu-csv options by their CLI names (`IMU_ONLY`); None values are left at defaults.
+    track_width_m: the wheels' track width, m, for (and only for) a wheels CSV.
 
     Raises:
         InputError, ValueError: a bad file, profile or option (naming the line or key).
@@ -93,6 +104,9 @@ def replay_file(path: Path, fmt: str | None = None, profile: str | None = None,
     if "seed" in given and not given.get("inject_gyro_drift_deg_h"):
         raise ValueError("--seed: the seed of the injected drift, only with "
                          "--inject-gyro-drift-deg-h R (R > 0)")
+    # a wheels CSV without a track width: replay_odometry_csv says what it needs
+    if fmt != "wheels" and track_width_m is not None:
+        raise ValueError(f"--track-width-m: only for --format wheels (this input is {fmt})")
     if fmt != "carmen" and strict_time:  # an IMU CSV's clock is always checked
         raise ValueError(f"--strict-time: only for --format carmen (this input is {fmt})")
     prof = load_profile(profile or DEFAULT_PROFILE[fmt]).with_method(method)
@@ -108,6 +122,13 @@ def replay_file(path: Path, fmt: str | None = None, profile: str | None = None,
             from hde_link.replay import replay_intervals_csv
 
             track = replay_intervals_csv(path, prof.core, lenient=lenient, progress=callback)
+        elif fmt in ("wheels", "speed-yaw"):
+            from hde_link.replay import replay_odometry_csv
+
+            track = replay_odometry_csv(path, prof.core, fmt, track_width_m=track_width_m,
+                                        interval_m=prof.intervals.interval_m,
+                                        interval_deg=prof.intervals.interval_deg,
+                                        lenient=lenient, progress=callback)
         else:
             from hde_link.replay_foot import ImuCsvOptions, replay_imu_csv
 
@@ -119,7 +140,12 @@ def replay_file(path: Path, fmt: str | None = None, profile: str | None = None,
                                   "from a gyro; wheel odometry's drifts per metre (profile "
                                   "robot)",
                  ("imu-csv", "m"): "drift per metre, but a foot IMU's gyro drifts per second "
-                                   "(profile foot)"}.get((fmt, prof.core.progress_unit))
+                                   "(profile foot)",
+                 ("wheels", "s"): "drift per second, but wheel odometry's drifts per metre "
+                                  "(profile robot)",
+                 ("speed-yaw", "m"): "drift per metre: right where the yaw rate comes from "
+                                     "the wheels; a gyro's drifts per second (profile "
+                                     "segway)"}.get((fmt, prof.core.progress_unit))
     if unit_note:
         track.notes.append(f"profile {prof.name} takes {unit_note}")
     return track, fmt, prof
@@ -133,6 +159,8 @@ def summary(track: Track, path: Path, fmt: str, profile: str, method: str) -> st
         records = f"{len(track.index)} ODOM lines, {dist:.1f} m travelled (raw odometry)"
     elif fmt == "intervals":
         records = f"{len(track.index) - 1} intervals, {dist:.1f} m travelled"
+    elif fmt in ("wheels", "speed-yaw"):
+        records = f"{len(track.index)} rows, {dist:.1f} m travelled (raw odometry)"
     else:
         samples = f"{h.records} IMU samples -> " if h else ""
         records = (f"{samples}{len(track.index)} footfalls ({len(track.index) - 1} strides), "
@@ -184,7 +212,8 @@ def run_replay(args: argparse.Namespace) -> int:
 
         check_reference_beside(args.input, fmt)
     track, fmt, prof = replay_file(args.input, fmt, args.profile, args.method,
-                                   lenient=args.lenient, strict_time=args.strict_time, imu=imu)
+                                   lenient=args.lenient, strict_time=args.strict_time, imu=imu,
+                                   track_width_m=args.track_width_m)
     profile, method = prof.name, prof.core.method
     ref = None
     if args.plot is not None:  # what needs the track too, before anything is written

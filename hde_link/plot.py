@@ -84,6 +84,10 @@ def check_reference_beside(path: str | Path, fmt: str) -> None:
             read_reference(ref)
 
 
+#: formats whose records are a wheeled base's, numbered as a robot reference's odom_index
+ODOMETRY_FORMATS = ("carmen", "wheels", "speed-yaw")
+
+
 def _reference_file(path: Path, fmt: str) -> tuple[Path, str] | None:
     """(file, kind) of the reference beside `path` (`reference_beside`): kind "truth" (a
     SITL robot's, in the odometry frame), "slam" (a SLAM reference, to be turned onto the
@@ -91,7 +95,7 @@ def _reference_file(path: Path, fmt: str) -> tuple[Path, str] | None:
     from hde_link.io.paths import beside
 
     truth, reference = beside(path, ".truth.csv"), beside(path, ".reference.csv")
-    if fmt == "carmen":
+    if fmt in ODOMETRY_FORMATS:
         return next(((f, k) for f, k in ((truth, "truth"), (reference, "slam")) if f.is_file()),
                     None)
     if fmt == "imu-csv" and reference.is_file():

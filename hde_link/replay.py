@@ -16,6 +16,10 @@ from hde_link.tracker import Health, Tracker
 
 Progress = Callable[[int, int], None]
 CHUNK = 65536  # ODOM lines converted to Python floats at a time
+#: A step between speed-yaw rows longer than this gets a note, s: odometry comes at 10 Hz and
+#: faster, so a speed held for longer is a gap in the log, over which the mover may have
+#: changed its speed
+HELD_GAP_S = 1.0
 
 
 @dataclass
@@ -94,6 +98,74 @@ def replay_carmen(path: str | Path, settings: Settings, *, interval_m: float = 0
                      f"line(s), first at line {first} (the track continues without the jump)")
     notes += log.notes
     return Track(log.line_index, log.t_s, *cols, health=tracker.health, notes=notes)
+
+
+def replay_odometry_csv(path: str | Path, settings: Settings, layout: str, *,
+                        track_width_m: float | None = None, interval_m: float = 0.3,
+                        interval_deg: float = 15.0, lenient: bool = False,
+                        progress: Progress | None = None) -> Track:
+    """Replay a wheel-odometry CSV (`hde_link.io.odometry_csv`: layout "wheels", which needs
+    `track_width_m`, or "speed-yaw") through its wheel adapter and a Tracker, as a live
+    stream would go; one row per accepted row, `index` its 0-based data row. Heading and
+    position start at 0 (the rows carry no pose).
+
+    Raises:
+        InputError: a bad row (`read_odometry_csv`), or one the adapter refuses (travel, a
+            turn or a speed beyond any mover), unless `lenient` (then skipped and counted:
+            its motion is lost).
+        ValueError: `track_width_m` missing for "wheels", given for "speed-yaw", or outside
+            1 cm .. 100 m.
+    """
+    from hde_link.adapters.wheel_odometry import SpeedYawRate, WheelDistances
+    from hde_link.io.errors import InputError
+    from hde_link.io.imu_csv import unused_note
+    from hde_link.io.odometry_csv import LAYOUTS, read_odometry_csv
+
+    if layout == "wheels" and track_width_m is None:
+        raise ValueError("--track-width-m W (track_width_m): a wheels CSV gives each wheel's "
+                         "travel, and its turn needs the distance between the wheels, m")
+    if layout != "wheels" and track_width_m is not None:
+        raise ValueError(f"--track-width-m (track_width_m): only for a wheels CSV (this is "
+                         f"{layout})")
+    src = WheelDistances(track_width_m) if track_width_m is not None else SpeedYawRate()
+    rec = read_odometry_csv(path, layout, lenient=lenient)
+    n, name = len(rec.row), str(path)
+    tracker = Tracker(settings, TravelIntervals(interval_m, interval_deg))
+    cols = np.zeros((6, n))
+    keep = np.zeros(n, dtype=bool)
+    keep[0] = True
+    t, rows = rec.t_s.tolist(), rec.row.tolist()
+    first, second = rec.values.T.tolist()
+    last = 0  # the last row taken
+    every = max(n // 100, 1)
+    for k in range(1, n):
+        try:
+            inc = src.push(first[k], second[k], t[k] - t[last])
+        except ValueError as exc:
+            reason = str(exc).removeprefix("record refused, the state is kept: ")
+            err = InputError(name, int(rec.file_line[k]), f"refused by the wheel adapter "
+                                                          f"({reason})")
+            if not lenient:
+                raise err from None
+            rec.skips.add(err)
+            continue
+        p = tracker.push(inc, rows[k])
+        cols[:, k] = p.heading_rad, p.raw_heading_rad, p.x_m, p.y_m, p.raw_x_m, p.raw_y_m
+        keep[k], last = True, k
+        if progress is not None and k % every == 0:
+            progress(k, n)
+    cols[0, last] = tracker.finish(rows[last]).heading_rad
+    notes = [rec.skips.report() + "; their motion is lost"] if rec.skips.total else []
+    steps = np.diff(rec.t_s[keep])
+    if layout == "speed-yaw" and (steps > HELD_GAP_S).any():
+        notes.append(f"{int((steps > HELD_GAP_S).sum())} step(s) between rows longer than "
+                     f"{HELD_GAP_S:g} s (up to {steps.max():.3g} s): the speed and yaw rate of "
+                     "the row after each are held over it")
+    if rec.unused_columns:
+        notes.append(unused_note(rec.unused_columns,
+                                 f"a {layout} CSV has {', '.join(LAYOUTS[layout])}"))
+    return Track(rec.row[keep], rec.t_s[keep], *cols[:, keep], health=tracker.health,
+                 notes=notes)
 
 
 def too_fine_note(mean_length_m: float, settings: Settings) -> str:

@@ -6,6 +6,9 @@
 - walkers: `NAME.truth.csv` (`index,t_s,x_m,y_m,heading_rad,region[,sample]`; row 0 is the
   standstill, its heading the first stride's; `sample` = IMU sample of that footfall)
 - robot, Segway: `NAME.odom.log` (CARMEN ODOM lines), `NAME.gyro.csv` (`t_s,gz_rad_s`),
+  the same records as the base reports them, `NAME.wheels.csv` (`t_s,left_m,right_m`; replay
+  it with `--track-width-m`, the meta's `odometry_params.track_width_m`) or, Segway,
+  `NAME.speed-yaw.csv` (`t_s,speed_m_s,yaw_rate_rad_s`),
   `NAME.truth.csv` (`odom_index,x_m,y_m,theta_rad,t_s,x_world_m,y_world_m,theta_world_rad`:
   the true pose in the odometry frame, i.e. the true start pose is 0 0 0)
 - all: `NAME.meta.json` (scenario, building, dominant directions per region, summary)
@@ -77,6 +80,22 @@ def write_carmen(path: Path, rec: Recording) -> None:
                      f"{od.rv_rad_s[i]:.6f} 0.000000 {od.t_s[i]:.6f} sitl {od.t_s[i]:.6f}\n")
 
 
+def write_wheel_csv(out: Path, rec: Recording) -> tuple[str, Path]:
+    """`NAME.wheels.csv` or `NAME.speed-yaw.csv` (`streaming.wheel_columns`); returns
+    (layout, path)."""
+    from hde_link.sitl.streaming import wheel_columns
+
+    from hde_link.io.odometry_csv import LAYOUTS
+
+    od = rec.odometry
+    assert od is not None
+    layout, first, second = wheel_columns(rec)
+    path = out / f"{rec.scenario.name}.{layout}.csv"
+    np.savetxt(path, np.column_stack([od.t_s, first, second]), delimiter=",", comments="",
+               fmt=["%.5f", "%.9f", "%.9f"], header=",".join(LAYOUTS[layout]))
+    return layout, path
+
+
 def robot_truth_odom_frame(rec: Recording) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The true poses expressed in the odometry frame (true start pose = 0 0 0)."""
     m = rec.motion
@@ -140,6 +159,8 @@ def write_recording(rec: Recording, out_dir: str | Path) -> dict[str, Any]:
         files["gyro"] = str(out / f"{name}.gyro.csv")
         write_carmen(out / f"{name}.odom.log", rec)
         write_robot_truth(out / f"{name}.truth.csv", rec)
+        layout, path = write_wheel_csv(out, rec)
+        files[layout] = str(path)
     meta = summary(rec)
     meta["files"] = files
     meta["sensor_params"] = asdict(rec.scenario.imu)

@@ -50,6 +50,10 @@ class WheelSample:
 
 @dataclass(frozen=True, slots=True)
 class YawRateSample:
+    """Speed and yaw rate as a Segway-like base reports them: the rates its own heading (the
+    ODOM log's) is integrated from, its gyro's bias seen while standing at the start
+    removed."""
+
     t_s: float
     speed_m_s: float
     yaw_rate_rad_s: float
@@ -58,20 +62,31 @@ class YawRateSample:
 Sample = ImuSample | FootfallSample | WheelSample | YawRateSample
 
 
-def _wheels(rec: Recording) -> Iterator[Sample]:
+def wheel_columns(rec: Recording) -> tuple[str, np.ndarray, np.ndarray]:
+    """What a wheeled base reports at each ODOM line, as the replay's wheel-odometry CSV
+    layouts have it: ("wheels", left_m, right_m: each wheel's travel since the line before,
+    from the encoders, at the base's nominal track width) or, for a Segway-like base,
+    ("speed-yaw", speed_m_s, yaw_rate_rad_s: the rates its heading is integrated from)."""
     od = rec.odometry
     assert od is not None
+    if rec.scenario.mover == "segway":
+        return "speed-yaw", od.tv_m_s, od.rv_rad_s
     dt = float(od.t_s[1] - od.t_s[0]) if len(od.t_s) > 1 else 0.0
     b = rec.scenario.odometry.track_width_m
     ds, dth = od.tv_m_s * dt, od.rv_rad_s * dt
-    left, right = ds - dth * b / 2, ds + dth * b / 2
-    segway = rec.scenario.mover == "segway"
+    return "wheels", ds - dth * b / 2, ds + dth * b / 2
+
+
+def _wheels(rec: Recording) -> Iterator[Sample]:
+    od = rec.odometry
+    assert od is not None
+    layout, first, second = wheel_columns(rec)
     for i in range(len(od.t_s)):
         t = float(od.t_s[i])
-        if segway:
-            yield YawRateSample(t, float(od.tv_m_s[i]), float(od.gyro_z_rad_s[i]))
+        if layout == "speed-yaw":
+            yield YawRateSample(t, float(first[i]), float(second[i]))
         else:
-            yield WheelSample(t, float(left[i]), float(right[i]), float(od.gyro_z_rad_s[i]),
+            yield WheelSample(t, float(first[i]), float(second[i]), float(od.gyro_z_rad_s[i]),
                               float(od.x_m[i]), float(od.y_m[i]), float(od.theta_rad[i]))
 
 

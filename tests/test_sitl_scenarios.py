@@ -121,6 +121,12 @@ def test_segway_is_faster_and_streams_yaw_rate():
     assert np.max(rec.motion.v_m_s) > 1.2
     out = list(stream(scenario_from_dict(d)))
     assert all(isinstance(s, YawRateSample) for s in out)
+    # the rates the base's own heading comes from: they integrate to its ODOM log's theta
+    # (the raw gyro's bias, seen while standing, removed; held since the sample before)
+    t = np.array([s.t_s for s in out])
+    rates = np.array([s.yaw_rate_rad_s for s in out])
+    turned = np.cumsum(np.r_[0.0, rates[1:] * np.diff(t)])
+    assert np.abs(turned - rec.odometry.theta_rad).max() < 1e-9
 
 
 def test_stream_is_time_ordered_and_typed():

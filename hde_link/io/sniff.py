@@ -6,21 +6,23 @@ from pathlib import Path
 
 from hde_link.io.errors import InputError
 from hde_link.io.imu_csv import DEFAULT_COLUMNS, parse_column_map
+from hde_link.io.odometry_csv import LAYOUTS
 from hde_link.io.text import regular_file
 
 #: the formats a file may be read as (`hde-link replay --help` describes each)
-FORMATS = ("carmen", "imu-csv", "intervals")
+FORMATS = ("carmen", "imu-csv", "intervals", "wheels", "speed-yaw")
 SNIFF_LINES = 5000  # CARMEN logs may hold other messages before the first ODOM line
 
 
 def guess_format(path: str | Path, column_map: str | None = None) -> str:
-    """"carmen", "imu-csv" or "intervals", from the first lines of the file.
+    """One of FORMATS, from the first lines of the file.
 
     carmen: an `ODOM` line within the first SNIFF_LINES lines. imu-csv: the first line that
     is not empty or a `#` comment is a comma-separated header naming the time and gyro z
     columns (`t_s`, `gz_rad_s`, or the names `column_map` gives them), or any
     comma-separated header when a `column_map` is given (the IMU reader then names the
-    columns it lacks); intervals: that header names index,t_s,dpsi_rad,length_m.
+    columns it lacks); intervals: that header names index,t_s,dpsi_rad,length_m; wheels:
+    t_s,left_m,right_m; speed-yaw: t_s,speed_m_s,yaw_rate_rad_s.
 
     Raises:
         InputError: neither (the message lists the formats); OSError: unreadable file.
@@ -48,6 +50,9 @@ def guess_format(path: str | Path, column_map: str | None = None) -> str:
                     return "imu-csv"
                 if {"index", "t_s", "dpsi_rad", "length_m"} <= set(cells):
                     return "intervals"
+                for fmt, columns in LAYOUTS.items():
+                    if set(columns) <= set(cells):
+                        return fmt
                 if column_map and len(cells) > 1:
                     return "imu-csv"
                 if cells[:3] in (["odom_index", "x_m", "y_m"], ["stride", "x_m", "y_m"]):

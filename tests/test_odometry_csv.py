@@ -1,0 +1,137 @@
+"""Wheel-odometry CSVs (`wheels`: t_s,left_m,right_m; `speed-yaw`: t_s,speed_m_s,
+yaw_rate_rad_s): the simulator's bases replay as their CARMEN logs do, and bad rows are
+named or, leniently, dropped as if they never came."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hde_link.sitl.record_io import robot_truth_odom_frame, write_recording
+from hde_link.sitl.scenario import scenario_from_dict
+from hde_link.sitl.simulation import simulate
+
+from hde_link.cli import main
+from hde_link.io.errors import InputError
+from hde_link.io.odometry_csv import read_odometry_csv
+from hde_link.io.sniff import guess_format
+from hde_link.profiles_load import load_profile
+from hde_link.replay import replay_carmen, replay_odometry_csv
+
+BASE = {"name": "t", "building": "office", "behaviour": "robot", "duration_s": 600, "seed": 3,
+        "sensor": "icm42688"}
+
+
+def _heading_err_deg(heading: np.ndarray, truth: np.ndarray) -> float:
+    e = heading - truth
+    return float(np.degrees(np.abs((e + math.pi) % (2 * math.pi) - math.pi)).mean())
+
+
+@pytest.mark.parametrize(("mover", "layout"), [("robot", "wheels"), ("segway", "speed-yaw")])
+def test_a_simulated_base_replays_from_its_wheel_csv_as_from_its_carmen_log(
+        tmp_path: Path, mover: str, layout: str) -> None:
+    """The simulator writes what the base reports beside its CARMEN log; replayed, the raw
+    heading is the log's (the same records), and HDE holds the heading to the building."""
+    rec = simulate(scenario_from_dict({**BASE, "mover": mover, "odometry": "pioneer"
+                                       if mover == "robot" else "segway"}))
+    meta = write_recording(rec, tmp_path)
+    path = Path(meta["files"][layout])
+    assert path.name == f"t.{layout}.csv" and guess_format(path) == layout
+    prof = load_profile(mover)
+    width = meta["odometry_params"]["track_width_m"] if layout == "wheels" else None
+    track = replay_odometry_csv(path, prof.core, layout, track_width_m=width,
+                                interval_m=prof.intervals.interval_m,
+                                interval_deg=prof.intervals.interval_deg)
+    log = replay_carmen(meta["files"]["odom"], prof.core, interval_m=prof.intervals.interval_m,
+                        interval_deg=prof.intervals.interval_deg)
+    assert track.index.tolist() == log.index.tolist() == list(range(len(rec.odometry.t_s)))
+    assert np.abs(track.raw_heading_rad - log.raw_heading_rad).max() < 1e-6
+    _, _, truth = robot_truth_odom_frame(rec)
+    raw, hde = (_heading_err_deg(h, truth) for h in (track.raw_heading_rad, track.heading_rad))
+    # measured: robot 13.5 -> 3.3 deg, Segway (its good gyro) 2.2 -> 0.6 deg
+    assert raw > 1.5 and hde < 0.5 * raw, (raw, hde)
+
+
+def _write(tmp_path: Path, text: str, name: str = "w.wheels.csv") -> Path:
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+WHEELS = "t_s,left_m,right_m\n0,0,0\n" + "".join(
+    f"{0.1 * k:.1f},0.05,{0.05 + (0.0314 if k % 50 == 0 else 0.0):.4f}\n" for k in range(1, 400))
+
+
+@pytest.mark.parametrize(("row", "said"), [
+    ("3.0,0.05", "a truncated row (2 cells, 3 needed)"),
+    ("3.0,x,0.05", "left_m is not a number ('x')"),
+    ("3.0,nan,0.05", "left_m is not finite ('nan')"),
+    ("3.0,,0.05", "left_m is empty"),
+    ("2.9,0.05,0.05", "t_s does not increase (2.9 after 2.9 s)"),
+    ("1e7,0.05,0.05", "t_s jumps ahead more than a week (1e+07 after 2.9 s)"),
+    ("3.0,2000,2000", "refused by the wheel adapter (beyond any mover (duration"),
+])
+def test_a_bad_row_is_named_and_leniently_dropped_as_if_it_never_came(
+        tmp_path: Path, row: str, said: str, capsys: pytest.CaptureFixture[str]) -> None:
+    lines = WHEELS.splitlines()
+    at = 31  # data row 30, t = 3.0 s, file line 32
+    bad = _write(tmp_path, "\n".join([*lines[:at], row, *lines[at + 1:]]) + "\n")
+    assert main(["replay", str(bad), "--track-width-m", "0.4"]) == 2
+    assert f"{bad}:32: {said}" in capsys.readouterr().err
+    out = tmp_path / "lenient.csv"
+    assert main(["replay", str(bad), "--track-width-m", "0.4", "--lenient",
+                 "--out", str(out)]) == 0
+    assert "skipped 1 record(s)" in capsys.readouterr().out
+    without = _write(tmp_path, "\n".join([*lines[:at], *lines[at + 1:]]) + "\n", "n.wheels.csv")
+    assert main(["replay", str(without), "--track-width-m", "0.4", "--out",
+                 str(tmp_path / "n.csv")]) == 0
+    got, want = (np.genfromtxt(p, delimiter=",", names=True) for p in (out, tmp_path / "n.csv"))
+    assert 30 not in got["index"].tolist()  # the output keeps the file's row numbers
+    got["index"][got["index"] > 30] -= 1  # the file without the row numbers them one less
+    assert np.array_equal(got, want)
+
+
+def test_what_the_format_needs_is_named(tmp_path: Path,
+                                        capsys: pytest.CaptureFixture[str]) -> None:
+    wheels = _write(tmp_path, WHEELS)
+    speed = _write(tmp_path, "t_s,speed_m_s,yaw_rate_rad_s\n0,0,0\n1,0.5,0\n", "s.csv")
+    for argv, said in (
+            ([str(wheels)], "--track-width-m W (track_width_m): a wheels CSV gives each "
+                            "wheel's travel"),
+            ([str(wheels), "--track-width-m", "0"], "must be a track width of 0.01 .. 100 m"),
+            ([str(speed), "--track-width-m", "0.4"], "--track-width-m: only for --format "
+                                                     "wheels (this input is speed-yaw)"),
+            ([str(speed), "--format", "wheels", "--track-width-m", "0.4"],
+             "missing column(s) left_m, right_m (a wheels CSV has t_s,left_m,right_m)")):
+        assert main(["replay", *argv]) == 2, argv
+        assert said in capsys.readouterr().err, argv
+    with pytest.raises(InputError, match=r"s\.csv:1: column\(s\) t_s stand twice"):
+        read_odometry_csv(_write(tmp_path, "t_s,t_s,speed_m_s,yaw_rate_rad_s\n0,0,0,0\n",
+                                 "s.csv"), "speed-yaw")
+    with pytest.raises(InputError, match=r"no motion: the start row and at least one more"):
+        read_odometry_csv(_write(tmp_path, "t_s,left_m,right_m\n0,0,0\n", "one.csv"), "wheels")
+
+
+def test_a_speed_beyond_any_mover_and_gaps_and_other_columns(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    # 0.1 s apart, but 22.1 s between rows 79 and 80: the speed of row 80 is held over it
+    rows = [f"{k * 0.1 + (22.0 if k >= 80 else 0.0):.1f},1.0,0.0,21.5" for k in range(100)]
+    rows[50] = "5.0,60.0,0.0,21.5"  # faster than any mover
+    path = _write(tmp_path, "t_s,speed_m_s,yaw_rate_rad_s,temp_c\n" + "\n".join(rows) + "\n",
+                  "s.speed-yaw.csv")
+    assert main(["replay", str(path)]) == 2
+    assert (f"{path}:52: refused by the wheel adapter (speed_m_s 60.0 is not finite or faster "
+            "than any mover (|speed| <= 50 m/s))") in capsys.readouterr().err
+    assert main(["replay", str(path), "--lenient"]) == 0
+    out = capsys.readouterr().out
+    assert "skipped   1 record(s): 1 x refused by the wheel adapter (first at lines [52]); " \
+        "their motion is lost" in out
+    assert ("1 step(s) between rows longer than 1 s (up to 22.1 s): the speed and yaw rate "
+            "of the row after each are held over it") in out
+    assert "column(s) temp_c not read (a speed-yaw CSV has t_s, speed_m_s, yaw_rate_rad_s)" \
+        in out
+    # 1 m/s: 0.1 m a row, 0.2 m for the row after the lost one (held since the row before
+    # it), 22.1 m over the gap
+    assert "records   99 rows, 31.9 m travelled (raw odometry)" in out
