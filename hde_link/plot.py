@@ -142,8 +142,9 @@ def _odometry_reference(path: Path, track: Track, aligned: bool) -> Reference:
     ref = read_reference(path)
     row, keep = rows_at(track, ref["odom_index"])
     if not keep.any():
-        raise InputError(str(path), 0, f"none of its {len(keep)} poses is at an ODOM line of "
-                         "the log (odom_index counts the log's ODOM lines from 0)")
+        raise InputError(str(path), 0, f"none of its {len(keep)} poses is at a record of the "
+                         "log (odom_index counts its records from 0: ODOM lines, or a wheel "
+                         "CSV's data rows)")
     row, x, y, th = row[keep], ref["x_m"][keep], ref["y_m"][keep], ref["theta_rad"][keep]
     label = f"truth ({path.name})"
     legends = {"raw": "", "corrected": ""}
@@ -151,7 +152,7 @@ def _odometry_reference(path: Path, track: Track, aligned: bool) -> Reference:
     if aligned and first.sum() < 2:  # a SLAM reference is in its own frame: no errors
         raise InputError(str(path), 0, f"cannot align it on the log: {first.sum()} of its "
                          f"poses in the log's first {ALIGN_M:g} m (2 needed; {keep.sum()} "
-                         "at ODOM lines in all)")
+                         "at its records in all)")
     if aligned:
         rot, tx, ty = fit_frame(track.raw_heading_rad[row][first], track.raw_x_m[row][first],
                                 track.raw_y_m[row][first],

@@ -16,10 +16,6 @@ from hde_link.tracker import Health, Tracker
 
 Progress = Callable[[int, int], None]
 CHUNK = 65536  # ODOM lines converted to Python floats at a time
-#: A step between speed-yaw rows longer than this gets a note, s: odometry comes at 10 Hz and
-#: faster, so a speed held for longer is a gap in the log, over which the mover may have
-#: changed its speed
-HELD_GAP_S = 1.0
 
 
 @dataclass
@@ -106,66 +102,40 @@ def replay_odometry_csv(path: str | Path, settings: Settings, layout: str, *,
                         progress: Progress | None = None) -> Track:
     """Replay a wheel-odometry CSV (`hde_link.io.odometry_csv`: layout "wheels", which needs
     `track_width_m`, or "speed-yaw") through its wheel adapter and a Tracker, as a live
-    stream would go; one row per accepted row, `index` its 0-based data row. Heading and
+    stream would go; one row per row taken, `index` its 0-based data row. Heading and
     position start at 0 (the rows carry no pose).
 
     Raises:
-        InputError: a bad row (`read_odometry_csv`), or one the adapter refuses (travel, a
-            turn or a speed beyond any mover), unless `lenient` (then skipped and counted:
-            its motion is lost).
-        ValueError: `track_width_m` missing for "wheels", given for "speed-yaw", or outside
-            1 cm .. 100 m.
+        InputError: a bad row (`read_odometry_csv`), unless `lenient` (then dropped and
+            counted: its motion is lost).
+        ValueError: an unknown layout; `track_width_m` missing for "wheels", given for
+            "speed-yaw", or outside 1 cm .. 100 m.
     """
     from hde_link.adapters.wheel_odometry import SpeedYawRate, WheelDistances
     from hde_link.io.errors import InputError
-    from hde_link.io.imu_csv import unused_note
-    from hde_link.io.odometry_csv import LAYOUTS, read_odometry_csv
+    from hde_link.io.odometry_csv import read_odometry_csv
 
-    if layout == "wheels" and track_width_m is None:
-        raise ValueError("--track-width-m W (track_width_m): a wheels CSV gives each wheel's "
-                         "travel, and its turn needs the distance between the wheels, m")
-    if layout != "wheels" and track_width_m is not None:
-        raise ValueError(f"--track-width-m (track_width_m): only for a wheels CSV (this is "
-                         f"{layout})")
-    src = WheelDistances(track_width_m) if track_width_m is not None else SpeedYawRate()
-    rec = read_odometry_csv(path, layout, lenient=lenient)
-    n, name = len(rec.row), str(path)
+    rec = read_odometry_csv(path, layout, track_width_m=track_width_m, lenient=lenient)
+    src = SpeedYawRate() if track_width_m is None else WheelDistances(track_width_m)
+    n = len(rec.row)
     tracker = Tracker(settings, TravelIntervals(interval_m, interval_deg))
     cols = np.zeros((6, n))
-    keep = np.zeros(n, dtype=bool)
-    keep[0] = True
-    t, rows = rec.t_s.tolist(), rec.row.tolist()
-    first, second = rec.values.T.tolist()
-    last = 0  # the last row taken
+    rows, durations = rec.row.tolist(), rec.duration_s.tolist()
+    first, second = np.where(rec.moved[:, None], rec.values, 0.0).T.tolist()
     every = max(n // 100, 1)
     for k in range(1, n):
-        try:
-            inc = src.push(first[k], second[k], t[k] - t[last])
+        try:  # the reader took only rows a wheeled base makes: a refusal here is a bug
+            inc = src.push(first[k], second[k], durations[k])
         except ValueError as exc:
-            reason = str(exc).removeprefix("record refused, the state is kept: ")
-            err = InputError(name, int(rec.file_line[k]), f"refused by the wheel adapter "
-                                                          f"({reason})")
-            if not lenient:
-                raise err from None
-            rec.skips.add(err)
-            continue
+            raise InputError(str(path), int(rec.file_line[k]), f"refused by the {layout} "
+                             f"adapter ({exc})") from None
         p = tracker.push(inc, rows[k])
         cols[:, k] = p.heading_rad, p.raw_heading_rad, p.x_m, p.y_m, p.raw_x_m, p.raw_y_m
-        keep[k], last = True, k
         if progress is not None and k % every == 0:
             progress(k, n)
-    cols[0, last] = tracker.finish(rows[last]).heading_rad
+    cols[0, -1] = tracker.finish(rows[-1]).heading_rad
     notes = [rec.skips.report() + "; their motion is lost"] if rec.skips.total else []
-    steps = np.diff(rec.t_s[keep])
-    if layout == "speed-yaw" and (steps > HELD_GAP_S).any():
-        notes.append(f"{int((steps > HELD_GAP_S).sum())} step(s) between rows longer than "
-                     f"{HELD_GAP_S:g} s (up to {steps.max():.3g} s): the speed and yaw rate of "
-                     "the row after each are held over it")
-    if rec.unused_columns:
-        notes.append(unused_note(rec.unused_columns,
-                                 f"a {layout} CSV has {', '.join(LAYOUTS[layout])}"))
-    return Track(rec.row[keep], rec.t_s[keep], *cols[:, keep], health=tracker.health,
-                 notes=notes)
+    return Track(rec.row, rec.t_s, *cols, health=tracker.health, notes=notes + rec.notes)
 
 
 def too_fine_note(mean_length_m: float, settings: Settings) -> str:

@@ -120,7 +120,7 @@ def test_a_log_whose_every_odom_line_is_bad_says_what_was_skipped(tmp_path):
 
 @pytest.mark.parametrize(("rows", "pattern"), [
     ([], "no reference pose"),
-    (["0,0,0,0", "5,1,0,0", "3,2,0,0"], r"ref.csv:4: odom_index 3 is not an ODOM line"),
+    (["0,0,0,0", "5,1,0,0", "3,2,0,0"], r"ref.csv:4: odom_index 3 is not a record number"),
     (["-5,0,0,0"], r"ref.csv:2: odom_index -5"),
     (["0.5,0,0,0"], r"ref.csv:2: odom_index 0.5"),
     # beyond any odometry, as an ODOM pose: overflowed the plot's and the score's fits, and

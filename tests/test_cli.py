@@ -261,7 +261,7 @@ def test_a_reference_that_does_not_fit_is_an_error_naming_it(
     ref = tmp_path / "run.reference.csv"
     ref.write_text("odom_index,x_m,y_m,theta_rad\n100000,0,0,0\n")
     assert main(["replay", str(log), "--plot", str(tmp_path / "b.png")]) == 2
-    assert f"{ref}: none of its 1 poses is at an ODOM line" in capsys.readouterr().err
+    assert f"{ref}: none of its 1 poses is at a record of the log" in capsys.readouterr().err
 
 
 @pytest.mark.parametrize("rows", [range(0, 1), range(300, 700, 20)])
@@ -294,7 +294,7 @@ def test_a_bad_foot_reference_beside_a_walk_is_an_error_naming_it(
      "run.reference.csv:3: x_m is not a number ('x')"),
     ("run.truth.csv", "odom_index,x_m,y_m\n", "run.truth.csv:1: the header is"),
     ("run.reference.csv", "odom_index,x_m,y_m,theta_rad\n99999,0,0,0\n",  # needs the track
-     "run.reference.csv: none of its 1 poses is at an ODOM line of the log"),
+     "run.reference.csv: none of its 1 poses is at a record of the log"),
 ])
 def test_a_bad_reference_beside_the_input_is_refused_before_the_replay_writes_anything(
         tmp_path: Path, capsys: pytest.CaptureFixture[str], name: str, content: str,

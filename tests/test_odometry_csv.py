@@ -69,9 +69,10 @@ WHEELS = "t_s,left_m,right_m\n0,0,0\n" + "".join(
     ("3.0,x,0.05", "left_m is not a number ('x')"),
     ("3.0,nan,0.05", "left_m is not finite ('nan')"),
     ("3.0,,0.05", "left_m is empty"),
-    ("2.9,0.05,0.05", "t_s does not increase (2.9 after 2.9 s)"),
-    ("1e7,0.05,0.05", "t_s jumps ahead more than a week (1e+07 after 2.9 s)"),
-    ("3.0,2000,2000", "refused by the wheel adapter (beyond any mover (duration"),
+    ("3.0,0.05,0.05,7", "more cells than the header has (4, the header 3: a decimal comma?)"),
+    ("3.0,0,05,0.05", "more cells than the header has (4, the header 3: a decimal comma?)"),
+    ("3.0,6,0.05", "left_m is faster than any mover (6 m in 0.1 s; at most 50 m/s and "
+                   "1000 m)"),
 ])
 def test_a_bad_row_is_named_and_leniently_dropped_as_if_it_never_came(
         tmp_path: Path, row: str, said: str, capsys: pytest.CaptureFixture[str]) -> None:
@@ -118,27 +119,98 @@ def test_what_the_format_needs_is_named(tmp_path: Path,
         read_odometry_csv(_write(tmp_path, "t_s,t_s,speed_m_s,yaw_rate_rad_s\n0,0,0,0\n",
                                  "s.csv"), "speed-yaw")
     with pytest.raises(InputError, match=r"no motion: the start row and at least one more"):
-        read_odometry_csv(_write(tmp_path, "t_s,left_m,right_m\n0,0,0\n", "one.csv"), "wheels")
+        read_odometry_csv(_write(tmp_path, "t_s,left_m,right_m\n0,0,0\n", "one.csv"), "wheels",
+                          track_width_m=0.4)
+    with pytest.raises(ValueError, match=r"layout 'carmen': one of wheels, speed-yaw"):
+        read_odometry_csv(wheels, "carmen")
+    with pytest.raises(ValueError, match=r"track_width_m: 0.0 must be 0.01 .. 100 m"):
+        read_odometry_csv(wheels, "wheels", track_width_m=0.0)
 
 
-def test_a_speed_beyond_any_mover_and_gaps_and_other_columns(
+@pytest.mark.parametrize(("row", "said", "restarts", "next_s"), [
+    ("2.9,0.05,0.05", "t_s does not increase (2.9 after 2.9 s; --lenient takes it for a "
+                      "clock set again)", 1, 0.2),  # the row after: 3.1 s, after 2.9
+    ("1e7,0.05,0.05", "t_s jumps ahead more than a week (10000000.0 after 2.9 s; --lenient",
+     2, 0.0),  # the row after goes back from a week on: a clock set again too
+])
+def test_a_clock_set_again_is_an_error_or_leniently_no_time_since_the_row_before(
+        tmp_path: Path, row: str, said: str, restarts: int, next_s: float,
+        capsys: pytest.CaptureFixture[str]) -> None:
+    """The wheels' travel is kept (it is measured), with no time since the row before; the
+    rows after it go on from its time, so a clock set again costs no more than that."""
+    lines = WHEELS.splitlines()
+    lines[31] = row
+    path = _write(tmp_path, "\n".join(lines) + "\n")
+    assert main(["replay", str(path), "--track-width-m", "0.4"]) == 2
+    assert f"{path}:32: {said}" in capsys.readouterr().err
+    rec = read_odometry_csv(path, "wheels", track_width_m=0.4, lenient=True)
+    assert len(rec.row) == 400 and rec.duration_s[30] == 0.0 and rec.moved.all()
+    assert rec.skips.total == 0 and (f"t_s did not increase or jumped ahead more than a week "
+                                     f"at {restarts} row(s), first at line 32: taken for a "
+                                     "clock set again, with no time since the row before") \
+        in rec.notes
+    assert rec.duration_s[31] == pytest.approx(next_s) and rec.duration_s[32] == \
+        pytest.approx(0.1)  # the rows after go on from its time
+
+
+def test_a_speed_beyond_any_mover_a_gap_and_other_columns(
         tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    # 0.1 s apart, but 22.1 s between rows 79 and 80: the speed of row 80 is held over it
+    # 0.1 s apart, but 22.1 s between rows 79 and 80: nobody measured the motion over it
     rows = [f"{k * 0.1 + (22.0 if k >= 80 else 0.0):.1f},1.0,0.0,21.5" for k in range(100)]
     rows[50] = "5.0,60.0,0.0,21.5"  # faster than any mover
     path = _write(tmp_path, "t_s,speed_m_s,yaw_rate_rad_s,temp_c\n" + "\n".join(rows) + "\n",
                   "s.speed-yaw.csv")
     assert main(["replay", str(path)]) == 2
-    assert (f"{path}:52: refused by the wheel adapter (speed_m_s 60.0 is not finite or faster "
-            "than any mover (|speed| <= 50 m/s))") in capsys.readouterr().err
+    assert f"{path}:52: speed_m_s is faster than any mover (60 m/s; at most 50)" in \
+        capsys.readouterr().err
+    rows[50] = "5.0,1.0,0.0,21.5"
+    path.write_text("t_s,speed_m_s,yaw_rate_rad_s,temp_c\n" + "\n".join(rows) + "\n")
+    assert main(["replay", str(path)]) == 2
+    assert (f"{path}:82: a gap of 22.1 s since the row before (more than 1 s): a speed held "
+            "over it would be a guess (--lenient takes no motion over it)") in \
+        capsys.readouterr().err
+    rows[50] = "5.0,60.0,0.0,21.5"
+    path.write_text("t_s,speed_m_s,yaw_rate_rad_s,temp_c\n" + "\n".join(rows) + "\n")
     assert main(["replay", str(path), "--lenient"]) == 0
     out = capsys.readouterr().out
-    assert "skipped   1 record(s): 1 x refused by the wheel adapter (first at lines [52]); " \
-        "their motion is lost" in out
-    assert ("1 step(s) between rows longer than 1 s (up to 22.1 s): the speed and yaw rate "
-            "of the row after each are held over it") in out
+    assert "skipped   1 record(s): 1 x speed_m_s is faster than any mover (first at lines " \
+        "[52]); their motion is lost" in out
+    assert "1 gap(s) of more than 1 s between rows, first before line 82: no motion taken " \
+        "over them" in out
     assert "column(s) temp_c not read (a speed-yaw CSV has t_s, speed_m_s, yaw_rate_rad_s)" \
         in out
     # 1 m/s: 0.1 m a row, 0.2 m for the row after the lost one (held since the row before
-    # it), 22.1 m over the gap
-    assert "records   99 rows, 31.9 m travelled (raw odometry)" in out
+    # it), nothing over the gap
+    assert "records   99 rows, 9.8 m travelled (raw odometry)" in out
+
+
+def test_units_that_look_wrong_get_a_note(tmp_path: Path) -> None:
+    """Times in ms (rows 100 "s" apart) and a yaw rate in deg/s (30 while turning): read,
+    as they might be right, with a note asking."""
+    rows = [f"{k * 100},0.5,{30.0 if k % 10 == 0 else 0.0}" for k in range(60)]
+    path = _write(tmp_path, "t_s,speed_m_s,yaw_rate_rad_s\n" + "\n".join(rows) + "\n",
+                  "ms.speed-yaw.csv")
+    rec = read_odometry_csv(path, "speed-yaw", lenient=True)
+    assert ("the rows are a median 100 s apart, where odometry comes at 10 Hz and faster: is "
+            "t_s in ms (it is seconds)?") in rec.notes
+    rows = [f"{k * 0.1:.1f},0.5,{30.0 if k % 10 == 0 else 0.0}" for k in range(60)]
+    path.write_text("t_s,speed_m_s,yaw_rate_rad_s\n" + "\n".join(rows) + "\n")
+    rec = read_odometry_csv(path, "speed-yaw")
+    assert rec.notes == ["5 row(s) turn faster than a full turn a second, which no wheeled "
+                         "base does: a yaw rate in deg/s?"]
+
+
+def test_comment_lines_before_the_header_cr_line_ends_and_an_empty_file(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    body = "t_s,speed_m_s,yaw_rate_rad_s\n0,0,0\n0.1,1,0\n0.2,1,0\n"
+    for name, text in (("c.csv", "# exported from the base\n\n" + body),
+                       ("cr.csv", body.replace("\n", "\r"))):
+        path = _write(tmp_path, text, name)
+        assert guess_format(path) == "speed-yaw", name
+        rec = read_odometry_csv(path, "speed-yaw")
+        first = 4 if name == "c.csv" else 2  # the line of the start row
+        assert rec.file_line.tolist() == [first, first + 1, first + 2], name
+    empty = _write(tmp_path, "# nothing yet\n", "e.csv")
+    assert main(["replay", str(empty), "--format", "speed-yaw"]) == 2
+    assert (f"{empty}: no header: the file is empty or holds only blank and # comment lines"
+            in capsys.readouterr().err)

@@ -272,8 +272,9 @@ def read_reference(path: str | Path) -> dict[str, np.ndarray]:
                 raise InputError(name, lineno, f"{col} is out of range ({v:g}; |{col}| <= "
                                                f"{limit:g})")
         if row[0] != int(row[0]) or row[0] < 0 or (vals and row[0] <= vals[-1][0]):
-            raise InputError(name, lineno, f"odom_index {row[0]:g} is not an ODOM line number "
-                                           "after the previous row's (0, 1, ... increasing)")
+            raise InputError(name, lineno, f"odom_index {row[0]:g} is not a record number (an "
+                                           "ODOM line's or a wheel CSV row's) after the previous "
+                                           "row's (0, 1, ... increasing)")
         vals.append(row)
     if not vals:
         raise InputError(name, 0, "no reference pose in the file")

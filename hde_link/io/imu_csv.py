@@ -188,15 +188,19 @@ def csv_records(text: str, path: Path, first_line: int = 1
 def csv_with_columns(path: str | Path, columns: tuple[str, ...], what: str
                      ) -> tuple[list[str], Iterator[tuple[int, list[str]]]]:
     """(header, the records after it) of a UTF-8 CSV file that must name `columns` in its
-    header row (its first record).
+    header row (its first record after any blank and `#` comment lines).
 
     Raises:
-        InputError: a column missing (naming the header's line; `what` follows the list of
-            missing columns in the message), a file that is not UTF-8. OSError: it cannot be
-            read.
+        InputError: no header (an empty file, or only blank and comment lines), a column
+            missing (naming the header's line; `what` follows the list of missing columns in
+            the message), a file that is not UTF-8. OSError: it cannot be read.
     """
-    records = csv_records(read_text(path), Path(path))
-    head_line, row = next(records, (1, []))
+    text, first = _skip_preamble(read_text(path))
+    records = csv_records(text, Path(path), first)
+    head_line, row = next(records, (first, []))
+    if not row:
+        raise InputError(str(path), 0, "no header: the file is empty or holds only blank and "
+                                       "# comment lines")
     header = [h.strip() for h in row]
     missing = [c for c in columns if c not in header]
     if missing:

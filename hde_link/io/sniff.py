@@ -37,11 +37,15 @@ def guess_format(path: str | Path, column_map: str | None = None) -> str:
         for lineno, raw in zip(range(1, SNIFF_LINES + 1), fh, strict=False):
             lines = lineno
             try:  # a BOM is not text
-                text = raw.decode("utf-8-sig" if lineno == 1 else "utf-8").strip()
+                text = raw.decode("utf-8-sig" if lineno == 1 else "utf-8")
             except UnicodeDecodeError as e:
                 not_text = not_text or InputError(str(path), lineno, "not UTF-8 text (byte "
                                                                       f"0x{raw[e.start]:02x})")
                 continue
+            if "\r" in text.rstrip("\r\n"):  # CR-only line ends, which the CSV readers take
+                text = next((s for s in text.splitlines()  # as lines too: the first that counts
+                             if s.strip() and not s.strip().startswith("#")), "")
+            text = text.strip()
             if text.startswith("ODOM ") or text == "ODOM":
                 return "carmen"
             if not first and text and not text.startswith("#"):

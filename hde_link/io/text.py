@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
+from hde_link.core.types import shown
 from hde_link.io.errors import InputError
 
 
@@ -84,9 +85,9 @@ def finite_cells(cells: list[str], columns: tuple[str, ...], idx: list[int], lin
         try:
             v = parse_number(cell)
         except ValueError:
-            raise InputError(name, line, f"{col} is not a number ({cell!r})") from None
+            raise InputError(name, line, f"{col} is not a number ({shown(cell)})") from None
         if not math.isfinite(v):
-            raise InputError(name, line, f"{col} is not finite ({cell!r})")
+            raise InputError(name, line, f"{col} is not finite ({shown(cell)})")
         out.append(v)
     return out
 
