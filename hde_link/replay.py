@@ -120,20 +120,24 @@ def replay_odometry_csv(path: str | Path, settings: Settings, layout: str, *,
     n = len(rec.row)
     tracker = Tracker(settings, TravelIntervals(interval_m, interval_deg))
     cols = np.zeros((6, n))
-    rows, durations = rec.row.tolist(), rec.duration_s.tolist()
-    first, second = np.where(rec.moved[:, None], rec.values, 0.0).T.tolist()
+    motion = np.where(rec.moved[:, None], rec.values, 0.0)
     every = max(n // 100, 1)
-    for k in range(1, n):
-        try:  # the reader took only rows a wheeled base makes: a refusal here is a bug
-            inc = src.push(first[k], second[k], durations[k])
-        except ValueError as exc:
-            raise InputError(str(path), int(rec.file_line[k]), f"refused by the {layout} "
-                             f"adapter ({exc})") from None
-        p = tracker.push(inc, rows[k])
-        cols[:, k] = p.heading_rad, p.raw_heading_rad, p.x_m, p.y_m, p.raw_x_m, p.raw_y_m
-        if progress is not None and k % every == 0:
-            progress(k, n)
-    cols[0, -1] = tracker.finish(rows[-1]).heading_rad
+    for start in range(1, n, CHUNK):  # Python floats a chunk at a time: lists cost 4x arrays
+        stop = min(start + CHUNK, n)
+        rows, durations = rec.row[start:stop].tolist(), rec.duration_s[start:stop].tolist()
+        first, second = motion[start:stop].T.tolist()
+        for j in range(stop - start):
+            k = start + j
+            try:  # the reader took only rows a wheeled base makes: a refusal here is a bug
+                inc = src.push(first[j], second[j], durations[j])
+            except ValueError as exc:
+                raise InputError(str(path), int(rec.file_line[k]), f"refused by the {layout} "
+                                 f"adapter ({exc})") from None
+            p = tracker.push(inc, rows[j])
+            cols[:, k] = p.heading_rad, p.raw_heading_rad, p.x_m, p.y_m, p.raw_x_m, p.raw_y_m
+            if progress is not None and k % every == 0:
+                progress(k, n)
+    cols[0, -1] = tracker.finish(int(rec.row[-1])).heading_rad
     notes = [rec.skips.report() + "; their motion is lost"] if rec.skips.total else []
     return Track(rec.row, rec.t_s, *cols, health=tracker.health, notes=notes + rec.notes)
 
