@@ -53,8 +53,8 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
                    help="skip (and count) bad records instead of stopping at the first")
     p.add_argument("--strict-time", action="store_true",
                    help="carmen only: a timestamp going backwards, standing still or jumping "
-                   "ahead more than a week is an error (in IMU CSVs and intervals it always "
-                   "is, unless --lenient)")
+                   "ahead more than a week is an error (in IMU CSVs, intervals and wheel CSVs "
+                   "it always is, unless --lenient)")
     w = p.add_argument_group("wheels options")
     w.add_argument("--track-width-m", type=track_width_m, metavar="W",
                    help="distance between the wheels' contact points, m (0.01 .. 100): "

@@ -143,9 +143,10 @@ def replay_odometry_csv(path: str | Path, settings: Settings, layout: str, *,
 
 
 def too_fine_note(mean_length_m: float, settings: Settings) -> str:
-    """What intervals of `mean_length_m` on average cost the core, "" if nothing: it judges
-    straight travel on its last RING - 1 interval ends, which must span a straight run
-    (`run_max_m`), and hold at least half a window (`window_m`) for any window to count."""
+    """What intervals of `mean_length_m` on average (those that move) cost the core, "" if
+    nothing: it judges straight travel on its last RING - 1 interval ends, which must span
+    a straight run (`run_max_m`), and hold at least half a window (`window_m`) for any
+    window to count."""
     from hde_link.core.layout import RING
 
     span_m = (RING - 1) * mean_length_m
@@ -199,7 +200,8 @@ def replay_intervals_csv(path: str | Path, settings: Settings, *, lenient: bool 
                      "again, those intervals kept with a duration of 0 s")
     if rec.unused_columns:
         notes.append(unused_note(rec.unused_columns, f"an intervals CSV has {', '.join(COLUMNS)}"))
-    fine = too_fine_note(float(rec.length_m[1:].mean()), settings)
+    moving = rec.length_m[1:][rec.length_m[1:] > 0]  # turns on the spot hold no travel
+    fine = too_fine_note(float(moving.mean()), settings) if len(moving) else ""
     if fine:
         notes.append(fine)
     return Track(rec.index, rec.t_s, heading, raw, x, y, raw_x, raw_y, health=health,

@@ -124,26 +124,29 @@ def test_columns_it_does_not_read_get_a_note_and_a_trailing_comma_none(tmp_path,
     assert read_intervals_csv(_write(tmp_path, ["0,0,0,0", "1,1,0.1,1"])).unused_columns == ()
 
 
-def _square_rows(length_m: float) -> list[str]:
+def _square_rows(length_m: float, corner_rows: int = 1) -> list[str]:
     """A robot driving four laps of a 20 m square in rows of `length_m`, its heading
-    drifting 0.5 deg/m, at 0.5 m/s; each corner a row turning 90 deg on the spot."""
+    drifting 0.5 deg/m, at 0.5 m/s; each corner `corner_rows` rows turning 90 deg in all
+    on the spot."""
     rows, k, t = ["0,0,0,0"], 0, 0.0
     per_side = round(20.0 / length_m)
     for _ in range(16):
         for _ in range(per_side):
             k, t = k + 1, t + length_m / 0.5
             rows.append(f"{k},{t:.4f},{math.radians(0.5) * length_m:.9e},{length_m}")
-        k, t = k + 1, t + 2.0
-        rows.append(f"{k},{t:.4f},{math.pi / 2:.9e},0")
+        for _ in range(corner_rows):
+            k, t = k + 1, t + 2.0 / corner_rows
+            rows.append(f"{k},{t:.4f},{math.pi / 2 / corner_rows:.9e},0")
     return rows
 
 
 def test_intervals_too_fine_for_the_core_get_a_note_saying_what_it_costs(tmp_path, capsys):
     """The core judges straight travel on its last 63 interval ends: rows of 3 mm (a wheel
     log written record by record) give it no straight window at all, which the summary's
-    counters show and a note explains; rows of 0.3 m (the wheel adapter's) are corrected."""
-    for length_m, compliant in ((0.3, True), (0.003, False)):
-        path = _write(tmp_path, _square_rows(length_m))
+    counters show and a note explains; rows of 0.3 m (the wheel adapter's) are corrected,
+    also with corners of 90 rows of 1 deg (turns on the spot move nothing: not counted)."""
+    for length_m, corner_rows, compliant in ((0.3, 1, True), (0.3, 90, True), (0.003, 1, False)):
+        path = _write(tmp_path, _square_rows(length_m, corner_rows))
         assert main(["replay", str(path), "--profile", "robot"]) == 0
         out = capsys.readouterr().out
         counters = next(ln for ln in out.splitlines() if ln.strip().startswith("core"))
