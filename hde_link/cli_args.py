@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import math
+from collections.abc import Callable
 from pathlib import Path
 
 from hde_link.adapters.gyro_drift import MAX_DRIFT_DEG_H
@@ -93,15 +94,16 @@ def bench_inputs(bench: str, doc: str, default_dir: Path, repeat_help: str,
     return paths, args.repeat
 
 
-def track_width_m(text: str) -> float:
-    """argparse type: a differential drive's track width, m (`WheelDistances`' range)."""
-    from hde_link.adapters.wheel_odometry import MAX_TRACK_WIDTH_M, MIN_TRACK_WIDTH_M
+def between(low: float, high: float, unit: str) -> Callable[[str], float]:
+    """argparse type: a finite number from `low` to `high` (in `unit`)."""
+    def parse(text: str) -> float:
+        value = finite(text)
+        if not low <= value <= high:
+            raise argparse.ArgumentTypeError(f"must be between {low:g} and {high:g} {unit}, "
+                                             f"got {text!r}")
+        return value
 
-    value = finite(text)
-    if not MIN_TRACK_WIDTH_M <= value <= MAX_TRACK_WIDTH_M:
-        raise argparse.ArgumentTypeError(f"must be a track width of {MIN_TRACK_WIDTH_M:g} .. "
-                                         f"{MAX_TRACK_WIDTH_M:g} m, got {text!r}")
-    return value
+    return parse
 
 
 def distance_m(text: str) -> float:

@@ -9,7 +9,8 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from hde_link.adapters.gyro_drift import MAX_DRIFT_DEG_H
-from hde_link.cli_args import drift_deg_h, positive_s, track_width_m, whole_number
+from hde_link.adapters.wheel_odometry import MAX_TRACK_WIDTH_M, MIN_TRACK_WIDTH_M
+from hde_link.cli_args import between, drift_deg_h, positive_s, whole_number
 from hde_link.io.sniff import FORMATS, guess_format
 from hde_link.profiles import profile_names
 from hde_link.progress import ProgressBar
@@ -56,7 +57,8 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
                    "ahead more than a week is an error (in IMU CSVs, intervals and wheel CSVs "
                    "it always is, unless --lenient)")
     w = p.add_argument_group("wheels options")
-    w.add_argument("--track-width-m", type=track_width_m, metavar="W",
+    w.add_argument("--track-width-m", type=between(MIN_TRACK_WIDTH_M, MAX_TRACK_WIDTH_M, "m"),
+                   metavar="W",
                    help="distance between the wheels' contact points, m (0.01 .. 100): "
                         "needed for a wheels CSV")
     g = p.add_argument_group("imu-csv options")

@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from hde_link.angles import wrap_rad_array
-from hde_link.cli_args import finite, whole_number
+from hde_link.cli_args import between, whole_number
 
 if TYPE_CHECKING:
     from hde_link.replay import Track
@@ -29,15 +29,6 @@ NAME = "demo_robot"
 #: The demo drives at least a minute and at most a day (20 ODOM lines a second are kept in
 #: memory: a day is about 1.7 million).
 MIN_DURATION_S, MAX_DURATION_S = 60.0, 86400.0
-
-
-def duration_s(text: str) -> float:
-    """argparse type: the demo's driving time, s, MIN_DURATION_S to MAX_DURATION_S."""
-    value = finite(text)
-    if not MIN_DURATION_S <= value <= MAX_DURATION_S:
-        raise argparse.ArgumentTypeError(f"must be between {MIN_DURATION_S:g} and "
-                                         f"{MAX_DURATION_S:g} s, got {text!r}")
-    return value
 
 
 def _description() -> str:
@@ -53,7 +44,8 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
                    help="folder for the recording, CSV and plot (default: ./hde-link-demo)")
     p.add_argument("--seed", type=whole_number, default=0, help="seed of route and odometry errors "
                    "(a whole number >= 0; default 0)")
-    p.add_argument("--duration-s", type=duration_s, default=600.0,
+    p.add_argument("--duration-s", type=between(MIN_DURATION_S, MAX_DURATION_S, "s"),
+                   default=600.0,
                    help=f"simulated driving time, s (default: 600; {MIN_DURATION_S:g} to "
                         f"{MAX_DURATION_S:g}): the route is planned for about this long and "
                         "ends at the start; the recording also holds the standstill before")

@@ -108,7 +108,7 @@ def test_what_the_format_needs_is_named(tmp_path: Path,
     for argv, said in (
             ([str(wheels)], "--track-width-m W (track_width_m): a wheels CSV gives each "
                             "wheel's travel"),
-            ([str(wheels), "--track-width-m", "0"], "must be a track width of 0.01 .. 100 m"),
+            ([str(wheels), "--track-width-m", "0"], "must be between 0.01 and 100 m"),
             ([str(speed), "--track-width-m", "0.4"], "--track-width-m: only for --format "
                                                      "wheels (this input is speed-yaw)"),
             ([str(speed), "--format", "wheels", "--track-width-m", "0.4"],
