@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 import time
 from pathlib import Path
 from typing import Any
@@ -56,7 +57,22 @@ def main_run(argv: list[str] | None = None) -> int:
         return 2
     print(json.dumps({k: meta[k] for k in ("name", "distance_m", "duration_s", "files",
                                            "elapsed_s")}, indent=2))
+    print(f"next: {next_replay(meta)}", file=sys.stderr)  # stdout stays JSON
     return 0
+
+
+def next_replay(meta: dict[str, Any]) -> str:
+    """The command that replays what the recording holds, the wheels' track width given."""
+    files = meta["files"]
+    if "wheels" in files:
+        width = meta["odometry_params"]["track_width_m"]
+        return (f"hde-link replay {files['wheels']} --track-width-m {width:g} --plot "
+                f"replay.png (or its CARMEN log: hde-link replay {files['odom']})")
+    if "speed-yaw" in files:
+        return (f"hde-link replay {files['speed-yaw']} --plot replay.png (or its CARMEN log: "
+                f"hde-link replay {files['odom']} --profile segway)")
+    main = files.get("imu") or files["intervals"]
+    return f"hde-link replay {main} --plot replay.png"
 
 
 if __name__ == "__main__":

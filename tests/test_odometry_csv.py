@@ -214,3 +214,20 @@ def test_comment_lines_before_the_header_cr_line_ends_and_an_empty_file(
     assert main(["replay", str(empty), "--format", "speed-yaw"]) == 2
     assert (f"{empty}: no header: the file is empty or holds only blank and # comment lines"
             in capsys.readouterr().err)
+
+
+def test_sitl_run_says_how_to_replay_a_wheeled_base(tmp_path: Path,
+                                                    capsys: pytest.CaptureFixture[str]) -> None:
+    """stdout stays the JSON summary; stderr names the command, the track width given."""
+    import json
+
+    from hde_link.sitl.run import main_run
+
+    assert main_run(["office_robot", "--out", str(tmp_path)]) == 0
+    out, err = capsys.readouterr()
+    files = json.loads(out)["files"]
+    width = json.loads((tmp_path / "office_robot.meta.json").read_text())["odometry_params"][
+        "track_width_m"]
+    assert err.startswith(f"next: hde-link replay {files['wheels']} --track-width-m {width:g} ")
+    argv = err.split("next: hde-link ")[1].split(" (or")[0].split()
+    assert main([*argv[:-2], "--out", str(tmp_path / "r.csv")]) == 0  # the command runs
