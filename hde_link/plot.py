@@ -84,6 +84,8 @@ def check_reference_beside(path: str | Path, fmt: str) -> None:
             read_reference(ref)
 
 
+#: How far a simulator's truth time may be from the record's, s (the files round to 0.1 ms)
+TRUTH_TIME_TOLERANCE_S = 1e-3
 #: formats whose records are a wheeled base's, numbered as a robot reference's odom_index
 ODOMETRY_FORMATS = ("carmen", "wheels", "speed-yaw")
 
@@ -146,6 +148,14 @@ def _odometry_reference(path: Path, track: Track, aligned: bool) -> Reference:
                          "log (odom_index counts its records from 0: ODOM lines, or a wheel "
                          "CSV's data rows)")
     row, x, y, th = row[keep], ref["x_m"][keep], ref["y_m"][keep], ref["theta_rad"][keep]
+    if "t_s" in ref:  # the simulator's truth: the same records at the same times
+        off = np.abs(ref["t_s"][keep] - track.t_s[row])
+        if off.max() > TRUTH_TIME_TOLERANCE_S:
+            k = int(np.argmax(off > TRUTH_TIME_TOLERANCE_S))
+            raise InputError(str(path), 0, f"not this recording's truth: at odom_index "
+                             f"{int(ref['odom_index'][keep][k])} its t_s is "
+                             f"{ref['t_s'][keep][k]:.4f} s, the log's {track.t_s[row][k]:.4f} "
+                             "s (another recording's, or rows dropped from one of them)")
     label = f"truth ({path.name})"
     legends = {"raw": "", "corrected": ""}
     first = track.distance_m[row] <= ALIGN_M

@@ -231,3 +231,21 @@ def test_sitl_run_says_how_to_replay_a_wheeled_base(tmp_path: Path,
     assert err.startswith(f"next: hde-link replay {files['wheels']} --track-width-m {width:g} ")
     argv = err.split("next: hde-link ")[1].split(" (or")[0].split()
     assert main([*argv[:-2], "--out", str(tmp_path / "r.csv")]) == 0  # the command runs
+
+
+def test_another_recordings_truth_beside_a_log_is_refused_not_drawn(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """The simulator's truth has the time of each record: a truth whose times are not the
+    log's (another scenario's, sampled at 50 Hz against the robot's 20 Hz) is named."""
+    robot = simulate(scenario_from_dict({**BASE, "mover": "robot", "duration_s": 120}))
+    segway = simulate(scenario_from_dict({**BASE, "mover": "segway", "odometry": "segway",
+                                          "duration_s": 120}))
+    meta = write_recording(robot, tmp_path / "robot")
+    write_recording(segway, tmp_path / "segway")
+    log = Path(meta["files"]["odom"])
+    assert main(["replay", str(log), "--plot", str(tmp_path / "ok.png")]) == 0  # its own
+    (log.parent / "t.truth.csv").write_bytes((tmp_path / "segway" / "t.truth.csv").read_bytes())
+    assert main(["replay", str(log), "--plot", str(tmp_path / "no.png")]) == 2
+    assert "t.truth.csv: not this recording's truth: at odom_index 1 its t_s is" in \
+        capsys.readouterr().err
+    assert not (tmp_path / "no.png").exists()

@@ -245,7 +245,8 @@ def _check_time(log: OdomLog, strict: bool, path: str) -> list[str]:
 
 
 def read_reference(path: str | Path) -> dict[str, np.ndarray]:
-    """Read `odom_index,x_m,y_m,theta_rad` (a SLAM reference) into arrays.
+    """Read `odom_index,x_m,y_m,theta_rad` (a SLAM reference) into arrays; a fifth column
+    `t_s` (the simulator's truth: the time of each record) is read too, as "t_s".
 
     Raises:
         InputError: a missing column, a cell that is not a finite number or is out of an
@@ -262,12 +263,14 @@ def read_reference(path: str | Path) -> dict[str, np.ndarray]:
     if header[:4] != want:
         raise InputError(name, 1, f"the header is {','.join(header)[:80]!r}, not "
                                   f"{','.join(want)}")
+    timed = header[4:5] == ["t_s"]
+    cols = (*want, "t_s") if timed else tuple(want)
     vals: list[list[float]] = []
     for lineno, line in enumerate(lines[1:], start=2):
         if not line.strip():
             continue
-        row = finite_cells(line.split(","), tuple(want), [0, 1, 2, 3], lineno, name)
-        for col, v, limit in zip(want, row, (MAX_ODOM_INDEX, *REFERENCE_MAX_ABS), strict=True):
+        row = finite_cells(line.split(","), cols, list(range(len(cols))), lineno, name)
+        for col, v, limit in zip(want, row, (MAX_ODOM_INDEX, *REFERENCE_MAX_ABS), strict=False):
             if abs(v) > limit:
                 raise InputError(name, lineno, f"{col} is out of range ({v:g}; |{col}| <= "
                                                f"{limit:g})")
@@ -278,6 +281,9 @@ def read_reference(path: str | Path) -> dict[str, np.ndarray]:
         vals.append(row)
     if not vals:
         raise InputError(name, 0, "no reference pose in the file")
-    arr = np.asarray(vals, dtype=float).reshape(-1, 4)
-    return {"odom_index": arr[:, 0].astype(np.int64), "x_m": arr[:, 1], "y_m": arr[:, 2],
-            "theta_rad": arr[:, 3]}
+    arr = np.asarray(vals, dtype=float).reshape(-1, len(cols))
+    out = {"odom_index": arr[:, 0].astype(np.int64), "x_m": arr[:, 1], "y_m": arr[:, 2],
+           "theta_rad": arr[:, 3]}
+    if timed:
+        out["t_s"] = arr[:, 4]
+    return out
