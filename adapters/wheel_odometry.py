@@ -192,25 +192,41 @@ class WheelDistances:
         return _arc(self, 0.5 * (left + right), dpsi, dt_s)
 
 
+#: The longest a speed and yaw rate are held, s: odometry comes at 10 Hz and faster, so a
+#: longer step is a gap (a dropout), over which nobody measured the motion
+MAX_HELD_S = 1.0
+
+
 class SpeedYawRate:
-    """Forward speed and yaw rate over a time step (a Segway, a robot's /odom twist)."""
+    """Forward speed and yaw rate over a time step (a Segway, a robot's /odom twist).
+
+    A step longer than MAX_HELD_S (a dropout) carries its time but no motion: holding the
+    rates over it would invent travel and turn nobody measured. `gaps` counts such steps.
+    """
 
     def __init__(self, psi0_rad: float = 0.0) -> None:
         self._psi_rad = within("psi0_rad", psi0_rad, MAX_POSE_THETA_RAD, "rad", "any heading")
+        self.gaps = 0
 
     def push(self, speed_m_s: float, yaw_rate_rad_s: float, dt_s: float) -> Increment:
-        """The increment for a speed (m/s) and yaw rate (rad/s) held over `dt_s` (s).
+        """The increment for a speed (m/s) and yaw rate (rad/s) held over `dt_s` (s); no
+        motion when `dt_s` is over MAX_HELD_S.
 
         Raises:
             ValueError: a value that is not a finite real number, or an increment beyond
                 any mover (`Increment.problem`); the state is kept.
         """
         dt, speed = real_number("dt_s", dt_s), real_number("speed_m_s", speed_m_s)
+        rate = real_number("yaw_rate_rad_s", yaw_rate_rad_s)
         if not abs(speed) <= MAX_SPEED_M_S:
             raise ValueError(f"record refused, the state is kept: speed_m_s {speed!r} is not "
                              f"finite or faster than any mover (|speed| <= {MAX_SPEED_M_S:g} "
                              "m/s)")
-        return _arc(self, speed * dt, real_number("yaw_rate_rad_s", yaw_rate_rad_s) * dt, dt)
+        if dt > MAX_HELD_S:
+            inc = _arc(self, 0.0, 0.0, dt)
+            self.gaps += 1
+            return inc
+        return _arc(self, speed * dt, rate * dt, dt)
 
 
 def _arc(src: WheelDistances | SpeedYawRate, ds_m: float, dpsi_rad: float,

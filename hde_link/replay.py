@@ -120,12 +120,11 @@ def replay_odometry_csv(path: str | Path, settings: Settings, layout: str, *,
     n = len(rec.row)
     tracker = Tracker(settings, TravelIntervals(interval_m, interval_deg))
     cols = np.zeros((6, n))
-    motion = np.where(rec.moved[:, None], rec.values, 0.0)
     every = max(n // 100, 1)
     for start in range(1, n, CHUNK):  # Python floats a chunk at a time: lists cost 4x arrays
         stop = min(start + CHUNK, n)
         rows, durations = rec.row[start:stop].tolist(), rec.duration_s[start:stop].tolist()
-        first, second = motion[start:stop].T.tolist()
+        first, second = rec.values[start:stop].T.tolist()
         for j in range(stop - start):
             k = start + j
             try:  # the reader took only rows a wheeled base makes: a refusal here is a bug

@@ -144,7 +144,7 @@ def test_a_clock_set_again_is_an_error_or_leniently_no_time_since_the_row_before
     assert main(["replay", str(path), "--track-width-m", "0.4"]) == 2
     assert f"{path}:32: {said}" in capsys.readouterr().err
     rec = read_odometry_csv(path, "wheels", track_width_m=0.4, lenient=True)
-    assert len(rec.row) == 400 and rec.duration_s[30] == 0.0 and rec.moved.all()
+    assert len(rec.row) == 400 and rec.duration_s[30] == 0.0
     assert rec.skips.total == 0 and (f"t_s did not increase or jumped ahead more than a week "
                                      f"at {restarts} row(s), first at line 32: taken for a "
                                      "clock set again, with no time since the row before") \

@@ -287,3 +287,16 @@ def test_a_speed_no_mover_reaches_is_refused_and_the_heading_kept():
     with pytest.raises(ValueError, match=r"speed_m_s 999000.0 is not finite or faster"):
         src.push(999000.0, 0.5, 0.001)
     assert src.push(1.0, 0.5, 0.1).dpsi_rad == pytest.approx(0.05)
+
+
+def test_speed_and_yaw_rate_are_not_held_over_a_dropout() -> None:
+    """A step longer than MAX_HELD_S (a link's dropout): its time, no motion, counted; the
+    heading and the steps after it are as if the dropout had been standing still."""
+    from hde_link.adapters.wheel_odometry import MAX_HELD_S, SpeedYawRate
+
+    src = SpeedYawRate()
+    assert src.push(1.0, 0.1, 0.1).length_m == pytest.approx(0.1)
+    gap = src.push(1.0, 0.1, 3600.0)  # an hour: 3.6 km and 57 turns held would be invented
+    assert (gap.duration_s, gap.dpsi_rad, gap.length_m, src.gaps) == (3600.0, 0.0, 0.0, 1)
+    assert src.push(1.0, 0.1, MAX_HELD_S).length_m == pytest.approx(MAX_HELD_S)  # held
+    assert src.gaps == 1

@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from hde_link.adapters.wheel_odometry import MAX_TRACK_WIDTH_M, MIN_TRACK_WIDTH_M
+from hde_link.adapters.wheel_odometry import MAX_HELD_S, MAX_TRACK_WIDTH_M, MIN_TRACK_WIDTH_M
 from hde_link.core.types import (
     MAX_DPSI_RAD,
     MAX_DURATION_S,
@@ -35,9 +35,6 @@ from hde_link.io.text import finite_cells
 #: format name -> the columns it reads, time first
 LAYOUTS = {"wheels": ("t_s", "left_m", "right_m"),
            "speed-yaw": ("t_s", "speed_m_s", "yaw_rate_rad_s")}
-#: A speed-yaw row more than this after the row before is a gap, s: odometry comes at 10 Hz
-#: and faster, and a speed held over a longer time is a guess of motion nobody measured
-HELD_GAP_S = 1.0
 #: A turn faster than this is no wheeled base's (a robot spinning on the spot turns about
 #: half a turn a second), rad/s: a yaw rate in deg/s, or a wrong track width
 MAX_TURN_RATE_RAD_S = 2.0 * math.pi
@@ -51,10 +48,10 @@ class OdometryCsv:
     layout: "wheels" or "speed-yaw". row: 0-based data row number of each row (the
     output's `index`: a reference's `odom_index`). file_line: its 1-based file line.
     t_s: time, s. duration_s: time since the row taken before, s (0 for row 0 and where
-    lenient reading took the clock for one set again). values: (N, 2) of the layout's two
-    columns. moved: False where the row's motion is not taken (speed-yaw, lenient: after a
-    gap or a clock set again, where nothing measured it). skips: rows dropped in lenient
-    mode (their motion is lost). notes: what reading found worth a word.
+    lenient reading took the clock for one set again: a speed-yaw row then has no motion,
+    as after a gap over MAX_HELD_S, which `SpeedYawRate` takes no motion over). values:
+    (N, 2) of the layout's two columns. skips: rows dropped in lenient mode (their motion
+    is lost). notes: what reading found worth a word.
     """
 
     layout: str
@@ -63,7 +60,6 @@ class OdometryCsv:
     t_s: np.ndarray
     duration_s: np.ndarray
     values: np.ndarray
-    moved: np.ndarray
     skips: SkipCounter = field(default_factory=SkipCounter)
     notes: list[str] = field(default_factory=list)
 
@@ -77,7 +73,7 @@ def read_odometry_csv(path: str | Path, layout: str, *, track_width_m: float | N
     header has (a decimal comma?), a cell that is empty, not a number or not finite, a time
     that does not increase or jumps ahead more than a week; a wheel travelling faster than
     MAX_SPEED_M_S (or more than MAX_LENGTH_M in a row), a speed over MAX_SPEED_M_S, a turn
-    over MAX_DPSI_RAD in a row; a speed-yaw row more than HELD_GAP_S after the one before.
+    over MAX_DPSI_RAD in a row; a speed-yaw row more than MAX_HELD_S after the one before.
     With `lenient`, a bad row after the first is dropped and counted (its motion is lost),
     except a time: a row whose time does not increase or jumps is kept as after a clock set
     again (no time since the row before, the rows after it go on from it), and a row after
@@ -110,7 +106,7 @@ def read_odometry_csv(path: str | Path, layout: str, *, track_width_m: float | N
     idx = [header.index(c) for c in columns]
     width = len(header)
     # plain typed arrays, not a tuple a row: 8 bytes a number (a log of millions of rows)
-    rows, lines, moved = array("q"), array("q"), array("b")
+    rows, lines = array("q"), array("q")
     t_col, first_col, second_col, durations = (array("d") for _ in range(4))
     skips = SkipCounter()
     restarts: list[int] = []
@@ -127,7 +123,7 @@ def read_odometry_csv(path: str | Path, layout: str, *, track_width_m: float | N
                                              f"the header {width}: a decimal comma?)")
             t_s, a, b = finite_cells(cells, columns, idx, line, name)
             if not t_col:  # the start: its values are a state, not motion
-                rows.append(data_row), lines.append(line), moved.append(1)
+                rows.append(data_row), lines.append(line)
                 t_col.append(t_s), first_col.append(a), second_col.append(b)
                 durations.append(0.0)
                 continue
@@ -140,10 +136,10 @@ def read_odometry_csv(path: str | Path, layout: str, *, track_width_m: float | N
                 restarts.append(line)
                 dt = 0.0
             _check_motion(layout, a, b, dt, track_width_m, line, name)
-            gap = layout == "speed-yaw" and dt > HELD_GAP_S
+            gap = layout == "speed-yaw" and dt > MAX_HELD_S
             if gap and not lenient:
                 raise InputError(name, line, f"a gap of {dt:.6g} s since the row before (more "
-                                             f"than {HELD_GAP_S:g} s): a speed held over it "
+                                             f"than {MAX_HELD_S:g} s): a speed held over it "
                                              "would be a guess (--lenient takes no motion over "
                                              "it)")
             if gap:
@@ -159,7 +155,6 @@ def read_odometry_csv(path: str | Path, layout: str, *, track_width_m: float | N
         turn = abs(b if layout == "speed-yaw" else (b - a) / track_width_m / dt) if dt else 0.0
         fast_turns += turn > MAX_TURN_RATE_RAD_S
         rows.append(data_row), lines.append(line)
-        moved.append(0 if layout == "speed-yaw" and (gap or dt == 0.0) else 1)
         t_col.append(t_s), first_col.append(a), second_col.append(b), durations.append(dt)
     if len(rows) < 2:
         what = f" ({skips.total} rows after it skipped)" if skips.total else ""
@@ -168,8 +163,8 @@ def read_odometry_csv(path: str | Path, layout: str, *, track_width_m: float | N
     notes = _notes(layout, header, restarts, gaps, fast_turns, np.frombuffer(durations))
     return OdometryCsv(layout, np.frombuffer(rows, dtype=np.int64).copy(),
                        np.frombuffer(lines, dtype=np.int64).copy(), np.array(t_col),
-                       np.array(durations), np.column_stack([first_col, second_col]),
-                       np.frombuffer(moved, dtype=np.int8).astype(bool), skips, notes)
+                       np.array(durations), np.column_stack([first_col, second_col]), skips,
+                       notes)
 
 
 def _check_motion(layout: str, a: float, b: float, dt: float, track_width_m: float | None,
@@ -189,7 +184,7 @@ def _check_motion(layout: str, a: float, b: float, dt: float, track_width_m: flo
         if abs(a) > MAX_SPEED_M_S:
             raise InputError(name, line, f"speed_m_s is faster than any mover ({a:.6g} m/s; "
                                          f"at most {MAX_SPEED_M_S:g})")
-        turn = b * dt
+        turn = b * dt if dt <= MAX_HELD_S else 0.0  # over a gap: no motion is taken
     if abs(turn) > MAX_DPSI_RAD:
         raise InputError(name, line, f"a turn beyond any mover ({turn:.6g} rad since the row "
                                      f"before; at most {MAX_DPSI_RAD:.3g})")
@@ -204,10 +199,10 @@ def _notes(layout: str, header: list[str], restarts: list[int], gaps: list[int],
                      "set again, with no time since the row before"
                      + (" (and no motion)" if layout == "speed-yaw" else ""))
     if gaps:
-        notes.append(f"{len(gaps)} gap(s) of more than {HELD_GAP_S:g} s between rows, first "
+        notes.append(f"{len(gaps)} gap(s) of more than {MAX_HELD_S:g} s between rows, first "
                      f"before line {gaps[0]}: no motion taken over them")
     steps = durations[1:]
-    if len(steps) and float(np.median(steps)) > HELD_GAP_S:
+    if len(steps) and float(np.median(steps)) > MAX_HELD_S:
         notes.append(f"the rows are a median {float(np.median(steps)):.3g} s apart, where "
                      "odometry comes at 10 Hz and faster: is t_s in ms (it is seconds)?")
     if fast_turns:
