@@ -199,7 +199,7 @@ def test_lenient_skips_are_counted_and_reported(tmp_path: Path,
     log, out = write_log(tmp_path, lines), tmp_path / "o.csv"
     assert main(["replay", str(log), "--lenient"]) == 0
     summary = capsys.readouterr().out
-    assert "skipped   2 record(s)" in summary and "[102, 202]" in summary
+    assert "skipped   2 record(s)" in summary and "(first at lines 102, 202)" in summary
     assert main(["replay", str(log), "--lenient", "--out", str(out)]) == 0
     assert "skipped 2 record(s)" in capsys.readouterr().out
     _, rows = read_csv(out)

@@ -173,8 +173,8 @@ def test_a_speed_beyond_any_mover_a_gap_and_other_columns(
     path.write_text("t_s,speed_m_s,yaw_rate_rad_s,temp_c\n" + "\n".join(rows) + "\n")
     assert main(["replay", str(path), "--lenient"]) == 0
     out = capsys.readouterr().out
-    assert "skipped   1 record(s): 1 x speed_m_s is faster than any mover (first at lines " \
-        "[52]); their motion is lost" in out
+    assert "skipped   1 record(s): 1 x speed_m_s is faster than any mover (at line 52); " \
+        "their motion is lost" in out
     assert "1 gap(s) of more than 1 s between rows, first before line 82: no motion taken " \
         "over them" in out
     assert "column(s) temp_c not read (a speed-yaw CSV has t_s, speed_m_s, yaw_rate_rad_s)" \

@@ -39,4 +39,6 @@ class SkipCounter:
         if not self.total:
             return ""
         reasons = "; ".join(f"{n} x {r}" for r, n in self.by_reason.most_common())
-        return f"skipped {self.total} record(s): {reasons} (first at lines {self.first_lines})"
+        lines = ", ".join(map(str, self.first_lines))
+        where = f"at line {lines}" if len(self.first_lines) == 1 else f"first at lines {lines}"
+        return f"skipped {self.total} record(s): {reasons} ({where})"
