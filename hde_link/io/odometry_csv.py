@@ -122,18 +122,13 @@ def read_odometry_csv(path: str | Path, layout: str, *, track_width_m: float | N
                 raise InputError(name, line, f"more cells than the header has ({len(cells)}, "
                                              f"the header {width}: a decimal comma?)")
             t_s, a, b = finite_cells(cells, columns, idx, line, name)
-            if not t_col:  # the start: its values are a state, not motion
-                rows.append(data_row), lines.append(line)
-                t_col.append(t_s), first_col.append(a), second_col.append(b)
-                durations.append(0.0)
-                continue
-            dt = t_s - t_col[-1]
-            if not 0.0 < dt <= MAX_DURATION_S:
+            dt = t_s - t_col[-1] if t_col else 0.0  # the start: its values are a state
+            restart = bool(t_col) and not 0.0 < dt <= MAX_DURATION_S
+            if restart:
                 kind = "does not increase" if dt <= 0 else "jumps ahead more than a week"
                 if not lenient:
                     raise InputError(name, line, f"t_s {kind} ({t_s!r} after {t_col[-1]!r} s; "
                                                  "--lenient takes it for a clock set again)")
-                restarts.append(line)
                 dt = 0.0
             _check_motion(layout, a, b, dt, track_width_m, line, name)
             gap = layout == "speed-yaw" and dt > MAX_HELD_S
@@ -142,20 +137,27 @@ def read_odometry_csv(path: str | Path, layout: str, *, track_width_m: float | N
                                              f"than {MAX_HELD_S:g} s): a speed held over it "
                                              "would be a guess (--lenient takes no motion over "
                                              "it)")
-            if gap:
-                gaps.append(line)
         except InputError as err:
-            if not lenient or not t_col:
-                if lenient:
-                    raise InputError(name, err.lineno, err.reason + " (the start row cannot "
-                                                                    "be skipped)") from None
+            if not lenient:
                 raise
+            if not t_col:
+                raise InputError(name, err.lineno, f"{err.reason} (the start row cannot be "
+                                                   "skipped)") from None
             skips.add(err)
             continue
-        turn = abs(b if layout == "speed-yaw" else (b - a) / track_width_m / dt) if dt else 0.0
-        fast_turns += turn > MAX_TURN_RATE_RAD_S
-        rows.append(data_row), lines.append(line)
-        t_col.append(t_s), first_col.append(a), second_col.append(b), durations.append(dt)
+        if restart:
+            restarts.append(line)
+        if gap:
+            gaps.append(line)
+        elif t_col and dt:
+            turn = b if track_width_m is None else (b - a) / track_width_m / dt
+            fast_turns += abs(turn) > MAX_TURN_RATE_RAD_S
+        rows.append(data_row)
+        lines.append(line)
+        t_col.append(t_s)
+        first_col.append(a)
+        second_col.append(b)
+        durations.append(dt)
     if len(rows) < 2:
         what = f" ({skips.total} rows after it skipped)" if skips.total else ""
         raise InputError(name, 0, "no motion: the start row and at least one more are "
