@@ -197,6 +197,12 @@ class WheelDistances:
 MAX_HELD_S = 1.0
 
 
+def is_gap(dt_s: float) -> bool:
+    """Whether a step of `dt_s` is longer than MAX_HELD_S (a microsecond's rounding of
+    times a second apart is not)."""
+    return dt_s > MAX_HELD_S + 1e-6
+
+
 class SpeedYawRate:
     """Forward speed and yaw rate over a time step (a Segway, a robot's /odom twist).
 
@@ -222,7 +228,7 @@ class SpeedYawRate:
             raise ValueError(f"record refused, the state is kept: speed_m_s {speed!r} is not "
                              f"finite or faster than any mover (|speed| <= {MAX_SPEED_M_S:g} "
                              "m/s)")
-        if dt > MAX_HELD_S:
+        if is_gap(dt):
             inc = _arc(self, 0.0, 0.0, dt)
             self.gaps += 1
             return inc

@@ -81,7 +81,7 @@ def check_reference_beside(path: str | Path, fmt: str) -> None:
         elif kind == "walker":
             read_walker_truth(ref)
         else:
-            read_reference(ref)
+            read_reference(ref, with_time=kind == "truth")
 
 
 #: How far a simulator's truth time may be from the record's, s (the files round to 0.1 ms)
@@ -141,14 +141,14 @@ def _odometry_reference(path: Path, track: Track, aligned: bool) -> Reference:
     from hde_link.io.carmen import read_reference
     from hde_link.io.errors import InputError
 
-    ref = read_reference(path)
+    ref = read_reference(path, with_time=not aligned)  # a simulator's truth has times
     row, keep = rows_at(track, ref["odom_index"])
     if not keep.any():
         raise InputError(str(path), 0, f"none of its {len(keep)} poses is at a record of the "
                          "log (odom_index counts its records from 0: ODOM lines, or a wheel "
                          "CSV's data rows)")
     row, x, y, th = row[keep], ref["x_m"][keep], ref["y_m"][keep], ref["theta_rad"][keep]
-    if "t_s" in ref:  # the simulator's truth: the same records at the same times
+    if "t_s" in ref:  # the same records at the same times
         off = np.abs(ref["t_s"][keep] - track.t_s[row])
         if off.max() > TRUTH_TIME_TOLERANCE_S:
             k = int(np.argmax(off > TRUTH_TIME_TOLERANCE_S))

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import shlex
 import sys
 import time
 from pathlib import Path
@@ -63,7 +64,7 @@ def main_run(argv: list[str] | None = None) -> int:
 
 def next_replay(meta: dict[str, Any]) -> str:
     """The command that replays what the recording holds, the wheels' track width given."""
-    files = meta["files"]
+    files = {k: shlex.quote(v) for k, v in meta["files"].items()}
     if "wheels" in files:
         width = meta["odometry_params"]["track_width_m"]
         return (f"hde-link replay {files['wheels']} --track-width-m {width:g} --plot "

@@ -97,7 +97,8 @@ def test_a_bad_row_is_named_and_leniently_dropped_as_if_it_never_came(
 def test_the_format_is_told_from_the_header_also_with_a_gyro_column(tmp_path: Path) -> None:
     for header, fmt in (("t_s,left_m,right_m,gz_rad_s", "wheels"),
                         ("gz_rad_s,yaw_rate_rad_s,speed_m_s,t_s", "speed-yaw"),
-                        ("t_s,gz_rad_s", "imu-csv")):
+                        ("t_s,gz_rad_s", "imu-csv"),
+                        ("index,t_s,dpsi_rad,length_m,left_m,right_m", "intervals")):
         assert guess_format(_write(tmp_path, header + "\n0,0,0,0\n", "x.csv")) == fmt, header
 
 
@@ -128,7 +129,7 @@ def test_what_the_format_needs_is_named(tmp_path: Path,
 
 
 @pytest.mark.parametrize(("row", "said", "restarts", "next_s"), [
-    ("2.9,0.05,0.05", "t_s does not increase (2.9 after 2.9 s; --lenient takes it for a "
+    ("2.9,0.05,0.06", "t_s does not increase (2.9 after 2.9 s; --lenient takes it for a "
                       "clock set again)", 1, 0.2),  # the row after: 3.1 s, after 2.9
     ("1e7,0.05,0.05", "t_s jumps ahead more than a week (10000000.0 after 2.9 s; --lenient",
      2, 0.0),  # the row after goes back from a week on: a clock set again too
@@ -249,3 +250,52 @@ def test_another_recordings_truth_beside_a_log_is_refused_not_drawn(
     assert "t.truth.csv: not this recording's truth: at odom_index 1 its t_s is" in \
         capsys.readouterr().err
     assert not (tmp_path / "no.png").exists()
+
+
+def test_a_record_written_twice_is_dropped_and_the_start_row_is_no_motion(
+        tmp_path: Path) -> None:
+    """An exact copy of the row before (a logger writing a record twice) is dropped in
+    either mode, with a note: its travel is not counted twice. The start row may hold
+    anything (counts since the base booted): it is a state, not motion."""
+    lines = WHEELS.splitlines()
+    lines[1] = "0,812.5,843.0"  # travel since boot, 76 rad of turn at 0.4 m: not motion
+    copied = [*lines[:11], lines[10], *lines[11:]]  # row 9 twice
+    path = _write(tmp_path, "\n".join(copied) + "\n")
+    rec = read_odometry_csv(path, "wheels", track_width_m=0.4)
+    assert len(rec.row) == 400 and rec.row.tolist()[9:12] == [9, 11, 12]
+    assert rec.notes == ["1 row(s) repeated the row before exactly (a record written twice): "
+                         "dropped"]
+
+
+def test_rows_a_second_apart_are_no_gap_and_times_in_ms_are_named(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    rows = [f"{0.3 + k:.1f},0.5,0.0" for k in range(20)]  # 1 Hz, rounding: 1.0000000000000002
+    path = _write(tmp_path, "t_s,speed_m_s,yaw_rate_rad_s\n" + "\n".join(rows) + "\n",
+                  "hz1.speed-yaw.csv")
+    rec = read_odometry_csv(path, "speed-yaw")
+    assert rec.notes == [] and rec.duration_s[1:] == pytest.approx(1.0)
+    ms = _write(tmp_path, "t_s,speed_m_s,yaw_rate_rad_s\n" + "\n".join(
+        f"{100 * k},0.5,0.0" for k in range(20)) + "\n", "ms.speed-yaw.csv")
+    assert main(["replay", str(ms)]) == 2
+    assert "a gap of 100 s since the row before (more than 1 s)" in (err := capsys.readouterr(
+        ).err) and err.rstrip().endswith("(is t_s in ms? it is seconds)")
+
+
+def test_a_slam_reference_with_a_time_column_is_read_as_before(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """Only the simulator's truth is held to the log's times: a SLAM reference's own t_s
+    column (the scan's time, or empty) is not read, by eval robot or replay --plot."""
+    import shutil
+
+    rec = simulate(scenario_from_dict({**BASE, "mover": "robot", "duration_s": 120}))
+    meta = write_recording(rec, tmp_path / "sim")
+    folder = tmp_path / "slam"
+    folder.mkdir()
+    shutil.copy(meta["files"]["odom"], folder / "r.odom.log")
+    truth = Path(meta["files"]["truth"]).read_text().splitlines()
+    ref = ["odom_index,x_m,y_m,theta_rad,t_s"] + [
+        ",".join(r.split(",")[:4]) + ("," if k % 2 else f",{float(r.split(',')[4]) + 0.04}")
+        for k, r in enumerate(truth[1::20])]  # every other time empty, the rest 40 ms late
+    (folder / "r.reference.csv").write_text("\n".join(ref) + "\n")
+    assert main(["eval", "robot", str(folder), "--method", "none"]) == 0
+    assert main(["replay", str(folder / "r.odom.log"), "--plot", str(tmp_path / "p.png")]) == 0

@@ -244,9 +244,10 @@ def _check_time(log: OdomLog, strict: bool, path: str) -> list[str]:
     return notes
 
 
-def read_reference(path: str | Path) -> dict[str, np.ndarray]:
-    """Read `odom_index,x_m,y_m,theta_rad` (a SLAM reference) into arrays; a fifth column
-    `t_s` (the simulator's truth: the time of each record) is read too, as "t_s".
+def read_reference(path: str | Path, *, with_time: bool = False) -> dict[str, np.ndarray]:
+    """Read `odom_index,x_m,y_m,theta_rad` (a SLAM reference) into arrays; other columns are
+    not read, except, `with_time`, a fifth column `t_s` (the simulator's truth: the time of
+    each record), as "t_s".
 
     Raises:
         InputError: a missing column, a cell that is not a finite number or is out of an
@@ -263,7 +264,7 @@ def read_reference(path: str | Path) -> dict[str, np.ndarray]:
     if header[:4] != want:
         raise InputError(name, 1, f"the header is {','.join(header)[:80]!r}, not "
                                   f"{','.join(want)}")
-    timed = header[4:5] == ["t_s"]
+    timed = with_time and header[4:5] == ["t_s"]
     cols = (*want, "t_s") if timed else tuple(want)
     vals: list[list[float]] = []
     for lineno, line in enumerate(lines[1:], start=2):

@@ -20,7 +20,12 @@ from pathlib import Path
 
 import numpy as np
 
-from hde_link.adapters.wheel_odometry import MAX_HELD_S, MAX_TRACK_WIDTH_M, MIN_TRACK_WIDTH_M
+from hde_link.adapters.wheel_odometry import (
+    MAX_HELD_S,
+    MAX_TRACK_WIDTH_M,
+    MIN_TRACK_WIDTH_M,
+    is_gap,
+)
 from hde_link.core.types import (
     MAX_DPSI_RAD,
     MAX_DURATION_S,
@@ -29,7 +34,7 @@ from hde_link.core.types import (
     within,
 )
 from hde_link.io.errors import InputError, SkipCounter
-from hde_link.io.imu_csv import csv_with_columns, unused_columns
+from hde_link.io.imu_csv import csv_with_columns, unused_columns, unused_note
 from hde_link.io.text import finite_cells
 
 #: format name -> the columns it reads, time first
@@ -111,7 +116,7 @@ def read_odometry_csv(path: str | Path, layout: str, *, track_width_m: float | N
     skips = SkipCounter()
     restarts: list[int] = []
     gaps: list[int] = []
-    fast_turns = 0
+    fast_turns = copies = 0
     data_row = -1
     for line, cells in records:
         if not cells or all(not c.strip() for c in cells):
@@ -122,6 +127,9 @@ def read_odometry_csv(path: str | Path, layout: str, *, track_width_m: float | N
                 raise InputError(name, line, f"more cells than the header has ({len(cells)}, "
                                              f"the header {width}: a decimal comma?)")
             t_s, a, b = finite_cells(cells, columns, idx, line, name)
+            if t_col and (t_s, a, b) == (t_col[-1], first_col[-1], second_col[-1]):
+                copies += 1  # the logger wrote a record twice: dropping it loses nothing
+                continue
             dt = t_s - t_col[-1] if t_col else 0.0  # the start: its values are a state
             restart = bool(t_col) and not 0.0 < dt <= MAX_DURATION_S
             if restart:
@@ -130,13 +138,15 @@ def read_odometry_csv(path: str | Path, layout: str, *, track_width_m: float | N
                     raise InputError(name, line, f"t_s {kind} ({t_s!r} after {t_col[-1]!r} s; "
                                                  "--lenient takes it for a clock set again)")
                 dt = 0.0
-            _check_motion(layout, a, b, dt, track_width_m, line, name)
-            gap = layout == "speed-yaw" and dt > MAX_HELD_S
+            if t_col:  # the start row's values are no motion: only numbers
+                _check_motion(layout, a, b, dt, track_width_m, line, name)
+            gap = layout == "speed-yaw" and is_gap(dt)
             if gap and not lenient:
-                raise InputError(name, line, f"a gap of {dt:.6g} s since the row before (more "
+                ms = " (is t_s in ms? it is seconds)" if dt >= 10.0 * MAX_HELD_S else ""
+                raise InputError(name, line, f"a gap of {dt:.9g} s since the row before (more "
                                              f"than {MAX_HELD_S:g} s): a speed held over it "
-                                             "would be a guess (--lenient takes no motion over "
-                                             "it)")
+                                             f"would be a guess (--lenient takes no motion over "
+                                             f"it){ms}")
         except InputError as err:
             if not lenient:
                 raise
@@ -163,6 +173,9 @@ def read_odometry_csv(path: str | Path, layout: str, *, track_width_m: float | N
         raise InputError(name, 0, "no motion: the start row and at least one more are "
                                   f"needed{what}")
     notes = _notes(layout, header, restarts, gaps, fast_turns, np.frombuffer(durations))
+    if copies:
+        notes.insert(0, f"{copies} row(s) repeated the row before exactly (a record written "
+                        "twice): dropped")
     return OdometryCsv(layout, np.frombuffer(rows, dtype=np.int64).copy(),
                        np.frombuffer(lines, dtype=np.int64).copy(), np.array(t_col),
                        np.array(durations), np.column_stack([first_col, second_col]), skips,
@@ -186,7 +199,7 @@ def _check_motion(layout: str, a: float, b: float, dt: float, track_width_m: flo
         if abs(a) > MAX_SPEED_M_S:
             raise InputError(name, line, f"speed_m_s is faster than any mover ({a:.6g} m/s; "
                                          f"at most {MAX_SPEED_M_S:g})")
-        turn = b * dt if dt <= MAX_HELD_S else 0.0  # over a gap: no motion is taken
+        turn = 0.0 if is_gap(dt) else b * dt  # over a gap: no motion is taken
     if abs(turn) > MAX_DPSI_RAD:
         raise InputError(name, line, f"a turn beyond any mover ({turn:.6g} rad since the row "
                                      f"before; at most {MAX_DPSI_RAD:.3g})")
@@ -213,7 +226,5 @@ def _notes(layout: str, header: list[str], restarts: list[int], gaps: list[int],
                      f"wheeled base does: {why}")
     unused = unused_columns(header, LAYOUTS[layout])
     if unused:
-        from hde_link.io.imu_csv import unused_note
-
         notes.append(unused_note(unused, f"a {layout} CSV has {', '.join(LAYOUTS[layout])}"))
     return notes

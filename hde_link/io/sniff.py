@@ -18,12 +18,12 @@ def guess_format(path: str | Path, column_map: str | None = None) -> str:
     """One of FORMATS, from the first lines of the file.
 
     carmen: an `ODOM` line within the first SNIFF_LINES lines. Else the first line that is
-    not empty or a `#` comment is a comma-separated header: wheels if it names
-    t_s,left_m,right_m, speed-yaw if t_s,speed_m_s,yaw_rate_rad_s (these first: a base's
-    log may name its gyro's gz_rad_s too); imu-csv if it names the time and gyro z columns
-    (`t_s`, `gz_rad_s`, or the names `column_map` gives them), or any header when a
-    `column_map` is given (the IMU reader then names the columns it lacks); intervals if it
-    names index,t_s,dpsi_rad,length_m.
+    not empty or a `#` comment is a comma-separated header: intervals if it names
+    index,t_s,dpsi_rad,length_m; wheels if t_s,left_m,right_m, speed-yaw if
+    t_s,speed_m_s,yaw_rate_rad_s (before imu-csv: a base's log may name its gyro's gz_rad_s
+    too); imu-csv if it names the time and gyro z columns (`t_s`, `gz_rad_s`, or the names
+    `column_map` gives them), or any header when a `column_map` is given (the IMU reader
+    then names the columns it lacks).
 
     Raises:
         InputError: neither (the message lists the formats); OSError: unreadable file.
@@ -51,13 +51,13 @@ def guess_format(path: str | Path, column_map: str | None = None) -> str:
             if not first and text and not text.startswith("#"):
                 first = text
                 cells = [c.strip().strip('"') for c in text.split(",")]
+                if {"index", "t_s", "dpsi_rad", "length_m"} <= set(cells):
+                    return "intervals"
                 for fmt, columns in LAYOUTS.items():  # before imu-csv: a base's gz_rad_s too
                     if set(columns) <= set(cells):
                         return fmt
                 if cmap["t"] in cells and cmap["gz"] in cells:
                     return "imu-csv"
-                if {"index", "t_s", "dpsi_rad", "length_m"} <= set(cells):
-                    return "intervals"
                 if column_map and len(cells) > 1:
                     return "imu-csv"
                 if cells[:3] in (["odom_index", "x_m", "y_m"], ["stride", "x_m", "y_m"]):
