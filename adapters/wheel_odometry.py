@@ -158,6 +158,16 @@ class PoseOdometry:
 MIN_TRACK_WIDTH_M, MAX_TRACK_WIDTH_M = 0.01, 100.0
 
 
+def checked_track_width_m(value: float) -> float:
+    """`value` as a float if it is a track width, MIN_TRACK_WIDTH_M .. MAX_TRACK_WIDTH_M;
+    else ValueError naming `track_width_m`."""
+    width = real_number("track_width_m", value)
+    if not MIN_TRACK_WIDTH_M <= width <= MAX_TRACK_WIDTH_M:
+        raise ValueError(f"track_width_m: {value!r} must be a positive number of metres, "
+                         f"{MIN_TRACK_WIDTH_M:g} .. {MAX_TRACK_WIDTH_M:g}")
+    return width
+
+
 class WheelDistances:
     """Left and right wheel travel per record with a track width (differential drive).
 
@@ -174,11 +184,7 @@ class WheelDistances:
 
     @track_width_m.setter
     def track_width_m(self, value: float) -> None:
-        width = real_number("track_width_m", value)
-        if not MIN_TRACK_WIDTH_M <= width <= MAX_TRACK_WIDTH_M:
-            raise ValueError(f"track_width_m: {value!r} must be a positive number of metres, "
-                             f"{MIN_TRACK_WIDTH_M:g} .. {MAX_TRACK_WIDTH_M:g}")
-        self._track_width_m = width
+        self._track_width_m = checked_track_width_m(value)
 
     def push(self, d_left_m: float, d_right_m: float, dt_s: float = 0.0) -> Increment:
         """The increment for wheel travels (m) since the previous record.

@@ -124,7 +124,8 @@ def test_what_the_format_needs_is_named(tmp_path: Path,
                           track_width_m=0.4)
     with pytest.raises(ValueError, match=r"layout 'carmen': one of wheels, speed-yaw"):
         read_odometry_csv(wheels, "carmen")
-    with pytest.raises(ValueError, match=r"track_width_m: 0.0 must be 0.01 .. 100 m"):
+    with pytest.raises(ValueError, match=r"track_width_m: 0.0 must be a positive number of "
+                                         r"metres, 0.01 .. 100"):
         read_odometry_csv(wheels, "wheels", track_width_m=0.0)
 
 

@@ -20,19 +20,8 @@ from pathlib import Path
 
 import numpy as np
 
-from hde_link.adapters.wheel_odometry import (
-    MAX_HELD_S,
-    MAX_TRACK_WIDTH_M,
-    MIN_TRACK_WIDTH_M,
-    is_gap,
-)
-from hde_link.core.types import (
-    MAX_DPSI_RAD,
-    MAX_DURATION_S,
-    MAX_LENGTH_M,
-    MAX_SPEED_M_S,
-    within,
-)
+from hde_link.adapters.wheel_odometry import MAX_HELD_S, checked_track_width_m, is_gap
+from hde_link.core.types import MAX_DPSI_RAD, MAX_DURATION_S, MAX_LENGTH_M, MAX_SPEED_M_S
 from hde_link.io.errors import InputError, SkipCounter
 from hde_link.io.imu_csv import csv_with_columns, unused_columns, unused_note
 from hde_link.io.text import finite_cells
@@ -99,11 +88,7 @@ def read_odometry_csv(path: str | Path, layout: str, *, track_width_m: float | N
             "the wheels, m" if layout == "wheels" else f"only for a wheels CSV (this is "
                                                        f"{layout})"))
     if track_width_m is not None:
-        track_width_m = within("track_width_m", track_width_m, MAX_TRACK_WIDTH_M, "m",
-                               "any track width")
-        if track_width_m < MIN_TRACK_WIDTH_M:
-            raise ValueError(f"track_width_m: {track_width_m!r} must be {MIN_TRACK_WIDTH_M:g} "
-                             f".. {MAX_TRACK_WIDTH_M:g} m")
+        track_width_m = checked_track_width_m(track_width_m)
     columns = LAYOUTS[layout]
     name = str(path)
     header, records = csv_with_columns(path, columns, f" (a {layout} CSV has "
