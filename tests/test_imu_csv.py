@@ -47,11 +47,25 @@ def test_column_map_and_units(tmp_path: Path) -> None:
     assert rec.accel_m_s2[0, 2] == pytest.approx(9.80665)
 
 
+def test_times_in_ns_as_ros_stamps_them(tmp_path: Path) -> None:
+    """A ROS stamp: ns since 1970, 19 digits (a double holds them to 256 ns)."""
+    rows = _rows(200)
+    want = read_imu_csv(_write(tmp_path, rows))
+    t0_ns = 1_700_000_000_123_456_768  # a multiple of 256: a double holds it exactly
+    stamped = [[t0_ns + 5_000_000 * k, *r[1:]] for k, r in enumerate(rows)]
+    got = read_imu_csv(_write(tmp_path, stamped), time_unit="ns")
+    assert got.t_s[0] == pytest.approx(1_700_000_000.123456768, abs=1e-6)
+    assert np.abs(np.diff(got.t_s) - np.diff(want.t_s)).max() < 1e-6
+    assert np.array_equal(got.gyro_rad_s, want.gyro_rad_s) and not any(got.repairs.values())
+
+
 def test_bad_column_map_and_unit_are_errors(tmp_path: Path) -> None:
     with pytest.raises(ValueError, match="FIELD=COLUMN"):
         parse_column_map("q=time")
     with pytest.raises(ValueError, match="unknown gyro unit"):
         read_imu_csv(_write(tmp_path, _rows()), gyro_unit="rpm")
+    with pytest.raises(ValueError, match=r"unknown time unit 'min': use one of s, ms, us, ns"):
+        read_imu_csv(_write(tmp_path, _rows()), time_unit="min")
 
 
 def test_missing_column_names_line_and_column(tmp_path: Path) -> None:

@@ -29,7 +29,7 @@ DEFAULT_COLUMNS = {
     "t": "t_s", "gx": "gx_rad_s", "gy": "gy_rad_s", "gz": "gz_rad_s",
     "ax": "ax_m_s2", "ay": "ay_m_s2", "az": "az_m_s2",
 }
-TIME_UNITS_S = {"s": 1.0, "ms": 1e-3, "us": 1e-6}
+TIME_UNITS_S = {"s": 1.0, "ms": 1e-3, "us": 1e-6, "ns": 1e-9}  # ns: ROS stamps
 GYRO_UNITS_RAD_S = {"rad/s": 1.0, "deg/s": np.pi / 180.0}
 ACCEL_UNITS_M_S2 = {"m/s2": 1.0, "g": 9.80665}
 # A held sample repeats a value twice, so clipping is a run of 3 at the extreme.
@@ -121,8 +121,11 @@ class ImuRecording:
         return len(self.t_s)
 
 
-def parse_column_map(text: str) -> dict[str, str]:
+def parse_column_map(text: str, fields: tuple[str, ...] = FIELDS,
+                     what: str = "an IMU CSV") -> dict[str, str]:
     """Parse `t=time,gx=GyroX,...` into {field: column}. Unnamed fields keep their defaults.
+
+    fields: the fields a map may name (`what`'s, which the error names).
 
     Raises ValueError for an unknown field or a malformed item.
     """
@@ -130,13 +133,40 @@ def parse_column_map(text: str) -> dict[str, str]:
     for item in filter(None, (s.strip() for s in text.split(","))):
         key, sep, col = item.partition("=")
         key = key.strip()
-        if not sep or key not in FIELDS or not col.strip():
+        if not sep or key not in fields or not col.strip():
             raise ValueError(f"column map item {item!r}: expected FIELD=COLUMN with FIELD in "
-                             f"{', '.join(FIELDS)}")
+                             f"{', '.join(fields)} ({what}'s fields)")
         if key in out:
             raise ValueError(f"column map: field {key} given twice")
         out[key] = col.strip()
     return out
+
+
+def mapped_columns(column_map: dict[str, str] | str | None, defaults: dict[str, str],
+                   what: str = "an IMU CSV") -> dict[str, str]:
+    """{field: column} of `defaults` (whose keys are the fields) with `column_map` (a dict,
+    or text for `parse_column_map`) over it.
+
+    Raises ValueError: a bad map, or two fields reading one column.
+    """
+    cmap = dict(defaults)
+    cmap.update(parse_column_map(column_map, tuple(defaults), what)
+                if isinstance(column_map, str) else column_map or {})
+    read_by: dict[str, str] = {}
+    for f in defaults:
+        if cmap[f] in read_by:
+            raise ValueError(f"column map: {read_by[cmap[f]]} and {f} both read column "
+                             f"{cmap[f]!r} (each field needs its own column)")
+        read_by[cmap[f]] = f
+    return cmap
+
+
+def unit_scale(quantity: str, unit: str, table: dict[str, float]) -> float:
+    """`table[unit]`, the factor to SI of `unit`; ValueError naming `quantity` and the units
+    of `table` if it has none."""
+    if unit not in table:
+        raise ValueError(f"unknown {quantity} unit {unit!r}: use one of {', '.join(table)}")
+    return table[unit]
 
 
 def reading_notes(rec: ImuRecording) -> list[str]:
@@ -232,7 +262,7 @@ def read_imu_csv(
     """Read an IMU CSV file.
 
     column_map: {field: column name} or `t=time,gx=GyroX,...` for fields t,gx,gy,gz,ax,ay,az.
-    time_unit: s, ms or us. gyro_unit: rad/s or deg/s. accel_unit: m/s2 or g.
+    time_unit: s, ms, us or ns. gyro_unit: rad/s or deg/s. accel_unit: m/s2 or g.
     lenient: False = truncated rows, repeated/backward timestamps, NaN that cannot be filled
         and gaps longer than max_gap_s raise ValueError; True = they are repaired (dropped /
         interpolated) and counted in `repairs` (the errors say `--lenient`, the command
@@ -253,14 +283,7 @@ def read_imu_csv(
     unknown units, a column map reading one column twice, a bad max_gap_s or fewer than 2
     samples.
     """
-    cmap = dict(DEFAULT_COLUMNS)
-    cmap.update(parse_column_map(column_map) if isinstance(column_map, str) else column_map or {})
-    read_by: dict[str, str] = {}
-    for f in FIELDS:
-        if cmap[f] in read_by:
-            raise ValueError(f"column map: {read_by[cmap[f]]} and {f} both read column "
-                             f"{cmap[f]!r} (each field needs its own column)")
-        read_by[cmap[f]] = f
+    cmap = mapped_columns(column_map, DEFAULT_COLUMNS)
     if not (math.isfinite(max_gap_s) and max_gap_s > 0):
         raise ValueError(f"max_gap_s: {max_gap_s!r} must be a finite number > 0")
     scales = _unit_scales(time_unit, gyro_unit, accel_unit)
@@ -290,13 +313,9 @@ def read_imu_csv(
 
 
 def _unit_scales(time_unit: str, gyro_unit: str, accel_unit: str) -> np.ndarray:
-    for name, unit, table in (("time", time_unit, TIME_UNITS_S),
-                              ("gyro", gyro_unit, GYRO_UNITS_RAD_S),
-                              ("accel", accel_unit, ACCEL_UNITS_M_S2)):
-        if unit not in table:
-            raise ValueError(f"unknown {name} unit {unit!r}: use one of {', '.join(table)}")
-    return np.array([TIME_UNITS_S[time_unit]] + [GYRO_UNITS_RAD_S[gyro_unit]] * 3
-                    + [ACCEL_UNITS_M_S2[accel_unit]] * 3)
+    return np.array([unit_scale("time", time_unit, TIME_UNITS_S)]
+                    + [unit_scale("gyro", gyro_unit, GYRO_UNITS_RAD_S)] * 3
+                    + [unit_scale("accel", accel_unit, ACCEL_UNITS_M_S2)] * 3)
 
 
 def _read_table(path: Path, cmap: dict[str, str], lenient: bool, repairs: dict[str, int]
@@ -579,7 +598,7 @@ def _check_gaps(t: np.ndarray, lines: np.ndarray, max_gap_s: float, lenient: boo
     if len(gaps) > len(dt) // 4:  # not gaps but the sample period: none to close up
         raise ValueError(f"{path}: the samples are {float(np.median(dt)):.3g} s apart "
                          f"(median), {len(gaps)} of {len(dt)} steps more than max_gap_s="
-                         f"{max_gap_s} s: are the times in ms or us (--time-unit), or is "
+                         f"{max_gap_s} s: are the times in ms, us or ns (--time-unit), or is "
                          "the IMU that slow (--max-gap-s)?")
     if len(gaps) and not lenient:
         k = gaps[0] + 1
