@@ -11,6 +11,8 @@ from typing import TYPE_CHECKING
 from hde_link.adapters.gyro_drift import MAX_DRIFT_DEG_H
 from hde_link.adapters.wheel_odometry import MAX_TRACK_WIDTH_M, MIN_TRACK_WIDTH_M
 from hde_link.cli_args import between, drift_deg_h, positive_s, whole_number
+from hde_link.io.imu_csv import GYRO_UNITS_RAD_S, TIME_UNITS_S
+from hde_link.io.odometry_csv import MAX_METRES_PER_TICK, MIN_METRES_PER_TICK
 from hde_link.io.sniff import FORMATS, guess_format
 from hde_link.profiles import profile_names
 from hde_link.progress import ProgressBar
@@ -22,8 +24,13 @@ if TYPE_CHECKING:
 
 DEFAULT_PROFILE = {"carmen": "robot", "imu-csv": "foot", "intervals": "foot",
                    "wheels": "robot", "speed-yaw": "segway"}
-IMU_ONLY = ("column_map", "time_unit", "gyro_unit", "accel_unit", "max_gap_s",
-            "inject_gyro_drift_deg_h", "seed")
+#: the options of some formats only (by their argparse names), and those formats
+FORMAT_OPTIONS = {
+    "column_map": ("imu-csv", "wheels", "speed-yaw"),
+    "time_unit": ("imu-csv", "wheels", "speed-yaw"), "gyro_unit": ("imu-csv", "speed-yaw"),
+    "accel_unit": ("imu-csv",), "max_gap_s": ("imu-csv",),
+    "inject_gyro_drift_deg_h": ("imu-csv",), "seed": ("imu-csv",),
+    "track_width_m": ("wheels",), "wheel_totals": ("wheels",), "metres_per_tick": ("wheels",)}
 
 
 def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -34,11 +41,11 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
                     "Without --out, prints a summary. Errors in the file name the line.")
     p.add_argument("input", type=Path, metavar="INPUT", help="recorded file")
     p.add_argument("--format", choices=FORMATS, help="input format (default: guessed "
-                   "from the content: ODOM lines = carmen, a header naming t_s and gz_rad_s (or "
-                   "the --column-map names) = imu-csv, an "
-                   "index,t_s,dpsi_rad,length_m header = intervals, t_s,left_m,right_m = "
-                   "wheels (each wheel's travel since the row before; needs --track-width-m), "
-                   "t_s,speed_m_s,yaw_rate_rad_s = speed-yaw)")
+                   "from the content: ODOM lines = carmen, a header naming t_s and gz_rad_s = "
+                   "imu-csv, an index,t_s,dpsi_rad,length_m header = intervals, "
+                   "t_s,left_m,right_m = wheels (each wheel's travel since the row before; "
+                   "needs --track-width-m), t_s,speed_m_s,yaw_rate_rad_s = speed-yaw; with "
+                   "--column-map, the names it gives, and the format whose fields it names)")
     p.add_argument("--profile", help=f"profile name ({', '.join(profile_names())}) or path of "
                    "a .toml file (default: robot for carmen and wheels, segway for speed-yaw, "
                    "foot for imu-csv and intervals)")
@@ -56,16 +63,33 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
                    help="carmen only: a timestamp going backwards, standing still or jumping "
                    "ahead more than a week is an error (in IMU CSVs, intervals and wheel CSVs "
                    "it always is, unless --lenient)")
+    c = p.add_argument_group("CSV layout and units (imu-csv, wheels, speed-yaw)")
+    c.add_argument("--column-map", metavar="MAP",
+                   help="the file's column of each field it names, the others keeping their "
+                        "default names: imu-csv t,gx,gy,gz,ax,ay,az (t=time,gx=GyroX,...); "
+                        "wheels t,left,right (t=stamp,left=l_enc,right=r_enc); speed-yaw "
+                        "t,speed,yaw_rate")
+    c.add_argument("--time-unit", choices=tuple(TIME_UNITS_S),
+                   help="unit of t (default: s; ns for ROS stamps)")
+    c.add_argument("--gyro-unit", choices=tuple(GYRO_UNITS_RAD_S),
+                   help="of the gyro (imu-csv) or the yaw rate (speed-yaw); default: rad/s")
     w = p.add_argument_group("wheels options")
     w.add_argument("--track-width-m", type=between(MIN_TRACK_WIDTH_M, MAX_TRACK_WIDTH_M, "m"),
                    metavar="W",
                    help="distance between the wheels' contact points, m (0.01 .. 100): "
                         "needed for a wheels CSV")
+    w.add_argument("--wheel-totals", action="store_true",
+                   help="the wheel columns are totals (an odometer, encoder counts since "
+                        "power-on; need not start at 0), not travel since the row before: "
+                        "differenced row to row. A total that jumps (a counter wrap or reset) "
+                        "is a wheel faster than any mover: an error, or with --lenient a "
+                        "dropped row")
+    w.add_argument("--metres-per-tick", type=between(MIN_METRES_PER_TICK, MAX_METRES_PER_TICK,
+                                                     "m"), metavar="M",
+                   help="the wheel columns count encoder ticks of M metres (the wheel's "
+                        "circumference over the ticks per turn; its radius, m, for wheel "
+                        "angles in rad); default: they are metres")
     g = p.add_argument_group("imu-csv options")
-    g.add_argument("--column-map", metavar="MAP",
-                   help="map other column names: t=time,gx=GyroX,...,az=AccZ")
-    g.add_argument("--time-unit", choices=("s", "ms", "us"), help="unit of t (default: s)")
-    g.add_argument("--gyro-unit", choices=("rad/s", "deg/s"), help="default: rad/s")
     g.add_argument("--accel-unit", choices=("m/s2", "g"), help="default: m/s2")
     g.add_argument("--max-gap-s", type=positive_s, metavar="S", help="longest step between "
                    "samples, s, > 0 (default: 0.05; longer is an error unless --lenient)")
@@ -85,12 +109,12 @@ def _methods() -> tuple[str, ...]:
 
 def replay_file(path: Path, fmt: str | None = None, profile: str | None = None,
                 method: str | None = None, *, lenient: bool = False, strict_time: bool = False,
-                imu: dict[str, object] | None = None, track_width_m: float | None = None,
+                options: dict[str, object] | None = None,
                 progress: bool = True) -> tuple[Track, str, Profile]:
     """Replay one file; returns (track, format, the profile with the method applied).
 
-    imu: imu-csv options by their CLI names (`IMU_ONLY`); None values are left at defaults.
-    track_width_m: the wheels' track width, m, for (and only for) a wheels CSV.
+    options: the options of some formats (`FORMAT_OPTIONS`) by their argparse names; None
+    and False values are left at defaults. A wheels CSV needs `track_width_m`.
 
     Raises:
         InputError, ValueError: a bad file, profile or option (naming the line or key).
@@ -98,17 +122,18 @@ def replay_file(path: Path, fmt: str | None = None, profile: str | None = None,
     """
     from hde_link.profiles_load import load_profile
 
-    fmt = fmt or guess_format(path, (imu or {}).get("column_map"))  # type: ignore[arg-type]
-    given = {k: v for k, v in (imu or {}).items() if v is not None}
-    if fmt != "imu-csv" and given:
-        names = ", ".join("--" + k.replace("_", "-") for k in given)
-        raise ValueError(f"{names}: only for --format imu-csv (this input is {fmt})")
+    given = {k: v for k, v in (options or {}).items() if v is not None and v is not False}
+    fmt = fmt or guess_format(path, given.get("column_map"))  # type: ignore[arg-type]
+    wrong: dict[tuple[str, ...], list[str]] = {}
+    for k in given:
+        if fmt not in FORMAT_OPTIONS[k]:
+            wrong.setdefault(FORMAT_OPTIONS[k], []).append("--" + k.replace("_", "-"))
+    if wrong:
+        raise ValueError("; ".join(f"{', '.join(names)}: only for --format {' or '.join(fmts)}"
+                                   for fmts, names in wrong.items()) + f" (this input is {fmt})")
     if "seed" in given and not given.get("inject_gyro_drift_deg_h"):
         raise ValueError("--seed: the seed of the injected drift, only with "
                          "--inject-gyro-drift-deg-h R (R > 0)")
-    # a wheels CSV without a track width: replay_odometry_csv says what it needs
-    if fmt != "wheels" and track_width_m is not None:
-        raise ValueError(f"--track-width-m: only for --format wheels (this input is {fmt})")
     if fmt != "carmen" and strict_time:  # an IMU CSV's clock is always checked
         raise ValueError(f"--strict-time: only for --format carmen (this input is {fmt})")
     prof = load_profile(profile or DEFAULT_PROFILE[fmt]).with_method(method)
@@ -125,12 +150,16 @@ def replay_file(path: Path, fmt: str | None = None, profile: str | None = None,
 
             track = replay_intervals_csv(path, prof.core, lenient=lenient, progress=callback)
         elif fmt in ("wheels", "speed-yaw"):
+            from hde_link.io.odometry_csv import OdometryCsvOptions
             from hde_link.replay import replay_odometry_csv
 
-            track = replay_odometry_csv(path, prof.core, fmt, track_width_m=track_width_m,
-                                        interval_m=prof.intervals.interval_m,
-                                        interval_deg=prof.intervals.interval_deg,
-                                        lenient=lenient, progress=callback)
+            # a wheels CSV without a track width: replay_odometry_csv says what it needs
+            width = given.pop("track_width_m", None)
+            track = replay_odometry_csv(
+                path, prof.core, fmt, track_width_m=width,  # type: ignore[arg-type]
+                options=OdometryCsvOptions(**given),  # type: ignore[arg-type]
+                interval_m=prof.intervals.interval_m, interval_deg=prof.intervals.interval_deg,
+                lenient=lenient, progress=callback)
         else:
             from hde_link.replay_foot import ImuCsvOptions, replay_imu_csv
 
@@ -195,6 +224,11 @@ def references_beside(path: Path) -> list[Path]:
     return [beside(path, suffix) for suffix in (".reference.csv", ".truth.csv")]
 
 
+def format_options(args: argparse.Namespace) -> dict[str, object]:
+    """The options of some formats only that `args` holds, for `replay_file`."""
+    return {k: getattr(args, k) for k in FORMAT_OPTIONS}
+
+
 def run_replay(args: argparse.Namespace) -> int:
     from hde_link.io.paths import check_output
 
@@ -207,15 +241,15 @@ def run_replay(args: argparse.Namespace) -> int:
     if args.plot is not None:
         others = (*inputs, *([("--out", args.out)] if args.out else []))
         check_output("--plot", args.plot, others, suffix=".png")
-    imu = {k: getattr(args, k) for k in IMU_ONLY}
-    fmt = args.format or guess_format(args.input, imu["column_map"])
+    options = format_options(args)
+    fmt = args.format or guess_format(args.input, args.column_map)
     if args.plot is not None:  # a bad reference is said before the replay, not after it
         from hde_link.plot import check_reference_beside
 
         check_reference_beside(args.input, fmt)
     track, fmt, prof = replay_file(args.input, fmt, args.profile, args.method,
-                                   lenient=args.lenient, strict_time=args.strict_time, imu=imu,
-                                   track_width_m=args.track_width_m)
+                                   lenient=args.lenient, strict_time=args.strict_time,
+                                   options=options)
     profile, method = prof.name, prof.core.method
     ref = None
     if args.plot is not None:  # what needs the track too, before anything is written

@@ -5,6 +5,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -13,6 +14,9 @@ from hde_link.core import Settings
 from hde_link.core.types import MAX_DURATION_S
 from hde_link.io.carmen import read_carmen
 from hde_link.tracker import Health, Tracker
+
+if TYPE_CHECKING:
+    from hde_link.io.odometry_csv import OdometryCsvOptions
 
 Progress = Callable[[int, int], None]
 CHUNK = 65536  # ODOM lines converted to Python floats at a time
@@ -97,25 +101,27 @@ def replay_carmen(path: str | Path, settings: Settings, *, interval_m: float = 0
 
 
 def replay_odometry_csv(path: str | Path, settings: Settings, layout: str, *,
-                        track_width_m: float | None = None, interval_m: float = 0.3,
+                        track_width_m: float | None = None,
+                        options: OdometryCsvOptions | None = None, interval_m: float = 0.3,
                         interval_deg: float = 15.0, lenient: bool = False,
                         progress: Progress | None = None) -> Track:
     """Replay a wheel-odometry CSV (`hde_link.io.odometry_csv`: layout "wheels", which needs
-    `track_width_m`, or "speed-yaw") through its wheel adapter and a Tracker, as a live
-    stream would go; one row per row taken, `index` its 0-based data row. Heading and
-    position start at 0 (the rows carry no pose).
+    `track_width_m`, or "speed-yaw"; its own names and units in `options`) through its
+    wheel adapter and a Tracker, as a live stream would go; one row per row taken, `index`
+    its 0-based data row. Heading and position start at 0 (the rows carry no pose).
 
     Raises:
         InputError: a bad row (`read_odometry_csv`), unless `lenient` (then dropped and
             counted: its motion is lost).
         ValueError: an unknown layout; `track_width_m` missing for "wheels", given for
-            "speed-yaw", or outside 1 cm .. 100 m.
+            "speed-yaw", or outside 1 cm .. 100 m; a bad option (`read_odometry_csv`).
     """
     from hde_link.adapters.wheel_odometry import SpeedYawRate, WheelDistances
     from hde_link.io.errors import InputError
     from hde_link.io.odometry_csv import read_odometry_csv
 
-    rec = read_odometry_csv(path, layout, track_width_m=track_width_m, lenient=lenient)
+    rec = read_odometry_csv(path, layout, track_width_m=track_width_m, lenient=lenient,
+                            options=options)
     src = SpeedYawRate() if track_width_m is None else WheelDistances(track_width_m)
     n = len(rec.row)
     tracker = Tracker(settings, TravelIntervals(interval_m, interval_deg))

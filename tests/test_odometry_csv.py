@@ -13,12 +13,13 @@ from hde_link.sitl.record_io import robot_truth_odom_frame, write_recording
 from hde_link.sitl.scenario import scenario_from_dict
 from hde_link.sitl.simulation import simulate
 
-from hde_link.cli import main
+from hde_link.cli import build_parser, main
+from hde_link.cli_replay import format_options, replay_file
 from hde_link.io.errors import InputError
-from hde_link.io.odometry_csv import read_odometry_csv
+from hde_link.io.odometry_csv import OdometryCsvOptions, read_odometry_csv
 from hde_link.io.sniff import guess_format
 from hde_link.profiles_load import load_profile
-from hde_link.replay import replay_carmen, replay_odometry_csv
+from hde_link.replay import Track, replay_carmen, replay_odometry_csv
 
 BASE = {"name": "t", "building": "office", "behaviour": "robot", "duration_s": 600, "seed": 3,
         "sensor": "icm42688"}
@@ -194,12 +195,12 @@ def test_units_that_look_wrong_get_a_note(tmp_path: Path) -> None:
                   "ms.speed-yaw.csv")
     rec = read_odometry_csv(path, "speed-yaw", lenient=True)
     assert ("the rows are a median 100 s apart, where odometry comes at 10 Hz and faster: is "
-            "t_s in ms (it is seconds)?") in rec.notes
+            "t_s in ms/us/ns, not s (--time-unit)?") in rec.notes
     rows = [f"{k * 0.1:.1f},0.5,{30.0 if k % 10 == 0 else 0.0}" for k in range(60)]
     path.write_text("t_s,speed_m_s,yaw_rate_rad_s\n" + "\n".join(rows) + "\n")
     rec = read_odometry_csv(path, "speed-yaw")
     assert rec.notes == ["5 row(s) turn faster than a full turn a second, which no wheeled "
-                         "base does: a yaw rate in deg/s?"]
+                         "base does: a yaw rate in deg/s (--gyro-unit deg/s)?"]
 
 
 def test_comment_lines_before_the_header_cr_line_ends_and_an_empty_file(
@@ -279,7 +280,7 @@ def test_rows_a_second_apart_are_no_gap_and_times_in_ms_are_named(
         f"{100 * k},0.5,0.0" for k in range(20)) + "\n", "ms.speed-yaw.csv")
     assert main(["replay", str(ms)]) == 2
     assert "a gap of 100 s since the row before (more than 1 s)" in (err := capsys.readouterr(
-        ).err) and err.rstrip().endswith("(is t_s in ms? it is seconds)")
+        ).err) and err.rstrip().endswith("(is t_s in ms/us/ns, not s (--time-unit)?)")
 
 
 def test_a_slam_reference_with_a_time_column_is_read_as_before(
@@ -300,3 +301,293 @@ def test_a_slam_reference_with_a_time_column_is_read_as_before(
     (folder / "r.reference.csv").write_text("\n".join(ref) + "\n")
     assert main(["eval", "robot", str(folder), "--method", "none"]) == 0
     assert main(["replay", str(folder / "r.odom.log"), "--plot", str(tmp_path / "p.png")]) == 0
+
+
+# A base's own export: the same motion in other names, units and forms replays to the same
+# track. The motion in encoder ticks of 0.1 mm, a row each 0.1 s from t = 1000 s: a square
+# of 10 m sides, the right wheel 0.2 % long, quarter turns on the spot.
+TICK_M = 1e-4
+TICKS = ([(500, 501)] * 200 + [(-157, 157)] * 20) * 4
+TIMES_DS = range(10000, 10000 + len(TICKS) + 1)  # tenths of a second, the start row first
+
+
+def _wheel_rows(time: str = "s", form: str = "metres") -> list[tuple[str, str, str]]:
+    """(time, left, right) cells of the motion's rows, the start row first: times in `time`
+    (s, ms, us, ns), wheels in `form`: metres or ticks since the row before, or totals of
+    either (a counter that was not 0 at the start)."""
+    cells = []
+    left = right = 0 if form == "tick totals" else 0.0
+    start = (123456789, 98765432) if form == "tick totals" else (812.5, 843.0)
+    for k, ds in enumerate(TIMES_DS):
+        dl, dr = TICKS[k - 1] if k else (0, 0)
+        t = {"s": f"{ds / 10:.1f}", "ms": str(100 * ds), "us": str(100_000 * ds),
+             "ns": str(100_000_000 * ds)}[time]
+        if form == "metres":
+            cells.append((t, repr(dl * TICK_M), repr(dr * TICK_M)))
+        elif form == "ticks":
+            cells.append((t, str(dl), str(dr)))
+        else:
+            left, right = (left + dl, right + dr) if form == "tick totals" else (
+                left + dl * TICK_M, right + dr * TICK_M)
+            cells.append((t, repr(start[0] + left), repr(start[1] + right)))
+    return cells
+
+
+def _csv(tmp_path: Path, name: str, header: str, rows: list[tuple[str, ...]]) -> Path:
+    return _write(tmp_path, header + "\n" + "".join(",".join(r) + "\n" for r in rows), name)
+
+
+def _replay(*argv: str) -> Track:
+    """`hde-link replay ARGV`'s track, the options parsed as the command line parses them."""
+    args = build_parser().parse_args(["replay", *argv])
+    track, _, _ = replay_file(args.input, args.format, lenient=args.lenient,
+                              options=format_options(args), progress=False)
+    return track
+
+
+def _assert_same_track(got: Track, want: Track) -> None:
+    assert got.index.tolist() == want.index.tolist()
+    for name in ("t_s", "heading_rad", "raw_heading_rad", "x_m", "y_m", "raw_x_m", "raw_y_m"):
+        err = np.abs(getattr(got, name) - getattr(want, name)).max()
+        assert err < 1e-9, (name, err)
+
+
+@pytest.fixture
+def default_wheels(tmp_path: Path) -> Track:
+    track = _replay(str(_csv(tmp_path, "d.wheels.csv", "t_s,left_m,right_m", _wheel_rows())),
+                    "--track-width-m", "0.4")
+    assert abs(math.degrees(track.raw_heading_rad[-1]) - 360.0) < 30.0  # it turns
+    assert track.distance_m[-1] > 40.0
+    return track
+
+
+def test_a_column_map_reads_a_wheels_csv_of_other_names_guessed_from_them(
+        tmp_path: Path, default_wheels: Track) -> None:
+    rows = [(r, t, "20.5", left) for t, left, r in _wheel_rows()]
+    path = _csv(tmp_path, "base.csv", "r_enc,stamp,temp_c,l_enc", rows)
+    cmap = "t=stamp,left=l_enc,right=r_enc"
+    assert guess_format(path, cmap) == "wheels"
+    got = _replay(str(path), "--column-map", cmap, "--track-width-m", "0.4")
+    _assert_same_track(got, default_wheels)
+    assert got.notes == ["column(s) temp_c not read (a wheels CSV has stamp, l_enc, r_enc, as "
+                         "--column-map names them)"]
+
+
+@pytest.mark.parametrize("unit", ["ms", "us", "ns"])
+def test_a_time_unit_reads_a_wheels_csv_of_other_times(
+        tmp_path: Path, default_wheels: Track, unit: str) -> None:
+    path = _csv(tmp_path, f"{unit}.wheels.csv", "t_s,left_m,right_m", _wheel_rows(unit))
+    _assert_same_track(_replay(str(path), "--time-unit", unit, "--track-width-m", "0.4"),
+                       default_wheels)
+
+
+@pytest.mark.parametrize("form", ["ticks", "metre totals", "tick totals"])
+def test_encoder_ticks_and_wheel_totals_read_as_travel_since_the_row_before(
+        tmp_path: Path, default_wheels: Track, form: str) -> None:
+    """Totals need not start at 0: the start row is the state the rows go on from."""
+    path = _csv(tmp_path, "e.wheels.csv", "t_s,left_m,right_m", _wheel_rows("s", form))
+    argv = [str(path), "--track-width-m", "0.4"]
+    argv += ["--wheel-totals"] * form.endswith("totals")
+    argv += ["--metres-per-tick", str(TICK_M)] * form.startswith("tick")
+    got = _replay(*argv)
+    _assert_same_track(got, default_wheels)
+    assert got.notes == []
+
+
+def test_a_ros_export_in_ns_of_encoder_totals_under_its_own_names(
+        tmp_path: Path, default_wheels: Track) -> None:
+    path = _csv(tmp_path, "ros.csv", "stamp_ns,left_ticks,right_ticks",
+                _wheel_rows("ns", "tick totals"))
+    got = _replay(str(path), "--column-map", "t=stamp_ns,left=left_ticks,right=right_ticks",
+                  "--time-unit", "ns", "--wheel-totals", "--metres-per-tick", str(TICK_M),
+                  "--track-width-m", "0.4")
+    _assert_same_track(got, default_wheels)
+
+
+SPEED_YAW = [(f"{ds / 10:.1f}", 0.5 if k else 0.0, 0.0 if not k or k % 120 < 100 else 0.785)
+             for k, ds in enumerate(range(10000, 10481))]
+
+
+def test_a_speed_yaw_csv_of_other_names_times_in_ms_and_a_yaw_rate_in_deg_s(
+        tmp_path: Path) -> None:
+    want = _replay(str(_csv(tmp_path, "d.speed-yaw.csv", "t_s,speed_m_s,yaw_rate_rad_s",
+                            [(t, repr(v), repr(w)) for t, v, w in SPEED_YAW])))
+    assert math.degrees(want.raw_heading_rad[-1]) > 300.0
+    rows = [(str(round(float(t) * 1000)), repr(v), repr(math.degrees(w)))
+            for t, v, w in SPEED_YAW]
+    path = _csv(tmp_path, "twist.csv", "time,v,w", rows)
+    cmap = "t=time,speed=v,yaw_rate=w"
+    assert guess_format(path, cmap) == "speed-yaw"
+    got = _replay(str(path), "--column-map", cmap, "--time-unit", "ms", "--gyro-unit", "deg/s")
+    _assert_same_track(got, want)
+    assert got.notes == want.notes == []
+
+
+@pytest.mark.parametrize(("header", "cmap", "fmt"), [
+    ("stamp,l,r", "t=stamp,left=l,right=r", "wheels"),
+    ("stamp,l", "left=l", "wheels"),  # the wheels reader names the columns it lacks
+    ("time,v,w", "speed=v,yaw_rate=w", "speed-yaw"),
+    ("time,GyroZ", "t=time,gz=GyroZ", "imu-csv"),
+    ("time,a,b", "gx=a", "imu-csv"),
+    ("time,left_m,right_m", "t=time", "wheels"),  # a map of t alone: the header tells
+    ("time,x", "t=time", "imu-csv"),
+])
+def test_the_format_is_told_from_the_names_a_column_map_gives(
+        tmp_path: Path, header: str, cmap: str, fmt: str) -> None:
+    assert guess_format(_write(tmp_path, header + "\n0,0,0\n", "x.csv"), cmap) == fmt
+
+
+def test_a_column_map_field_the_format_has_not_is_named_with_those_it_has(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    wheels = _csv(tmp_path, "d.wheels.csv", "t_s,left_m,right_m", _wheel_rows())
+    for argv, said in (
+            (["--track-width-m", "0.4", "--column-map", "t=stamp,gz=GyroZ", "--format",
+              "wheels"],
+             "column map item 'gz=GyroZ': expected FIELD=COLUMN with FIELD in t, left, right "
+             "(a wheels CSV's fields)"),
+            (["--format", "speed-yaw", "--column-map", "left=l"],
+             "with FIELD in t, speed, yaw_rate (a speed-yaw CSV's fields)"),
+            (["--track-width-m", "0.4", "--column-map", "left=l,gz=GyroZ"],
+             "--column-map: fields left, gz are no one format's (imu-csv: t, gx, gy, gz, ax, "
+             "ay, az; wheels: t, left, right; speed-yaw: t, speed, yaw_rate)"),
+            (["--track-width-m", "0.4", "--column-map", "left=l_enc,right=l_enc"],
+             "column map: left and right both read column 'l_enc'")):
+        assert main(["replay", str(wheels), *argv]) == 2, argv
+        assert said in capsys.readouterr().err, argv
+
+
+def test_an_option_of_another_format_is_refused(tmp_path: Path,
+                                                capsys: pytest.CaptureFixture[str]) -> None:
+    wheels = _csv(tmp_path, "d.wheels.csv", "t_s,left_m,right_m", _wheel_rows())
+    speed = _csv(tmp_path, "d.speed-yaw.csv", "t_s,speed_m_s,yaw_rate_rad_s",
+                 [(t, repr(v), repr(w)) for t, v, w in SPEED_YAW])
+    for argv, said in (
+            ([str(speed), "--metres-per-tick", "1e-4"],
+             "--metres-per-tick: only for --format wheels (this input is speed-yaw)"),
+            ([str(speed), "--wheel-totals"],
+             "--wheel-totals: only for --format wheels (this input is speed-yaw)"),
+            ([str(wheels), "--track-width-m", "0.4", "--gyro-unit", "deg/s"],
+             "--gyro-unit: only for --format imu-csv or speed-yaw (this input is wheels)"),
+            ([str(wheels), "--track-width-m", "0.4", "--accel-unit", "g"],
+             "--accel-unit: only for --format imu-csv (this input is wheels)"),
+            ([str(wheels), "--format", "intervals", "--time-unit", "ms"],
+             "--time-unit: only for --format imu-csv or wheels or speed-yaw (this input is "
+             "intervals)"),
+            ([str(wheels), "--track-width-m", "0.4", "--metres-per-tick", "4096"],
+             "argument --metres-per-tick: must be between 1e-09 and 10 m, got '4096'")):
+        assert main(["replay", *argv]) == 2, argv
+        assert said in capsys.readouterr().err, argv
+    with pytest.raises(ValueError, match=r"only for a wheels CSV \(this is speed-yaw\)"):
+        read_odometry_csv(speed, "speed-yaw", options=OdometryCsvOptions(wheel_totals=True))
+    with pytest.raises(ValueError, match=r"only for a speed-yaw CSV's yaw rate"):
+        read_odometry_csv(wheels, "wheels", track_width_m=0.4,
+                          options=OdometryCsvOptions(gyro_unit="deg/s"))
+    with pytest.raises(ValueError, match=r"metres_per_tick: 0.0 must be 1e-09 .. 10 m"):
+        read_odometry_csv(wheels, "wheels", track_width_m=0.4,
+                          options=OdometryCsvOptions(metres_per_tick=0.0))
+    with pytest.raises(ValueError, match=r"unknown time unit 'min': use one of s, ms, us, ns"):
+        read_odometry_csv(wheels, "wheels", track_width_m=0.4,
+                          options=OdometryCsvOptions(time_unit="min"))
+
+
+def _totals_with(at: int, change: int, *, only_there: bool) -> list[tuple[str, str, str]]:
+    """The tick totals with both counters `change`d at data row `at` and, unless
+    `only_there` (a glitch in one record), at every row after it (a wrap or a reset)."""
+    rows = _wheel_rows("s", "tick totals")
+    return [(t, str(int(a) + change), str(int(b) + change))
+            if k == at or (k > at and not only_there) else (t, a, b)
+            for k, (t, a, b) in enumerate(rows)]
+
+
+TOTALS_ARGV = ("--track-width-m", "0.4", "--wheel-totals", "--metres-per-tick", str(TICK_M))
+
+
+def test_a_total_that_wraps_is_named_a_counter_wrap_or_reset(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    path = _csv(tmp_path, "wrap.wheels.csv", "t_s,left_m,right_m",
+                _totals_with(300, -2**32, only_there=False))  # a 32-bit counter's wrap
+    assert main(["replay", str(path), *TOTALS_ARGV]) == 2
+    assert (f"{path}:302: left_m is faster than any mover (-429497 m in 0.1 s; at most 50 m/s "
+            "and 1000 m): a jump in a total may be a counter wrap or reset") in \
+        capsys.readouterr().err
+
+
+@pytest.mark.parametrize("only_there", [False, True], ids=["wrap", "glitch"])
+def test_lenient_totals_go_on_after_a_dropped_row_with_no_travel_made_up(
+        tmp_path: Path, default_wheels: Track, only_there: bool) -> None:
+    """A wrap (the counts after it go on from the wrapped one) costs the wrapped row's travel
+    and a note; a glitch (one record's count off) costs nothing: the next row's travel is
+    taken from the row kept before it. Either way, the track is the default layout's without
+    the dropped row, its travel lost (a wrap) or the next row's (a glitch)."""
+    at = 300
+    path = _csv(tmp_path, "t.wheels.csv", "t_s,left_m,right_m",
+                _totals_with(at, -2**32, only_there=only_there))
+    got = _replay(str(path), *TOTALS_ARGV, "--lenient")
+    rows = _wheel_rows()
+    if only_there:  # the next row's travel is the two rows'
+        t, a, b = rows[at + 1]
+        rows[at + 1] = (t, repr(float(a) + float(rows[at][1])),
+                        repr(float(b) + float(rows[at][2])))
+    without = _replay(str(_csv(tmp_path, "n.wheels.csv", "t_s,left_m,right_m",
+                               rows[:at] + rows[at + 1:])), "--track-width-m", "0.4")
+    assert at not in got.index.tolist()
+    got.index[got.index > at] -= 1  # the file without the row numbers them one less
+    _assert_same_track(got, without)
+    assert got.notes[0] == ("skipped 1 record(s): 1 x left_m is faster than any mover (at line "
+                            f"{at + 2}); their motion is lost")
+    went_on = ("the wheel totals went on from a dropped row's at 1 row(s), first at line "
+               f"{at + 3}: taken for a counter wrap or reset there (the dropped row's travel "
+               "is lost)")
+    assert (went_on in got.notes) != only_there
+    if only_there:
+        assert np.abs(got.raw_x_m[-1] - default_wheels.raw_x_m[-1]) < 1e-9
+
+
+def test_the_notes_on_units_name_the_option_and_hold_after_it(tmp_path: Path) -> None:
+    """Rows 100 "s" apart ask for --time-unit, and not when it is given; a yaw rate of 45
+    "rad/s" asks for --gyro-unit deg/s, and not when it is given."""
+    rows = [(str(round(float(t) * 1000)), repr(v), repr(math.degrees(w)))
+            for t, v, w in SPEED_YAW]
+    path = _csv(tmp_path, "ms.speed-yaw.csv", "t_s,speed_m_s,yaw_rate_rad_s", rows)
+    lenient = read_odometry_csv(path, "speed-yaw", lenient=True)
+    assert ("the rows are a median 100 s apart, where odometry comes at 10 Hz and faster: is "
+            "t_s in ms/us/ns, not s (--time-unit)?") in lenient.notes
+    assert ("80 row(s) turn faster than a full turn a second, which no wheeled base does: a "
+            "yaw rate in deg/s (--gyro-unit deg/s)?") not in lenient.notes  # no time to turn
+    in_ms = read_odometry_csv(path, "speed-yaw", options=OdometryCsvOptions(time_unit="ms"))
+    assert in_ms.notes == ["80 row(s) turn faster than a full turn a second, which no wheeled "
+                           "base does: a yaw rate in deg/s (--gyro-unit deg/s)?"]
+    units = OdometryCsvOptions(time_unit="ms", gyro_unit="deg/s")
+    assert read_odometry_csv(path, "speed-yaw", options=units).notes == []
+    twice = _csv(tmp_path, "twice.speed-yaw.csv", "t_s,speed_m_s,w",
+                 [(t, v, repr(math.degrees(float(w)))) for t, v, w in rows])
+    assert read_odometry_csv(twice, "speed-yaw", options=OdometryCsvOptions(
+        "yaw_rate=w", "ms", "deg/s")).notes == [  # deg/s twice over: a full turn in 0.1 s
+        "80 row(s) turn faster than a full turn a second, which no wheeled base does: is w "
+        "the yaw rate?"]
+    us = _csv(tmp_path, "us.speed-yaw.csv", "t_s,speed_m_s,yaw_rate_rad_s",
+              [(t + "000", v, w) for t, v, w in rows])  # in us, read as ms
+    assert ("the rows are a median 100 s apart, where odometry comes at 10 Hz and faster: is "
+            "t_s in us/ns, not ms (--time-unit)?") in read_odometry_csv(
+        us, "speed-yaw", lenient=True, options=units).notes
+
+
+def test_lenient_totals_across_a_clock_set_again_take_no_motion_and_go_on(
+        tmp_path: Path) -> None:
+    """A base that rebooted: its clock and counters start again at row 300. The row has no
+    motion (the totals across it are no travel), the rows after it go on from its totals."""
+    at = 300
+    rows = _wheel_rows("s", "tick totals")
+    zero = (int(rows[at][1]) - 17, int(rows[at][2]) + 5)  # the counters near 0 again
+    rebooted = [(f"{float(t) - 900:.1f}", str(int(a) - zero[0]), str(int(b) - zero[1]))
+                if k >= at else (t, a, b) for k, (t, a, b) in enumerate(rows)]
+    got = _replay(str(_csv(tmp_path, "r.wheels.csv", "t_s,left_m,right_m", rebooted)),
+                  *TOTALS_ARGV, "--lenient")
+    travel = [(f"{float(t) - 900:.1f}" if k >= at else t, "0.0" if k == at else a,
+               "0.0" if k == at else b) for k, (t, a, b) in enumerate(_wheel_rows())]
+    want = _replay(str(_csv(tmp_path, "n.wheels.csv", "t_s,left_m,right_m", travel)),
+                   "--track-width-m", "0.4", "--lenient")
+    _assert_same_track(got, want)
+    assert ("t_s did not increase or jumped ahead more than a week at 1 row(s), first at line "
+            f"{at + 2}: taken for a clock set again, with no time since the row before (and no "
+            "motion)") in got.notes

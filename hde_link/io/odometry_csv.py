@@ -8,7 +8,9 @@
 The first row is the start: its values are the state at the start, not motion since
 (travel before the recording is not the track's). `t_s` (s) increases from row to row.
 Blank and `#` comment lines before the header are skipped; other columns are named in a
-note, not read.
+note, not read. A base's own export maps onto these by `OdometryCsvOptions`: other column
+names, times in ms, us or ns, a yaw rate in deg/s, wheel totals (odometers, encoder counts
+since power-on) instead of travel since the row before, encoder ticks instead of metres.
 """
 
 from __future__ import annotations
@@ -23,15 +25,53 @@ import numpy as np
 from hde_link.adapters.wheel_odometry import MAX_HELD_S, checked_track_width_m, is_gap
 from hde_link.core.types import MAX_DPSI_RAD, MAX_DURATION_S, MAX_LENGTH_M, MAX_SPEED_M_S
 from hde_link.io.errors import InputError, SkipCounter
-from hde_link.io.imu_csv import csv_with_columns, unused_columns, unused_note
+from hde_link.io.imu_csv import (
+    GYRO_UNITS_RAD_S,
+    TIME_UNITS_S,
+    csv_with_columns,
+    mapped_columns,
+    unit_scale,
+    unused_columns,
+    unused_note,
+)
 from hde_link.io.text import finite_cells
 
 #: format name -> the columns it reads, time first
 LAYOUTS = {"wheels": ("t_s", "left_m", "right_m"),
            "speed-yaw": ("t_s", "speed_m_s", "yaw_rate_rad_s")}
+#: format name -> the fields a column map names, those of LAYOUTS' columns in their order
+LAYOUT_FIELDS = {"wheels": ("t", "left", "right"), "speed-yaw": ("t", "speed", "yaw_rate")}
 #: A turn faster than this is no wheeled base's (a robot spinning on the spot turns about
 #: half a turn a second), rad/s: a yaw rate in deg/s, or a wrong track width
 MAX_TURN_RATE_RAD_S = 2.0 * math.pi
+#: metres per encoder tick, m: a nanometre is finer than any encoder; 10 m takes a big
+#: wheel's radius (metres per radian, for wheel angles); ticks per metre or per turn are
+#: far above it
+MIN_METRES_PER_TICK, MAX_METRES_PER_TICK = 1e-9, 10.0
+#: what a wheel-total row beyond any mover may be, said after its reason
+TOTALS_HINT = ": a jump in a total may be a counter wrap or reset"
+
+
+@dataclass(frozen=True)
+class OdometryCsvOptions:
+    """A wheel-odometry CSV's own layout and units (`hde-link replay`'s options by these
+    names; the defaults read the module docstring's layouts).
+
+    column_map: `t=stamp,left=l_enc,...`: the file's column of each field it names
+        (LAYOUT_FIELDS; the others keep LAYOUTS' names), or None.
+    time_unit: of the time column, a key of TIME_UNITS_S (s, ms, us, ns).
+    gyro_unit: of a speed-yaw CSV's yaw rate, a key of GYRO_UNITS_RAD_S (rad/s, deg/s).
+    wheel_totals: a wheels CSV's wheel columns are totals since some start (need not be 0
+        at the first row), differenced row to row, not travel since the row before.
+    metres_per_tick: a wheels CSV's wheel columns count encoder ticks of this many metres
+        (MIN_METRES_PER_TICK .. MAX_METRES_PER_TICK); None: they are metres.
+    """
+
+    column_map: str | None = None
+    time_unit: str = "s"
+    gyro_unit: str = "rad/s"
+    wheel_totals: bool = False
+    metres_per_tick: float | None = None
 
 
 @dataclass
@@ -44,8 +84,10 @@ class OdometryCsv:
     t_s: time, s. duration_s: time since the row taken before, s (0 for row 0 and where
     lenient reading took the clock for one set again: a speed-yaw row then has no motion,
     as after a gap over MAX_HELD_S, which `SpeedYawRate` takes no motion over). values:
-    (N, 2) of the layout's two columns. skips: rows dropped in lenient mode (their motion
-    is lost). notes: what reading found worth a word.
+    (N, 2) of the layout's two columns in SI units, each wheel's travel since the row taken
+    before for wheels (wheel totals differenced: 0 at row 0 and after a clock set again).
+    skips: rows dropped in lenient mode (their motion is lost). notes: what reading found
+    worth a word.
     """
 
     layout: str
@@ -58,28 +100,44 @@ class OdometryCsv:
     notes: list[str] = field(default_factory=list)
 
 
+def layout_columns(layout: str, column_map: str | None) -> tuple[str, ...]:
+    """The columns a `layout` CSV reads, in the order of LAYOUTS', with `column_map` (text
+    for `parse_column_map`, fields LAYOUT_FIELDS[layout]) over them.
+
+    Raises ValueError: a bad map (naming the fields allowed), two fields on one column.
+    """
+    defaults = dict(zip(LAYOUT_FIELDS[layout], LAYOUTS[layout], strict=True))
+    return tuple(mapped_columns(column_map, defaults, f"a {layout} CSV").values())
+
+
 def read_odometry_csv(path: str | Path, layout: str, *, track_width_m: float | None = None,
-                      lenient: bool = False) -> OdometryCsv:
+                      lenient: bool = False, options: OdometryCsvOptions | None = None
+                      ) -> OdometryCsv:
     """Read a wheel-odometry CSV in `layout` ("wheels", whose turns need `track_width_m`,
-    or "speed-yaw").
+    or "speed-yaw") and `options`' names and units.
 
     A bad row raises `InputError` naming the line: a truncated row, more cells than the
     header has (a decimal comma?), a cell that is empty, not a number or not finite, a time
     that does not increase or jumps ahead more than a week; a wheel travelling faster than
-    MAX_SPEED_M_S (or more than MAX_LENGTH_M in a row), a speed over MAX_SPEED_M_S, a turn
-    over MAX_DPSI_RAD in a row; a speed-yaw row more than MAX_HELD_S after the one before.
-    With `lenient`, a bad row after the first is dropped and counted (its motion is lost),
-    except a time: a row whose time does not increase or jumps is kept as after a clock set
-    again (no time since the row before, the rows after it go on from it), and a row after
-    a gap is kept with no motion over the gap; both are counted in `notes`. Turns faster
-    than MAX_TURN_RATE_RAD_S get a note.
+    MAX_SPEED_M_S (or more than MAX_LENGTH_M in a row; with wheel totals, a total jumping,
+    as a counter wrap or reset does), a speed over MAX_SPEED_M_S, a turn over MAX_DPSI_RAD
+    in a row; a speed-yaw row more than MAX_HELD_S after the one before.
+    With `lenient`, a bad row after the first is dropped and counted (its motion is lost;
+    wheel totals after it are differenced from the row kept before it, or, where only that
+    fits, from the dropped row's: a counter wrapped or reset there), except a time: a row
+    whose time does not increase or jumps is kept as after a clock set again (no time since
+    the row before, the rows after it go on from it; no motion for speed-yaw and wheel
+    totals), and a row after a gap is kept with no motion over the gap; both are counted in
+    `notes`. Turns faster than MAX_TURN_RATE_RAD_S get a note.
 
     Raises:
         InputError: a bad row (strict; the first row also when lenient), a missing column,
             a column twice, no row after the start, a file that is not UTF-8.
-        OSError: the file cannot be read. ValueError: an unknown layout, or a track width
-            missing for "wheels" or given for "speed-yaw".
+        OSError: the file cannot be read. ValueError: an unknown layout; a track width
+            missing for "wheels" or given for "speed-yaw"; a bad column map or unit;
+            wheel totals or ticks for "speed-yaw", a yaw-rate unit for "wheels".
     """
+    opts = options or OdometryCsvOptions()
     if layout not in LAYOUTS:
         raise ValueError(f"layout {layout!r}: one of {', '.join(LAYOUTS)}")
     if (layout == "wheels") != (track_width_m is not None):
@@ -89,10 +147,12 @@ def read_odometry_csv(path: str | Path, layout: str, *, track_width_m: float | N
                                                        f"{layout})"))
     if track_width_m is not None:
         track_width_m = checked_track_width_m(track_width_m)
-    columns = LAYOUTS[layout]
+    columns = layout_columns(layout, opts.column_map)
+    scales = _scales(layout, opts)
+    totals = opts.wheel_totals
     name = str(path)
     header, records = csv_with_columns(path, columns, f" (a {layout} CSV has "
-                                                      f"{','.join(columns)})")
+                                                      f"{','.join(columns)}{_mapped(opts)})")
     idx = [header.index(c) for c in columns]
     width = len(header)
     # plain typed arrays, not a tuple a row: 8 bytes a number (a log of millions of rows)
@@ -101,8 +161,11 @@ def read_odometry_csv(path: str | Path, layout: str, *, track_width_m: float | N
     skips = SkipCounter()
     restarts: list[int] = []
     gaps: list[int] = []
+    went_on: list[int] = []  # wheel totals going on from a dropped row's (a wrap there)
     fast_turns = copies = 0
     data_row = -1
+    kept: tuple[float, float, float] | None = None  # the last row taken, as read, SI units
+    dropped: tuple[float, float] | None = None  # totals of a row dropped for them since
     for line, cells in records:
         if not cells or all(not c.strip() for c in cells):
             continue
@@ -111,53 +174,74 @@ def read_odometry_csv(path: str | Path, layout: str, *, track_width_m: float | N
             if len(cells) > width and any(c.strip() for c in cells[width:]):
                 raise InputError(name, line, f"more cells than the header has ({len(cells)}, "
                                              f"the header {width}: a decimal comma?)")
-            t_s, a, b = finite_cells(cells, columns, idx, line, name)
-            if t_col and (t_s, a, b) == (t_col[-1], first_col[-1], second_col[-1]):
+            t_s, a, b = (v * k for v, k in zip(finite_cells(cells, columns, idx, line, name),
+                                               scales, strict=True))
+            if (t_s, a, b) == kept:
                 copies += 1  # the logger wrote a record twice: dropping it loses nothing
                 continue
-            dt = t_s - t_col[-1] if t_col else 0.0  # the start: its values are a state
-            restart = bool(t_col) and not 0.0 < dt <= MAX_DURATION_S
+            dt = t_s - kept[0] if kept else 0.0  # the start: its values are a state
+            restart = kept is not None and not 0.0 < dt <= MAX_DURATION_S
             if restart:
+                ask = "" if dt <= 0 else _unit_question(columns[0], opts.time_unit)
                 kind = "does not increase" if dt <= 0 else "jumps ahead more than a week"
                 if not lenient:
-                    raise InputError(name, line, f"t_s {kind} ({t_s!r} after {t_col[-1]!r} s; "
-                                                 "--lenient takes it for a clock set again)")
+                    raise InputError(name, line, f"{columns[0]} {kind} ({t_s!r} after "
+                                                 f"{kept[0]!r} s; --lenient takes it for a "
+                                                 f"clock set again{'; ' + ask if ask else ''})")
                 dt = 0.0
-            if t_col:  # the start row's values are no motion: only numbers
-                _check_motion(layout, a, b, dt, track_width_m, line, name)
+            da, db = a, b
+            if totals:  # the start, or across a clock set again, the totals are a state
+                da, db = (0.0, 0.0) if kept is None or restart else (a - kept[1], b - kept[2])
+            problem = "" if kept is None else _motion_problem(layout, da, db, dt,
+                                                              track_width_m, columns)
+            wrapped = False
+            if problem and dropped is not None:  # wheel totals after a row dropped for them
+                wa, wb = a - dropped[0], b - dropped[1]
+                wrapped = not _motion_problem(layout, wa, wb, dt, track_width_m, columns)
+                if wrapped:  # they go on from it: a counter wrapped or was reset there
+                    problem, da, db = "", wa, wb
+            if problem:
+                if totals:
+                    dropped = a, b
+                raise InputError(name, line, problem + (TOTALS_HINT if totals else ""))
             gap = layout == "speed-yaw" and is_gap(dt)
             if gap and not lenient:
-                ms = " (is t_s in ms? it is seconds)" if dt >= 10.0 * MAX_HELD_S else ""
+                ask = _unit_question(columns[0], opts.time_unit) if dt >= 10 * MAX_HELD_S else ""
+                ask = f" ({ask})" if ask else ""
                 raise InputError(name, line, f"a gap of {dt:.9g} s since the row before (more "
                                              f"than {MAX_HELD_S:g} s): a speed held over it "
                                              f"would be a guess (--lenient takes no motion over "
-                                             f"it){ms}")
+                                             f"it){ask}")
         except InputError as err:
             if not lenient:
                 raise
-            if not t_col:
+            if kept is None:
                 raise InputError(name, err.lineno, f"{err.reason} (the start row cannot be "
                                                    "skipped)") from None
             skips.add(err)
             continue
         if restart:
             restarts.append(line)
+        if wrapped:
+            went_on.append(line)
         if gap:
             gaps.append(line)
-        elif t_col and dt:
-            turn = b if track_width_m is None else (b - a) / track_width_m / dt
+        elif kept and dt:
+            turn = db if track_width_m is None else (db - da) / track_width_m / dt
             fast_turns += abs(turn) > MAX_TURN_RATE_RAD_S
+        kept, dropped = (t_s, a, b), None
         rows.append(data_row)
         lines.append(line)
         t_col.append(t_s)
-        first_col.append(a)
-        second_col.append(b)
+        first_col.append(da)
+        second_col.append(db)
         durations.append(dt)
     if len(rows) < 2:
         what = f" ({skips.total} rows after it skipped)" if skips.total else ""
         raise InputError(name, 0, "no motion: the start row and at least one more are "
                                   f"needed{what}")
-    notes = _notes(layout, header, restarts, gaps, fast_turns, np.frombuffer(durations))
+    notes = _notes(layout, header, columns, opts, restarts, gaps, went_on, fast_turns,
+                   np.frombuffer(durations))
     if copies:
         notes.insert(0, f"{copies} row(s) repeated the row before exactly (a record written "
                         "twice): dropped")
@@ -167,49 +251,97 @@ def read_odometry_csv(path: str | Path, layout: str, *, track_width_m: float | N
                        notes)
 
 
-def _check_motion(layout: str, a: float, b: float, dt: float, track_width_m: float | None,
-                  line: int, name: str) -> None:
-    """InputError unless a row's values are motion a wheeled base makes over `dt` s."""
+def _scales(layout: str, opts: OdometryCsvOptions) -> tuple[float, float, float]:
+    """The factors to SI of the time and the two values of `layout` in `opts`' units.
+
+    Raises ValueError: an unknown unit, or an option `layout` does not have.
+    """
+    time_s = unit_scale("time", opts.time_unit, TIME_UNITS_S)
+    if layout == "speed-yaw":
+        if opts.wheel_totals or opts.metres_per_tick is not None:
+            raise ValueError("wheel_totals, metres_per_tick (--wheel-totals, --metres-per-"
+                             "tick): only for a wheels CSV (this is speed-yaw)")
+        return time_s, 1.0, unit_scale("gyro", opts.gyro_unit, GYRO_UNITS_RAD_S)
+    if opts.gyro_unit != "rad/s":
+        raise ValueError("gyro_unit (--gyro-unit): only for a speed-yaw CSV's yaw rate "
+                         "(this is wheels)")
+    tick_m = 1.0 if opts.metres_per_tick is None else opts.metres_per_tick
+    if not MIN_METRES_PER_TICK <= tick_m <= MAX_METRES_PER_TICK:
+        raise ValueError(f"metres_per_tick: {tick_m!r} must be {MIN_METRES_PER_TICK:g} .. "
+                         f"{MAX_METRES_PER_TICK:g} m")
+    return time_s, tick_m, tick_m
+
+
+def _mapped(opts: OdometryCsvOptions) -> str:
+    """What follows the columns read in a message when a column map named them."""
+    return ", as --column-map names them" if opts.column_map else ""
+
+
+def _unit_question(t_column: str, time_unit: str) -> str:
+    """`is T in ms/us/ns, not s (--time-unit)?` for rows far apart in `time_unit`; "" when
+    no unit is finer."""
+    finer = [u for u, k in TIME_UNITS_S.items() if k < TIME_UNITS_S[time_unit]]
+    return f"is {t_column} in {'/'.join(finer)}, not {time_unit} (--time-unit)?" if finer else ""
+
+
+def _motion_problem(layout: str, a: float, b: float, dt: float, track_width_m: float | None,
+                    columns: tuple[str, ...]) -> str:
+    """Why a row's values (SI units; of `columns`, time first) are no motion a wheeled base
+    makes over `dt` s, or "" if they are."""
     if layout == "wheels":
         assert track_width_m is not None
         # a row after a clock set again (dt 0) has no time to measure a speed against
         most_m = min(MAX_LENGTH_M, MAX_SPEED_M_S * dt) if dt else MAX_LENGTH_M
-        for col, travel in (("left_m", a), ("right_m", b)):
+        for col, travel in zip(columns[1:], (a, b), strict=True):
             if abs(travel) > most_m:
-                raise InputError(name, line, f"{col} is faster than any mover ({travel:.6g} m "
-                                             f"in {dt:.6g} s; at most {MAX_SPEED_M_S:g} m/s "
-                                             f"and {MAX_LENGTH_M:g} m)")
+                return (f"{col} is faster than any mover ({travel:.6g} m in {dt:.6g} s; at "
+                        f"most {MAX_SPEED_M_S:g} m/s and {MAX_LENGTH_M:g} m)")
         turn = (b - a) / track_width_m
     else:
         if abs(a) > MAX_SPEED_M_S:
-            raise InputError(name, line, f"speed_m_s is faster than any mover ({a:.6g} m/s; "
-                                         f"at most {MAX_SPEED_M_S:g})")
+            return (f"{columns[1]} is faster than any mover ({a:.6g} m/s; at most "
+                    f"{MAX_SPEED_M_S:g})")
         turn = 0.0 if is_gap(dt) else b * dt  # over a gap: no motion is taken
     if abs(turn) > MAX_DPSI_RAD:
-        raise InputError(name, line, f"a turn beyond any mover ({turn:.6g} rad since the row "
-                                     f"before; at most {MAX_DPSI_RAD:.3g})")
+        return (f"a turn beyond any mover ({turn:.6g} rad since the row before; at most "
+                f"{MAX_DPSI_RAD:.3g})")
+    return ""
 
 
-def _notes(layout: str, header: list[str], restarts: list[int], gaps: list[int],
-           fast_turns: int, durations: np.ndarray) -> list[str]:
+def _notes(layout: str, header: list[str], columns: tuple[str, ...], opts: OdometryCsvOptions,
+           restarts: list[int], gaps: list[int], went_on: list[int], fast_turns: int,
+           durations: np.ndarray) -> list[str]:
     notes = []
     if restarts:
-        notes.append(f"t_s did not increase or jumped ahead more than a week at "
+        notes.append(f"{columns[0]} did not increase or jumped ahead more than a week at "
                      f"{len(restarts)} row(s), first at line {restarts[0]}: taken for a clock "
                      "set again, with no time since the row before"
-                     + (" (and no motion)" if layout == "speed-yaw" else ""))
+                     + (" (and no motion)" if layout == "speed-yaw" or opts.wheel_totals
+                        else ""))
     if gaps:
         notes.append(f"{len(gaps)} gap(s) of more than {MAX_HELD_S:g} s between rows, first "
                      f"before line {gaps[0]}: no motion taken over them")
+    if went_on:
+        notes.append(f"the wheel totals went on from a dropped row's at {len(went_on)} "
+                     f"row(s), first at line {went_on[0]}: taken for a counter wrap or reset "
+                     "there (the dropped row's travel is lost)")
     steps = durations[1:]
     if len(steps) and float(np.median(steps)) > MAX_HELD_S:
+        ask = _unit_question(columns[0], opts.time_unit)
         notes.append(f"the rows are a median {float(np.median(steps)):.3g} s apart, where "
-                     "odometry comes at 10 Hz and faster: is t_s in ms (it is seconds)?")
+                     "odometry comes at 10 Hz and faster" + (f": {ask}" if ask else ""))
     if fast_turns:
-        why = "a yaw rate in deg/s?" if layout == "speed-yaw" else "a wrong track width?"
+        if layout == "speed-yaw":
+            why = ("a yaw rate in deg/s (--gyro-unit deg/s)?" if opts.gyro_unit == "rad/s"
+                   else f"is {columns[2]} the yaw rate?")
+        else:
+            why = ("a wrong track width" + (" or --metres-per-tick" if opts.metres_per_tick
+                                            else "")
+                   + (", or a wheel total that wrapped?" if opts.wheel_totals else "?"))
         notes.append(f"{fast_turns} row(s) turn faster than a full turn a second, which no "
                      f"wheeled base does: {why}")
-    unused = unused_columns(header, LAYOUTS[layout])
+    unused = unused_columns(header, columns)
     if unused:
-        notes.append(unused_note(unused, f"a {layout} CSV has {', '.join(LAYOUTS[layout])}"))
+        notes.append(unused_note(unused, f"a {layout} CSV has {', '.join(columns)}"
+                                         f"{_mapped(opts)}"))
     return notes

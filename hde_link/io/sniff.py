@@ -5,13 +5,15 @@ from __future__ import annotations
 from pathlib import Path
 
 from hde_link.io.errors import InputError
-from hde_link.io.imu_csv import DEFAULT_COLUMNS, parse_column_map
-from hde_link.io.odometry_csv import LAYOUTS
+from hde_link.io.imu_csv import DEFAULT_COLUMNS, FIELDS, parse_column_map
+from hde_link.io.odometry_csv import LAYOUT_FIELDS, LAYOUTS, layout_columns
 from hde_link.io.text import regular_file
 
 #: the formats a file may be read as (`hde-link replay --help` describes each)
 FORMATS = ("carmen", "imu-csv", "intervals", "wheels", "speed-yaw")
 SNIFF_LINES = 5000  # CARMEN logs may hold other messages before the first ODOM line
+#: the formats a --column-map applies to, and the fields it may name in each
+MAP_FIELDS = {"imu-csv": FIELDS, **LAYOUT_FIELDS}
 
 
 def guess_format(path: str | Path, column_map: str | None = None) -> str:
@@ -21,15 +23,23 @@ def guess_format(path: str | Path, column_map: str | None = None) -> str:
     not empty or a `#` comment is a comma-separated header: intervals if it names
     index,t_s,dpsi_rad,length_m; wheels if t_s,left_m,right_m, speed-yaw if
     t_s,speed_m_s,yaw_rate_rad_s (before imu-csv: a base's log may name its gyro's gz_rad_s
-    too); imu-csv if it names the time and gyro z columns (`t_s`, `gz_rad_s`, or the names
-    `column_map` gives them), or any header when a `column_map` is given (the IMU reader
-    then names the columns it lacks).
+    too); imu-csv if it names the time and gyro z columns (`t_s`, `gz_rad_s`). A
+    `column_map` renames a format's columns (its fields: MAP_FIELDS) and rules out the
+    formats without the fields it names; any header is then its format (imu-csv for a map
+    of `t` alone; the reader names the columns it lacks).
 
     Raises:
         InputError: neither (the message lists the formats); OSError: unreadable file.
+        ValueError: a column map whose fields are no one format's.
     """
-    cmap = dict(DEFAULT_COLUMNS)
-    cmap.update(parse_column_map(column_map or ""))
+    fields = parse_column_map(column_map or "", tuple(dict.fromkeys(
+        f for names in MAP_FIELDS.values() for f in names)), "any format")
+    mapped = [fmt for fmt, names in MAP_FIELDS.items() if set(fields) <= set(names)]
+    if not mapped:
+        raise ValueError(f"--column-map: fields {', '.join(fields)} are no one format's ("
+                         + "; ".join(f"{fmt}: {', '.join(names)}" for fmt, names in
+                                     MAP_FIELDS.items()) + ")")
+    imu = {**DEFAULT_COLUMNS, **fields} if "imu-csv" in mapped else {}
     first = ""
     lines = 0
     not_text: InputError | None = None  # the first line that is not UTF-8, if no format fits
@@ -53,13 +63,13 @@ def guess_format(path: str | Path, column_map: str | None = None) -> str:
                 cells = [c.strip().strip('"') for c in text.split(",")]
                 if {"index", "t_s", "dpsi_rad", "length_m"} <= set(cells):
                     return "intervals"
-                for fmt, columns in LAYOUTS.items():  # before imu-csv: a base's gz_rad_s too
-                    if set(columns) <= set(cells):
+                for fmt in LAYOUTS:  # before imu-csv: a base's gz_rad_s too
+                    if fmt in mapped and set(layout_columns(fmt, column_map)) <= set(cells):
                         return fmt
-                if cmap["t"] in cells and cmap["gz"] in cells:
+                if imu and imu["t"] in cells and imu["gz"] in cells:
                     return "imu-csv"
-                if column_map and len(cells) > 1:
-                    return "imu-csv"
+                if fields and len(cells) > 1:
+                    return mapped[0]
                 if cells[:3] in (["odom_index", "x_m", "y_m"], ["stride", "x_m", "y_m"]):
                     raise InputError(str(path), lineno, "a reference (its header "
                                      f"{','.join(cells)[:50]}), not a recording: give the "
