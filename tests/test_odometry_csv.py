@@ -73,7 +73,8 @@ WHEELS = "t_s,left_m,right_m\n0,0,0\n" + "".join(
     ("3.0,0.05,0.05,7", "more cells than the header has (4, the header 3: a decimal comma?)"),
     ("3.0,0,05,0.05", "more cells than the header has (4, the header 3: a decimal comma?)"),
     ("3.0,6,0.05", "left_m is faster than any mover (6 m in 0.1 s; at most 50 m/s and "
-                   "1000 m)"),
+                   "1000 m) (are the wheel columns totals, --wheel-totals, or encoder ticks, "
+                   "--metres-per-tick?)"),
 ])
 def test_a_bad_row_is_named_and_leniently_dropped_as_if_it_never_came(
         tmp_path: Path, row: str, said: str, capsys: pytest.CaptureFixture[str]) -> None:

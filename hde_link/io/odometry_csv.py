@@ -50,6 +50,9 @@ MAX_TURN_RATE_RAD_S = 2.0 * math.pi
 MIN_METRES_PER_TICK, MAX_METRES_PER_TICK = 1e-9, 10.0
 #: what a wheel-total row beyond any mover may be, said after its reason
 TOTALS_HINT = ": a jump in a total may be a counter wrap or reset"
+#: ... and a wheel-travel row's: the usual mistakes of an export
+TRAVEL_HINT = (" (are the wheel columns totals, --wheel-totals, or encoder ticks, "
+               "--metres-per-tick?)")
 
 
 @dataclass(frozen=True)
@@ -203,7 +206,8 @@ def read_odometry_csv(path: str | Path, layout: str, *, track_width_m: float | N
             if problem:
                 if totals:
                     dropped = a, b
-                raise InputError(name, line, problem + (TOTALS_HINT if totals else ""))
+                hint = TOTALS_HINT if totals else TRAVEL_HINT if layout == "wheels" else ""
+                raise InputError(name, line, problem + hint)
             gap = layout == "speed-yaw" and is_gap(dt)
             if gap and not lenient:
                 ask = _unit_question(columns[0], opts.time_unit) if dt >= 10 * MAX_HELD_S else ""
