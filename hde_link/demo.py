@@ -88,12 +88,14 @@ def errors(track: Track, truth: dict[str, np.ndarray]) -> dict[str, float]:
 def run_demo(args: argparse.Namespace) -> int:
     from hde_link.cli_replay import replay_file, write_plot
     from hde_link.io.carmen import read_reference
+    from hde_link.io.paths import check_output_folder
     from hde_link.io.track_csv import write_track_csv
     from hde_link.plot import reference_beside
     from hde_link.sitl.record_io import write_recording
     from hde_link.sitl.simulation import simulate
 
     out: Path = args.out
+    check_output_folder("--out", out)
     rec = simulate(scenario(args.seed, args.duration_s))
     meta = write_recording(rec, out)
     log = Path(meta["files"]["odom"])

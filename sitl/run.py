@@ -10,6 +10,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+from hde_link.io.paths import check_output_folder
 from hde_link.sitl.record_io import write_recording
 from hde_link.sitl.scenario import scenario_names
 from hde_link.sitl.simulation import simulate
@@ -46,9 +47,10 @@ def main_run(argv: list[str] | None = None) -> int:
     if not args.scenario:
         ap.error("SCENARIO required (--list shows them)")
     out = Path(args.out)
-    blocked = next((q for q in (out, *out.parents) if q.exists() and not q.is_dir()), None)
-    if blocked is not None:  # said before the simulation runs, not after it
-        ap.error(f"--out: {blocked} is a file, not a folder (for {out})")
+    try:
+        check_output_folder("--out", out)
+    except ValueError as exc:
+        ap.error(str(exc))
     try:
         meta = run_scenario(args.scenario, out)
     except (ValueError, OSError) as exc:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import json
 import math
@@ -577,7 +578,8 @@ def test_an_eval_json_never_overwrites_an_input(
 
 
 def test_a_binary_file_is_named_as_not_text_and_a_missing_folder_as_missing(
-        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+        tmp_path: Path, capsys: pytest.CaptureFixture[str],
+        monkeypatch: pytest.MonkeyPatch) -> None:
     junk = tmp_path / "junk.bin"
     junk.write_bytes(bytes(range(128, 256)) * 8)
     assert main(["replay", str(junk)]) == 2
@@ -585,6 +587,29 @@ def test_a_binary_file_is_named_as_not_text_and_a_missing_folder_as_missing(
     for argv in (["eval", "robot"], ["eval", "foot"], ["bench", "pdr"]):
         assert main([*argv, str(tmp_path / "nowhere")]) == 2
         assert capsys.readouterr().err.endswith("nowhere: no such folder\n"), argv
+    for argv in (["eval", "robot"], ["eval", "foot"], ["bench", "pdr"]):  # a file for DIR
+        assert main([*argv, str(junk)]) == 2
+        assert f"{junk}: a file, not a folder: give the folder that holds " in \
+            capsys.readouterr().err, argv
+    monkeypatch.setenv("HDE_LINK_DATA", str(tmp_path / "nowhere"))
+    assert main(["eval", "robot", str(tmp_path / "nowhere" / "robot")]) == 2
+    assert capsys.readouterr().err.endswith(f"no such folder (HDE_LINK_DATA is {tmp_path}/"
+                                            "nowhere)\n")
+
+
+@pytest.mark.parametrize("command", [["demo"], ["sitl", "run", "office_walk"]])
+def test_an_output_folder_that_is_a_file_is_refused_before_the_simulation(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str], command: list[str]) -> None:
+    afile = tmp_path / "afile"
+    afile.write_text("")
+    with contextlib.suppress(SystemExit):  # sitl run's argparse error exits
+        assert main([*command, "--out", str(afile)]) == 2
+    assert capsys.readouterr().err.endswith(f"--out: {afile} is a file, not a folder\n")
+    with contextlib.suppress(SystemExit):
+        assert main([*command, "--out", str(afile / "sub")]) == 2
+    assert capsys.readouterr().err.endswith(
+        f"--out: {afile} is a file, not a folder (in the path {afile}/sub)\n")
+    assert afile.read_text() == ""
 
 
 def test_out_dash_writes_the_csv_alone_on_standard_output(

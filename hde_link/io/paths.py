@@ -32,7 +32,7 @@ def check_output(option: str, path: Path, others: tuple[tuple[str, Path], ...] =
     folder, a part of its folder path is a file, it is one of the `others` ((name, path) of
     files read or written before it: they would be overwritten), it is an existing file with
     other names (hard links: one may be an input), or it, or the file it links to, does not
-    end in `suffix`. Missing folders are fine (they are made)."""
+    end in `suffix`. Missing folders are fine (they are made when it is written)."""
     if suffix is not None and path.suffix.lower() != suffix:
         raise ValueError(f"{option}: {path} must end in {suffix}")
     if suffix is not None and path.resolve().suffix.lower() != suffix:  # a link to another file
@@ -54,6 +54,17 @@ def check_output(option: str, path: Path, others: tuple[tuple[str, Path], ...] =
                          "them too; give a new file name")
 
 
+def check_output_folder(option: str, folder: Path) -> None:
+    """Raise ValueError naming `option` when `folder`, or a folder of its path, is a file
+    (said before a simulation runs, not after it). Missing folders are fine (they are
+    made)."""
+    blocked = next((q for q in (folder, *folder.parents) if q.exists() and not q.is_dir()),
+                   None)
+    if blocked is not None:
+        where = "" if blocked == folder else f" (in the path {folder})"
+        raise ValueError(f"{option}: {blocked} is a file, not a folder{where}")
+
+
 def _hard_links(path: Path) -> int:
     """How many names the file at `path` has (0 if there is none)."""
     try:
@@ -70,5 +81,13 @@ def recorded_data_dir() -> Path:
 
 
 def no_input(folder: Path, wanted: str) -> ValueError:
-    """The error for a folder that holds none of the `wanted` files, or is not there."""
-    return ValueError(f"{folder}: " + (f"no {wanted}" if folder.is_dir() else "no such folder"))
+    """The error for a folder that holds none of the `wanted` files, is a file, or is not
+    there (saying so when HDE_LINK_DATA put it there)."""
+    if folder.is_dir():
+        return ValueError(f"{folder}: no {wanted}")
+    if folder.exists():
+        return ValueError(f"{folder}: a file, not a folder: give the folder that holds "
+                          f"{wanted} (`hde-link replay FILE` reads one file)")
+    given = os.environ.get("HDE_LINK_DATA")
+    why = f" (HDE_LINK_DATA is {given})" if given and folder.is_relative_to(given) else ""
+    return ValueError(f"{folder}: no such folder{why}")
