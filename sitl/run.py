@@ -10,10 +10,11 @@ import time
 from pathlib import Path
 from typing import Any
 
-from hde_link.io.paths import check_output_folder
 from hde_link.sitl.record_io import write_recording
 from hde_link.sitl.scenario import scenario_names
 from hde_link.sitl.simulation import simulate
+
+from hde_link.io.paths import check_output_folder
 
 
 def run_scenario(path_or_name: str | Path, out_dir: str | Path) -> dict[str, Any]:
