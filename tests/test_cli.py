@@ -125,6 +125,13 @@ def test_format_is_guessed_from_the_content(tmp_path: Path,
     err = capsys.readouterr().err
     assert err.startswith("hde-link: error: ") and "carmen" in err and "imu-csv" in err
     assert "intervals" in err
+    own = tmp_path / "own.csv"  # a user's IMU: the --column-map is named, then the fields
+    own.write_text("time,GyroX,GyroY,GyroZ,AccX,AccY,AccZ\n0,0,0,0,0,0,9.8\n")
+    assert main(["replay", str(own)]) == 2
+    assert "with columns of other names --column-map" in capsys.readouterr().err
+    assert main(["replay", str(own), "--format", "imu-csv"]) == 2
+    assert "--column-map t=...,gx=...,az=... names the file's own columns" in \
+        capsys.readouterr().err
 
 
 @pytest.mark.parametrize(("text", "args", "said"), [

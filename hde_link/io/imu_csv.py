@@ -336,7 +336,8 @@ def _read_table(path: Path, cmap: dict[str, str], lenient: bool, repairs: dict[s
     missing = [cmap[f] for f in FIELDS if cmap[f] not in header]
     if missing:
         raise ValueError(f"{path}: line {head_line}: missing column(s) {', '.join(missing)} "
-                         f"(header has: {', '.join(header)})")
+                         f"(header has: {', '.join(header)}; --column-map t=...,gx=...,az=... "
+                         "names the file's own columns)")
     twice = _twice(header, (cmap[f] for f in FIELDS))
     if twice:
         raise ValueError(f"{path}: line {head_line}: {twice}")

@@ -88,4 +88,5 @@ def guess_format(path: str | Path, column_map: str | None = None) -> str:
                                        "line and no CSV header")
     raise InputError(str(path), 0, f"cannot tell the format (first line {first[:60]!r}, "
                                    "no ODOM line): give --format "
-                                   f"{', '.join(FORMATS)} (hde-link replay --help)")
+                                   f"{', '.join(FORMATS)}, and for a CSV with columns of "
+                                   "other names --column-map (hde-link replay --help)")
