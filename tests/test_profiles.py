@@ -64,7 +64,8 @@ def test_a_file_overrides_only_what_it_names(tmp_path: Path) -> None:
     ("base = 'boat'\n", "base: 'boat' is not one of"),
     ("core = 3\n", "[core] must be a table"),
     ("[core\n", "not valid TOML"),
-    ("[core]\nmode_deg = 0\n", "[core] mode_deg: 0.0 must be > 0"),
+    ("[core]\nmode_deg = 0\n", "[core] mode_deg: 0.0 must be a finite number > 0"),
+    ("[core]\nwindow_m = -1\n", "[core] window_m: -1.0 must be a finite number > 0"),
 ])
 def test_a_wrong_key_or_value_names_the_file_and_the_key(tmp_path: Path, text: str,
                                                          named: str) -> None:

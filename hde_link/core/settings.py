@@ -19,6 +19,9 @@ PROGRESS_UNITS = ("s", "m")
 
 #: Settings that are whole numbers (the others, but method and progress_unit, are floats)
 WHOLE = ("dominant_directions", "seed")
+#: settings that must be more than 0 (a window, a time constant, a spread)
+POSITIVE = ("window_m", "run_max_m", "heading_sigma_deg", "turn_sigma_deg", "straight_turn_deg",
+            "mixture_windows", "tau_u", "mode_deg")
 #: Largest value of the settings that have no bound of their own: beyond them the filter's
 #: variances overflow (a sigma of 1e200 deg squared is inf) and no sensor is that poor.
 #: Angles and their walks deg, lengths m (an interval's bound), scales 1.
@@ -129,6 +132,8 @@ class Settings:
                 number = real_number(f.name, value)
             except ValueError:
                 raise ValueError(f"{f.name}: {shown(value)} is not a number") from None
+            if f.name in POSITIVE and not (math.isfinite(number) and number > 0):
+                raise ValueError(f"{f.name}: {shown(value)} must be a finite number > 0")
             if f.name not in ("grid_offset_deg", "dominant_directions", "evidence_min") and not (
                     math.isfinite(number) and number >= 0):
                 raise ValueError(f"{f.name}: {shown(value)} must be a finite number >= 0")
@@ -155,10 +160,6 @@ class Settings:
         if not 0 < self.noise_scale_min <= self.noise_scale_max:
             raise ValueError(f"noise_scale_min: {self.noise_scale_min} must be > 0 and at most "
                              f"noise_scale_max ({self.noise_scale_max})")
-        for name in ("window_m", "run_max_m", "heading_sigma_deg", "turn_sigma_deg",
-                     "straight_turn_deg", "mixture_windows", "tau_u", "mode_deg"):
-            if getattr(self, name) <= 0:
-                raise ValueError(f"{name}: {getattr(self, name)} must be > 0")
 
 
 DEFAULTS = Settings()
