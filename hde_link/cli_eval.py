@@ -114,6 +114,7 @@ def run_robot(args: argparse.Namespace) -> int:
     notes = format_notes(first, "log")  # about the logs: the same for every method
     if notes:
         print("\n" + notes)
+    _print_unit_note("carmen", prof)
     for row in first:
         unused = row["reference_poses"] - row["reference_poses_at_log"]
         if unused:
@@ -231,11 +232,21 @@ def run_foot(args: argparse.Namespace) -> int:
     notes = format_notes(rows)  # about the recordings: the same for every method
     if notes:
         print("\n" + notes)
+    _print_unit_note("imu-csv", prof)
     _write_json(args.json_out, {"kind": "foot", "data_dir": str(args.data_dir),
                                 "profile": prof.name,
                                 "inject_gyro_drift_deg_h": args.inject_gyro_drift_deg_h,
                                 "seed": seed, "results": results})
     return 0
+
+
+def _print_unit_note(fmt: str, prof: Profile) -> None:
+    """`replay`'s note on a profile whose drift unit is not the input's, if it has one."""
+    from hde_link.cli_replay import profile_unit_note
+
+    note = profile_unit_note(fmt, prof)
+    if note:
+        print(f"note: {note}")
 
 
 def _write_json(path: Path | None, data: dict[str, Any]) -> None:

@@ -167,19 +167,26 @@ def replay_file(path: Path, fmt: str | None = None, profile: str | None = None,
             opts = ImuCsvOptions(**given, drift_deg_h=drift)  # type: ignore[arg-type]
             track = replay_imu_csv(path, prof.core, prof.pdr, opts, lenient=lenient,
                                    progress=callback)
-    unit_note = {("carmen", "s"): "drift per second: right where the log's heading comes "
-                                  "from a gyro; wheel odometry's drifts per metre (profile "
-                                  "robot)",
-                 ("imu-csv", "m"): "drift per metre, but a foot IMU's gyro drifts per second "
-                                   "(profile foot)",
-                 ("wheels", "s"): "drift per second, but wheel odometry's drifts per metre "
-                                  "(profile robot)",
-                 ("speed-yaw", "m"): "drift per metre: right where the yaw rate comes from "
-                                     "the wheels; a gyro's drifts per second (profile "
-                                     "segway)"}.get((fmt, prof.core.progress_unit))
-    if unit_note:
-        track.notes.append(f"profile {prof.name} takes {unit_note}")
+    note = profile_unit_note(fmt, prof)
+    if note:
+        track.notes.append(note)
     return track, fmt, prof
+
+
+def profile_unit_note(fmt: str, prof: Profile) -> str:
+    """A note when the profile's drift unit (per second or per metre) is not the one of
+    `fmt`'s usual heading source, saying when it is right; "" when it is that one."""
+    why = {("carmen", "s"): "right for a log whose heading comes from a gyro (a Segway's); "
+                            "wheel odometry's heading drifts per metre (profile robot)",
+           ("imu-csv", "m"): "a foot IMU's gyro drifts per second (profile foot)",
+           ("wheels", "s"): "wheel odometry's heading drifts per metre (profile robot)",
+           ("speed-yaw", "m"): "right where the yaw rate comes from the wheels; a gyro's "
+                               "drifts per second (profile segway)",
+           }.get((fmt, prof.core.progress_unit))
+    if why is None:
+        return ""
+    unit = {"s": "second", "m": "metre"}[prof.core.progress_unit]
+    return f"profile {prof.name} takes drift per {unit}: {why}"
 
 
 def summary(track: Track, path: Path, fmt: str, profile: str, method: str) -> str:

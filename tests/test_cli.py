@@ -704,8 +704,10 @@ def test_eval_names_the_other_eval_and_the_logs_it_does_not_score(
     assert "note: y.odom.log" not in out
 
 
+@needs_robot
 @pytest.mark.parametrize(("profile", "note"), [
-    ("foot", "profile foot takes drift per second: right where the log's heading comes from"),
+    ("foot", "profile foot takes drift per second: right for a log whose heading comes from "
+             "a gyro (a Segway's); wheel odometry's heading drifts per metre (profile robot)"),
     ("robot", None),
 ])
 def test_a_profile_whose_drift_unit_is_not_the_inputs_gets_a_note(
@@ -714,6 +716,16 @@ def test_a_profile_whose_drift_unit_is_not_the_inputs_gets_a_note(
     assert main(["replay", str(write_log(tmp_path, odom_lines())), "--profile", profile]) == 0
     out = capsys.readouterr().out
     assert (note in out) if note else ("takes drift per" not in out)
+    assert main(["eval", "robot", str(ROBOT), "--method", "none", "--profile", profile]) == 0
+    out = capsys.readouterr().out
+    assert (f"note: {note}" in out) if note else ("takes drift per" not in out)
+
+
+@needs_foot
+def test_eval_foot_with_a_wheel_profile_gets_the_note(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["eval", "foot", str(FOOT), "--method", "none", "--profile", "robot"]) == 0
+    assert ("note: profile robot takes drift per metre: a foot IMU's gyro drifts per second "
+            "(profile foot)") in capsys.readouterr().out
 
 
 def test_an_output_that_is_a_hard_link_of_the_input_is_refused(
