@@ -177,15 +177,11 @@ def run_pdr(rec: ImuRecording, settings: PdrSettings = DEFAULTS,
                                    s.still_gyro_std_rad_s, s.still_accel_std_m_s2,
                                    s.bias_max_s, s.still_min_s)
     except ValueError as exc:
-        raise ValueError(f"{exc}{_unit_hint(t_read, rec.gyro_rad_s, rec.accel_m_s2)}") from None
-    bias = rec.gyro_rad_s[still].mean(axis=0)
-    f0 = rec.accel_m_s2[still].mean(axis=0)
-    g = float(np.linalg.norm(f0))
-    p0 = np.array([s.initial_tilt_std_rad**2] * 2 + [0.0] + [1e-6] * 3 + [0.0] * 3)
+        raise ValueError(f"{exc}{unit_hint(t_read, rec.gyro_rad_s, rec.accel_m_s2)}") from None
+    bias, g, q0, p0 = start_state(s, rec.gyro_rad_s, rec.accel_m_s2, still)
     pos, _vel, yaw = filter_fn(
         t, np.ascontiguousarray(rec.gyro_rad_s - bias), np.ascontiguousarray(rec.accel_m_s2),
-        zupt, attitude_from_gravity(f0), g, p0, s.gyro_noise_rad_s_sqrt_hz**2,
-        s.accel_noise_m_s2_sqrt_hz**2, s.zupt_velocity_std_m_s**2)
+        zupt, q0, g, p0, *noise_variances(s))
     yaw = np.unwrap(yaw)
     ends = _last_zupt_per_stance(stance, zupt)
     sat = np.add.reduceat(rec.saturated.astype(int), np.r_[0, ends[:-1] + 1]) if len(ends) else \
@@ -196,7 +192,24 @@ def run_pdr(rec: ImuRecording, settings: PdrSettings = DEFAULTS,
     return PdrResult(ff, pos, yaw, stance, zupt, bias, g, len(still), gaps, lost_s)
 
 
-def _unit_hint(t_s: np.ndarray, gyro_rad_s: np.ndarray, accel_m_s2: np.ndarray) -> str:
+def start_state(s: PdrSettings, gyro_rad_s: np.ndarray, accel_m_s2: np.ndarray,
+                still: np.ndarray) -> tuple[np.ndarray, float, np.ndarray, np.ndarray]:
+    """What the still samples at the start give the filter: (gyro bias rad/s (3,), g m/s^2,
+    attitude quaternion q0, diagonal of the initial error covariance (9,))."""
+    f0 = accel_m_s2[still].mean(axis=0)
+    p0 = np.array([s.initial_tilt_std_rad**2] * 2 + [0.0] + [1e-6] * 3 + [0.0] * 3)
+    return (gyro_rad_s[still].mean(axis=0), float(np.linalg.norm(f0)),
+            attitude_from_gravity(f0), p0)
+
+
+def noise_variances(s: PdrSettings) -> tuple[float, float, float]:
+    """The filter's gyro and accelerometer noise densities squared (rad^2/s, m^2/s^3) and
+    zero-velocity measurement variance (m^2/s^2)."""
+    return (s.gyro_noise_rad_s_sqrt_hz**2, s.accel_noise_m_s2_sqrt_hz**2,
+            s.zupt_velocity_std_m_s**2)
+
+
+def unit_hint(t_s: np.ndarray, gyro_rad_s: np.ndarray, accel_m_s2: np.ndarray) -> str:
     """A likely unit mistake, read from the first half second, for the no-standstill error
     (a foot standing still reads about 9.8 m/s^2 and well under 0.5 rad/s); "" if none."""
     step_s = float(np.median(np.diff(t_s)))

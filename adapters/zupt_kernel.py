@@ -56,20 +56,31 @@ def zupt_filter(t_s, gyro_rad_s, accel_m_s2, stance, q0, g_m_s2, p0_diag,
     Returns (pos_m (N,3), vel_m_s (N,3), yaw_rad (N,)): yaw is the rotation about the vertical
     since the start, from R R0^T.
     """
+    return zupt_filter_resume(t_s, gyro_rad_s, accel_m_s2, stance, q0, q0.copy(),
+                              np.diag(p0_diag.copy()), np.zeros(3), np.zeros(3), g_m_s2,
+                              gyro_var_rad2_s, accel_var_m2_s3, zupt_var_m2_s2)
+
+
+@njit(cache=True)
+def zupt_filter_resume(t_s, gyro_rad_s, accel_m_s2, stance, q0, q, P, v, p, g_m_s2,
+                       gyro_var_rad2_s, accel_var_m2_s3, zupt_var_m2_s2):
+    """Run the filter over samples 1..N-1 on from its state at sample 0 (a stream's chunk,
+    its row 0 the last sample of the chunk before).
+
+    q (4,), P (9, 9), v (3,), p (3,): the state at sample 0, updated in place to the state at
+    the last sample; q0: the attitude at the start (yaw is measured from it). Other
+    arguments as `zupt_filter`. Returns (pos_m, vel_m_s, yaw_rad) of N rows; row 0 is zeros.
+    """
     n = len(t_s)
     pos = np.zeros((n, 3))
     vel = np.zeros((n, 3))
     yaw = np.zeros(n)
-    q = q0.copy()
     dq = np.zeros(4)
     R = np.zeros((3, 3))
     R0 = np.zeros((3, 3))
     _rot(q0, R0)
-    P = np.diag(p0_diag.copy())
     FP = np.zeros((9, 9))
     K = np.zeros((9, 3))
-    v = np.zeros(3)
-    p = np.zeros(3)
     an = np.zeros(3)
     for k in range(1, n):
         dt = t_s[k] - t_s[k - 1]
