@@ -1,4 +1,5 @@
-"""Stance (zero-velocity) detection, the standstill at the start, and attitude from gravity.
+"""Stance (zero-velocity) detection, the standstill at the start, and attitude from gravity;
+`stance_runs` finds stance_mask's phases in a stream.
 
 Windows are in seconds and thresholds in physical units, so one setting serves any sample
 rate; see docs/foot-pdr.md for the detector's form.
@@ -7,6 +8,7 @@ rate; see docs/foot-pdr.md for the detector's form.
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
 G_NOMINAL_M_S2 = 9.80665
 
@@ -135,3 +137,89 @@ def attitude_from_gravity(accel_mean_m_s2: np.ndarray) -> np.ndarray:
     axis = axis / s
     return np.concatenate([[np.cos(angle / 2)], np.sin(angle / 2) * axis])
 
+
+# stance_runs' state (int64): in a stance phase; its first sample; its stillest so far; a
+# sample below the update threshold seen; the stillest taken as its update (none below it
+# for max_pending_s); the first sample whose update is undecided; its last update
+_IN, _START, _ARGMIN, _BELOW, _COMMITTED, _FINAL, _LAST = range(7)
+RUN_FINAL = _FINAL
+
+
+def new_run_state() -> tuple[np.ndarray, np.ndarray]:
+    """The state of `stance_runs` before the first sample: (ints _IN ... _LAST, floats: the
+    stance phase's smallest statistic and its first time, s)."""
+    return np.zeros(7, dtype=np.int64), np.zeros(2)
+
+
+@njit(cache=True)
+def stance_runs(k0, k1, base, stat, t_s, zupt, run, run_f, zupt_lim, min_s, max_pending_s,
+                 at_end, events):
+    """`stance_mask`'s stance phases and updates for a stream, samples k0..k1-1 on.
+
+    stat: the moving-mean statistic, final for those samples; t_s: their times, s; zupt: the
+    updates, written as soon as they are certain (those before run[RUN_FINAL]); all three
+    indexed k - base. run, run_f: the state (`new_run_state`), carried from call to call.
+    zupt_lim: zupt_fraction^2; min_s: the shortest stance, s. A phase with no sample below
+    zupt_lim for max_pending_s after its stillest takes that one as its update (stance_mask
+    takes the stillest of all; this bounds what a stream holds). Writes each kept phase's
+    last update into events and returns how many; at_end: the samples end at k1.
+    """
+    m = 0
+    for k in range(k0, k1):
+        i = k - base
+        if stat[i] < 1.0:
+            if run[_IN] == 0:
+                run[_IN], run[_START], run[_ARGMIN], run[_BELOW], run[_COMMITTED] = 1, k, k, 0, 0
+                run_f[0], run_f[1] = stat[i], t_s[i]
+            elif stat[i] < run_f[0]:
+                run_f[0], run[_ARGMIN] = stat[i], k
+            if stat[i] < zupt_lim:
+                run[_BELOW] = 1
+            if t_s[i] - run_f[1] >= min_s:  # long enough to be kept
+                _settle(k, base, stat, t_s, zupt, run, zupt_lim, max_pending_s)
+        else:
+            if run[_IN]:
+                m = _close(k, base, stat, t_s, zupt, run, run_f, zupt_lim, min_s, events, m)
+            zupt[i] = False
+            run[_FINAL] = k + 1
+    if at_end and run[_IN]:
+        m = _close(k1, base, stat, t_s, zupt, run, run_f, zupt_lim, min_s, events, m)
+    return m
+
+
+@njit(cache=True)
+def _settle(k, base, stat, t_s, zupt, run, zupt_lim, max_pending_s):
+    """Decide the updates of a stance phase that will be kept, up to sample k where they are
+    certain: all of them once a sample passed the update test (the stillest then does too),
+    else those before the stillest so far."""
+    if run[_BELOW] == 0 and run[_COMMITTED] == 0:
+        a = run[_ARGMIN]
+        for j in range(run[_FINAL], a):
+            zupt[j - base] = False
+        run[_FINAL] = a
+        if t_s[k - base] - t_s[a - base] <= max_pending_s:
+            return
+        zupt[a - base] = True  # waited max_pending_s for a stiller sample: this is the update
+        run[_LAST], run[_FINAL], run[_COMMITTED] = a, a + 1, 1
+    for j in range(run[_FINAL], k + 1):
+        zupt[j - base] = stat[j - base] < zupt_lim
+        if zupt[j - base]:
+            run[_LAST] = j
+    run[_FINAL] = k + 1
+
+
+@njit(cache=True)
+def _close(e, base, stat, t_s, zupt, run, run_f, zupt_lim, min_s, events, m):
+    """End the stance phase before sample e: decide its remaining updates; its footfall."""
+    kept = t_s[e - 1 - base] - run_f[1] >= min_s
+    stillest_only = run[_BELOW] == 0 and run[_COMMITTED] == 0
+    for j in range(run[_FINAL], e):
+        z = kept and (j == run[_ARGMIN] if stillest_only else stat[j - base] < zupt_lim)
+        zupt[j - base] = z
+        if z:
+            run[_LAST] = j
+    if kept:
+        events[m] = run[_LAST]
+        m += 1
+    run[_IN], run[_FINAL] = 0, e
+    return m

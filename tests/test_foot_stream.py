@@ -1,0 +1,257 @@
+"""Live foot PDR: the stream's footfalls equal run_pdr's on the real walks, pushed one by one
+and in random chunks; bad samples are counted and dropped without changing the footfalls; a
+wearer who starts walking is tracked from the first standstill."""
+
+from __future__ import annotations
+
+import re
+from functools import cache
+
+import numpy as np
+import pytest
+from hde_link.adapters.foot_pdr import DEFAULTS, Footfalls, run_pdr
+from hde_link.adapters.foot_stream import (
+    TRACKING,
+    WAITING,
+    FootPdrStream,
+    StreamHealth,
+    footfalls_of,
+)
+from hde_link.adapters.stance import window_samples
+
+from hde_link.io.imu_csv import ImuRecording, read_imu_csv
+from hde_link.io.paths import recorded_data_dir
+
+DATA = recorded_data_dir() / "foot"
+needs_data = pytest.mark.skipif(not DATA.is_dir(), reason=f"recorded walks not found at {DATA}")
+WALKS = ["gdinav-20", "gdinav-31", "gdinav-32", "gdinav-33", "gdinav-36", "xio-long",
+         "xio-short"]
+
+
+@cache
+def _rec(name: str) -> ImuRecording:
+    return read_imu_csv(DATA / f"{name}.imu.csv", lenient=True)
+
+
+def _streamed(t: np.ndarray, gyro: np.ndarray, accel: np.ndarray, chunks: str = "random",
+              saturated: np.ndarray | None = None, seed: int = 0
+              ) -> tuple[Footfalls, StreamHealth]:
+    """Push the samples (chunks: "one" by one, "random" sizes 1-300, or "all" at once)."""
+    st, out, k = FootPdrStream(), [], 0
+    rng = np.random.default_rng(seed)
+    sat = np.zeros(len(t), dtype=bool) if saturated is None else saturated
+    while k < len(t):
+        if chunks == "one":
+            out += st.push(t[k], gyro[k], accel[k], bool(sat[k]))
+            k += 1
+            continue
+        n = int(rng.integers(1, 301)) if chunks == "random" else len(t)
+        out += st.push_many(t[k:k + n], gyro[k:k + n], accel[k:k + n], sat[k:k + n])
+        k += n
+    out += st.finish()
+    return footfalls_of(out), st.health()
+
+
+def _assert_same(got: Footfalls, want: Footfalls, offset: int = 0) -> None:
+    assert got.sample.tolist() == (want.sample + offset).tolist()
+    assert got.stride.tolist() == want.stride.tolist()
+    for name in ("x_m", "y_m", "z_m"):
+        assert np.abs(getattr(got, name) - getattr(want, name)).max() < 1e-9, name
+    assert np.abs(got.yaw_rad - want.yaw_rad).max() < 1e-12
+
+
+def _assert_batch_window(rec: ImuRecording, h: StreamHealth) -> None:
+    """The stream counts its windows in the start's step; the batch in the recording's."""
+    assert h.step_s is not None
+    assert h.window_samples == window_samples(rec.t_s, DEFAULTS.stance_window_s)
+    assert round(DEFAULTS.still_window_s / h.step_s) == \
+        window_samples(rec.t_s, DEFAULTS.still_window_s)
+
+
+@needs_data
+def test_one_sample_at_a_time_gives_the_batch_footfalls() -> None:
+    rec = _rec("gdinav-33")
+    saturated = np.random.default_rng(3).random(len(rec)) < 0.01  # counted per stride
+    rec = ImuRecording(rec.t_s, rec.gyro_rad_s, rec.accel_m_s2, saturated=saturated)
+    want = run_pdr(rec).footfalls
+    got, h = _streamed(rec.t_s, rec.gyro_rad_s, rec.accel_m_s2, "one", saturated)
+    _assert_batch_window(rec, h)
+    _assert_same(got, want)
+    assert got.t_s.tolist() == want.t_s.tolist()
+    # the batch's last footfall counts to the end of the recording, the stream's to itself
+    assert got.saturated[:-1].tolist() == want.saturated[:-1].tolist()
+    assert got.saturated.sum() == saturated[:got.sample[-1] + 1].sum()
+    assert h.state == "finished" and h.start_sample == 0 and h.samples == len(rec)
+
+
+@needs_data
+@pytest.mark.parametrize("name", WALKS)
+def test_random_chunks_give_the_batch_footfalls_on_every_walk(name: str) -> None:
+    rec = _rec(name)
+    want = run_pdr(rec).footfalls
+    for seed in (1, 2):
+        got, h = _streamed(rec.t_s, rec.gyro_rad_s, rec.accel_m_s2, "random", seed=seed)
+        _assert_batch_window(rec, h)
+        _assert_same(got, want)
+
+
+def _standstill_then_steps(seconds_still: float = 2.0, steps: int = 6, rate_hz: float = 200.0
+                           ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A synthetic foot: still, then a swing each second (gyro about y, a force bump)."""
+    rng = np.random.default_rng(4)
+    n = int((seconds_still + steps) * rate_hz)
+    t = np.arange(n) / rate_hz
+    gyro = 0.003 * rng.standard_normal((n, 3)) + 0.01
+    accel = np.array([0.3, -0.2, 9.8]) + 0.02 * rng.standard_normal((n, 3))
+    phase = (t - seconds_still) % 1.0
+    swing = (t >= seconds_still) & (phase < 0.4)
+    gyro[swing, 1] += 5.0 * np.sin(np.pi * phase[swing] / 0.4)
+    accel[swing, 0] += 8.0 * np.sin(2 * np.pi * phase[swing] / 0.4)
+    return t, gyro, accel
+
+
+def test_a_synthetic_walk_streams_as_the_batch_runs_it() -> None:
+    t, gyro, accel = _standstill_then_steps()
+    want = run_pdr(ImuRecording(t, gyro, accel)).footfalls
+    assert len(want) == 7
+    for chunks in ("one", "random", "all"):
+        got, h = _streamed(t, gyro, accel, chunks)
+        _assert_same(got, want)
+        assert h.held_samples < 400
+
+
+def _with(rec: ImuRecording, at: int, t_s: float, gyro: list[float] | np.ndarray,
+          accel: list[float] | np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The walk's samples with one more inserted before sample `at`."""
+    return (np.insert(rec.t_s, at, t_s), np.insert(rec.gyro_rad_s, at, gyro, axis=0),
+            np.insert(rec.accel_m_s2, at, accel, axis=0))
+
+
+BAD = {  # name: (counter, the bad sample inserted before sample k of a walk)
+    "nan gyro": ("invalid", lambda r, k: _with(r, k, r.t_s[k] - 1e-4, [np.nan, 0, 0],
+                                               r.accel_m_s2[k])),
+    "inf accel": ("invalid", lambda r, k: _with(r, k, r.t_s[k] - 1e-4, r.gyro_rad_s[k],
+                                                [0, -np.inf, 9.8])),
+    "nan time": ("invalid", lambda r, k: _with(r, k, np.nan, r.gyro_rad_s[k], r.accel_m_s2[k])),
+    "gyro beyond any sensor": ("invalid", lambda r, k: _with(
+        r, k, r.t_s[k] - 1e-4, [0, 1000.5, 0], r.accel_m_s2[k])),
+    "accel beyond any sensor": ("invalid", lambda r, k: _with(
+        r, k, r.t_s[k] - 1e-4, r.gyro_rad_s[k], [0, 0, 1.0001e4])),
+    "repeated time": ("time_not_increasing", lambda r, k: _with(
+        r, k, r.t_s[k - 1], r.gyro_rad_s[k], r.accel_m_s2[k])),
+    "time back": ("time_not_increasing", lambda r, k: _with(
+        r, k, r.t_s[k - 50], r.gyro_rad_s[k], r.accel_m_s2[k])),
+    "exact copy": ("duplicates", lambda r, k: _with(r, k, r.t_s[k - 1], r.gyro_rad_s[k - 1],
+                                                    r.accel_m_s2[k - 1])),
+    "time far ahead": ("time_outliers", lambda r, k: _with(
+        r, k, r.t_s[k] + 3600.0, r.gyro_rad_s[k], r.accel_m_s2[k])),
+}
+COUNTERS = ("invalid", "time_not_increasing", "duplicates", "time_outliers", "gaps")
+
+
+@needs_data
+@pytest.mark.parametrize("name", BAD)
+@pytest.mark.parametrize("at", [150, 5000])  # in the start standstill; in the walk
+def test_a_bad_sample_is_counted_and_dropped_and_the_footfalls_do_not_change(
+        name: str, at: int) -> None:
+    rec = _rec("gdinav-33")
+    clean, _ = _streamed(rec.t_s, rec.gyro_rad_s, rec.accel_m_s2)
+    counter, bad = BAD[name]
+    got, h = _streamed(*bad(rec, at))
+    _assert_same(got, clean)
+    assert {c: getattr(h, c) for c in COUNTERS} == {c: int(c == counter) for c in COUNTERS}
+    assert h.samples == len(rec) and h.state == "finished"
+
+
+@needs_data
+def test_a_gap_is_closed_up_as_the_batch_closes_it_and_counted() -> None:
+    rec = _rec("gdinav-33")
+    t = rec.t_s.copy()
+    t[6000:] += 1.0  # a second lost mid-walk
+    want = run_pdr(ImuRecording(t, rec.gyro_rad_s, rec.accel_m_s2)).footfalls
+    got, h = _streamed(t, rec.gyro_rad_s, rec.accel_m_s2)
+    _assert_same(got, want)
+    assert h.gaps == 1 and h.gap_time_s == pytest.approx(1.005, abs=1e-3)
+    assert h.time_outliers == 0
+
+
+@needs_data
+def test_a_wearer_who_starts_walking_is_tracked_from_the_first_standstill() -> None:
+    rec = _rec("gdinav-33")
+    end = int(np.argmin(run_pdr(rec).stance))  # the start standstill's end
+    walk = slice(end, end + 3000)  # 15 s of walking, then the whole walk from its standstill
+    step = float(np.median(np.diff(rec.t_s)))
+    t = np.r_[rec.t_s[walk], rec.t_s[walk][-1] + step + rec.t_s - rec.t_s[0]]
+    gyro, accel = np.r_[rec.gyro_rad_s[walk], rec.gyro_rad_s], \
+        np.r_[rec.accel_m_s2[walk], rec.accel_m_s2]
+    st = FootPdrStream()
+    assert st.push_many(t[:3000], gyro[:3000], accel[:3000]) == []
+    h = st.health()
+    assert h.state == WAITING and h.standstill_failures > 10
+    assert h.error.startswith("no standstill at the start: ")
+    assert h.held_samples < 200  # a failed attempt keeps nothing
+    out = st.push_many(t[3000:], gyro[3000:], accel[3000:]) + st.finish()
+    h = st.health()
+    assert h.start_sample is not None and 2900 < h.start_sample < 3100  # near the join
+    want = run_pdr(ImuRecording(t[h.start_sample:], gyro[h.start_sample:],
+                                accel[h.start_sample:])).footfalls
+    _assert_same(footfalls_of(out), want, offset=h.start_sample)
+    assert len(want) == len(run_pdr(rec).footfalls)
+
+
+def test_no_standstill_waits_with_run_pdrs_words_and_never_raises() -> None:
+    t, gyro, accel = _standstill_then_steps(seconds_still=0.0, steps=3)
+    gyro[:, 1] += 4.0 * np.sin(2 * np.pi * t)  # a foot that never stands still
+    with pytest.raises(ValueError) as batch:
+        run_pdr(ImuRecording(t, gyro, accel))
+    st, first_error = FootPdrStream(), ""
+    for k in range(len(t)):
+        assert st.push(t[k], gyro[k], accel[k]) == []
+        if not first_error and st.health().error:
+            first_error = st.health().error
+    # the unit hint reads what the attempt had (0.35 s here), run_pdr the first 0.5 s
+    assert re.sub(r"\d+\.\d+", "#", first_error) == re.sub(r"\d+\.\d+", "#", str(batch.value))
+    assert "(--gyro-unit deg/s)?" in first_error
+    assert st.finish() == []
+    h = st.health()
+    assert h.state == "finished" and h.start_sample is None and h.standstill_failures > 1
+
+
+@needs_data
+def test_a_standing_start_longer_than_bias_max_s_holds_at_most_that_and_matches() -> None:
+    rec = _rec("gdinav-33")
+    n, reps = 300, 30  # the first 1.5 s repeated: 45 s standing, bias_max_s is 25
+    step = float(np.median(np.diff(rec.t_s)))
+    t = np.r_[np.arange(n * reps) * step, rec.t_s[n:] - rec.t_s[n] + n * reps * step]
+    gyro = np.r_[np.tile(rec.gyro_rad_s[:n], (reps, 1)), rec.gyro_rad_s[n:]]
+    accel = np.r_[np.tile(rec.accel_m_s2[:n], (reps, 1)), rec.accel_m_s2[n:]]
+    want = run_pdr(ImuRecording(t, gyro, accel)).footfalls
+    st, out, held = FootPdrStream(), [], []
+    for k in range(0, len(t), 100):
+        out += st.push_many(t[k:k + 100], gyro[k:k + 100], accel[k:k + 100])
+        held.append(st.health().held_samples)
+    _assert_same(footfalls_of(out + st.finish()), want)
+    assert max(held) <= DEFAULTS.bias_max_s / step + 100
+    assert st.health().state == "finished"
+    assert max(held[n * reps // 100:]) < 600  # walking: the stance and the filter's batch
+
+
+def test_times_in_ms_are_no_standstill_but_a_clear_error() -> None:
+    t, gyro, accel = _standstill_then_steps()
+    st = FootPdrStream()
+    assert st.push_many(t * 1000.0, gyro, accel) + st.finish() == []
+    h = st.health()
+    assert "are the times in ms, us or ns" in h.error and h.start_sample is None
+
+
+def test_pushes_after_finish_are_counted_and_wrong_shapes_raise() -> None:
+    t, gyro, accel = _standstill_then_steps(steps=1)
+    st = FootPdrStream()
+    assert len(st.push_many(t, gyro, accel) + st.finish()) == 2
+    assert st.finish() == [] and st.push(t[-1] + 1.0, gyro[0], accel[0]) == []
+    assert st.health().after_finish == 1
+    with pytest.raises(ValueError, match=r"must be \(N,\), \(N, 3\), \(N, 3\), \(N,\)"):
+        FootPdrStream().push_many(t, gyro[:, :2], accel)
+    with pytest.raises(ValueError, match="max_gap_s"):
+        FootPdrStream(max_gap_s=0.0)
+    assert FootPdrStream().health().state == WAITING != TRACKING
