@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import math
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -23,9 +24,12 @@ from hde_link.angles import wrap_rad_array
 from hde_link.cli import print_error
 from hde_link.io.json_out import dumps, write_json
 from hde_link.io.paths import check_output
+from hde_link.progress import ProgressBar
 
 #: The paper's walk durations (Table 3), minutes; walks 1-4 are challenge walks.
 TABLE3_MINUTES = (31.9, 29.7, 31.7, 32.7, 45.0, 53.4, 31.0, 32.2)
+#: progress(done, total) of an evaluation's walks or runs (a ProgressBar)
+Progress = Callable[[int, int], None]
 TABLE3_STARTS = ((0, 5, 0), (240, 35, 180), (0, 135, -90), (160, 105, 0),
                  (40, 5, 90), (240, 5, 90), (80, 135, 180), (0, 35, 0))
 
@@ -90,13 +94,13 @@ def _figures(heading_err_deg: float, rpe_m: float, distance_m: float) -> dict[st
 
 
 def evaluate_sim_walks(scenarios: list[dict[str, Any]], methods: tuple[str, ...] | None = None,
-                   ) -> dict[str, Any]:
+                       progress: Progress | None = None) -> dict[str, Any]:
     """Run and score walks given as scenario dicts; returns {"walks": [...], "average": {...}}."""
-    return _evaluate([scenario_from_dict(d, d["name"]) for d in scenarios], methods)
+    return _evaluate([scenario_from_dict(d, d["name"]) for d in scenarios], methods, progress)
 
 
 def evaluate_seeds(scenario: str, seeds: list[int], methods: tuple[str, ...] | None = None,
-                   ) -> dict[str, Any]:
+                   progress: Progress | None = None) -> dict[str, Any]:
     """One walker's scenario (name or path; footfall or IMU level) once per seed, scored
     like `evaluate_sim_walks`.
 
@@ -106,7 +110,8 @@ def evaluate_seeds(scenario: str, seeds: list[int], methods: tuple[str, ...] | N
     from dataclasses import replace
 
     base = _walker(scenario)
-    return _evaluate([replace(base, name=f"{base.name}_s{s}", seed=s) for s in seeds], methods)
+    return _evaluate([replace(base, name=f"{base.name}_s{s}", seed=s) for s in seeds], methods,
+                     progress)
 
 
 def _walker(scenario: str) -> Scenario:
@@ -173,9 +178,14 @@ def turned_entries(rec: Recording, after_m: float = 30.0, tol_deg: float = 3.0,
     return counts
 
 
-def _evaluate(scenarios: list[Scenario], methods: tuple[str, ...] | None) -> dict[str, Any]:
+def _evaluate(scenarios: list[Scenario], methods: tuple[str, ...] | None,
+              progress: Progress | None = None) -> dict[str, Any]:
     methods = methods or _methods()
-    walks = [_walk_figures(simulate(sc), methods) for sc in scenarios]
+    walks = []
+    for k, sc in enumerate(scenarios):
+        walks.append(_walk_figures(simulate(sc), methods))
+        if progress is not None:
+            progress(k + 1, len(scenarios))
     avg: dict[str, Any] = {k: round(float(np.mean([w[k] for w in walks])), 2)
                            for k in ("minutes", "distance_m")}
     for m in methods:
@@ -260,7 +270,8 @@ MOVER_PROFILES = {"robot": "robot", "segway": "segway"}
 def evaluate_robots(seeds: tuple[int, ...] = ROBOT_SEEDS, scenario: str = ROBOT_SCENARIO,
                     methods: tuple[str, ...] | None = None,
                     duration_s: float | None = None,
-                    profile: str | None = None) -> dict[str, Any]:
+                    profile: str | None = None,
+                    progress: Progress | None = None) -> dict[str, Any]:
     """Wheeled movers through the replay path (CARMEN log), one per seed, replayed with
     `profile` (default: the mover's, MOVER_PROFILES).
 
@@ -289,7 +300,7 @@ def evaluate_robots(seeds: tuple[int, ...] = ROBOT_SEEDS, scenario: str = ROBOT_
     load_profile(profile)  # a bad name fails here, before any simulation
     robots = []
     with tempfile.TemporaryDirectory(prefix="hde-link-robots-") as tmp:
-        for seed in seeds:
+        for k, seed in enumerate(seeds):
             sc = replace(base, name=f"{base.name}_s{seed}", seed=seed,
                          duration_s=base.duration_s if duration_s is None else duration_s)
             rec = simulate(sc)
@@ -304,6 +315,8 @@ def evaluate_robots(seeds: tuple[int, ...] = ROBOT_SEEDS, scenario: str = ROBOT_
                 r[m] = {"heading_err_deg": round(e["hde_heading_deg"], 3),
                         "final_m": round(e["hde_final_m"], 3)}
             robots.append(r)
+            if progress is not None:
+                progress(k + 1, len(seeds))
     avg: dict[str, Any] = {k: round(float(np.mean([r[k] for r in robots])), 1)
                            for k in ("minutes", "distance_m")}
     avg.update({m: {k: round(float(np.mean([r[m][k] for r in robots])), 3)
@@ -421,11 +434,14 @@ def main_eval(argv: list[str] | None = None) -> int:
         if args.json_out:
             check_output("--json", Path(args.json_out), suffix=".json")
         if args.robots:
-            res = evaluate_robots(seeds=tuple(args.seeds or ROBOT_SEEDS),
-                                  scenario=args.scenario or ROBOT_SCENARIO, profile=args.profile)
+            with ProgressBar("eval sitl --robots") as bar:
+                res = evaluate_robots(seeds=tuple(args.seeds or ROBOT_SEEDS),
+                                      scenario=args.scenario or ROBOT_SCENARIO,
+                                      profile=args.profile, progress=bar)
             text = format_robots(res)
         elif args.seeds:
-            res = evaluate_seeds(args.scenario, args.seeds)
+            with ProgressBar(f"eval sitl --scenario {args.scenario}") as bar:
+                res = evaluate_seeds(args.scenario, args.seeds, progress=bar)
             text = format_table(res)
         elif args.scenario:  # one walk: its figures as JSON on stdout
             res = score_scenario(args.scenario)
@@ -433,7 +449,8 @@ def main_eval(argv: list[str] | None = None) -> int:
         else:
             given_kw = {k: v for k, v in (("sensor", args.sensor), ("seed0", args.seed))
                         if v is not None}  # else table3_scenarios' own defaults
-            res = evaluate_sim_walks(table3_scenarios(**given_kw))
+            with ProgressBar("eval sitl") as bar:
+                res = evaluate_sim_walks(table3_scenarios(**given_kw), progress=bar)
             text = format_table(res)
     except ValueError as exc:
         print_error(exc)
