@@ -248,6 +248,9 @@ def run_replay(args: argparse.Namespace) -> int:
     if args.plot is not None:
         others = (*inputs, *([("--out", args.out)] if args.out else []))
         check_output("--plot", args.plot, others, suffix=".png")
+        from hde_link.plot import check_can_plot
+
+        check_can_plot("--plot")
     options = format_options(args)
     fmt = args.format or guess_format(args.input, args.column_map)
     if args.plot is not None:  # a bad reference is said before the replay, not after it

@@ -90,12 +90,13 @@ def run_demo(args: argparse.Namespace) -> int:
     from hde_link.io.carmen import read_reference
     from hde_link.io.paths import check_output_folder
     from hde_link.io.track_csv import write_track_csv
-    from hde_link.plot import reference_beside
+    from hde_link.plot import check_can_plot, reference_beside
     from hde_link.sitl.record_io import write_recording
     from hde_link.sitl.simulation import simulate
 
     out: Path = args.out
     check_output_folder("--out", out)
+    check_can_plot("demo")
     rec = simulate(scenario(args.seed, args.duration_s))
     meta = write_recording(rec, out)
     log = Path(meta["files"]["odom"])

@@ -222,6 +222,16 @@ def _broken(values_deg: np.ndarray) -> np.ndarray:
     return out
 
 
+def check_can_plot(option: str) -> None:
+    """Raise ValueError naming `option` when matplotlib is not installed (said before a
+    replay or simulation runs, not after it)."""
+    import importlib.util
+
+    if importlib.util.find_spec("matplotlib") is None:
+        raise ValueError(f"{option}: plots need matplotlib, which is not installed here "
+                         "(python3 -m pip install matplotlib; the README's install has it)")
+
+
 def plot_track(track: Track, out_png: str | Path, title: str,
                reference: Reference | None = None) -> Path:
     """Write the plot of `track` (with `reference` if given) to `out_png`; returns the path.

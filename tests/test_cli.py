@@ -787,3 +787,22 @@ def test_a_compressed_file_a_reference_or_another_separator_is_named(
     assert main(["replay", str(path)]) == 2
     err = capsys.readouterr().err.strip()
     assert re.search(said, err) and len(err.splitlines()) == 1, err
+
+
+def test_a_plot_without_matplotlib_is_refused_before_anything_runs(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str],
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    import importlib.util
+
+    real = importlib.util.find_spec
+    monkeypatch.setattr(importlib.util, "find_spec",
+                        lambda name, *a: None if name == "matplotlib" else real(name, *a))
+    log = write_log(tmp_path, odom_lines())
+    out = tmp_path / "out.csv"
+    assert main(["replay", str(log), "--out", str(out), "--plot", str(tmp_path / "x.png")]) == 2
+    assert "--plot: plots need matplotlib, which is not installed here" in \
+        capsys.readouterr().err
+    assert main(["demo", "--out", str(tmp_path / "demo")]) == 2
+    assert "demo: plots need matplotlib" in capsys.readouterr().err
+    assert not out.exists() and not (tmp_path / "demo").exists()
+
