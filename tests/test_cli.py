@@ -125,6 +125,11 @@ def test_format_is_guessed_from_the_content(tmp_path: Path,
     err = capsys.readouterr().err
     assert err.startswith("hde-link: error: ") and "carmen" in err and "imu-csv" in err
     assert "intervals" in err
+    gyro = tmp_path / "x.gyro.csv"  # the simulator's z gyro alone: not a recording
+    gyro.write_text("t_s,gz_rad_s\n0,0.01\n0.01,0.01\n")
+    assert main(["replay", str(gyro)]) == 2
+    assert f"{gyro}:1: a z gyro's samples alone (the simulator's NAME.gyro.csv, for the " \
+        "links), not a recording" in capsys.readouterr().err
     own = tmp_path / "own.csv"  # a user's IMU: the --column-map is named, then the fields
     own.write_text("time,GyroX,GyroY,GyroZ,AccX,AccY,AccZ\n0,0,0,0,0,0,9.8\n")
     assert main(["replay", str(own)]) == 2

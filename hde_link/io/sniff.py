@@ -66,6 +66,11 @@ def guess_format(path: str | Path, column_map: str | None = None) -> str:
                 for fmt in LAYOUTS:  # before imu-csv: a base's gz_rad_s too
                     if fmt in mapped and set(layout_columns(fmt, column_map)) <= set(cells):
                         return fmt
+                if cells == ["t_s", "gz_rad_s"] and not fields:
+                    raise InputError(str(path), lineno, "a z gyro's samples alone (the "
+                                     "simulator's NAME.gyro.csv, for the links), not a "
+                                     "recording: replay NAME.odom.log, NAME.wheels.csv or "
+                                     "NAME.speed-yaw.csv beside it")
                 if imu and imu["t"] in cells and imu["gz"] in cells:
                     return "imu-csv"
                 if fields and len(cells) > 1:
