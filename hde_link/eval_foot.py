@@ -231,6 +231,8 @@ def format_table(rows: list[dict[str, object]]) -> str:
             f"{'' if ref is None else ref + 1!s:>7}{r['distance_m']:>9.2f}"
             f"{'-' if loop else f'{mean:.3f}':>9}{r['final_error_m']:>9.3f}"
             f"{r['final_error_pct']:>9.2f}")
+    lines.append("ref_ff: footfalls by the reference (its last stride + 1); mean_m at its "
+                 "strides; final_% of dist_m")
     if loops:
         lines.append("* closed loop, no reference strides: final_m is the return error "
                      "(distance from the start)")

@@ -276,8 +276,9 @@ def test_eval_foot_names_a_refused_stride_and_notes_a_closed_gap(
     _write(tmp_path / "gap.imu.csv",
            _with_times(lines, lambda k, t: t + 5.0 if k >= 5000 else None))
     assert main(["eval", "foot", str(tmp_path), "--method", "pf"]) == 0
-    assert "gap: IMU samples repaired or found: 1 x dropouts; 1 x gaps; 1 gap(s) in time " \
-           "closed up by the PDR (5 s in all)" in capsys.readouterr().out
+    assert ("gap: IMU samples repaired or found: 1 x dropouts (steps over 2.5 median steps: "
+            "samples missed, kept); 1 x gaps; 1 gap(s) in time closed up by the PDR (5 s in "
+            "all)") in capsys.readouterr().out
     far = len(lines) - 2
     _write(tmp_path / "late.imu.csv", _with_times(lines, lambda k, t: t + 3e6 if k == far
                                                   else None))

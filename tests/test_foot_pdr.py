@@ -149,7 +149,7 @@ def test_eval_says_how_many_reference_poses_and_up_to_which_stride() -> None:
     strides, _ = read_stride_reference(DATA / "gdinav-20.reference.csv")
     row = evaluate_walk(DATA / "gdinav-20.imu.csv")
     assert row["reference_poses"] == len(strides) < row["reference_last_stride"] == strides.max()
-    head, line = format_table([row]).splitlines()
+    head, line = format_table([row]).splitlines()[:2]
     assert head.split()[:3] == ["walk", "footfalls", "ref_ff"]
     assert line.split()[2] == str(strides.max() + 1)
 

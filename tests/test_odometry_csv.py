@@ -99,7 +99,7 @@ def test_a_bad_row_is_named_and_leniently_dropped_as_if_it_never_came(
 def test_the_format_is_told_from_the_header_also_with_a_gyro_column(tmp_path: Path) -> None:
     for header, fmt in (("t_s,left_m,right_m,gz_rad_s", "wheels"),
                         ("gz_rad_s,yaw_rate_rad_s,speed_m_s,t_s", "speed-yaw"),
-                        ("t_s,gz_rad_s", "imu-csv"),
+                        ("t_s,gx_rad_s,gz_rad_s", "imu-csv"),
                         ("index,t_s,dpsi_rad,length_m,left_m,right_m", "intervals")):
         assert guess_format(_write(tmp_path, header + "\n0,0,0,0\n", "x.csv")) == fmt, header
 

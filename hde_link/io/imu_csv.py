@@ -169,10 +169,14 @@ def unit_scale(quantity: str, unit: str, table: dict[str, float]) -> float:
     return table[unit]
 
 
+#: repairs whose key alone says too little to a user
+_SAID = {"dropouts": "dropouts (steps over 2.5 median steps: samples missed, kept)"}
+
+
 def reading_notes(rec: ImuRecording) -> list[str]:
     """What reading found that a user should hear of: `IMU samples repaired or found: 2 x
     gaps; ...` and the columns not read; [] when there is nothing to say."""
-    found = [f"{rec.repairs[k]} x {k.replace('_', ' ')}" for k in REPAIR_KEYS
+    found = [f"{rec.repairs[k]} x {_SAID.get(k, k.replace('_', ' '))}" for k in REPAIR_KEYS
              if rec.repairs.get(k)]
     notes = [f"IMU samples repaired or found: {'; '.join(found)}"] if found else []
     if rec.unused_columns:
