@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import shlex
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -92,6 +93,7 @@ def run_demo(args: argparse.Namespace) -> int:
     from hde_link.io.track_csv import write_track_csv
     from hde_link.plot import check_can_plot, reference_beside
     from hde_link.sitl.record_io import write_recording
+    from hde_link.sitl.run import replay_plot
     from hde_link.sitl.simulation import simulate
 
     out: Path = args.out
@@ -115,5 +117,6 @@ def run_demo(args: argparse.Namespace) -> int:
           f"{e['hde_heading_deg']:>8.1f} deg")
     print(f"{'final position error':<22}{e['raw_final_m']:>12.2f} m{e['hde_final_m']:>10.2f} m")
     print(f"wrote {log} (input), {csv_path}, {png_path}")
-    print(f"next: hde-link replay {log} --plot replay.png")
+    print(f"next: hde-link replay {shlex.quote(str(log))} --plot "
+          f"{shlex.quote(str(replay_plot(meta)))}")
     return 0

@@ -68,15 +68,22 @@ def main_run(argv: list[str] | None = None) -> int:
 def next_replay(meta: dict[str, Any]) -> str:
     """The command that replays what the recording holds, the wheels' track width given."""
     files = {k: shlex.quote(v) for k, v in meta["files"].items()}
+    plot = shlex.quote(str(replay_plot(meta)))
     if "wheels" in files:
         width = meta["odometry_params"]["track_width_m"]
         return (f"hde-link replay {files['wheels']} --track-width-m {width:g} --plot "
-                f"replay.png (or its CARMEN log: hde-link replay {files['odom']})")
+                f"{plot} (or its CARMEN log: hde-link replay {files['odom']})")
     if "speed-yaw" in files:
-        return (f"hde-link replay {files['speed-yaw']} --plot replay.png (or its CARMEN log: "
+        return (f"hde-link replay {files['speed-yaw']} --plot {plot} (or its CARMEN log: "
                 f"hde-link replay {files['odom']} --profile segway)")
     main = files.get("imu") or files["intervals"]
-    return f"hde-link replay {main} --plot replay.png"
+    return f"hde-link replay {main} --plot {plot}"
+
+
+def replay_plot(meta: dict[str, Any]) -> Path:
+    """Where the `next:` command's plot goes: NAME.replay.png beside the recording (one per
+    recording, so that following the commands of several keeps every plot)."""
+    return Path(meta["files"]["truth"]).parent / f"{meta['name']}.replay.png"
 
 
 if __name__ == "__main__":

@@ -234,6 +234,7 @@ def test_sitl_run_says_how_to_replay_a_wheeled_base(tmp_path: Path,
         "track_width_m"]
     assert err.startswith(f"next: hde-link replay {files['wheels']} --track-width-m {width:g} ")
     argv = err.split("next: hde-link ")[1].split(" (or")[0].split()
+    assert argv[-2:] == ["--plot", str(tmp_path / "office_robot.replay.png")]  # beside it
     assert main([*argv[:-2], "--out", str(tmp_path / "r.csv")]) == 0  # the command runs
 
 
