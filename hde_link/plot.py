@@ -5,6 +5,7 @@ matplotlib is imported only here and only when a plot is asked for (Agg backend:
 
 from __future__ import annotations
 
+import textwrap
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -311,11 +312,13 @@ def _errors(ax: Axes, dist: np.ndarray, ref: Reference) -> None:
     style = {"marker": "o", "ms": 4} if len(ref.rows) < 200 else {}
     for name, color in (("raw", RAW), ("corrected", HDE)):
         err, legend = ref.errors[name]
-        ax.plot(dist[ref.rows], err, color=color, lw=1.0, label=legend, **style)
+        ax.plot(dist[ref.rows], err, color=color, lw=1.0, label=textwrap.fill(legend, 64),
+                **style)
     ax.set_ylim(bottom=0.0)
     ax.set_ylabel(ref.error_axis)
     what = "Heading" if ref.heading_rad is not None else "Position"
-    ax.set_title(f"{what} error against the {ref.label}", fontsize=10)
+    # the label's details in brackets on a line of their own: the panel is half the width
+    ax.set_title(f"{what} error against the {ref.label}".replace(" (", "\n(", 1), fontsize=10)
     _distance_axis(ax)
 
 
