@@ -168,6 +168,12 @@ def checked_track_width_m(value: float) -> float:
     return width
 
 
+def most_wheel_travel_m(dt_s: float) -> float:
+    """The most a wheel travels in `dt_s` s (>= 0): MAX_SPEED_M_S times it, at most
+    MAX_LENGTH_M; MAX_LENGTH_M when the time is not known (0)."""
+    return min(MAX_LENGTH_M, MAX_SPEED_M_S * dt_s) if dt_s else MAX_LENGTH_M
+
+
 class WheelDistances:
     """Left and right wheel travel per record with a track width (differential drive).
 
@@ -187,13 +193,22 @@ class WheelDistances:
         self._track_width_m = checked_track_width_m(value)
 
     def push(self, d_left_m: float, d_right_m: float, dt_s: float = 0.0) -> Increment:
-        """The increment for wheel travels (m) since the previous record.
+        """The increment for wheel travels (m) since the previous record, `dt_s` s ago (0:
+        not known).
 
         Raises:
-            ValueError: a value that is not a finite real number, or an increment beyond
-                any mover (`Increment.problem`); the state is kept.
+            ValueError: a value that is not a finite real number, a wheel faster than any
+                mover (`most_wheel_travel_m`: a counter wrap, ticks taken for metres), or
+                an increment beyond any mover (`Increment.problem`); the state is kept.
         """
         left, right = real_number("d_left_m", d_left_m), real_number("d_right_m", d_right_m)
+        dt = real_number("dt_s", dt_s)
+        if 0.0 <= dt <= MAX_DURATION_S:  # else the increment's check refuses the time
+            most_m = most_wheel_travel_m(dt)
+            if not (abs(left) <= most_m and abs(right) <= most_m):
+                raise ValueError(f"record refused, the state is kept: a wheel faster than any "
+                                 f"mover (d_left_m {left!r}, d_right_m {right!r} in {dt!r} "
+                                 f"s; at most {MAX_SPEED_M_S:g} m/s and {MAX_LENGTH_M:g} m)")
         dpsi = (right - left) / self.track_width_m
         return _arc(self, 0.5 * (left + right), dpsi, dt_s)
 

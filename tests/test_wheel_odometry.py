@@ -300,3 +300,19 @@ def test_speed_and_yaw_rate_are_not_held_over_a_dropout() -> None:
     assert (gap.duration_s, gap.dpsi_rad, gap.length_m, src.gaps) == (3600.0, 0.0, 0.0, 1)
     assert src.push(1.0, 0.1, MAX_HELD_S).length_m == pytest.approx(MAX_HELD_S)  # held
     assert src.gaps == 1
+
+
+def test_a_wheel_faster_than_any_mover_is_refused_live_as_in_a_wheel_csv():
+    """6 m in 0.1 s (ticks taken for metres, a counter wrap) is refused with the CSV
+    reader's bound; the state is kept. Without a time only the 1 km bound holds."""
+    clean, w = WheelDistances(0.5), WheelDistances(0.5)
+    with pytest.raises(ValueError, match=r"record refused, the state is kept: a wheel faster "
+                                         r"than any mover \(d_left_m 6\.0, d_right_m 0\.05 in "
+                                         r"0\.1 s; at most 50 m/s and 1000 m\)"):
+        w.push(6.0, 0.05, dt_s=0.1)
+    with pytest.raises(ValueError, match="faster than any mover"):
+        w.push(0.05, -5.1, dt_s=0.1)
+    assert w.push(4.9, 4.9, dt_s=0.1) == clean.push(4.9, 4.9, dt_s=0.1)  # 49 m/s: a mover
+    assert w.push(6.0, 6.0) == clean.push(6.0, 6.0)  # no time: travel up to 1 km
+    with pytest.raises(ValueError, match="faster than any mover"):
+        w.push(1000.5, 1000.5)

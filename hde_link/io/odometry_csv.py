@@ -22,7 +22,12 @@ from pathlib import Path
 
 import numpy as np
 
-from hde_link.adapters.wheel_odometry import MAX_HELD_S, checked_track_width_m, is_gap
+from hde_link.adapters.wheel_odometry import (
+    MAX_HELD_S,
+    checked_track_width_m,
+    is_gap,
+    most_wheel_travel_m,
+)
 from hde_link.core.types import MAX_DPSI_RAD, MAX_DURATION_S, MAX_LENGTH_M, MAX_SPEED_M_S
 from hde_link.io.errors import InputError, SkipCounter
 from hde_link.io.imu_csv import (
@@ -295,7 +300,7 @@ def _motion_problem(layout: str, a: float, b: float, dt: float, track_width_m: f
     if layout == "wheels":
         assert track_width_m is not None
         # a row after a clock set again (dt 0) has no time to measure a speed against
-        most_m = min(MAX_LENGTH_M, MAX_SPEED_M_S * dt) if dt else MAX_LENGTH_M
+        most_m = most_wheel_travel_m(dt)
         for col, travel in zip(columns[1:], (a, b), strict=True):
             if abs(travel) > most_m:
                 return (f"{col} is faster than any mover ({travel:.6g} m in {dt:.6g} s; at "
