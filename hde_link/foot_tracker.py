@@ -10,13 +10,14 @@ replay` does for a recording (`hde_link.replay_foot.replay_recording`).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from hde_link.adapters.foot_pdr import DEFAULTS, PdrSettings
 from hde_link.adapters.foot_stream import Footfall, FootPdrStream, StreamHealth
 from hde_link.core import Corrector, Interval, Settings
+from hde_link.tracker import Health, Pose
 
 
 @dataclass(frozen=True, slots=True)
@@ -81,32 +82,24 @@ class StrideIntervals:
 
 @dataclass(frozen=True, slots=True)
 class CorrectedFootfall:
-    """A footfall with the corrected and raw heading of the stride that ends there (rad;
-    footfall 0: the first stride's) and the foot's position rebuilt from each (m)."""
+    """A footfall (stride, sample, t_s as `Footfall`'s) and the pose there: the corrected and
+    raw heading of the stride that ends there (footfall 0: the first stride's) and the
+    foot's position rebuilt from each."""
 
     stride: int
     sample: int
     t_s: float
-    heading_rad: float
-    raw_heading_rad: float
-    x_m: float
-    y_m: float
-    raw_x_m: float
-    raw_y_m: float
+    pose: Pose
 
 
-@dataclass
+@dataclass(frozen=True)
 class FootHealth:
-    """What the live foot path did: the PDR stream's counters (`StreamHealth`), and of the
-    strides: intervals the core corrected, of which compliant and suspended, and refused
-    (an interval beyond the core's bounds: its stride keeps the raw heading turned by the
-    correction before it; the core's state is kept)."""
+    """What the live foot path did: the PDR stream's counters, and the core's of the strides
+    (`Health`: records = strides taken; rejected = strides the core refused, an interval
+    beyond its bounds, which keep the correction before them; the core's state is kept)."""
 
     pdr: StreamHealth
-    intervals: int = 0
-    compliant_intervals: int = 0
-    suspended_intervals: int = 0
-    refused_intervals: int = 0
+    core: Health
 
 
 class FootTracker:
@@ -129,8 +122,7 @@ class FootTracker:
         self._first: Footfall | None = None
         self._offset_rad = 0.0  # corrected minus raw heading after the last interval
         self._xy = self._raw_xy = (0.0, 0.0)
-        self._counts = {"intervals": 0, "compliant_intervals": 0, "suspended_intervals": 0,
-                        "refused_intervals": 0}
+        self._health = Health()
 
     def push(self, t_s: float, gyro_rad_s: np.ndarray, accel_m_s2: np.ndarray,
              saturated: bool = False) -> list[CorrectedFootfall]:
@@ -148,7 +140,8 @@ class FootTracker:
         return out + self._apply(self._strides.finish())
 
     def health(self) -> FootHealth:
-        return FootHealth(self._stream.health(), **self._counts)
+        """A copy of the counters."""
+        return FootHealth(self._stream.health(), replace(self._health))
 
     def _corrected(self, footfalls: list[Footfall]) -> list[CorrectedFootfall]:
         out: list[CorrectedFootfall] = []
@@ -167,18 +160,20 @@ class FootTracker:
                 self._core = Corrector(self.settings, psi0)
                 assert self._first is not None
                 f = self._first
-                out.append(CorrectedFootfall(f.stride, f.sample, f.t_s, psi0, psi0, f.x_m,
-                                             f.y_m, f.x_m, f.y_m))
-            c = self._counts
+                out.append(CorrectedFootfall(f.stride, f.sample, f.t_s,
+                                             Pose(psi0, psi0, f.x_m, f.y_m, f.x_m, f.y_m)))
+            h = self._health
+            h.records += 1
             try:
                 corr = self._core.push(s.interval)
             except ValueError:
-                c["refused_intervals"] += 1
+                h.rejected += 1
                 heading = s.raw_heading_rad + self._offset_rad
             else:
-                c["intervals"] += 1
-                c["compliant_intervals"] += corr.compliant
-                c["suspended_intervals"] += corr.suspended
+                h.intervals += 1
+                h.compliant_intervals += corr.compliant
+                h.suspended_intervals += corr.suspended
+                h.last = corr
                 heading = corr.heading_rad
                 self._offset_rad = heading - corr.raw_heading_rad
             length = s.interval.length_m
@@ -187,6 +182,7 @@ class FootTracker:
             self._raw_xy = (self._raw_xy[0] + length * math.cos(s.raw_heading_rad),
                             self._raw_xy[1] + length * math.sin(s.raw_heading_rad))
             ff = s.footfall
-            out.append(CorrectedFootfall(ff.stride, ff.sample, ff.t_s, heading,
-                                         s.raw_heading_rad, *self._xy, *self._raw_xy))
+            out.append(CorrectedFootfall(ff.stride, ff.sample, ff.t_s,
+                                         Pose(heading, s.raw_heading_rad, *self._xy,
+                                              *self._raw_xy)))
         return out

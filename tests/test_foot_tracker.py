@@ -56,10 +56,10 @@ def _live(rec: ImuRecording, seed: int = 0, bad_at: int | None = None
 def _assert_replayed(got: list[CorrectedFootfall], want: Track) -> None:
     assert [f.stride for f in got] == want.index.tolist()
     for name in ("heading_rad", "raw_heading_rad"):
-        assert np.abs(np.array([getattr(f, name) for f in got])
+        assert np.abs(np.array([getattr(f.pose, name) for f in got])
                       - getattr(want, name)).max() < 1e-12, name
     for name in ("x_m", "y_m", "raw_x_m", "raw_y_m"):
-        assert np.abs(np.array([getattr(f, name) for f in got])
+        assert np.abs(np.array([getattr(f.pose, name) for f in got])
                       - getattr(want, name)).max() < 1e-9, name
 
 
@@ -70,10 +70,12 @@ def test_the_live_path_gives_what_replay_gives(walk: str) -> None:
     want = replay_recording(rec, walk, FOOT.core, FOOT.pdr)
     got, tracker = _live(rec)
     _assert_replayed(got, want)
-    health = tracker.health()
-    assert health.intervals == want.health.intervals == len(got) - 1
+    health = tracker.health().core
+    assert health.intervals == want.health.intervals == health.records == len(got) - 1
     assert health.compliant_intervals == want.health.compliant_intervals
     assert health.suspended_intervals == want.health.suspended_intervals
+    assert health.rejected == 0 and health.last is not None and want.health.last is not None
+    assert health.last.index == want.health.last.index
 
 
 @needs_data
@@ -88,8 +90,8 @@ def test_a_poor_gyro_is_corrected_live_as_in_replay() -> None:
     own = replay_recording(_rec("gdinav-33"), "gdinav-33", FOOT.core, FOOT.pdr)
 
     def off_m(x: str, y: str) -> float:
-        return float(np.hypot(np.array([getattr(f, x) for f in got]) - own.x_m,
-                              np.array([getattr(f, y) for f in got]) - own.y_m).mean())
+        return float(np.hypot(np.array([getattr(f.pose, x) for f in got]) - own.x_m,
+                              np.array([getattr(f.pose, y) for f in got]) - own.y_m).mean())
 
     assert off_m("x_m", "y_m") < 0.6 * off_m("raw_x_m", "raw_y_m")
 
@@ -135,13 +137,15 @@ def test_a_stride_the_core_refuses_is_counted_and_keeps_the_last_correction() ->
     rec = _rec("gdinav-33")
     tracker = FootTracker(FOOT.core, FOOT.pdr, rec.max_gap_s)
     out = tracker.push_many(rec.t_s, rec.gyro_rad_s, rec.accel_m_s2)
-    last, before = out[-1], tracker.health()
+    last, before = out[-1].pose, tracker.health().core
     offset = last.heading_rad - last.raw_heading_rad
     assert abs(offset) > 1e-3  # the walk was corrected
-    ff = Footfall(last.stride + 1, last.sample + 200, last.t_s + 3e6, 0, 0, 0, 0, 0)
+    ff = Footfall(out[-1].stride + 1, out[-1].sample + 200, out[-1].t_s + 3e6, 0, 0, 0, 0, 0)
     month = Stride(ff, Interval(ff.stride, 3e6, 0.1, 0.7), last.raw_heading_rad + 0.1)
     got = tracker._apply([month])  # noqa: SLF001 (a time a month late: beyond the core)
-    assert got[0].heading_rad == pytest.approx(last.raw_heading_rad + 0.1 + offset, abs=1e-12)
-    assert got[0].x_m == pytest.approx(last.x_m + 0.7 * np.cos(got[0].heading_rad))
-    after = tracker.health()
-    assert after.refused_intervals == 1 and after.intervals == before.intervals
+    pose = got[0].pose
+    assert pose.heading_rad == pytest.approx(last.raw_heading_rad + 0.1 + offset, abs=1e-12)
+    assert pose.x_m == pytest.approx(last.x_m + 0.7 * np.cos(pose.heading_rad))
+    after = tracker.health().core
+    assert after.rejected == 1 and after.intervals == before.intervals
+    assert after.records == before.records + 1
