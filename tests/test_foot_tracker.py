@@ -149,3 +149,39 @@ def test_a_stride_the_core_refuses_is_counted_and_keeps_the_last_correction() ->
     after = tracker.health().core
     assert after.rejected == 1 and after.intervals == before.intervals
     assert after.records == before.records + 1
+
+
+def test_a_simulated_walkers_stream_sample_by_sample_is_replays_track() -> None:
+    """The simulator's samples as a link hands them over, one by one, every 97th broken (a
+    NaN, an inf, a sample beyond any sensor): the corrected footfalls are those of the
+    stream without the broken samples, and replay's of the recording without them."""
+    from hde_link.sitl.scenario import scenario_from_dict
+    from hde_link.sitl.simulation import simulate
+    from hde_link.sitl.streaming import samples
+
+    sc = scenario_from_dict({"name": "t", "building": "office", "mover": "imu_walker",
+                             "behaviour": "corridor", "sensor": "nimu", "duration_s": 150,
+                             "seed": 2, "bias_time_s": 25,
+                             "start": {"position_m": [0, 5], "heading_deg": 0}})
+    rec = simulate(sc)
+    stream = list(samples(rec))
+    broken = set(range(96, len(stream), 97))
+    bad = ((np.nan, 0.0, 0.0), (0.0, np.inf, 0.0), (2000.0, 0.0, 0.0))
+
+    def run(with_broken: bool) -> tuple[list[CorrectedFootfall], FootTracker]:
+        tracker, out = FootTracker(FOOT.core, FOOT.pdr), []
+        for k, s in enumerate(stream):
+            if k in broken and not with_broken:
+                continue
+            gyro = bad[k // 97 % 3] if k in broken else s.gyro_rad_s
+            out += tracker.push(s.t_s, np.array(gyro), np.array(s.accel_m_s2))
+        return out + tracker.finish(), tracker
+
+    got, tracker = run(True)
+    assert tracker.health().pdr.invalid == len(broken) > 200
+    assert len(got) > 100 and got == run(False)[0]
+    keep = np.array([k not in broken for k in range(len(stream))])
+    imu = rec.imu
+    assert imu is not None
+    clean = ImuRecording(imu.t_s[keep], imu.gyro_rad_s[keep], imu.accel_m_s2[keep])
+    _assert_replayed(got, replay_recording(clean, "t", FOOT.core, FOOT.pdr))
