@@ -21,6 +21,7 @@ from hde_link.core.types import (
     MAX_POSE_TURN_RAD,
     MAX_SPEED_M_S,
     Interval,
+    most_travel_m,
     pose_jump,
     real_number,
     real_numbers,
@@ -169,9 +170,9 @@ def checked_track_width_m(value: float) -> float:
 
 
 def most_wheel_travel_m(dt_s: float) -> float:
-    """The most a wheel travels in `dt_s` s (>= 0): MAX_SPEED_M_S times it, at most
-    MAX_LENGTH_M; MAX_LENGTH_M when the time is not known (0)."""
-    return min(MAX_LENGTH_M, MAX_SPEED_M_S * dt_s) if dt_s else MAX_LENGTH_M
+    """The most a wheel travels in `dt_s` s (>= 0): `most_travel_m`; MAX_LENGTH_M when the
+    time is not known (0)."""
+    return most_travel_m(dt_s) if dt_s else MAX_LENGTH_M
 
 
 class WheelDistances:

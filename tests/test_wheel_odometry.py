@@ -304,7 +304,8 @@ def test_speed_and_yaw_rate_are_not_held_over_a_dropout() -> None:
 
 def test_a_wheel_faster_than_any_mover_is_refused_live_as_in_a_wheel_csv():
     """6 m in 0.1 s (ticks taken for metres, a counter wrap) is refused with the CSV
-    reader's bound; the state is kept. Without a time only the 1 km bound holds."""
+    reader's bound (and `pose_jump`'s: 50 m/s, but 5 m in any step); the state is kept.
+    Without a time only the 1 km bound holds."""
     clean, w = WheelDistances(0.5), WheelDistances(0.5)
     with pytest.raises(ValueError, match=r"record refused, the state is kept: a wheel faster "
                                          r"than any mover \(d_left_m 6\.0, d_right_m 0\.05 in "
@@ -313,6 +314,8 @@ def test_a_wheel_faster_than_any_mover_is_refused_live_as_in_a_wheel_csv():
     with pytest.raises(ValueError, match="faster than any mover"):
         w.push(0.05, -5.1, dt_s=0.1)
     assert w.push(4.9, 4.9, dt_s=0.1) == clean.push(4.9, 4.9, dt_s=0.1)  # 49 m/s: a mover
+    # times a busy host stamped a microsecond apart: up to 5 m is travel, as for poses
+    assert w.push(0.02, 0.02, dt_s=1e-6) == clean.push(0.02, 0.02, dt_s=1e-6)
     assert w.push(6.0, 6.0) == clean.push(6.0, 6.0)  # no time: travel up to 1 km
     with pytest.raises(ValueError, match="faster than any mover"):
         w.push(1000.5, 1000.5)

@@ -25,6 +25,13 @@ MAX_POSE_TURN_RAD = math.radians(150.0)
 MAX_SPEED_M_S = 50.0
 
 
+def most_travel_m(dt_s: float) -> float:
+    """The most travel in `dt_s` s (>= 0) that is motion, not a jump: MAX_SPEED_M_S times
+    it, at least MAX_POSE_STEP_M (the timestamps of a busy host bunch up), at most
+    MAX_LENGTH_M."""
+    return min(max(MAX_POSE_STEP_M, MAX_SPEED_M_S * dt_s), MAX_LENGTH_M)
+
+
 def pose_jump(dx_m: float, dy_m: float, dtheta_rad: float,
               since: str = "the previous pose", dt_s: float = 0.0) -> str | None:
     """Why a step (dx_m, dy_m, dtheta_rad) between consecutive odometry poses is not wheel
@@ -33,7 +40,7 @@ def pose_jump(dx_m: float, dy_m: float, dtheta_rad: float,
     that is trusted), a step up to MAX_SPEED_M_S times it is travel too (odometry at 1 Hz),
     up to the longest interval (MAX_LENGTH_M)."""
     step_m = math.hypot(dx_m, dy_m)
-    limit_m = min(max(MAX_POSE_STEP_M, MAX_SPEED_M_S * dt_s), MAX_LENGTH_M)
+    limit_m = most_travel_m(dt_s)
     if step_m > limit_m:
         return f"pose jumps more than {limit_m:g} m ({step_m:.2f} m since {since})"
     turn_rad = abs(math.remainder(dtheta_rad, math.tau))

@@ -14,7 +14,13 @@ from pathlib import Path
 
 import numpy as np
 
-from hde_link.core.types import MAX_DPSI_RAD, MAX_DURATION_S, MAX_LENGTH_M, MAX_SPEED_M_S
+from hde_link.core.types import (
+    MAX_DPSI_RAD,
+    MAX_DURATION_S,
+    MAX_LENGTH_M,
+    MAX_SPEED_M_S,
+    most_travel_m,
+)
 from hde_link.io.errors import InputError, SkipCounter
 from hde_link.io.imu_csv import csv_with_columns, unused_columns
 from hde_link.io.text import finite_cells
@@ -121,7 +127,7 @@ def _parse_row(cells: list[str], idx: list[int], prev: list[float] | None, line:
                                      f"m; 0 .. {MAX_LENGTH_M:g})")
     if not 0.0 <= step_s <= MAX_DURATION_S:
         return out, None  # lenient: a clock set again
-    if step_s > 0 and length > MAX_SPEED_M_S * step_s:
+    if step_s > 0 and length > most_travel_m(step_s):
         raise InputError(name, line, f"length_m is faster than any mover ({length:g} m in "
                                      f"{step_s:g} s; at most {MAX_SPEED_M_S:g} m/s)")
     return out, step_s
