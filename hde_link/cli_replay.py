@@ -81,9 +81,11 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
     w.add_argument("--wheel-totals", action="store_true",
                    help="the wheel columns are totals (an odometer, encoder counts since "
                         "power-on; need not start at 0), not travel since the row before: "
-                        "differenced row to row. A total that jumps (a counter wrap or reset) "
-                        "is a wheel faster than any mover: an error, or with --lenient a "
-                        "dropped row")
+                        "differenced row to row. Both totals 0 after others are counters reset "
+                        "(no travel); a total that jumps faster than any wheel (50 m/s, 5 m a "
+                        "row: a wide counter's wrap) is an error, or with --lenient a dropped "
+                        "row; a slower jump (a 16-bit counter's wrap between rows a second "
+                        "apart) reads as travel: log faster than a wrap takes")
     w.add_argument("--metres-per-tick", type=between(MIN_METRES_PER_TICK, MAX_METRES_PER_TICK,
                                                      "m"), metavar="M",
                    help="the wheel columns count encoder ticks of M metres (the wheel's "

@@ -149,10 +149,10 @@ def test_a_clock_set_again_is_an_error_or_leniently_no_time_since_the_row_before
     assert f"{path}:32: {said}" in capsys.readouterr().err
     rec = read_odometry_csv(path, "wheels", track_width_m=0.4, lenient=True)
     assert len(rec.row) == 400 and rec.duration_s[30] == 0.0
-    assert rec.skips.total == 0 and (f"t_s did not increase or jumped ahead more than a week "
-                                     f"at {restarts} row(s), first at line 32: taken for a "
-                                     "clock set again, with no time since the row before") \
-        in rec.notes
+    assert rec.skips.total == 0 and any(n.startswith(
+        f"t_s did not increase or jumped ahead more than a week at {restarts} row(s), first at "
+        "line 32: taken for a clock set again, with no time since the row before")
+        for n in rec.notes)
     assert rec.duration_s[31] == pytest.approx(next_s) and rec.duration_s[32] == \
         pytest.approx(0.1)  # the rows after go on from its time
 
@@ -536,7 +536,8 @@ def test_lenient_totals_go_on_after_a_dropped_row_with_no_travel_made_up(
     got.index[got.index > at] -= 1  # the file without the row numbers them one less
     _assert_same_track(got, without)
     assert got.notes[0] == ("skipped 1 record(s): 1 x left_m is faster than any mover (at line "
-                            f"{at + 2}); their motion is lost")
+                            f"{at + 2}); the next row kept takes up their travel (wheel "
+                            "totals), but where a total went on from a dropped row's")
     went_on = ("the wheel totals went on from a dropped row's at 1 row(s), first at line "
                f"{at + 3}: taken for a counter wrap or reset there (the dropped row's travel "
                "is lost)")
@@ -593,3 +594,39 @@ def test_lenient_totals_across_a_clock_set_again_take_no_motion_and_go_on(
     assert ("t_s did not increase or jumped ahead more than a week at 1 row(s), first at line "
             f"{at + 2}: taken for a clock set again, with no time since the row before (and no "
             "motion)") in got.notes
+
+
+def test_wheel_totals_both_0_after_others_are_counters_reset_not_travel(
+        tmp_path: Path) -> None:
+    """A power cycle sets both counters to 0: no travel (1.45 m backwards at 14.5 m/s would
+    pass for motion), and the totals go on from 0; a note says where."""
+    rows = ["t_s,left_m,right_m", "0.0,10.0,20.0"] + [
+        f"{0.1 * k:.1f},{10 + 0.05 * k:.2f},{20 + 0.05 * k:.2f}" for k in range(1, 30)]
+    rows += [f"{0.1 * k:.1f},{0.05 * (k - 30):.2f},{0.05 * (k - 30):.2f}" for k in range(30, 60)]
+    rec = read_odometry_csv(_write(tmp_path, "\n".join(rows) + "\n"), "wheels",
+                            track_width_m=0.4, options=OdometryCsvOptions(wheel_totals=True))
+    assert rec.values[:, 0].sum() == pytest.approx(0.05 * 58) and rec.values[30, 0] == 0.0
+    assert ("the wheel totals were both 0 after others at 1 row(s), first at line 32: taken for "
+            "counters reset (a power cycle), with no travel since the row before") in rec.notes
+
+
+def test_a_time_unit_that_does_not_fit_is_asked_about(tmp_path: Path) -> None:
+    """Times in s read as ns: rows 0.1 ns apart get a note, and a row too fast for them an
+    error that asks too; ns stamps read as s jump ahead a week and more, and say so."""
+    ns_opts = OdometryCsvOptions(time_unit="ns")
+    rec = read_odometry_csv(_write(tmp_path, WHEELS), "wheels", track_width_m=0.4,
+                            options=ns_opts)
+    assert "the rows are a median 1e-10 s apart, where odometry comes at 1000 Hz and slower: " \
+        "is t_s in ns (--time-unit)?" in rec.notes
+    lines = WHEELS.splitlines()
+    lines[31] = "3.0,6,6"
+    with pytest.raises(InputError, match=r"faster than any mover .*\(is t_s in ns, "
+                                         r"--time-unit\?\)"):
+        read_odometry_csv(_write(tmp_path, "\n".join(lines) + "\n", "f.csv"), "wheels",
+                          track_width_m=0.4, options=ns_opts)
+    ns = _write(tmp_path, "t_s,speed_m_s,yaw_rate_rad_s\n" + "".join(
+        f"{1_700_000_000_000_000_000 + k * 10**8},0.5,0.01\n" for k in range(40)), "n.csv")
+    rec = read_odometry_csv(ns, "speed-yaw", lenient=True)  # ns stamps read as s
+    assert any(n.endswith("39 jumped ahead: is t_s in ms/us/ns, not s (--time-unit)?")
+               for n in rec.notes), rec.notes
+

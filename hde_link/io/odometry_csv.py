@@ -53,6 +53,8 @@ MAX_TURN_RATE_RAD_S = 2.0 * math.pi
 #: wheel's radius (metres per radian, for wheel angles); ticks per metre or per turn are
 #: far above it
 MIN_METRES_PER_TICK, MAX_METRES_PER_TICK = 1e-9, 10.0
+#: Rows closer than this (s) are no odometry's (1 kHz at most): a time read in a wrong unit
+MIN_STEP_S = 1e-3
 #: what a wheel-total row beyond any mover may be, said after its reason
 TOTALS_HINT = ": a jump in a total may be a counter wrap or reset"
 #: ... and a wheel-travel row's: the usual mistakes of an export
@@ -94,8 +96,9 @@ class OdometryCsv:
     as after a gap over MAX_HELD_S, which `SpeedYawRate` takes no motion over). values:
     (N, 2) of the layout's two columns in SI units, each wheel's travel since the row taken
     before for wheels (wheel totals differenced: 0 at row 0 and after a clock set again).
-    skips: rows dropped in lenient mode (their motion is lost). notes: what reading found
-    worth a word.
+    skips: rows dropped in lenient mode (their motion is lost, but with wheel totals: the
+    next row kept takes it up). notes: what reading found worth a word. wheel_totals: the
+    wheel columns were totals.
     """
 
     layout: str
@@ -106,6 +109,7 @@ class OdometryCsv:
     values: np.ndarray
     skips: SkipCounter = field(default_factory=SkipCounter)
     notes: list[str] = field(default_factory=list)
+    wheel_totals: bool = False
 
 
 def layout_columns(layout: str, column_map: str | None) -> tuple[str, ...]:
@@ -157,6 +161,7 @@ def read_odometry_csv(path: str | Path, layout: str, *, track_width_m: float | N
         track_width_m = checked_track_width_m(track_width_m)
     columns = layout_columns(layout, opts.column_map)
     scales = _scales(layout, opts)
+    scaled = scales != (1.0, 1.0, 1.0)
     totals = opts.wheel_totals
     name = str(path)
     header, records = csv_with_columns(path, columns, f" (a {layout} CSV has "
@@ -170,7 +175,8 @@ def read_odometry_csv(path: str | Path, layout: str, *, track_width_m: float | N
     restarts: list[int] = []
     gaps: list[int] = []
     went_on: list[int] = []  # wheel totals going on from a dropped row's (a wrap there)
-    fast_turns = copies = 0
+    resets: list[int] = []  # wheel totals both 0 after others (counters reset)
+    fast_turns = copies = jumps_ahead = 0
     data_row = -1
     kept: tuple[float, float, float] | None = None  # the last row taken, as read, SI units
     dropped: tuple[float, float] | None = None  # totals of a row dropped for them since
@@ -182,8 +188,9 @@ def read_odometry_csv(path: str | Path, layout: str, *, track_width_m: float | N
             if len(cells) > width and any(c.strip() for c in cells[width:]):
                 raise InputError(name, line, f"more cells than the header has ({len(cells)}, "
                                              f"the header {width}: a decimal comma?)")
-            t_s, a, b = (v * k for v, k in zip(finite_cells(cells, columns, idx, line, name),
-                                               scales, strict=True))
+            t_s, a, b = finite_cells(cells, columns, idx, line, name)
+            if scaled:
+                t_s, a, b = t_s * scales[0], a * scales[1], b * scales[2]
             if (t_s, a, b) == kept:
                 copies += 1  # the logger wrote a record twice: dropping it loses nothing
                 continue
@@ -196,10 +203,14 @@ def read_odometry_csv(path: str | Path, layout: str, *, track_width_m: float | N
                     raise InputError(name, line, f"{columns[0]} {kind} ({t_s!r} after "
                                                  f"{kept[0]!r} s; --lenient takes it for a "
                                                  f"clock set again{'; ' + ask if ask else ''})")
+                jumps_ahead += dt > 0
                 dt = 0.0
             da, db = a, b
-            if totals:  # the start, or across a clock set again, the totals are a state
-                da, db = (0.0, 0.0) if kept is None or restart else (a - kept[1], b - kept[2])
+            # both totals 0 after others: the counters were reset (a power cycle), no travel
+            reset = totals and kept is not None and a == b == 0.0 and (kept[1] or kept[2])
+            if totals:  # the start, or across a clock set again or a reset, they are a state
+                da, db = (0.0, 0.0) if kept is None or restart or reset else (a - kept[1],
+                                                                              b - kept[2])
             problem = "" if kept is None else _motion_problem(layout, da, db, dt,
                                                               track_width_m, columns)
             wrapped = False
@@ -212,6 +223,8 @@ def read_odometry_csv(path: str | Path, layout: str, *, track_width_m: float | N
                 if totals:
                     dropped = a, b
                 hint = TOTALS_HINT if totals else TRAVEL_HINT if layout == "wheels" else ""
+                if opts.time_unit != "s" and layout == "wheels":  # the unit may be the cause
+                    hint += f" (is {columns[0]} in {opts.time_unit}, --time-unit?)"
                 raise InputError(name, line, problem + hint)
             gap = layout == "speed-yaw" and is_gap(dt)
             if gap and not lenient:
@@ -233,6 +246,8 @@ def read_odometry_csv(path: str | Path, layout: str, *, track_width_m: float | N
             restarts.append(line)
         if wrapped:
             went_on.append(line)
+        if reset:
+            resets.append(line)
         if gap:
             gaps.append(line)
         elif kept and dt:
@@ -249,15 +264,15 @@ def read_odometry_csv(path: str | Path, layout: str, *, track_width_m: float | N
         what = f" ({skips.total} rows after it skipped)" if skips.total else ""
         raise InputError(name, 0, "no motion: the start row and at least one more are "
                                   f"needed{what}")
-    notes = _notes(layout, header, columns, opts, restarts, gaps, went_on, fast_turns,
-                   np.frombuffer(durations))
+    notes = _notes(layout, header, columns, opts, restarts, jumps_ahead, gaps, went_on,
+                   resets, fast_turns, np.frombuffer(durations))
     if copies:
         notes.insert(0, f"{copies} row(s) repeated the row before exactly (a record written "
                         "twice): dropped")
     return OdometryCsv(layout, np.frombuffer(rows, dtype=np.int64).copy(),
                        np.frombuffer(lines, dtype=np.int64).copy(), np.array(t_col),
                        np.array(durations), np.column_stack([first_col, second_col]), skips,
-                       notes)
+                       notes, totals)
 
 
 def _scales(layout: str, opts: OdometryCsvOptions) -> tuple[float, float, float]:
@@ -318,15 +333,20 @@ def _motion_problem(layout: str, a: float, b: float, dt: float, track_width_m: f
 
 
 def _notes(layout: str, header: list[str], columns: tuple[str, ...], opts: OdometryCsvOptions,
-           restarts: list[int], gaps: list[int], went_on: list[int], fast_turns: int,
-           durations: np.ndarray) -> list[str]:
+           restarts: list[int], jumps_ahead: int, gaps: list[int], went_on: list[int],
+           resets: list[int], fast_turns: int, durations: np.ndarray) -> list[str]:
     notes = []
     if restarts:
+        ask = _unit_question(columns[0], opts.time_unit) if jumps_ahead else ""
         notes.append(f"{columns[0]} did not increase or jumped ahead more than a week at "
                      f"{len(restarts)} row(s), first at line {restarts[0]}: taken for a clock "
                      "set again, with no time since the row before"
                      + (" (and no motion)" if layout == "speed-yaw" or opts.wheel_totals
-                        else ""))
+                        else "") + (f"; {jumps_ahead} jumped ahead: {ask}" if ask else ""))
+    if resets:
+        notes.append(f"the wheel totals were both 0 after others at {len(resets)} row(s), "
+                     f"first at line {resets[0]}: taken for counters reset (a power cycle), "
+                     "with no travel since the row before")
     if gaps:
         notes.append(f"{len(gaps)} gap(s) of more than {MAX_HELD_S:g} s between rows, first "
                      f"before line {gaps[0]}: no motion taken over them")
@@ -335,10 +355,15 @@ def _notes(layout: str, header: list[str], columns: tuple[str, ...], opts: Odome
                      f"row(s), first at line {went_on[0]}: taken for a counter wrap or reset "
                      "there (the dropped row's travel is lost)")
     steps = durations[1:]
-    if len(steps) and float(np.median(steps)) > MAX_HELD_S:
+    median_s = float(np.median(steps)) if len(steps) else 0.0
+    if median_s > MAX_HELD_S:
         ask = _unit_question(columns[0], opts.time_unit)
-        notes.append(f"the rows are a median {float(np.median(steps)):.3g} s apart, where "
+        notes.append(f"the rows are a median {median_s:.3g} s apart, where "
                      "odometry comes at 10 Hz and faster" + (f": {ask}" if ask else ""))
+    elif 0.0 < median_s < MIN_STEP_S:
+        notes.append(f"the rows are a median {median_s:.3g} s apart, where odometry comes at "
+                     f"{1 / MIN_STEP_S:g} Hz and slower: is {columns[0]} in "
+                     f"{opts.time_unit} (--time-unit)?")
     if fast_turns:
         if layout == "speed-yaw":
             why = ("a yaw rate in deg/s (--gyro-unit deg/s)?" if opts.gyro_unit == "rad/s"
