@@ -6,6 +6,8 @@ is for everything outside it (hde_link, its adapters and the SITL all import it)
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 
@@ -15,3 +17,9 @@ def wrap_rad_array(a: np.ndarray) -> np.ndarray:
     `np.angle(np.exp(1j * a))` gives the same up to rounding, but +pi where this gives -pi.
     """
     return (a + np.pi) % (2 * np.pi) - np.pi
+
+
+def wrap_rad(a: float) -> float:
+    """`wrap_rad_array` of one angle (rad): into [-pi, pi), so a live path wraps an exact
+    half turn as the batch one does."""
+    return (a + math.pi) % math.tau - math.pi

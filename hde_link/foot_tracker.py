@@ -16,6 +16,7 @@ import numpy as np
 
 from hde_link.adapters.foot_pdr import DEFAULTS, PdrSettings
 from hde_link.adapters.foot_stream import Footfall, FootPdrStream, StreamHealth
+from hde_link.angles import wrap_rad
 from hde_link.core import Corrector, Interval, Settings
 from hde_link.tracker import Health, Pose
 
@@ -63,7 +64,7 @@ class StrideIntervals:
                 return []
             return self._release(math.atan2(dy, dx))
         psi = math.atan2(dy, dx) if length >= self.min_stride_m else self._psi_rad
-        dpsi = math.remainder(psi - self._psi_rad, math.tau)
+        dpsi = wrap_rad(psi - self._psi_rad)
         self._psi_rad = psi
         self._raw_rad += dpsi
         return [Stride(ff, Interval(ff.stride, duration, dpsi, length), self._raw_rad)]
@@ -95,8 +96,9 @@ class CorrectedFootfall:
 @dataclass(frozen=True)
 class FootHealth:
     """What the live foot path did: the PDR stream's counters, and the core's of the strides
-    (`Health`: records = strides taken; rejected = strides the core refused, an interval
-    beyond its bounds, which keep the correction before them; the core's state is kept)."""
+    (`Health`: records = strides the core took; rejected = strides it refused, an interval
+    beyond its bounds: the core's state is kept, and the stride is dead-reckoned with the
+    correction before it)."""
 
     pdr: StreamHealth
     core: Health
@@ -135,9 +137,15 @@ class FootTracker:
         return self._corrected(self._stream.push_many(t_s, gyro_rad_s, accel_m_s2, saturated))
 
     def finish(self) -> list[CorrectedFootfall]:
-        """End of the stream: the last footfalls, and strides still waiting."""
-        out = self._corrected(self._stream.finish())
-        return out + self._apply(self._strides.finish())
+        """End of the stream: the last footfalls, and strides still waiting; footfall 0
+        alone (heading 0, as replay gives it) for a stream that had no stride."""
+        out = self._corrected(self._stream.finish()) + self._apply(self._strides.finish())
+        f = self._first
+        if self._core is None and f is not None:
+            self._core = Corrector(self.settings)  # said once: finish again adds nothing
+            out.append(CorrectedFootfall(f.stride, f.sample, f.t_s,
+                                         Pose(0.0, 0.0, f.x_m, f.y_m, f.x_m, f.y_m)))
+        return out
 
     def health(self) -> FootHealth:
         """A copy of the counters."""
@@ -162,18 +170,14 @@ class FootTracker:
                 f = self._first
                 out.append(CorrectedFootfall(f.stride, f.sample, f.t_s,
                                              Pose(psi0, psi0, f.x_m, f.y_m, f.x_m, f.y_m)))
-            h = self._health
-            h.records += 1
             try:
                 corr = self._core.push(s.interval)
             except ValueError:
-                h.rejected += 1
+                self._health.rejected += 1
                 heading = s.raw_heading_rad + self._offset_rad
             else:
-                h.intervals += 1
-                h.compliant_intervals += corr.compliant
-                h.suspended_intervals += corr.suspended
-                h.last = corr
+                self._health.records += 1
+                self._health.add(corr)
                 heading = corr.heading_rad
                 self._offset_rad = heading - corr.raw_heading_rad
             length = s.interval.length_m

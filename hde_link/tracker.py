@@ -38,6 +38,13 @@ class Health:
     compliant_intervals: int = 0
     last: Correction | None = field(default=None, repr=False)
 
+    def add(self, corr: Correction) -> None:
+        """Counts one interval the core corrected."""
+        self.intervals += 1
+        self.suspended_intervals += corr.suspended
+        self.compliant_intervals += corr.compliant
+        self.last = corr
+
     @classmethod
     def of_run(cls, records: int, corrections: list[Correction]) -> Health:
         """The counters of a batch run: `records` read, one correction per interval."""
@@ -130,11 +137,7 @@ class Tracker:
         # within the core's bounds: its increments were, and TravelIntervals closes an
         # interval before it would leave them
         corr = self._core.push(interval)
-        h = self.health
-        h.intervals += 1
-        h.suspended_intervals += corr.suspended
-        h.compliant_intervals += corr.compliant
-        h.last = corr
+        self.health.add(corr)
         self._offset_rad = corr.heading_rad - corr.raw_heading_rad
 
     def _advance(self, inc: Increment) -> Pose:

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import contextlib
 import csv
 import json
 import math
@@ -614,11 +613,16 @@ def test_an_output_folder_that_is_a_file_is_refused_before_the_simulation(
         tmp_path: Path, capsys: pytest.CaptureFixture[str], command: list[str]) -> None:
     afile = tmp_path / "afile"
     afile.write_text("")
-    with contextlib.suppress(SystemExit):  # sitl run's argparse error exits
-        assert main([*command, "--out", str(afile)]) == 2
+
+    def exit_code(argv: list[str]) -> int | str | None:
+        try:
+            return main(argv)
+        except SystemExit as stop:  # sitl run's argparse error exits
+            return stop.code
+
+    assert exit_code([*command, "--out", str(afile)]) == 2
     assert capsys.readouterr().err.endswith(f"--out: {afile} is a file, not a folder\n")
-    with contextlib.suppress(SystemExit):
-        assert main([*command, "--out", str(afile / "sub")]) == 2
+    assert exit_code([*command, "--out", str(afile / "sub")]) == 2
     assert capsys.readouterr().err.endswith(
         f"--out: {afile} is a file, not a folder (in the path {afile}/sub)\n")
     assert afile.read_text() == ""

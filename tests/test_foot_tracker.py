@@ -97,6 +97,18 @@ def test_a_poor_gyro_is_corrected_live_as_in_replay() -> None:
 
 
 @needs_data
+def test_a_stream_without_a_stride_gives_footfall_0_as_replay_does() -> None:
+    rec = _rec("gdinav-33")
+    still = rec.t_s < rec.t_s[0] + 2.0  # standing only
+    short = ImuRecording(rec.t_s[still], rec.gyro_rad_s[still], rec.accel_m_s2[still])
+    want = replay_recording(short, "still", FOOT.core, FOOT.pdr)
+    got, tracker = _live(short)
+    assert len(got) == len(want.index) == 1
+    _assert_replayed(got, want)
+    assert tracker.finish() == [] and tracker.health().core.records == 0
+
+
+@needs_data
 def test_a_bad_sample_changes_nothing_but_a_counter() -> None:
     rec = _rec("gdinav-33")
     clean, _ = _live(rec)
@@ -114,6 +126,7 @@ def _footfalls(xy: list[tuple[float, float]]) -> list[Footfall]:
     [(0, 0), (0.02, 0.01), (0.05, 0.0), (0.6, 0.6), (0.6, 1.3), (-0.1, 1.3), (-0.8, 1.2)],
     [(0, 0), (0.02, 0.01), (0.05, 0.0)],  # no stride long enough: heading 0
     [(0, 0), (-0.7, -0.01), (-1.4, 0.01), (-2.1, -0.01)],  # along +-180 deg
+    [(0, 0), (1, 0), (0, 0), (1, 0)],  # exact half turns: wrapped as the batch wraps them
 ])
 def test_the_live_virtual_gyro_is_the_batch_one(xy: list[tuple[float, float]]) -> None:
     ffs = _footfalls(xy)
@@ -148,7 +161,7 @@ def test_a_stride_the_core_refuses_is_counted_and_keeps_the_last_correction() ->
     assert pose.x_m == pytest.approx(last.x_m + 0.7 * np.cos(pose.heading_rad))
     after = tracker.health().core
     assert after.rejected == 1 and after.intervals == before.intervals
-    assert after.records == before.records + 1
+    assert after.records == before.records  # as a Tracker counts a refused record
 
 
 def test_a_simulated_walkers_stream_sample_by_sample_is_replays_track() -> None:
