@@ -555,8 +555,7 @@ def test_the_notes_on_units_name_the_option_and_hold_after_it(tmp_path: Path) ->
     lenient = read_odometry_csv(path, "speed-yaw", lenient=True)
     assert ("the rows are a median 100 s apart, where odometry comes at 10 Hz and faster: is "
             "t_s in ms/us/ns, not s (--time-unit)?") in lenient.notes
-    assert ("80 row(s) turn faster than a full turn a second, which no wheeled base does: a "
-            "yaw rate in deg/s (--gyro-unit deg/s)?") not in lenient.notes  # no time to turn
+    assert not any("turn faster" in n for n in lenient.notes)  # gaps: no time to turn
     in_ms = read_odometry_csv(path, "speed-yaw", options=OdometryCsvOptions(time_unit="ms"))
     assert in_ms.notes == ["80 row(s) turn faster than a full turn a second, which no wheeled "
                            "base does: a yaw rate in deg/s (--gyro-unit deg/s)?"]
