@@ -5,27 +5,31 @@ they happen.
 batch's, and keeps only what is undecided: the start attempt until its standstill is found (at
 most bias_max_s of samples), then the stance detector's half window and the stance phase in
 progress. Latency, the window rule and bad input: docs/foot-pdr.md, "Live stream".
+
+A sample, pushed alone or in a chunk, goes through one compiled call: screened, written into
+the buffers and read by the stance detector. The Python side acts only when the samples
+decide something (the start attempt's window, its standstill, a footfall, a batch for the
+filter) or the buffers are full: about once a footfall.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
-from typing import NamedTuple
 
 import numpy as np
 from numba import njit
 
-from hde_link.core.types import real_number
+from hde_link.core.types import real_number, shown
 from hde_link.io.imu_csv import MAX_ACCEL_M_S2, MAX_GYRO_RAD_S
 
 from .foot_pdr import DEFAULTS, Footfalls, PdrSettings, noise_variances, start_state, unit_hint
 from .stance import (
     RUN_FINAL,
+    RUN_STATE,
     initial_standstill,
-    new_run_state,
     stance_runs,
-    stance_terms,
+    stance_term,
     window_length,
 )
 from .zupt_kernel import zupt_filter_resume
@@ -122,31 +126,48 @@ class FootPdrStream:
             raise ValueError(f"max_gap_s: {max_gap_s!r} must be a finite number > 0")
         self.settings, self.max_gap_s = settings, float(max_gap_s)
         self._health = StreamHealth()
-        self._screen = np.zeros(_SCREEN_STATE)
-        self._counts = np.zeros(len(_COUNTS), dtype=np.int64)
-        self._gap_s = np.zeros(1)
+        s = settings
+        self._fresh = _record(  # an attempt before its first sample
+            _ATTEMPT, first_out=-1, max_gap_s=self.max_gap_s, gyro_sq=s.stance_gyro_rad_s**2,
+            accel_sq=s.stance_accel_m_s2**2, zupt_lim=s.zupt_fraction**2,
+            stance_min_s=s.stance_min_s, bias_max_s=s.bias_max_s, still_min_s=s.still_min_s)
+        self._state = np.zeros(1, _STATE)  # the kernels change it in place
+        self._state["screen"] = _record(_SCREEN, max_gap_s=self.max_gap_s,
+                                        gyro_max_rad_s=MAX_GYRO_RAD_S,
+                                        accel_max_m_s2=MAX_ACCEL_M_S2)
+        self._state["attempt"] = self._fresh
+        self._sc, self._a = self._state[0]["screen"], self._state[0]["attempt"]  # views
+        self._buf = _Buffer(_MIN_ROWS)
         self._first = 0  # sample index where the current start attempt began
-        self._waiting = _Rows.empty()  # its samples until its step is known
-        self._track: _Track | None = None
-        self._scanned = 0  # stance statistics searched for the end of the first stance
+        self._ready_at = 0  # the attempt's sample that completed its first still_min_s
+        self._filter: _Filter | None = None
 
     def push(self, t_s: float, gyro_rad_s: np.ndarray, accel_m_s2: np.ndarray,
              saturated: bool = False) -> list[Footfall]:
         """Take one sample: time s, gyro (3,) rad/s, specific force (3,) m/s^2, whether it
-        sits at clipping. Returns the footfalls it completed (usually none)."""
-        return self.push_many(np.array([t_s], dtype=float),
-                              np.array(gyro_rad_s, dtype=float).reshape(1, -1),
-                              np.array(accel_m_s2, dtype=float).reshape(1, -1),
-                              np.array([saturated], dtype=float))
+        sits at clipping. Returns the footfalls it completed (usually none).
+
+        Raises ValueError when t_s is not a real number (a string, None, a bool), gyro or
+        accel not three real numbers (a list of another length, a string, None inside) or
+        saturated neither a bool nor a number: a caller's mistake, not a sample. Numbers no
+        sensor gives (NaN, inf, beyond the bounds) are a sample, counted and dropped."""
+        t, gyro, accel, sat = _one_sample(t_s, gyro_rad_s, accel_m_s2, saturated)
+        if self._health.state == FINISHED:
+            self._health.after_finish += 1
+            return []
+        if _push_one(t, gyro, accel, sat, self._state, *self._buf.arrays):
+            return self._progress(False)
+        return []
 
     def push_many(self, t_s: np.ndarray, gyro_rad_s: np.ndarray, accel_m_s2: np.ndarray,
                   saturated: np.ndarray | None = None) -> list[Footfall]:
         """Take N samples in order: t_s (N,), gyro (N, 3), accel (N, 3), saturated (N,) or
         None. Returns the footfalls they completed. Raises ValueError on arrays of other
-        shapes (a caller's mistake, not a sample); bad samples are counted and dropped."""
-        t = np.asarray(t_s, dtype=float)
-        gyro, accel = np.asarray(gyro_rad_s, dtype=float), np.asarray(accel_m_s2, dtype=float)
-        sat = np.zeros(len(t)) if saturated is None else np.asarray(saturated, dtype=float)
+        shapes or of values that are not real numbers (strings, None: a caller's mistake,
+        not a sample); bad samples are counted and dropped."""
+        t, gyro, accel = _reals("t_s", t_s), _reals("gyro_rad_s", gyro_rad_s), \
+            _reals("accel_m_s2", accel_m_s2)
+        sat = np.zeros(len(t)) if saturated is None else _reals("saturated", saturated, True)
         if t.ndim != 1 or gyro.shape != (len(t), 3) or accel.shape != (len(t), 3) \
                 or sat.shape != t.shape:
             raise ValueError(f"t_s {t.shape}, gyro {gyro.shape}, accel {accel.shape}, "
@@ -154,7 +175,7 @@ class FootPdrStream:
         if self._health.state == FINISHED:
             self._health.after_finish += len(t)
             return []
-        return self._feed(self._screened(t, gyro, accel, sat, False), False)
+        return self._pushed(t, gyro, accel, sat, False)
 
     def finish(self) -> list[Footfall]:
         """End of the stream: decide what waited for samples that will not come (as run_pdr
@@ -162,229 +183,202 @@ class FootPdrStream:
         if self._health.state == FINISHED:
             return []
         none = np.zeros((0, 3))
-        out = self._feed(self._screened(none[:, 0], none, none, none[:, 0], True), True)
+        out = self._pushed(none[:, 0], none, none, none[:, 0], True)
         if self._health.state == WAITING and not self._health.error:
             self._health.error = (f"no standstill at the start: the stream ended after "
-                                  f"{self._health.samples} sample(s)")
+                                  f"{int(self._sc['samples'])} sample(s)")
         self._health.state = FINISHED
         return out
 
     def health(self) -> StreamHealth:
         """A copy of the counters and the state."""
-        c, track = self._counts, self._track
-        held = len(self._waiting.t_s) + (len(track.tc) if track is not None else 0)
-        return replace(self._health, held_samples=held, invalid=int(c[_INVALID]),
-                       time_not_increasing=int(c[_NOT_INCREASING]),
-                       duplicates=int(c[_DUPLICATE]), time_outliers=int(c[_OUTLIER]),
-                       gaps=int(c[_GAP]), gap_time_s=float(self._gap_s[0]))
+        sc, a = self._sc, self._a
+        return replace(self._health, held_samples=int(a["rows"] - a["base"]),
+                       samples=int(sc["samples"]), gap_time_s=float(sc["gap_time_s"]),
+                       **{name: int(sc[name]) for name in _COUNTERS})
 
-    def _screened(self, t: np.ndarray, gyro: np.ndarray, accel: np.ndarray, sat: np.ndarray,
-                  flush: bool) -> _Rows:
-        out = np.empty((len(t) + 1, 8))
-        m = _screen_samples(t, gyro, accel, sat, self._screen, self._counts, self._gap_s,
-                            self.max_gap_s, MAX_GYRO_RAD_S, MAX_ACCEL_M_S2, flush, out)
-        self._health.samples += m
-        return _Rows(out[:m, 0].copy(), np.ascontiguousarray(out[:m, 1:4]),
-                     np.ascontiguousarray(out[:m, 4:7]), out[:m, 7] > 0)
+    def _pushed(self, t: np.ndarray, gyro: np.ndarray, accel: np.ndarray, sat: np.ndarray,
+                at_end: bool) -> list[Footfall]:
+        """Screen and take samples (at_end: and the one held), then act on them."""
+        self._buf.make_room(self._a, len(t) + 1)
+        due = _push_chunk(t, gyro, accel, sat, at_end, self._state, *self._buf.arrays)
+        return self._progress(at_end) if due or at_end else []
 
-    def _feed(self, rows: _Rows, at_end: bool) -> list[Footfall]:
-        """Samples into the start attempt until its standstill is found (a failed attempt
-        hands the samples after the one that decided it to the next), then into the track."""
+    def _progress(self, at_end: bool) -> list[Footfall]:
+        """Act on what the samples taken decide: the attempt's step (its stance window), its
+        start standstill (a failed attempt hands the samples after the one that decided it
+        to the next), the filter's batch and the footfalls; then room for the next sample."""
+        a, out = self._a, []
         while True:
-            if self._track is None:
-                self._waiting = self._waiting.joined(rows)
-                self._track = self._new_track(at_end)
-                if self._track is None:
-                    return []
-                rows, self._waiting = self._waiting, _Rows.empty()
-            track = self._track
-            track.add(rows, at_end)
-            if not track.started:
+            if a["n"] == 0:
+                if not self._new_track(at_end):
+                    break
+                _detect(self._state, *self._buf.arrays, at_end)
+            if not a["started"]:
                 failed_at = self._try_start(at_end)
                 if failed_at is not None:
-                    rows = track.rows.after(failed_at + 1)
-                    self._first += failed_at + 1
-                    self._track, self._scanned = None, 0
+                    self._next_attempt(failed_at + 1)
                     continue
-            return track.advance(self._first)
+            if self._filter is not None:
+                out = self._filter.advance(self._state, self._buf, self._first)
+            break
+        self._buf.make_room(a, 2)
+        return out
 
-    def _new_track(self, at_end: bool) -> _Track | None:
-        """The attempt's track once its first still_min_s is in (its step counts the windows),
-        else None. Steps over max_gap_s in more than a quarter of them are the sample period,
-        not gaps (times in ms?): that attempt fails, as the CSV reader refuses such a file."""
-        while len(t := self._waiting.t_s) >= 2:
+    def _new_track(self, at_end: bool) -> bool:
+        """Count the attempt's windows once its first still_min_s is in: in its median step.
+        Steps over max_gap_s in more than a quarter of them are the sample period, not gaps
+        (times in ms?): that attempt fails, as the CSV reader refuses such a file."""
+        while (rows := int(self._a["rows"])) >= 2:
+            t = self._buf.t[:rows]  # row 0 is the attempt's first sample until the start
             if t[-1] - t[0] >= self.settings.still_min_s:
                 ready_at = int(np.searchsorted(t - t[0], self.settings.still_min_s))
             elif at_end:
-                ready_at = len(t) - 1
+                ready_at = rows - 1
             else:
-                return None
+                return False
             dt = np.diff(t[:ready_at + 1])
             ordinary = dt[dt <= self.max_gap_s]
             if len(dt) - len(ordinary) <= len(dt) // 4:
                 step_s = float(np.median(ordinary))
-                track = _Track(self.settings, step_s, self.max_gap_s, ready_at)
-                self._health.step_s, self._health.window_samples = step_s, track.n
-                return track
+                n = window_length(self.settings.stance_window_s, step_s)
+                self._a["step_s"], self._a["n"], self._ready_at = step_s, n, ready_at
+                self._health.step_s, self._health.window_samples = step_s, n
+                return True
             self._health.error = (
                 f"the samples are {float(np.median(dt)):.3g} s apart (median), "
                 f"{len(dt) - len(ordinary)} of {len(dt)} steps more than max_gap_s="
                 f"{self.max_gap_s} s: are the times in ms, us or ns, or is the IMU that slow?")
             self._health.standstill_failures += 1
-            self._waiting = self._waiting.after(ready_at + 1)
-            self._first += ready_at + 1
-        return None
+            self._next_attempt(ready_at + 1)
+        return False
 
     def _try_start(self, at_end: bool) -> int | None:
         """Find the start standstill as run_pdr does, once the samples decide it: start the
-        track and return None, or return the sample (of the attempt) that decided there is
+        filter and return None, or return the sample (of the attempt) that decided there is
         none. None too while undecided."""
-        tr, s = self._track, self.settings
-        assert tr is not None
-        wait = tr.n - tr.n // 2 - 1  # samples after its own that a stance statistic needs
-        out = np.flatnonzero(~(tr.stat[self._scanned:tr.k_stat] < 1.0))
-        end = self._scanned + int(out[0]) if len(out) else None  # first sample out of stance
-        self._scanned = tr.k_stat
+        a, b, s = self._a, self._buf, self.settings
+        n, received = int(a["n"]), int(a["summed"])
+        tc = b.tc[:received]  # row 0 is the attempt's first sample until the start
+        wait = n - n // 2 - 1  # samples after its own that a stance statistic needs
+        end = int(a["first_out"]) if a["first_out"] >= 0 else None  # first out of stance
         cut = None  # samples within bias_max_s, once the first stance outlasts them
-        if tr.tc[-1] - tr.tc[0] > s.bias_max_s:
-            k = int(np.searchsorted(tr.tc - tr.tc[0], s.bias_max_s, side="right"))
-            if tr.k_stat >= k and tr.tc[k - 1] - tr.tc[0] >= s.stance_min_s \
+        if tc[-1] - tc[0] > s.bias_max_s:
+            k = int(np.searchsorted(tc - tc[0], s.bias_max_s, side="right"))
+            if a["k_stat"] >= k and tc[k - 1] - tc[0] >= s.stance_min_s \
                     and (end is None or end >= k):
                 cut = k
         if end is None and cut is None and not at_end:
             return None
-        when_end = max(end + wait, tr.ready_at) if end is not None else tr.received - 1
-        when_cut = max(cut, cut - 1 + wait, tr.ready_at) if cut is not None else math.inf
+        when_end = max(end + wait, self._ready_at) if end is not None else received - 1
+        when_cut = max(cut, cut - 1 + wait, self._ready_at) if cut is not None else math.inf
         if cut is not None and when_cut <= when_end:
             decided_at, stance = int(when_cut), np.ones(cut + 1, dtype=bool)
         else:
-            end = tr.received if end is None else end  # at the end: stance to the last sample
-            decided_at = min(when_end, tr.received - 1)
-            stance = np.zeros(min(end + 1, tr.received), dtype=bool)
-            stance[:end] = end > 0 and tr.tc[end - 1] - tr.tc[0] >= s.stance_min_s
-        gyro, accel = tr.rows.gyro_rad_s, tr.rows.accel_m_s2
-        n = len(stance)
+            end = received if end is None else end  # at the end: stance to the last sample
+            decided_at = min(when_end, received - 1)
+            stance = np.zeros(min(end + 1, received), dtype=bool)
+            stance[:end] = end > 0 and tc[end - 1] - tc[0] >= s.stance_min_s
+        gyro, accel = b.gyro[:received], b.accel[:received]
+        m = len(stance)
         try:
-            still = initial_standstill(tr.tc[:n], gyro[:n], accel[:n], stance, s.still_window_s,
+            still = initial_standstill(tc[:m], gyro[:m], accel[:m], stance, s.still_window_s,
                                        s.still_gyro_std_rad_s, s.still_accel_std_m_s2,
-                                       s.bias_max_s, s.still_min_s, tr.step_s)
+                                       s.bias_max_s, s.still_min_s, float(a["step_s"]))
         except ValueError as exc:
             k = decided_at + 1
-            self._health.error = f"{exc}{unit_hint(tr.rows.t_s[:k], gyro[:k], accel[:k])}"
+            self._health.error = f"{exc}{unit_hint(b.t[:k], gyro[:k], accel[:k])}"
             self._health.standstill_failures += 1
             return decided_at
-        tr.start(*start_state(s, gyro, accel, still))
+        self._filter = _Filter(s, b, *start_state(s, gyro, accel, still))
+        a["started"], a["k_filt"] = True, 1
         self._health.state, self._health.start_sample = TRACKING, self._first
         self._health.still_samples = len(still)
         return None
 
-
-class _Rows(NamedTuple):
-    """Samples taken: time as pushed s (N,), gyro rad/s (N, 3), accel m/s^2 (N, 3), saturated
-    (N,) bool."""
-
-    t_s: np.ndarray
-    gyro_rad_s: np.ndarray
-    accel_m_s2: np.ndarray
-    saturated: np.ndarray
-
-    @staticmethod
-    def empty() -> _Rows:
-        return _Rows(np.zeros(0), np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0, dtype=bool))
-
-    def after(self, start: int) -> _Rows:
-        return _Rows(*(a[start:] for a in self))
-
-    def joined(self, more: _Rows) -> _Rows:
-        return _Rows(*(np.concatenate([a, b]) for a, b in zip(self, more, strict=True)))
+    def _next_attempt(self, k: int) -> None:
+        """Start a new attempt at sample k of this one, which has not started (row 0 is its
+        first sample): the samples before k are dropped."""
+        rows = int(self._a["rows"])
+        self._buf.drop(k, rows)
+        self._state["attempt"] = self._fresh
+        self._a["rows"] = rows - k
+        self._first += k
 
 
-class _Track:
-    """Stance detector, stance phases and filter from an attempt's first sample on (sample
-    indices count from it; the arrays hold samples from `base` on)."""
+class _Buffer:
+    """The attempt's samples, row i holding sample off + i (`_ATTEMPT`), in four arrays as the
+    kernels take them: `cols` (t, tc, stat, csum; one spare row), `vecs` (gyro, accel),
+    `flags` (sat, zupt), `events`. t: time as pushed s; tc: with gaps closed up s; stat: the
+    stance statistic (NaN until final); csum[i]: its terms summed over the samples before
+    (from the attempt's first); gyro rad/s, accel m/s^2 (rows, 3); sat: saturated; zupt: the
+    updates; events: the footfalls decided (sample indices, not rows)."""
 
-    def __init__(self, s: PdrSettings, step_s: float, max_gap_s: float, ready_at: int) -> None:
-        self.s, self.step_s, self.max_gap_s, self.ready_at = s, step_s, max_gap_s, ready_at
-        self.n = window_length(s.stance_window_s, step_s)
-        self.rows = _Rows.empty()
-        self.tc = np.zeros(0)  # times with gaps closed up, s
-        self.stat = np.zeros(0)  # stance statistic, NaN until final
-        self.zupt = np.zeros(0, dtype=bool)  # zero-velocity updates, final below run[RUN_FINAL]
-        self.base = self.received = self.k_stat = self.c_base = 0
-        self.csum = np.zeros(1)  # running sums of the statistic's terms, from c_base on
-        self.lost_s, self.t_last = 0.0, 0.0
-        self.run, self.run_f = new_run_state()  # the stance phase in progress
-        self.events: list[int] = []  # footfalls (samples) decided, not yet filtered
-        self.started = False
+    def __init__(self, rows: int) -> None:
+        self._alloc(rows)
 
-    def add(self, rows: _Rows, at_end: bool) -> None:
-        """Append samples; finalise the statistics their windows complete (all at the end)."""
-        t = rows.t_s
-        if len(t):
-            dt = np.empty_like(t)
-            dt[0], dt[1:] = t[0] - (self.t_last if self.received else t[0]), t[1:] - t[:-1]
-            lost = _running_sum(self.lost_s, np.where(dt > self.max_gap_s, dt - self.step_s, 0.0))
-            self.lost_s, self.t_last = float(lost[-1]), float(t[-1])
-            s = self.s
-            terms = stance_terms(rows.gyro_rad_s, rows.accel_m_s2, s.stance_gyro_rad_s,
-                                 s.stance_accel_m_s2)
-            self.csum = np.concatenate([self.csum, _running_sum(self.csum[-1], terms)])
-            self.rows = self.rows.joined(rows)
-            self.tc = np.concatenate([self.tc, t - lost])
-            self.stat = np.concatenate([self.stat, np.full(len(t), np.nan)])
-            self.zupt = np.concatenate([self.zupt, np.zeros(len(t), dtype=bool)])
-            self.received += len(t)
-        self._stats(at_end)
+    def _alloc(self, rows: int) -> None:
+        self.cols, self.vecs = np.zeros((4, rows + 1)), np.zeros((2, rows, 3))
+        self.flags, self.events = np.zeros((2, rows), dtype=bool), np.zeros(rows, dtype=np.int64)
+        self.arrays = (self.cols, self.vecs, self.flags, self.events)
+        self.t, self.tc, self.stat, self.csum = self.cols
+        (self.gyro, self.accel), (self.sat, self.zupt) = self.vecs, self.flags
 
-    def _stats(self, at_end: bool) -> None:
-        """The centred moving mean of `stance_mask`, for the samples whose window is in."""
-        n, half, s = self.n, self.n // 2, self.s
-        k1 = self.received if at_end else max(self.k_stat, self.received + half - n + 1)
-        k = np.arange(self.k_stat, k1)
-        lo, hi = np.maximum(k - half, 0), np.minimum(k - half + n, self.received)
-        c = self.csum
-        self.stat[k - self.base] = (c[hi - self.c_base] - c[lo - self.c_base]) / (hi - lo)
-        events = np.zeros(k1 - self.k_stat + 1, dtype=np.int64)
-        m = stance_runs(self.k_stat, k1, self.base, self.stat, self.tc, self.zupt, self.run,
-                         self.run_f, s.zupt_fraction**2, s.stance_min_s, s.bias_max_s, at_end,
-                         events)
-        self.events += events[:m].tolist()
-        self.k_stat = k1
-        keep = max(k1 - half, 0) - self.c_base  # the next window's first running sum
-        self.csum, self.c_base = self.csum[keep:], self.c_base + keep
+    def make_room(self, a: np.void, need: int) -> None:
+        """Room for `need` more samples: drop those no longer needed (before the filter's
+        row 0 and the next statistic's window), grow or shrink to twice what is kept."""
+        rows, off, cap = int(a["rows"]), int(a["off"]), len(self.t) - 1
+        if cap - (rows - off) >= need:
+            return
+        keep = min(int(a["base"]), max(int(a["k_stat"]) - int(a["n"]) // 2, 0))
+        kept, size = rows - keep, rows - keep + need
+        old, d = self.arrays, keep - off
+        if not size <= cap <= 4 * size:
+            self._alloc(max(_MIN_ROWS, 2 * size))
+        self.cols[:, :kept + 1] = old[0][:, d:d + kept + 1]
+        self.vecs[:, :kept], self.flags[:, :kept] = old[1][:, d:d + kept], old[2][:, d:d + kept]
+        m = int(a["events"])
+        self.events[:m] = old[3][:m]
+        a["off"] = keep
 
-    def start(self, bias: np.ndarray, g_m_s2: float, q0: np.ndarray, p0: np.ndarray) -> None:
-        """Start the filter at sample 0 with what the start standstill gave."""
-        self.bias, self.g_m_s2, self.q0 = bias, g_m_s2, q0
+    def drop(self, k: int, rows: int) -> None:
+        """Samples k.. of the first `rows` to rows 0.. (for the next attempt)."""
+        for x in (self.t, self.gyro, self.accel, self.sat):
+            x[:rows - k] = x[k:rows]
+
+
+class _Filter:
+    """The strapdown filter from the start standstill on, and the footfalls it gives."""
+
+    def __init__(self, s: PdrSettings, buf: _Buffer, bias: np.ndarray, g_m_s2: float,
+                 q0: np.ndarray, p0: np.ndarray) -> None:
+        """Start at sample 0 with what the start standstill gave."""
+        self.s, self.bias, self.g_m_s2, self.q0 = s, bias, g_m_s2, q0
         self.q, self.P, self.v, self.p = q0.copy(), np.diag(p0), np.zeros(3), np.zeros(3)
-        self.k_filt = 1  # next sample to filter
         self.yaw_raw, self.yaw_turns = 0.0, 0.0  # np.unwrap's state
-        self.sat_count = int(self.rows.saturated[0])  # saturated samples up to k_filt - 1
-        self.last_zupt = (0, 0.0, 0.0, 0.0, 0.0, self.sat_count, float(self.rows.t_s[0]))
+        self.sat_count = int(buf.sat[0])  # saturated samples up to k_filt - 1
+        self.last_zupt = (0, 0.0, 0.0, 0.0, 0.0, self.sat_count, float(buf.t[0]))
         self.sat_footfall, self.strides = 0, 0
-        self.started = True
 
-    def advance(self, first: int) -> list[Footfall]:
+    def advance(self, state: np.ndarray, buf: _Buffer, first: int) -> list[Footfall]:
         """Filter the samples whose updates are decided; the footfalls decided so far (sample
         indices offset by `first`, the attempt's first sample in the stream)."""
-        if not self.started:
+        if not _filter_due(state):
             return []
-        k0, k1 = self.k_filt, int(self.run[RUN_FINAL])
-        if not self.events and k1 - k0 < _FILTER_BATCH:
-            return []
-        sl = slice(k0 - 1 - self.base, k1 - self.base)
+        a = state[0]["attempt"]
+        k0, k1, off = int(a["k_filt"]), int(a["run"][RUN_FINAL]), int(a["off"])
+        sl = slice(k0 - 1 - off, k1 - off)
         if k1 > k0:
             pos, _vel, yaw = zupt_filter_resume(
-                self.tc[sl], self.rows.gyro_rad_s[sl] - self.bias, self.rows.accel_m_s2[sl],
-                self.zupt[sl], self.q0, self.q, self.P, self.v, self.p, self.g_m_s2,
-                *noise_variances(self.s))
+                buf.tc[sl], buf.gyro[sl] - self.bias, buf.accel[sl], buf.zupt[sl], self.q0,
+                self.q, self.P, self.v, self.p, self.g_m_s2, *noise_variances(self.s))
             yaw = self._unwrapped(yaw[1:])
-            sat = self.rows.saturated[sl].astype(int)
+            sat = buf.sat[sl].astype(int)
             sat[0] = 0  # row 0, the sample before, is counted in sat_count
             sat = _running_sum(self.sat_count, sat)
-            t = self.rows.t_s[sl]
+            t = buf.t[sl]
         out = []
-        for f in self.events:
+        for f in buf.events[:int(a["events"])].tolist():
             if f >= k0:
                 r = f - k0 + 1
                 x, y, z, psi, n_sat, t_s = *pos[r], yaw[r - 1], int(sat[r]), t[r]
@@ -393,18 +387,14 @@ class _Track:
             out.append(Footfall(self.strides, first + f, float(t_s), float(x), float(y),
                                 float(z), float(psi), n_sat - self.sat_footfall))
             self.sat_footfall, self.strides = n_sat, self.strides + 1
-        self.events = []
+        a["events"] = 0
         if k1 > k0:
-            updates = np.flatnonzero(self.zupt[sl][1:])
+            updates = np.flatnonzero(buf.zupt[sl][1:])
             if len(updates):
                 r = int(updates[-1]) + 1
                 self.last_zupt = (k0 + r - 1, *pos[r], yaw[r - 1], int(sat[r]), t[r])
             self.sat_count = int(sat[-1])
-            self.k_filt = k1
-            cut = k1 - 1 - self.base
-            self.rows = self.rows.after(cut)
-            self.tc, self.stat, self.zupt = self.tc[cut:], self.stat[cut:], self.zupt[cut:]
-            self.base = k1 - 1
+            a["k_filt"], a["base"] = k1, k1 - 1
         return out
 
     def _unwrapped(self, yaw_rad: np.ndarray) -> np.ndarray:
@@ -436,65 +426,209 @@ def footfalls_of(items: list[Footfall]) -> Footfalls:
                                        else float) for name, v in col.items()})
 
 
+def _one_sample(t_s: object, gyro: object, accel: object, saturated: object
+                ) -> tuple[float, np.ndarray, np.ndarray, float]:
+    """push's arguments as the kernel takes them (floats pass as they are, the fast case);
+    ValueError on what is not a real number, three of them, or a bool or number."""
+    if not isinstance(t_s, float):
+        t_s = real_number("t_s", t_s)
+    if isinstance(saturated, (bool, np.bool_)):
+        saturated = float(saturated)
+    elif not isinstance(saturated, float):
+        saturated = real_number("saturated", saturated)
+    return t_s, _three("gyro_rad_s", gyro), _three("accel_m_s2", accel), saturated
+
+
+def _three(name: str, x: object) -> np.ndarray:
+    """x as a contiguous float (3,) array, or ValueError naming it."""
+    if type(x) is np.ndarray and x.dtype is _FLOAT and x.shape == (3,) \
+            and x.flags.c_contiguous:
+        return x
+    v = _reals(name, x)
+    if v.shape != (3,):
+        raise ValueError(f"{name} must be 3 real numbers, not {shown(x)}")
+    return np.ascontiguousarray(v)
+
+
+def _reals(name: str, x: object, bools: bool = False) -> np.ndarray:
+    """x as a float array, or ValueError naming it when its values are not real numbers
+    (strings, None, complex; bools unless `bools`)."""
+    try:
+        v = np.asarray(x)
+    except ValueError:  # ragged
+        raise ValueError(f"{name} is not an array of real numbers ({shown(x)})") from None
+    if v.dtype.kind not in ("iufb" if bools else "iuf"):
+        raise ValueError(f"{name} is not an array of real numbers ({shown(x)})")
+    return v.astype(float, copy=False)
+
+
+def _record(dtype: np.dtype, **fields: float) -> np.ndarray:
+    """A record of `dtype` (an array of one): zeros but for `fields`."""
+    r = np.zeros(1, dtype)
+    for name, value in fields.items():
+        r[name] = value
+    return r
+
+
+_FLOAT = np.dtype(float)
+_MIN_ROWS = 1024  # the buffers' smallest size, samples
 # Samples whose updates are decided wait for the filter until a footfall is due or this many
 # are in: one kernel call per footfall rather than per sample when pushed one at a time.
 _FILTER_BATCH = 256
-# _screen_samples' state: [0] a sample taken, [1:9] it (t, gyro, accel, saturated), [9] one
-# held (the sample after a gap, until the next confirms its time), [10:18] it
-_SCREEN_STATE = 18
-_COUNTS = (_INVALID, _NOT_INCREASING, _DUPLICATE, _OUTLIER, _GAP) = range(5)
+_COUNTERS = ("invalid", "time_not_increasing", "duplicates", "time_outliers", "gaps")
+# The screening state: the last sample taken and the one held (the sample after a gap, until
+# the next confirms its time), each t s, gyro, accel, saturated; counters; bounds.
+_SCREEN = np.dtype([
+    ("has_last", np.bool_), ("last", np.float64, (8,)),
+    ("has_held", np.bool_), ("held", np.float64, (8,)),
+    ("samples", np.int64), *((name, np.int64) for name in _COUNTERS),
+    ("gap_time_s", np.float64),
+    ("max_gap_s", np.float64), ("gyro_max_rad_s", np.float64), ("accel_max_m_s2", np.float64)])
+# A start attempt (then the track): sample indices count from its first sample. rows: taken;
+# off: the sample in the buffers' row 0; base: the first held (the filter's row 0); summed:
+# read by the detector (times closed up, running sums); k_stat: statistic final; first_out:
+# the first out of stance (-1: none yet); events: footfalls decided; k_filt: the next to
+# filter; t_last, lost_s: the last time read and the time gaps closed up, s; n: the stance
+# window, samples (0 until the step is known); then the settings the kernels read (gyro_sq,
+# accel_sq: the stance scales squared; zupt_lim: zupt_fraction squared)
+_ATTEMPT = np.dtype([
+    ("rows", np.int64), ("off", np.int64), ("base", np.int64), ("summed", np.int64),
+    ("k_stat", np.int64), ("first_out", np.int64), ("events", np.int64),
+    ("started", np.bool_), ("k_filt", np.int64), ("t_last", np.float64),
+    ("lost_s", np.float64), *RUN_STATE, ("n", np.int64), ("step_s", np.float64),
+    ("max_gap_s", np.float64), ("gyro_sq", np.float64), ("accel_sq", np.float64),
+    ("zupt_lim", np.float64), ("stance_min_s", np.float64), ("bias_max_s", np.float64),
+    ("still_min_s", np.float64)])
+_STATE = np.dtype([("screen", _SCREEN), ("attempt", _ATTEMPT)])
 
 
 @njit(cache=True)
-def _screen_samples(t_s, gyro, accel, saturated, state, counts, gap_s, max_gap_s, gyro_max,
-                    accel_max, flush, out):
-    """Check new samples in order against the last one taken; write those taken into out (t,
-    gyro, accel, saturated) and return how many. flush: take a held sample at the end."""
-    m = 0
+def _push_one(t_s, gyro, accel, saturated, state, cols, vecs, flags, events):
+    """Screen one sample, take it into the buffers, run the detector over it; whether the
+    Python side has something to do (`_due`)."""
+    row = np.empty(8)
+    row[0], row[1:4], row[4:7], row[7] = t_s, gyro, accel, saturated
+    _screen(row, state[0].screen, state[0].attempt, cols[0], vecs, flags[0])
+    return _detected(state, cols, vecs, flags, events, False)
+
+
+@njit(cache=True)
+def _push_chunk(t_s, gyro, accel, saturated, at_end, state, cols, vecs, flags, events):
+    """`_push_one` for N samples; at_end: the held sample is taken too, every statistic
+    decided."""
+    sc, a = state[0].screen, state[0].attempt
     row = np.empty(8)
     for i in range(len(t_s)):
-        row[0] = t_s[i]
-        row[1:4] = gyro[i]
-        row[4:7] = accel[i]
-        row[7] = saturated[i]
-        ok = abs(row[0]) < np.inf
-        for j in range(1, 7):
-            ok = ok and abs(row[j]) <= (gyro_max if j < 4 else accel_max)
-        if not ok:
-            counts[_INVALID] += 1
-            continue
-        latest = 10 if state[9] else 1  # the held sample, else the last taken
-        if state[latest - 1] and row[0] == state[latest] \
-                and (row[1:7] == state[latest + 1:latest + 7]).all():
-            counts[_DUPLICATE] += 1
-            continue
-        if state[0] and row[0] <= state[1]:
-            counts[_NOT_INCREASING] += 1
-            continue
-        if state[9]:
-            state[9] = 0.0
-            if row[0] <= state[10]:
-                counts[_OUTLIER] += 1
-            else:
-                m = _take(state[10:18].copy(), state, counts, gap_s, max_gap_s, out, m)
-        if state[0] and row[0] - state[1] > max_gap_s:
-            state[9] = 1.0
-            state[10:18] = row
-            continue
-        m = _take(row, state, counts, gap_s, max_gap_s, out, m)
-    if flush and state[9]:
-        state[9] = 0.0
-        m = _take(state[10:18].copy(), state, counts, gap_s, max_gap_s, out, m)
-    return m
+        row[0], row[1:4], row[4:7], row[7] = t_s[i], gyro[i], accel[i], saturated[i]
+        _screen(row, sc, a, cols[0], vecs, flags[0])
+    if at_end and sc.has_held:
+        sc.has_held = False
+        _take(sc.held.copy(), sc, a, cols[0], vecs, flags[0])
+    return _detected(state, cols, vecs, flags, events, at_end)
 
 
 @njit(cache=True)
-def _take(row, state, counts, gap_s, max_gap_s, out, m):
-    """Take a sample: out[m] = row, it is the last taken; a gap before it is counted."""
-    if state[0] and row[0] - state[1] > max_gap_s:
-        counts[_GAP] += 1
-        gap_s[0] += row[0] - state[1]
-    state[0] = 1.0
-    state[1:9] = row
-    out[m] = row
-    return m + 1
+def _screen(row, sc, a, t, vecs, sat):
+    """Check a sample (t, gyro, accel, saturated) against the last one taken: take it, hold
+    it (after a gap, until the next confirms its time) or drop it and count why."""
+    ok = abs(row[0]) < np.inf
+    for j in range(1, 7):
+        ok = ok and abs(row[j]) <= (sc.gyro_max_rad_s if j < 4 else sc.accel_max_m_s2)
+    if not ok:
+        sc.invalid += 1
+        return
+    latest = sc.held if sc.has_held else sc.last
+    if (sc.has_held or sc.has_last) and row[0] == latest[0] \
+            and (row[1:7] == latest[1:7]).all():
+        sc.duplicates += 1
+        return
+    if sc.has_last and row[0] <= sc.last[0]:
+        sc.time_not_increasing += 1
+        return
+    if sc.has_held:
+        sc.has_held = False
+        if row[0] <= sc.held[0]:
+            sc.time_outliers += 1
+        else:
+            _take(sc.held.copy(), sc, a, t, vecs, sat)
+    if sc.has_last and row[0] - sc.last[0] > sc.max_gap_s:
+        sc.has_held = True
+        sc.held[:] = row
+        return
+    _take(row, sc, a, t, vecs, sat)
+
+
+@njit(cache=True)
+def _take(row, sc, a, t, vecs, sat):
+    """Take a sample into the buffers' next row; it is the last taken; a gap before it is
+    counted."""
+    if sc.has_last and row[0] - sc.last[0] > sc.max_gap_s:
+        sc.gaps += 1
+        sc.gap_time_s += row[0] - sc.last[0]
+    sc.has_last = True
+    sc.last[:] = row
+    sc.samples += 1
+    i = a.rows - a.off
+    t[i], vecs[0, i], vecs[1, i], sat[i] = row[0], row[1:4], row[4:7], row[7] > 0
+    a.rows += 1
+
+
+@njit(cache=True)
+def _detected(state, cols, vecs, flags, events, at_end):
+    """Run the detector over the samples taken (once the window is known); `_due`."""
+    if state[0].attempt.n > 0:
+        _detect(state, cols, vecs, flags, events, at_end)
+    return _due(state, cols)
+
+
+@njit(cache=True)
+def _detect(state, cols, vecs, flags, events, at_end):
+    """The stance detector over the samples taken since the last call: times with gaps closed
+    up (a step over max_gap_s counts as one of step_s), the statistic's running sums, its
+    centred moving mean (`stance_mask`'s) where the window is in (everywhere at the end),
+    and `stance_runs`' phases, updates and footfalls."""
+    a = state[0].attempt
+    t, tc, stat, csum = cols[0], cols[1], cols[2], cols[3]
+    g, acc, zupt = vecs[0], vecs[1], flags[1]
+    off, n, half = a.off, a.n, a.n // 2
+    for k in range(a.summed, a.rows):
+        i = k - off
+        if k == 0:
+            a.t_last, csum[i] = t[i], 0.0
+        if t[i] - a.t_last > a.max_gap_s:
+            a.lost_s += t[i] - a.t_last - a.step_s
+        a.t_last, tc[i], stat[i], zupt[i] = t[i], t[i] - a.lost_s, np.nan, False
+        csum[i + 1] = csum[i] + stance_term(g[i, 0], g[i, 1], g[i, 2], acc[i, 0], acc[i, 1],
+                                            acc[i, 2], a.gyro_sq, a.accel_sq)
+    a.summed = a.rows
+    k1 = a.summed if at_end else max(a.k_stat, a.summed + half - n + 1)
+    for k in range(a.k_stat, k1):
+        lo, hi = max(k - half, 0), min(k - half + n, a.summed)
+        stat[k - off] = (csum[hi - off] - csum[lo - off]) / (hi - lo)
+        if a.first_out < 0 and not stat[k - off] < 1.0:
+            a.first_out = k
+    a.events += stance_runs(a.k_stat, k1, off, stat, tc, zupt, a.run, a.run_f, a.zupt_lim,
+                            a.stance_min_s, a.bias_max_s, at_end, events[a.events:])
+    a.k_stat = k1
+
+
+@njit(cache=True)
+def _due(state, cols):
+    """Whether the Python side has something to do: the buffers are full, the attempt's first
+    still_min_s is in (its step counts the window), its start standstill may be decided
+    (its first stance ended or outlasted bias_max_s), the filter is due."""
+    a, t, tc = state[0].attempt, cols[0], cols[1]
+    if len(t) - 1 - (a.rows - a.off) < 2:
+        return True
+    if a.n == 0:  # row 0 is the attempt's first sample until the start
+        return a.rows >= 2 and t[a.rows - 1] - t[0] >= a.still_min_s
+    if not a.started:
+        return a.first_out >= 0 or tc[a.summed - 1] - tc[0] > a.bias_max_s
+    return _filter_due(state)
+
+
+@njit(cache=True)
+def _filter_due(state):
+    """A footfall is decided, or _FILTER_BATCH samples wait for the filter."""
+    a = state[0].attempt
+    return a.events > 0 or a.run[RUN_FINAL] - a.k_filt >= _FILTER_BATCH

@@ -66,10 +66,26 @@ def stance_mask(t_s: np.ndarray, gyro_rad_s: np.ndarray, accel_m_s2: np.ndarray,
 def stance_terms(gyro_rad_s: np.ndarray, accel_m_s2: np.ndarray, gyro_rad_s_max: float,
                  accel_m_s2_max: float) -> np.ndarray:
     """Per sample, (|w| / gyro_rad_s_max)^2 + ((|a| - g) / accel_m_s2_max)^2: the stance
-    statistic before its moving mean."""
-    w2 = np.einsum("ij,ij->i", gyro_rad_s, gyro_rad_s)
-    da = np.sqrt(np.einsum("ij,ij->i", accel_m_s2, accel_m_s2)) - G_NOMINAL_M_S2
-    return w2 / gyro_rad_s_max**2 + da**2 / accel_m_s2_max**2
+    statistic before its moving mean (`stance_term` of each row)."""
+    return _stance_terms(np.asarray(gyro_rad_s, dtype=float), np.asarray(accel_m_s2, dtype=float),
+                         gyro_rad_s_max**2, accel_m_s2_max**2)
+
+
+@njit(cache=True)
+def _stance_terms(gyro, accel, gyro_sq, accel_sq):
+    out = np.empty(len(gyro))
+    for i in range(len(gyro)):
+        out[i] = stance_term(gyro[i, 0], gyro[i, 1], gyro[i, 2], accel[i, 0], accel[i, 1],
+                             accel[i, 2], gyro_sq, accel_sq)
+    return out
+
+
+@njit(cache=True)
+def stance_term(g0, g1, g2, a0, a1, a2, gyro_sq, accel_sq):
+    """The stance statistic of one sample before its moving mean: gyro (g0, g1, g2) rad/s,
+    specific force (a0, a1, a2) m/s^2, gyro_sq and accel_sq the squared scales."""
+    da = np.sqrt(a0 * a0 + a1 * a1 + a2 * a2) - G_NOMINAL_M_S2
+    return (g0 * g0 + g1 * g1 + g2 * g2) / gyro_sq + da * da / accel_sq
 
 
 def initial_standstill(t_s: np.ndarray, gyro_rad_s: np.ndarray, accel_m_s2: np.ndarray,
@@ -138,17 +154,14 @@ def attitude_from_gravity(accel_mean_m_s2: np.ndarray) -> np.ndarray:
     return np.concatenate([[np.cos(angle / 2)], np.sin(angle / 2) * axis])
 
 
-# stance_runs' state (int64): in a stance phase; its first sample; its stillest so far; a
+# stance_runs' state, int64: in a stance phase; its first sample; its stillest so far; a
 # sample below the update threshold seen; the stillest taken as its update (none below it
 # for max_pending_s); the first sample whose update is undecided; its last update
 _IN, _START, _ARGMIN, _BELOW, _COMMITTED, _FINAL, _LAST = range(7)
 RUN_FINAL = _FINAL
-
-
-def new_run_state() -> tuple[np.ndarray, np.ndarray]:
-    """The state of `stance_runs` before the first sample: (ints _IN ... _LAST, floats: the
-    stance phase's smallest statistic and its first time, s)."""
-    return np.zeros(7, dtype=np.int64), np.zeros(2)
+# the state as record fields, zeros before the first sample: run (the ints above), run_f (the
+# stance phase's smallest statistic and its first time, s)
+RUN_STATE = [("run", np.int64, (7,)), ("run_f", np.float64, (2,))]
 
 
 @njit(cache=True)
@@ -158,7 +171,7 @@ def stance_runs(k0, k1, base, stat, t_s, zupt, run, run_f, zupt_lim, min_s, max_
 
     stat: the moving-mean statistic, final for those samples; t_s: their times, s; zupt: the
     updates, written as soon as they are certain (those before run[RUN_FINAL]); all three
-    indexed k - base. run, run_f: the state (`new_run_state`), carried from call to call.
+    indexed k - base. run, run_f: the state (`RUN_STATE`), carried from call to call.
     zupt_lim: zupt_fraction^2; min_s: the shortest stance, s. A phase with no sample below
     zupt_lim for max_pending_s after its stillest takes that one as its update (stance_mask
     takes the stillest of all; this bounds what a stream holds). Writes each kept phase's

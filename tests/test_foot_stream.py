@@ -1,6 +1,7 @@
 """Live foot PDR: the stream's footfalls equal run_pdr's on the real walks, pushed one by one
-and in random chunks; bad samples are counted and dropped without changing the footfalls; a
-wearer who starts walking is tracked from the first standstill."""
+and in random chunks; bad samples are counted and dropped without changing the footfalls, and
+walks corrupted at random never make it raise; what is not a number is a ValueError; a wearer
+who starts walking is tracked from the first standstill."""
 
 from __future__ import annotations
 
@@ -13,6 +14,7 @@ from hde_link.adapters.foot_pdr import DEFAULTS, Footfalls, run_pdr
 from hde_link.adapters.foot_stream import (
     TRACKING,
     WAITING,
+    Footfall,
     FootPdrStream,
     StreamHealth,
     footfalls_of,
@@ -255,3 +257,104 @@ def test_pushes_after_finish_are_counted_and_wrong_shapes_raise() -> None:
     with pytest.raises(ValueError, match="max_gap_s"):
         FootPdrStream(max_gap_s=0.0)
     assert FootPdrStream().health().state == WAITING != TRACKING
+
+
+def _corrupted(rec: ImuRecording, seed: int, clean_from: int
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The walk with bad samples inserted before samples 1..clean_from-1, about one in 30: a
+    NaN or inf cell, a value beyond any sensor, the time before repeated or stepped back, an
+    exact copy of the sample before, a lone time far ahead, and (after the start standstill)
+    bursts of 2-50 samples of garbage (times near the walk's, values up to 3000, NaN cells)
+    or of 10-100 samples lost (a gap). Returns the rows to push (t, gyro, accel)."""
+    rng = np.random.default_rng(seed)
+    rows = np.column_stack([rec.t_s, rec.gyro_rad_s, rec.accel_m_s2])
+    out, lost = [rows[0]], 0
+    for k in range(1, len(rows)):
+        if lost:
+            lost -= 1
+            continue
+        if k < clean_from and rng.random() < 1 / 30:
+            bad, kind = rows[k].copy(), int(rng.integers(8))
+            if kind == 0:
+                bad[rng.integers(7)] = rng.choice([np.nan, np.inf, -np.inf])
+            elif kind == 1:
+                bad[1 + rng.integers(6)] = rng.choice([-1, 1]) * 10.0 ** rng.uniform(4, 300)
+            elif kind == 2:
+                bad[0] = out[-1][0]
+            elif kind == 3:
+                bad[0] = out[-1][0] - rng.uniform(0, 5)
+            elif kind == 4:
+                bad = out[-1].copy()
+            elif kind == 5:
+                bad[0] += 10.0 ** rng.uniform(1, 12)
+            elif k > 3000 and kind == 7:
+                lost = int(rng.integers(10, 101))
+                continue
+            elif k > 3000:
+                for _ in range(int(rng.integers(2, 51))):
+                    junk = np.r_[rows[k, 0] + rng.uniform(-0.02, 0.02),
+                                 rng.standard_normal(6) * 10.0 ** rng.uniform(-3, 3.5, 6)]
+                    junk[rng.random(7) < 0.05] = np.nan
+                    out.append(junk)
+            out.append(bad)
+        out.append(rows[k])
+    pushed = np.array(out)
+    return pushed[:, 0], pushed[:, 1:4], pushed[:, 4:7]
+
+
+@needs_data
+@pytest.mark.parametrize("name", ["gdinav-33", "gdinav-31", "xio-short"])
+@pytest.mark.parametrize("seed", [11, 12, 13])
+def test_random_corruption_never_raises_and_the_stream_recovers(name: str, seed: int) -> None:
+    rec = _rec(name)
+    clean = run_pdr(rec).footfalls
+    clean_from = int(clean.sample[len(clean) // 2])  # the walk's second half is clean
+    t, gyro, accel = _corrupted(rec, seed, clean_from)
+    st, one, held = FootPdrStream(), [], []
+    for k in range(len(t)):
+        one += st.push(t[k], gyro[k], accel[k])
+        if k % 250 == 0:
+            held.append(st.health().held_samples)
+    one = footfalls_of(one + st.finish())
+    h = st.health()
+    chunks, h_chunks = _streamed(t, gyro, accel, "random", seed=seed)
+    assert h.samples + h.invalid + h.time_not_increasing + h.duplicates + h.time_outliers \
+        == len(t)
+    assert min(h.invalid, h.time_not_increasing, h.duplicates, h.time_outliers, h.gaps) > 0
+    assert h == h_chunks  # one by one and in chunks: the same samples taken, the same counts
+    assert all(np.array_equal(getattr(one, f), getattr(chunks, f)) for f in Footfall.__slots__)
+    assert h.state == "finished" and h.start_sample == 0 and max(held) < 5000
+    assert np.diff(one.sample).min() > 0 and one.stride.tolist() == list(range(len(one)))
+    for f in ("t_s", "x_m", "y_m", "z_m", "yaw_rad"):
+        assert np.isfinite(getattr(one, f)).all(), f
+    # after the corruption the walk's footfalls come as they come without it
+    late = clean.t_s > rec.t_s[clean_from] + 2.0
+    assert abs(np.sum(one.t_s > rec.t_s[clean_from] + 2.0) - late.sum()) <= 1
+    assert late.sum() >= 5
+
+
+@pytest.mark.parametrize("args", [
+    ("1.0", [0, 0, 0], [0, 0, 9.8]), (None, [0, 0, 0], [0, 0, 9.8]),
+    (True, [0, 0, 0], [0, 0, 9.8]), (1.0, "abc", [0, 0, 9.8]), (1.0, None, [0, 0, 9.8]),
+    (1.0, [0, 0], [0, 0, 9.8]), (1.0, [0, 0, 0, 0], [0, 0, 9.8]),
+    (1.0, [None, 0, 0], [0, 0, 9.8]), (1.0, [0, 0, 0], ["0", "0", "9.8"]),
+    (1.0, [0, 0, 0], np.zeros((1, 3))), (1.0, [0, 0, [0]], [0, 0, 9.8]),
+    (1.0, [0, 0, 0], [0, 0, 9.8], "yes"), (1.0, [0, 0, 0], [0, 0, 9.8], None),
+])
+def test_what_is_not_numbers_is_a_callers_mistake_and_changes_nothing(args: tuple) -> None:
+    t, gyro, accel = _standstill_then_steps()
+    want, _ = _streamed(t, gyro, accel, "one")
+    st, out = FootPdrStream(), []
+    for k in range(len(t)):
+        out += st.push(t[k], gyro[k], accel[k])
+        if k in (5, 700):  # in the start attempt; tracking
+            before = st.health()
+            assert before.state == (WAITING if k == 5 else TRACKING)
+            with pytest.raises(ValueError, match=r"(t_s|gyro_rad_s|accel_m_s2|saturated) "):
+                st.push(*args)
+            assert st.health() == before
+    _assert_same(footfalls_of(out + st.finish()), want)
+    # numbers: ints and lists are samples
+    assert FootPdrStream().push(1, [0, 0, 0], (0, 0, 10)) == []
+    with pytest.raises(ValueError, match="gyro_rad_s is not an array of real numbers"):
+        FootPdrStream().push_many([0.0], [["0", "0", "0"]], [[0, 0, 9.8]])
