@@ -4,7 +4,8 @@
 project's sibling `../shared/data/foot`). CSV reading is excluded; the stance detector, the
 filter and the footfall extraction are timed. The compile (or cache load) time of the kernel
 is measured on the first call and printed, not counted. The live stream (`FootPdrStream`) is
-timed on the same walks, pushed in chunks of 100 samples and one sample at a time.
+timed on the same walks, pushed in chunks of 100 samples and one sample at a time (the best of
+N runs each, as the kernel; the NumPy filter runs once).
 """
 
 from __future__ import annotations
@@ -68,8 +69,8 @@ def _time_stream(recs: list, chunk: int, repeat: int) -> tuple[float, list]:
 def main(argv: list[str] | None = None) -> int:
     """Print samples/s of the kernel, the NumPy filter and the stream, their ratios, and
     whether they give the same footfalls."""
-    paths, repeat = bench_inputs("pdr", __doc__ or "", DEFAULT_DIR, "timed runs of the kernel",
-                                 argv)
+    paths, repeat = bench_inputs("pdr", __doc__ or "", DEFAULT_DIR,
+                                 "timed runs of the kernel and the stream", argv)
     recs = [read_imu_csv(p, lenient=True) for p in paths]
     n = sum(len(r) for r in recs)
     t0 = time.perf_counter()
@@ -78,8 +79,9 @@ def main(argv: list[str] | None = None) -> int:
     t_nb, res_nb = _time_all(paths, recs, zupt_filter, repeat)
     t_np, res_np = _time_all(paths, recs, zupt_filter_numpy, 1)
     _stream(recs[0], 100)  # the stream's own kernels compiled or loaded, not timed
+    _stream(recs[0], 1)  # push has one of its own
     t_many, res_many = _time_stream(recs, 100, repeat)
-    t_one, res_one = _time_stream(recs, 1, 1)
+    t_one, res_one = _time_stream(recs, 1, repeat)
     diff = max(float(np.abs(a.pos_m - b.pos_m).max()) for a, b in zip(res_nb, res_np, strict=True))
     same_ff = all(np.array_equal(a.footfalls.sample, b.footfalls.sample)
                   for a, b in zip(res_nb, res_np, strict=True))
