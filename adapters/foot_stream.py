@@ -18,18 +18,24 @@ import math
 from dataclasses import dataclass, replace
 
 import numpy as np
-from numba import njit
 
 from hde_link.core.types import real_number, shown
 from hde_link.io.imu_csv import MAX_ACCEL_M_S2, MAX_GYRO_RAD_S
 
 from .foot_pdr import DEFAULTS, Footfalls, PdrSettings, noise_variances, start_state, unit_hint
+from .foot_stream_kernel import (
+    ATTEMPT,
+    COUNTERS,
+    SCREEN,
+    STATE,
+    detect,
+    filter_due,
+    push_chunk,
+    push_one,
+)
 from .stance import (
     RUN_FINAL,
-    RUN_STATE,
     initial_standstill,
-    stance_runs,
-    stance_term,
     window_length,
 )
 from .zupt_kernel import zupt_filter_resume
@@ -128,11 +134,11 @@ class FootPdrStream:
         self._health = StreamHealth()
         s = settings
         self._fresh = _record(  # an attempt before its first sample
-            _ATTEMPT, first_out=-1, max_gap_s=self.max_gap_s, gyro_sq=s.stance_gyro_rad_s**2,
+            ATTEMPT, first_out=-1, max_gap_s=self.max_gap_s, gyro_sq=s.stance_gyro_rad_s**2,
             accel_sq=s.stance_accel_m_s2**2, zupt_lim=s.zupt_fraction**2,
             stance_min_s=s.stance_min_s, bias_max_s=s.bias_max_s, still_min_s=s.still_min_s)
-        self._state = np.zeros(1, _STATE)  # the kernels change it in place
-        self._state["screen"] = _record(_SCREEN, max_gap_s=self.max_gap_s,
+        self._state = np.zeros(1, STATE)  # the kernels change it in place
+        self._state["screen"] = _record(SCREEN, max_gap_s=self.max_gap_s,
                                         gyro_max_rad_s=MAX_GYRO_RAD_S,
                                         accel_max_m_s2=MAX_ACCEL_M_S2)
         self._state["attempt"] = self._fresh
@@ -155,7 +161,7 @@ class FootPdrStream:
         if self._health.state == FINISHED:
             self._health.after_finish += 1
             return []
-        if _push_one(t, gyro, accel, sat, self._state, *self._buf.arrays):
+        if push_one(t, gyro, accel, sat, self._state, *self._buf.arrays):
             return self._progress(False)
         return []
 
@@ -195,13 +201,13 @@ class FootPdrStream:
         sc, a = self._sc, self._a
         return replace(self._health, held_samples=int(a["rows"] - a["base"]),
                        samples=int(sc["samples"]), gap_time_s=float(sc["gap_time_s"]),
-                       **{name: int(sc[name]) for name in _COUNTERS})
+                       **{name: int(sc[name]) for name in COUNTERS})
 
     def _pushed(self, t: np.ndarray, gyro: np.ndarray, accel: np.ndarray, sat: np.ndarray,
                 at_end: bool) -> list[Footfall]:
         """Screen and take samples (at_end: and the one held), then act on them."""
         self._buf.make_room(self._a, len(t) + 1)
-        due = _push_chunk(t, gyro, accel, sat, at_end, self._state, *self._buf.arrays)
+        due = push_chunk(t, gyro, accel, sat, at_end, self._state, *self._buf.arrays)
         return self._progress(at_end) if due or at_end else []
 
     def _progress(self, at_end: bool) -> list[Footfall]:
@@ -213,7 +219,7 @@ class FootPdrStream:
             if a["n"] == 0:
                 if not self._new_track(at_end):
                     break
-                _detect(self._state, *self._buf.arrays, at_end)
+                detect(self._state, *self._buf.arrays, at_end)
             if not a["started"]:
                 failed_at = self._try_start(at_end)
                 if failed_at is not None:
@@ -307,7 +313,7 @@ class FootPdrStream:
 
 
 class _Buffer:
-    """The attempt's samples, row i holding sample off + i (`_ATTEMPT`), in four arrays as the
+    """The attempt's samples, row i holding sample off + i (`ATTEMPT`), in four arrays as the
     kernels take them: `cols` (t, tc, stat, csum; one spare row), `vecs` (gyro, accel),
     `flags` (sat, zupt), `events`. t: time as pushed s; tc: with gaps closed up s; stat: the
     stance statistic (NaN until final); csum[i]: its terms summed over the samples before
@@ -363,7 +369,7 @@ class _Filter:
     def advance(self, state: np.ndarray, buf: _Buffer, first: int) -> list[Footfall]:
         """Filter the samples whose updates are decided; the footfalls decided so far (sample
         indices offset by `first`, the attempt's first sample in the stream)."""
-        if not _filter_due(state):
+        if not filter_due(state):
             return []
         a = state[0]["attempt"]
         k0, k1, off = int(a["k_filt"]), int(a["run"][RUN_FINAL]), int(a["off"])
@@ -472,163 +478,3 @@ def _record(dtype: np.dtype, **fields: float) -> np.ndarray:
 
 _FLOAT = np.dtype(float)
 _MIN_ROWS = 1024  # the buffers' smallest size, samples
-# Samples whose updates are decided wait for the filter until a footfall is due or this many
-# are in: one kernel call per footfall rather than per sample when pushed one at a time.
-_FILTER_BATCH = 256
-_COUNTERS = ("invalid", "time_not_increasing", "duplicates", "time_outliers", "gaps")
-# The screening state: the last sample taken and the one held (the sample after a gap, until
-# the next confirms its time), each t s, gyro, accel, saturated; counters; bounds.
-_SCREEN = np.dtype([
-    ("has_last", np.bool_), ("last", np.float64, (8,)),
-    ("has_held", np.bool_), ("held", np.float64, (8,)),
-    ("samples", np.int64), *((name, np.int64) for name in _COUNTERS),
-    ("gap_time_s", np.float64),
-    ("max_gap_s", np.float64), ("gyro_max_rad_s", np.float64), ("accel_max_m_s2", np.float64)])
-# A start attempt (then the track): sample indices count from its first sample. rows: taken;
-# off: the sample in the buffers' row 0; base: the first held (the filter's row 0); summed:
-# read by the detector (times closed up, running sums); k_stat: statistic final; first_out:
-# the first out of stance (-1: none yet); events: footfalls decided; k_filt: the next to
-# filter; t_last, lost_s: the last time read and the time gaps closed up, s; n: the stance
-# window, samples (0 until the step is known); then the settings the kernels read (gyro_sq,
-# accel_sq: the stance scales squared; zupt_lim: zupt_fraction squared)
-_ATTEMPT = np.dtype([
-    ("rows", np.int64), ("off", np.int64), ("base", np.int64), ("summed", np.int64),
-    ("k_stat", np.int64), ("first_out", np.int64), ("events", np.int64),
-    ("started", np.bool_), ("k_filt", np.int64), ("t_last", np.float64),
-    ("lost_s", np.float64), *RUN_STATE, ("n", np.int64), ("step_s", np.float64),
-    ("max_gap_s", np.float64), ("gyro_sq", np.float64), ("accel_sq", np.float64),
-    ("zupt_lim", np.float64), ("stance_min_s", np.float64), ("bias_max_s", np.float64),
-    ("still_min_s", np.float64)])
-_STATE = np.dtype([("screen", _SCREEN), ("attempt", _ATTEMPT)])
-
-
-@njit(cache=True)
-def _push_one(t_s, gyro, accel, saturated, state, cols, vecs, flags, events):
-    """Screen one sample, take it into the buffers, run the detector over it; whether the
-    Python side has something to do (`_due`)."""
-    row = np.empty(8)
-    row[0], row[1:4], row[4:7], row[7] = t_s, gyro, accel, saturated
-    _screen(row, state[0].screen, state[0].attempt, cols[0], vecs, flags[0])
-    return _detected(state, cols, vecs, flags, events, False)
-
-
-@njit(cache=True)
-def _push_chunk(t_s, gyro, accel, saturated, at_end, state, cols, vecs, flags, events):
-    """`_push_one` for N samples; at_end: the held sample is taken too, every statistic
-    decided."""
-    sc, a = state[0].screen, state[0].attempt
-    row = np.empty(8)
-    for i in range(len(t_s)):
-        row[0], row[1:4], row[4:7], row[7] = t_s[i], gyro[i], accel[i], saturated[i]
-        _screen(row, sc, a, cols[0], vecs, flags[0])
-    if at_end and sc.has_held:
-        sc.has_held = False
-        _take(sc.held.copy(), sc, a, cols[0], vecs, flags[0])
-    return _detected(state, cols, vecs, flags, events, at_end)
-
-
-@njit(cache=True)
-def _screen(row, sc, a, t, vecs, sat):
-    """Check a sample (t, gyro, accel, saturated) against the last one taken: take it, hold
-    it (after a gap, until the next confirms its time) or drop it and count why."""
-    ok = abs(row[0]) < np.inf
-    for j in range(1, 7):
-        ok = ok and abs(row[j]) <= (sc.gyro_max_rad_s if j < 4 else sc.accel_max_m_s2)
-    if not ok:
-        sc.invalid += 1
-        return
-    latest = sc.held if sc.has_held else sc.last
-    if (sc.has_held or sc.has_last) and row[0] == latest[0] \
-            and (row[1:7] == latest[1:7]).all():
-        sc.duplicates += 1
-        return
-    if sc.has_last and row[0] <= sc.last[0]:
-        sc.time_not_increasing += 1
-        return
-    if sc.has_held:
-        sc.has_held = False
-        if row[0] <= sc.held[0]:
-            sc.time_outliers += 1
-        else:
-            _take(sc.held.copy(), sc, a, t, vecs, sat)
-    if sc.has_last and row[0] - sc.last[0] > sc.max_gap_s:
-        sc.has_held = True
-        sc.held[:] = row
-        return
-    _take(row, sc, a, t, vecs, sat)
-
-
-@njit(cache=True)
-def _take(row, sc, a, t, vecs, sat):
-    """Take a sample into the buffers' next row; it is the last taken; a gap before it is
-    counted."""
-    if sc.has_last and row[0] - sc.last[0] > sc.max_gap_s:
-        sc.gaps += 1
-        sc.gap_time_s += row[0] - sc.last[0]
-    sc.has_last = True
-    sc.last[:] = row
-    sc.samples += 1
-    i = a.rows - a.off
-    t[i], vecs[0, i], vecs[1, i], sat[i] = row[0], row[1:4], row[4:7], row[7] > 0
-    a.rows += 1
-
-
-@njit(cache=True)
-def _detected(state, cols, vecs, flags, events, at_end):
-    """Run the detector over the samples taken (once the window is known); `_due`."""
-    if state[0].attempt.n > 0:
-        _detect(state, cols, vecs, flags, events, at_end)
-    return _due(state, cols)
-
-
-@njit(cache=True)
-def _detect(state, cols, vecs, flags, events, at_end):
-    """The stance detector over the samples taken since the last call: times with gaps closed
-    up (a step over max_gap_s counts as one of step_s), the statistic's running sums, its
-    centred moving mean (`stance_mask`'s) where the window is in (everywhere at the end),
-    and `stance_runs`' phases, updates and footfalls."""
-    a = state[0].attempt
-    t, tc, stat, csum = cols[0], cols[1], cols[2], cols[3]
-    g, acc, zupt = vecs[0], vecs[1], flags[1]
-    off, n, half = a.off, a.n, a.n // 2
-    for k in range(a.summed, a.rows):
-        i = k - off
-        if k == 0:
-            a.t_last, csum[i] = t[i], 0.0
-        if t[i] - a.t_last > a.max_gap_s:
-            a.lost_s += t[i] - a.t_last - a.step_s
-        a.t_last, tc[i], stat[i], zupt[i] = t[i], t[i] - a.lost_s, np.nan, False
-        csum[i + 1] = csum[i] + stance_term(g[i, 0], g[i, 1], g[i, 2], acc[i, 0], acc[i, 1],
-                                            acc[i, 2], a.gyro_sq, a.accel_sq)
-    a.summed = a.rows
-    k1 = a.summed if at_end else max(a.k_stat, a.summed + half - n + 1)
-    for k in range(a.k_stat, k1):
-        lo, hi = max(k - half, 0), min(k - half + n, a.summed)
-        stat[k - off] = (csum[hi - off] - csum[lo - off]) / (hi - lo)
-        if a.first_out < 0 and not stat[k - off] < 1.0:
-            a.first_out = k
-    a.events += stance_runs(a.k_stat, k1, off, stat, tc, zupt, a.run, a.run_f, a.zupt_lim,
-                            a.stance_min_s, a.bias_max_s, at_end, events[a.events:])
-    a.k_stat = k1
-
-
-@njit(cache=True)
-def _due(state, cols):
-    """Whether the Python side has something to do: the buffers are full, the attempt's first
-    still_min_s is in (its step counts the window), its start standstill may be decided
-    (its first stance ended or outlasted bias_max_s), the filter is due."""
-    a, t, tc = state[0].attempt, cols[0], cols[1]
-    if len(t) - 1 - (a.rows - a.off) < 2:
-        return True
-    if a.n == 0:  # row 0 is the attempt's first sample until the start
-        return a.rows >= 2 and t[a.rows - 1] - t[0] >= a.still_min_s
-    if not a.started:
-        return a.first_out >= 0 or tc[a.summed - 1] - tc[0] > a.bias_max_s
-    return _filter_due(state)
-
-
-@njit(cache=True)
-def _filter_due(state):
-    """A footfall is decided, or _FILTER_BATCH samples wait for the filter."""
-    a = state[0].attempt
-    return a.events > 0 or a.run[RUN_FINAL] - a.k_filt >= _FILTER_BATCH
