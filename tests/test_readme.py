@@ -10,18 +10,25 @@ from pathlib import Path
 README = Path(__file__).resolve().parents[1] / "README.md"
 
 
-def test_the_python_example_corrects_the_drift_as_the_readme_says() -> None:
+def _examples() -> list[tuple[list[float], list[float]]]:
+    """(numbers printed, numbers the README says it prints) of each Python example of its
+    From Python section."""
     text = README.read_text(encoding="utf-8")
-    code = re.search(r"## From Python.*?```python\n(.*?)```", text, re.S)
-    assert code is not None
-    out = io.StringIO()
-    with contextlib.redirect_stdout(out):
-        exec(compile(code.group(1), "README.md", "exec"), {})
-    printed = out.getvalue().strip()
-    said = re.search(r"prints `(.*?)`", text[code.end():], re.S)
-    assert said is not None
-    numbers = [float(v) for v in re.findall(r"\d+\.?\d*", printed)]
-    expected = [float(v) for v in re.findall(r"\d+\.?\d*", said.group(1))]
+    section = text[text.index("## From Python"):text.index("## Layout")]
+    found = []
+    for code in re.finditer(r"```python\n(.*?)```", section, re.S):
+        out = io.StringIO()
+        with contextlib.redirect_stdout(out):
+            exec(compile(code.group(1), "README.md", "exec"), {})
+        said = re.search(r"prints `(.*?)`", section[code.end():], re.S)
+        assert said is not None
+        found.append(([float(v) for v in re.findall(r"\d+\.?\d*", out.getvalue())],
+                      [float(v) for v in re.findall(r"\d+\.?\d*", said.group(1))]))
+    return found
+
+
+def test_the_python_examples_correct_the_drift_as_the_readme_says() -> None:
+    (numbers, expected), (foot, foot_expected) = _examples()
     # within a tenth of a degree and a few intervals of the README's (another CPU may
     # round the filter's sums otherwise); the drift is corrected either way
     assert len(numbers) == len(expected) == 5
@@ -29,6 +36,11 @@ def test_the_python_example_corrects_the_drift_as_the_readme_says() -> None:
                                                       strict=True))
     raw, corrected = numbers[:2]
     assert abs(raw - 1080) > 20 and abs(corrected - 1080) < 5
+    # the foot: footfalls, then the return error raw and corrected, m
+    assert len(foot) == len(foot_expected) == 3
+    assert all(abs(a - b) <= tol for a, b, tol in zip(foot, foot_expected, (2, 0.05, 0.05),
+                                                      strict=True))
+    assert foot[2] < foot[1] / 3
 
 
 def test_the_readme_lists_every_shipped_scenario_and_no_other() -> None:
