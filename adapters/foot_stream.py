@@ -75,7 +75,13 @@ class StreamHealth:
     """Dropped: a value not finite or beyond any sensor (|gyro| > 1000 rad/s,
     |accel| > 10000 m/s^2, the CSV reader's bounds)."""
     time_not_increasing: int = 0
-    """Dropped: a time at or before the last taken sample's, with other values."""
+    """Dropped: a time at or before the last taken sample's, with other values (but see
+    clock_resets)."""
+    clock_resets: int = 0
+    """Clocks set back: samples behind the last one taken, each after the one before, for
+    CLOCK_RESET_S (0.1 s; a device restarted, or the last time taken was corrupt). The
+    stream goes on with their clock shifted onto its own (the run's first samples are
+    dropped as time_not_increasing; footfall times are then on the shifted clock)."""
     duplicates: int = 0
     """Dropped: exact copies of the sample before."""
     time_outliers: int = 0
@@ -140,7 +146,8 @@ class FootPdrStream:
         self._state = np.zeros(1, STATE)  # the kernels change it in place
         self._state["screen"] = _record(SCREEN, max_gap_s=self.max_gap_s,
                                         gyro_max_rad_s=MAX_GYRO_RAD_S,
-                                        accel_max_m_s2=MAX_ACCEL_M_S2)
+                                        accel_max_m_s2=MAX_ACCEL_M_S2, behind_first=-np.inf,
+                                        behind_last=-np.inf)
         self._state["attempt"] = self._fresh
         self._sc, self._a = self._state[0]["screen"], self._state[0]["attempt"]  # views
         self._buf = _Buffer(_MIN_ROWS)

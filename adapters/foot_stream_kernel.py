@@ -12,7 +12,12 @@ from .stance import RUN_FINAL, RUN_STATE, stance_runs, stance_term
 # Samples whose updates are decided wait for the filter until a footfall is due or this many
 # are in: one kernel call per footfall rather than per sample when pushed one at a time.
 FILTER_BATCH = 256
-COUNTERS = ("invalid", "time_not_increasing", "duplicates", "time_outliers", "gaps")
+COUNTERS = ("invalid", "time_not_increasing", "duplicates", "time_outliers", "gaps",
+            "clock_resets")
+#: Samples behind the last one taken, in order among themselves, for this long (s; the
+#: stance window) are a clock set back (a device restarted, or the time taken last was
+#: corrupt): the stream goes on on their clock, shifted onto its own.
+CLOCK_RESET_S = 0.1
 # The screening state: the last sample taken and the one held (the sample after a gap, until
 # the next confirms its time), each t s, gyro, accel, saturated; counters; bounds.
 SCREEN = np.dtype([
@@ -20,6 +25,7 @@ SCREEN = np.dtype([
     ("has_held", np.bool_), ("held", np.float64, (8,)),
     ("samples", np.int64), *((name, np.int64) for name in COUNTERS),
     ("gap_time_s", np.float64),
+    ("behind_first", np.float64), ("behind_last", np.float64), ("clock_offset_s", np.float64),
     ("max_gap_s", np.float64), ("gyro_max_rad_s", np.float64), ("accel_max_m_s2", np.float64)])
 # A start attempt (then the track): sample indices count from its first sample. rows: taken;
 # off: the sample in the buffers' row 0; base: the first held (the filter's row 0); summed:
@@ -68,6 +74,7 @@ def push_chunk(t_s, gyro, accel, saturated, at_end, state, cols, vecs, flags, ev
 def _screen(row, sc, a, t, vecs, sat):
     """Check a sample (t, gyro, accel, saturated) against the last one taken: take it, hold
     it (after a gap, until the next confirms its time) or drop it and count why."""
+    row[0] += sc.clock_offset_s
     ok = abs(row[0]) < np.inf
     for j in range(1, 7):
         ok = ok and abs(row[j]) <= (sc.gyro_max_rad_s if j < 4 else sc.accel_max_m_s2)
@@ -79,7 +86,8 @@ def _screen(row, sc, a, t, vecs, sat):
             and (row[1:7] == latest[1:7]).all():
         sc.duplicates += 1
         return
-    if sc.has_last and row[0] <= sc.last[0]:
+    # behind the last taken: dropped, unless it ends a clock set back (then shifted on)
+    if sc.has_last and row[0] <= sc.last[0] and not _clock_reset(row, sc):
         sc.time_not_increasing += 1
         return
     if sc.has_held:
@@ -93,6 +101,26 @@ def _screen(row, sc, a, t, vecs, sat):
         sc.held[:] = row
         return
     _take(row, sc, a, t, vecs, sat)
+
+
+@njit(cache=True)
+def _clock_reset(row, sc):
+    """Whether a sample behind the last one taken ends a run of such samples, each after the
+    one before, that spans CLOCK_RESET_S: a clock set back. Then the stream takes it on its
+    clock shifted onto the stream's (one ordinary step after the last taken: the samples of
+    the run before it are dropped, no time passes)."""
+    t_s, before = row[0], sc.behind_last
+    if not before < t_s <= before + sc.max_gap_s:
+        sc.behind_first = t_s  # a new run (the first behind, or not after the one before)
+    sc.behind_last = t_s
+    if t_s - sc.behind_first < CLOCK_RESET_S:
+        return False
+    shift = sc.last[0] + (t_s - before) - t_s  # the run's own step after the last taken
+    sc.clock_offset_s += shift
+    row[0] += shift
+    sc.behind_first = sc.behind_last = -np.inf
+    sc.clock_resets += 1
+    return True
 
 
 @njit(cache=True)

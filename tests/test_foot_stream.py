@@ -358,3 +358,54 @@ def test_what_is_not_numbers_is_a_callers_mistake_and_changes_nothing(args: tupl
     assert FootPdrStream().push(1, [0, 0, 0], (0, 0, 10)) == []
     with pytest.raises(ValueError, match="gyro_rad_s is not an array of real numbers"):
         FootPdrStream().push_many([0.0], [["0", "0", "0"]], [[0, 0, 9.8]])
+
+
+@needs_data
+@pytest.mark.parametrize("chunks", ["one", "random"])
+def test_a_clock_set_back_mid_walk_costs_its_first_tenth_of_a_second(chunks: str) -> None:
+    """The tracker restarts mid-walk and its clock goes back 100 s: after 0.1 s of samples
+    behind, the stream goes on with them, shifted onto its clock. The footfalls are those of
+    the walk without that 0.1 s (closed up: one ordinary step), not a walk that stops."""
+    rec = _rec("gdinav-33")
+    t, k = rec.t_s.copy(), len(rec.t_s) // 2
+    t[k:] -= 100.0
+    got, health = _streamed(t, rec.gyro_rad_s, rec.accel_m_s2, chunks)
+    m = int(np.searchsorted(rec.t_s[k:] - rec.t_s[k], 0.1))  # dropped: the run's first 0.1 s
+    keep = np.r_[0:k, k + m:len(t)]
+    shifted = rec.t_s[keep].copy()
+    shifted[k:] -= rec.t_s[k + m - 1] - rec.t_s[k - 1]
+    want, _ = _streamed(shifted, rec.gyro_rad_s[keep], rec.accel_m_s2[keep], "all")
+    assert health.clock_resets == 1 and health.time_not_increasing == m
+    _assert_same(got, want)
+    assert np.abs(got.t_s - want.t_s).max() < 1e-9
+    assert len(got) >= len(run_pdr(rec).footfalls) - 1 > 40
+
+
+@needs_data
+def test_two_corrupt_times_far_ahead_cost_a_tenth_of_a_second_not_the_walk() -> None:
+    """Two times 1000 s ahead in a row confirm each other as a gap; the true samples after
+    them are then behind, and after 0.1 s of them the clock is taken as set back."""
+    rec = _rec("gdinav-33")
+    t, k = rec.t_s.copy(), len(rec.t_s) // 2
+    t[k:k + 2] += 1000.0
+    got, health = _streamed(t, rec.gyro_rad_s, rec.accel_m_s2, "one")
+    clean, _ = _streamed(rec.t_s, rec.gyro_rad_s, rec.accel_m_s2, "one")
+    assert health.clock_resets == 1 and health.gaps == 1
+    assert len(got) >= len(clean) - 1
+    late = got.sample > k + 200
+    assert late.sum() > 15  # footfalls go on after it
+
+
+@needs_data
+def test_a_few_samples_behind_are_dropped_not_taken_for_a_clock_set_back() -> None:
+    rec = _rec("gdinav-33")
+    k = len(rec.t_s) // 2
+    step = float(np.median(np.diff(rec.t_s)))
+    late = rec.t_s[k] - 5.0 + step * np.arange(10)  # ten stale samples, in order, 0.045 s
+    t = np.insert(rec.t_s, k, late)
+    gyro = np.insert(rec.gyro_rad_s, k, rec.gyro_rad_s[k:k + 10], axis=0)
+    accel = np.insert(rec.accel_m_s2, k, rec.accel_m_s2[k:k + 10], axis=0)
+    got, health = _streamed(t, gyro, accel, "one")
+    clean, _ = _streamed(rec.t_s, rec.gyro_rad_s, rec.accel_m_s2, "one")
+    assert health.clock_resets == 0 and health.time_not_increasing == 10
+    _assert_same(got, clean)  # sample indices count samples taken: the stale ones are none
