@@ -48,7 +48,8 @@ FINISHED = "finished"
 @dataclass(frozen=True, slots=True)
 class Footfall:
     """One footfall, as a row of `Footfalls`: stride (0 = the start standstill), sample (its
-    index among the samples the stream took), t_s (its time as pushed, s), x_m, y_m, z_m
+    index among the samples the stream took), t_s (its time as pushed, s; after a clock set
+    back, shifted onto the stream's clock: `StreamHealth.clock_resets`), x_m, y_m, z_m
     (position, m, origin at the start standstill, z up), yaw_rad (foot rotation about the
     vertical since the start, unwrapped, counter-clockwise positive), saturated (samples
     pushed as saturated after the footfall before, up to this one)."""
@@ -322,10 +323,11 @@ class FootPdrStream:
 class _Buffer:
     """The attempt's samples, row i holding sample off + i (`ATTEMPT`), in four arrays as the
     kernels take them: `cols` (t, tc, stat, csum; one spare row), `vecs` (gyro, accel),
-    `flags` (sat, zupt), `events`. t: time as pushed s; tc: with gaps closed up s; stat: the
-    stance statistic (NaN until final); csum[i]: its terms summed over the samples before
-    (from the attempt's first); gyro rad/s, accel m/s^2 (rows, 3); sat: saturated; zupt: the
-    updates; events: the footfalls decided (sample indices, not rows)."""
+    `flags` (sat, zupt), `events`. t: time as pushed (shifted after a clock set back) s;
+    tc: with gaps closed up s; stat: the stance statistic (NaN until final); csum[i]: its
+    terms summed over the samples before (from the attempt's first); gyro rad/s, accel
+    m/s^2 (rows, 3); sat: saturated; zupt: the updates; events: the footfalls decided
+    (sample indices, not rows)."""
 
     def __init__(self, rows: int) -> None:
         self._alloc(rows)
