@@ -343,10 +343,10 @@ class _Buffer:
         """Room for `need` more samples: drop those no longer needed (before the filter's
         row 0 and the next statistic's window), grow or shrink to twice what is kept."""
         rows, off, cap = int(a["rows"]), int(a["off"]), len(self.t) - 1
-        if cap - (rows - off) >= need:
-            return
         keep = min(int(a["base"]), max(int(a["k_stat"]) - int(a["n"]) // 2, 0))
         kept, size = rows - keep, rows - keep + need
+        if cap - (rows - off) >= need and cap <= 4 * max(_MIN_ROWS, size):
+            return  # room enough, and not four times what is kept (after a burst)
         old, d = self.arrays, keep - off
         if not size <= cap <= 4 * size:
             self._alloc(max(_MIN_ROWS, 2 * size))
@@ -472,7 +472,7 @@ def _reals(name: str, x: object, bools: bool = False) -> np.ndarray:
         v = np.asarray(x)
     except ValueError:  # ragged
         raise ValueError(f"{name} is not an array of real numbers ({shown(x)})") from None
-    if v.dtype.kind not in ("iufb" if bools else "iuf"):
+    if v.dtype.kind not in ("iufb" if bools else "iuf") or v.ndim == 0:
         raise ValueError(f"{name} is not an array of real numbers ({shown(x)})")
     return v.astype(float, copy=False)
 

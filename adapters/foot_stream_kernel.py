@@ -110,7 +110,7 @@ def _clock_reset(row, sc):
     clock shifted onto the stream's (one ordinary step after the last taken: the samples of
     the run before it are dropped, no time passes)."""
     t_s, before = row[0], sc.behind_last
-    if not before < t_s <= before + sc.max_gap_s:
+    if not before <= t_s <= before + sc.max_gap_s:  # a repeated stamp (coarse) goes on
         sc.behind_first = t_s  # a new run (the first behind, or not after the one before)
     sc.behind_last = t_s
     if t_s - sc.behind_first < CLOCK_RESET_S:
@@ -130,6 +130,7 @@ def _take(row, sc, a, t, vecs, sat):
     if sc.has_last and row[0] - sc.last[0] > sc.max_gap_s:
         sc.gaps += 1
         sc.gap_time_s += row[0] - sc.last[0]
+    sc.behind_first = sc.behind_last = -np.inf  # a sample taken ends a run behind
     sc.has_last = True
     sc.last[:] = row
     sc.samples += 1

@@ -409,3 +409,56 @@ def test_a_few_samples_behind_are_dropped_not_taken_for_a_clock_set_back() -> No
     clean, _ = _streamed(rec.t_s, rec.gyro_rad_s, rec.accel_m_s2, "one")
     assert health.clock_resets == 0 and health.time_not_increasing == 10
     _assert_same(got, clean)  # sample indices count samples taken: the stale ones are none
+
+
+@needs_data
+def test_repeated_stamps_are_dropped_not_taken_for_a_clock_set_back() -> None:
+    """Every 8th stamp repeats the one before (a coarse or stuttering clock): those samples
+    are dropped, as if never pushed; no run of them is taken for a clock set back."""
+    rec = _rec("gdinav-33")
+    t = rec.t_s.copy()
+    rep = np.arange(8, len(t), 8)
+    t[rep] = t[rep - 1]
+    got, health = _streamed(t, rec.gyro_rad_s, rec.accel_m_s2, "one")
+    keep = np.setdiff1d(np.arange(len(t)), rep)
+    want, _ = _streamed(t[keep], rec.gyro_rad_s[keep], rec.accel_m_s2[keep], "all")
+    assert health.clock_resets == 0 and health.time_not_increasing == len(rep)
+    _assert_same(got, want)
+
+
+@needs_data
+def test_a_clock_set_back_is_found_also_with_coarse_stamps_after_it() -> None:
+    """The tracker restarts and its new clock has 10 ms stamps at 200 Hz (every other one
+    repeated): the run behind goes on over the repeats, the clock is reset once, and the
+    walk goes on (before, the repeats broke every run and all later samples were dropped)."""
+    rec = _rec("gdinav-33")
+    t, k = rec.t_s.copy(), len(rec.t_s) // 2
+    t[k:] = np.floor((t[k:] - 100.0) * 100.0) / 100.0
+    got, health = _streamed(t, rec.gyro_rad_s, rec.accel_m_s2, "one")
+    clean, _ = _streamed(rec.t_s, rec.gyro_rad_s, rec.accel_m_s2, "one")
+    assert health.clock_resets == 1
+    assert len(got) >= len(clean) - 3 and got.sample[-1] > k + 2000
+
+
+@needs_data
+def test_the_buffers_shrink_after_a_burst() -> None:
+    """Twenty minutes pushed at once (a link catching up): once they are taken, the buffers
+    are sized for what is held again (at most four times it, or 4 x 1024 rows), not for the
+    burst, and live samples after it keep them so."""
+    rec = _rec("gdinav-33")
+    reps = 25  # the walk repeated, times shifted on: about 20 minutes
+    t = np.concatenate([rec.t_s + i * (rec.t_s[-1] - rec.t_s[0] + 0.005) for i in range(reps)])
+    gyro, accel = np.tile(rec.gyro_rad_s, (reps, 1)), np.tile(rec.accel_m_s2, (reps, 1))
+    st = FootPdrStream()
+    out = st.push_many(t[:-2000], gyro[:-2000], accel[:-2000])
+    assert len(out) > 20 * 40
+    assert len(st._buf.t) <= 4 * 1024 + 1  # noqa: SLF001 (the buffers' size: their memory)
+    for k in range(len(t) - 2000, len(t)):
+        st.push(t[k], gyro[k], accel[k])
+    assert len(st._buf.t) <= 4 * 1024 + 1  # noqa: SLF001
+    assert st.health().held_samples < 1024
+
+
+def test_a_scalar_time_to_push_many_is_a_valueerror() -> None:
+    with pytest.raises(ValueError, match="t_s is not an array of real numbers"):
+        FootPdrStream().push_many(1.0, np.zeros((1, 3)), np.zeros((1, 3)))
