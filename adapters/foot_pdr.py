@@ -104,7 +104,9 @@ class Footfalls:
     position in the navigation frame (z up, origin at the start), m. yaw_rad: foot
     rotation about the vertical since the start, rad (unwrapped, counter-clockwise
     positive). saturated: IMU samples at clipping since the previous footfall (that stride
-    may be wrong).
+    may be wrong). tc_s: its time with the gaps before it closed up (each one ordinary
+    step: the time the PDR integrated), s; the strides' durations are taken from it, so a
+    gap of an hour is no hour of drift (t_s when not given).
     """
 
     stride: np.ndarray
@@ -115,6 +117,7 @@ class Footfalls:
     z_m: np.ndarray
     yaw_rad: np.ndarray
     saturated: np.ndarray | None = None
+    tc_s: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         """Checks what the strides are made from: 1-D arrays of one length, strides
@@ -123,7 +126,10 @@ class Footfalls:
         n = len(np.atleast_1d(self.stride))
         if self.saturated is None:
             self.saturated = np.zeros(n, dtype=int)
-        for name in ("stride", "sample", "t_s", "x_m", "y_m", "z_m", "yaw_rad", "saturated"):
+        if self.tc_s is None:
+            self.tc_s = self.t_s
+        for name in ("stride", "sample", "t_s", "x_m", "y_m", "z_m", "yaw_rad", "saturated",
+                     "tc_s"):
             a = np.asarray(getattr(self, name))
             if a.ndim != 1 or len(a) != n or a.dtype.kind not in "fiub":
                 raise ValueError(f"{name}: {a.ndim}-D {a.dtype} of {a.size}: must be {n} real "
@@ -131,7 +137,7 @@ class Footfalls:
             if not np.isfinite(a).all():
                 raise ValueError(f"{name}: not finite at footfall {int(np.argmin(np.isfinite(a)))}")
             setattr(self, name, a)
-        for name in ("stride", "t_s"):
+        for name in ("stride", "t_s", "tc_s"):
             if not (np.diff(getattr(self, name)) > 0).all():
                 raise ValueError(f"{name}: must increase from footfall to footfall")
         if self.stride.dtype.kind not in "iu":
@@ -188,7 +194,7 @@ def run_pdr(rec: ImuRecording, settings: PdrSettings = DEFAULTS,
         np.zeros(0, dtype=int)
     ff = Footfalls(stride=np.arange(len(ends)), sample=ends, t_s=t_read[ends],
                    x_m=pos[ends, 0], y_m=pos[ends, 1], z_m=pos[ends, 2], yaw_rad=yaw[ends],
-                   saturated=sat)
+                   saturated=sat, tc_s=t[ends])
     return PdrResult(ff, pos, yaw, stance, zupt, bias, g, len(still), gaps, lost_s)
 
 
@@ -257,7 +263,8 @@ def _last_zupt_per_stance(stance: np.ndarray, zupt: np.ndarray) -> np.ndarray:
 
 def stride_geometry(footfalls: Footfalls, min_stride_m: float = DEFAULTS.min_stride_m
                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Per stride i = 1..n: (heading psi_i rad unwrapped, length L_i m, duration T_i s).
+    """Per stride i = 1..n: (heading psi_i rad unwrapped, length L_i m, duration T_i s, from
+    the closed-up times `tc_s`).
 
     psi_i = atan2 of the horizontal displacement from footfall i-1 to i; a stride shorter than
     min_stride_m keeps the previous heading (short strides before the first long one take
@@ -272,7 +279,7 @@ def stride_geometry(footfalls: Footfalls, min_stride_m: float = DEFAULTS.min_str
     for i, (h, L) in enumerate(zip(raw, length, strict=True)):
         prev = h if min_stride_m <= L else prev
         psi[i] = prev
-    return np.unwrap(psi), length, np.diff(footfalls.t_s)
+    return np.unwrap(psi), length, np.diff(footfalls.tc_s)
 
 
 def footfalls_to_intervals(footfalls: Footfalls, min_stride_m: float = DEFAULTS.min_stride_m

@@ -52,7 +52,8 @@ class Footfall:
     back, shifted onto the stream's clock: `StreamHealth.clock_resets`), x_m, y_m, z_m
     (position, m, origin at the start standstill, z up), yaw_rad (foot rotation about the
     vertical since the start, unwrapped, counter-clockwise positive), saturated (samples
-    pushed as saturated after the footfall before, up to this one)."""
+    pushed as saturated after the footfall before, up to this one), tc_s (its time with the
+    gaps closed up, s: `Footfalls.tc_s`)."""
 
     stride: int
     sample: int
@@ -62,6 +63,7 @@ class Footfall:
     z_m: float
     yaw_rad: float
     saturated: int
+    tc_s: float
 
 
 @dataclass
@@ -372,7 +374,8 @@ class _Filter:
         self.q, self.P, self.v, self.p = q0.copy(), np.diag(p0), np.zeros(3), np.zeros(3)
         self.yaw_raw, self.yaw_turns = 0.0, 0.0  # np.unwrap's state
         self.sat_count = int(buf.sat[0])  # saturated samples up to k_filt - 1
-        self.last_zupt = (0, 0.0, 0.0, 0.0, 0.0, self.sat_count, float(buf.t[0]))
+        self.last_zupt = (0, 0.0, 0.0, 0.0, 0.0, self.sat_count, float(buf.t[0]),
+                          float(buf.tc[0]))
         self.sat_footfall, self.strides = 0, 0
 
     def advance(self, state: np.ndarray, buf: _Buffer, first: int) -> list[Footfall]:
@@ -391,23 +394,23 @@ class _Filter:
             sat = buf.sat[sl].astype(int)
             sat[0] = 0  # row 0, the sample before, is counted in sat_count
             sat = _running_sum(self.sat_count, sat)
-            t = buf.t[sl]
+            t, tc = buf.t[sl], buf.tc[sl]
         out = []
         for f in buf.events[:int(a["events"])].tolist():
             if f >= k0:
                 r = f - k0 + 1
-                x, y, z, psi, n_sat, t_s = *pos[r], yaw[r - 1], int(sat[r]), t[r]
+                x, y, z, psi, n_sat, t_s, tc_s = *pos[r], yaw[r - 1], int(sat[r]), t[r], tc[r]
             else:
-                x, y, z, psi, n_sat, t_s = self.last_zupt[1:]
+                x, y, z, psi, n_sat, t_s, tc_s = self.last_zupt[1:]
             out.append(Footfall(self.strides, first + f, float(t_s), float(x), float(y),
-                                float(z), float(psi), n_sat - self.sat_footfall))
+                                float(z), float(psi), n_sat - self.sat_footfall, float(tc_s)))
             self.sat_footfall, self.strides = n_sat, self.strides + 1
         a["events"] = 0
         if k1 > k0:
             updates = np.flatnonzero(buf.zupt[sl][1:])
             if len(updates):
                 r = int(updates[-1]) + 1
-                self.last_zupt = (k0 + r - 1, *pos[r], yaw[r - 1], int(sat[r]), t[r])
+                self.last_zupt = (k0 + r - 1, *pos[r], yaw[r - 1], int(sat[r]), t[r], tc[r])
             self.sat_count = int(sat[-1])
             a["k_filt"], a["base"] = k1, k1 - 1
         return out

@@ -57,7 +57,7 @@ class StrideIntervals:
         if last is None:
             return []
         dx, dy = ff.x_m - last.x_m, ff.y_m - last.y_m
-        length, duration = math.hypot(dx, dy), ff.t_s - last.t_s
+        length, duration = math.hypot(dx, dy), ff.tc_s - last.tc_s  # gaps closed up
         if self.psi0_rad is None:
             self._waiting.append((ff, length, duration))
             if length < self.min_stride_m:

@@ -153,8 +153,9 @@ def pdr_notes(result: PdrResult, rec: ImuRecording) -> list[str]:
 
 
 def refused_stride(exc: IntervalRefusedError, footfalls: Footfalls, rec: ImuRecording) -> str:
-    """What to say of a stride the core refused (a time cell far off makes one last a
-    month): its number, the data row it ends at and why."""
+    """What to say of a stride the core refused (beyond its bounds: more than 1 km, which
+    a broken accelerometer can make; gaps in time are closed up, `Footfalls.tc_s`): its
+    number, the data row it ends at and why."""
     row = int(rec.file_row[footfalls.sample[np.searchsorted(footfalls.stride, exc.index)]])
     return f"stride {exc.index}, ending at data row {row}, is beyond any walker: {exc.why}"
 

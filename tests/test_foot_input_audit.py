@@ -162,15 +162,37 @@ def test_a_pdr_setting_beyond_any_gait_or_sensor_is_refused(key: str, value: obj
         PdrSettings(**{key: value})
 
 
-def test_a_stride_beyond_any_walker_names_the_stride_and_its_row(
-        tmp_path: Path, data_dir: Path) -> None:
+@pytest.mark.parametrize("late_s", [3600.0, 3e6])
+def test_a_gap_of_an_hour_or_a_month_is_no_drift_of_that_long(
+        tmp_path: Path, data_dir: Path, late_s: float) -> None:
+    """Samples from mid-walk on an hour (or the last one a month) late: the PDR closes the
+    gap up, and the stride over it lasts what the PDR integrated, not the gap (an hour of
+    the foot profile's drift turned the corrected heading by 157 deg after a day; a month
+    was refused as beyond any walker). The corrected track is the one without the gap."""
     lines = _walk_lines(data_dir)
-    far = len(lines) - 2  # the last sample, a month late: its stride lasts a month
-    path = _write(tmp_path / "late.imu.csv",
-                  _with_times(lines, lambda k, t: t + 3e6 if k == far else None))
-    with pytest.raises(InputError, match=r"late.imu.csv: stride \d+, ending at data row "
-                                         rf"{far}, is beyond any walker: duration_s"):
-        _replay(path)
+    at = len(lines) - 2 if late_s > 1e6 else 5000
+    clean = _replay(_write(tmp_path / "clean.imu.csv", lines))
+    track = _replay(_write(tmp_path / "late.imu.csv",
+                           _with_times(lines, lambda k, t: t + late_s if k >= at else None)))
+    assert any("1 gap(s) in time closed up by the PDR" in n for n in track.notes)
+    assert np.abs(np.degrees(track.heading_rad - clean.heading_rad)).max() < 0.5
+    assert np.hypot(track.x_m - clean.x_m, track.y_m - clean.y_m).max() < 0.1
+
+
+def test_a_stride_beyond_any_walker_names_the_stride_and_its_row(data_dir: Path) -> None:
+    """An accelerometer stuck at 3000 m/s^2 for 2 s makes a stride of 9 km: the core refuses
+    it, and the error names the stride and the data row it ends at."""
+    from hde_link.core import settings_for
+    from hde_link.replay_foot import replay_recording
+
+    rec = read_imu_csv(data_dir / "foot" / "gdinav-33.imu.csv", lenient=True)
+    accel, k = rec.accel_m_s2.copy(), len(rec.t_s) // 2
+    accel[k:k + 400] = [3000.0, 0.0, 9.8]
+    stuck = ImuRecording(rec.t_s, rec.gyro_rad_s, accel, file_row=rec.file_row)
+    with pytest.raises(InputError, match=r"x.imu.csv: stride \d+, ending at data row \d+, "
+                                         r"is beyond any walker: length_m 9\d{3}\.\d+ is "
+                                         r"outside 0 .. 1000"):
+        replay_recording(stuck, "x.imu.csv", settings_for("foot"))
 
 
 def test_a_slow_imu_is_replayed_with_a_note(tmp_path: Path, data_dir: Path) -> None:
@@ -270,7 +292,7 @@ def test_no_real_walk_has_a_gyro_spike(data_dir: Path) -> None:
         assert read_imu_csv(path, lenient=True).repairs["gyro_spikes"] == 0, path.name
 
 
-def test_eval_foot_names_a_refused_stride_and_notes_a_closed_gap(
+def test_eval_foot_notes_a_closed_gap_and_a_month_late_sample(
         tmp_path: Path, data_dir: Path, capsys: pytest.CaptureFixture[str]) -> None:
     lines = _walk_lines(data_dir)
     _write(tmp_path / "gap.imu.csv",
@@ -279,12 +301,11 @@ def test_eval_foot_names_a_refused_stride_and_notes_a_closed_gap(
     assert ("gap: IMU samples repaired or found: 1 x dropouts (steps over 2.5 median steps: "
             "samples missed, kept); 1 x gaps; 1 gap(s) in time closed up by the PDR (5 s in "
             "all)") in capsys.readouterr().out
-    far = len(lines) - 2
+    far = len(lines) - 2  # the last sample a month late: closed up, no month of drift
     _write(tmp_path / "late.imu.csv", _with_times(lines, lambda k, t: t + 3e6 if k == far
                                                   else None))
-    assert main(["eval", "foot", str(tmp_path)]) == 2
-    assert re.search(rf"late.imu.csv: stride \d+, ending at data row {far}, is beyond any "
-                     "walker: duration_s", capsys.readouterr().err)
+    assert main(["eval", "foot", str(tmp_path)]) == 0
+    assert "late: IMU samples repaired or found" in capsys.readouterr().out
 
 
 @pytest.mark.parametrize(("rows", "outliers"), [((0,), 1), ((5000, 5001), 2), ((1, 2, 3), 3)])

@@ -118,7 +118,7 @@ def test_a_bad_sample_changes_nothing_but_a_counter() -> None:
 
 
 def _footfalls(xy: list[tuple[float, float]]) -> list[Footfall]:
-    return [Footfall(i, 10 * i, 0.5 * i, x, y, 0.0, 0.0, 0) for i, (x, y) in enumerate(xy)]
+    return [Footfall(i, 10 * i, 0.5 * i, x, y, 0.0, 0.0, 0, 0.5 * i) for i, (x, y) in enumerate(xy)]
 
 
 @pytest.mark.parametrize("xy", [
@@ -153,7 +153,8 @@ def test_a_stride_the_core_refuses_is_counted_and_keeps_the_last_correction() ->
     last, before = out[-1].pose, tracker.health().core
     offset = last.heading_rad - last.raw_heading_rad
     assert abs(offset) > 1e-3  # the walk was corrected
-    ff = Footfall(out[-1].stride + 1, out[-1].sample + 200, out[-1].t_s + 3e6, 0, 0, 0, 0, 0)
+    ff = Footfall(out[-1].stride + 1, out[-1].sample + 200, out[-1].t_s + 3e6, 0, 0, 0, 0, 0,
+                  out[-1].t_s + 3e6)
     month = Stride(ff, Interval(ff.stride, 3e6, 0.1, 0.7), last.raw_heading_rad + 0.1)
     got = tracker._apply([month])  # noqa: SLF001 (a time a month late: beyond the core)
     pose = got[0].pose
@@ -198,3 +199,21 @@ def test_a_simulated_walkers_stream_sample_by_sample_is_replays_track() -> None:
     assert imu is not None
     clean = ImuRecording(imu.t_s[keep], imu.gyro_rad_s[keep], imu.accel_m_s2[keep])
     _assert_replayed(got, replay_recording(clean, "t", FOOT.core, FOOT.pdr))
+
+
+@needs_data
+def test_an_hours_gap_live_is_no_hour_of_drift() -> None:
+    """The link lost for an hour mid-walk: the stride over the gap lasts what the PDR
+    integrated, live as in replay, so the corrected track is the one without the gap (an
+    hour of the foot profile's drift on that stride turned it 1.7 m off)."""
+    rec = _rec("gdinav-33")
+    t = rec.t_s.copy()
+    t[len(t) // 2:] += 3600.0
+    late = ImuRecording(t, rec.gyro_rad_s, rec.accel_m_s2, max_gap_s=rec.max_gap_s)
+    got, tracker = _live(late)
+    clean, _ = _live(rec)
+    assert tracker.health().pdr.gaps == 1
+    for a, b in zip(got, clean, strict=True):
+        assert abs(a.pose.heading_rad - b.pose.heading_rad) < np.radians(0.5)
+        assert np.hypot(a.pose.x_m - b.pose.x_m, a.pose.y_m - b.pose.y_m) < 0.1
+    _assert_replayed(got, replay_recording(late, "late", FOOT.core, FOOT.pdr))
