@@ -142,7 +142,7 @@ class FootTracker:
         out = self._corrected(self._stream.finish()) + self._apply(self._strides.finish())
         f = self._first
         if self._core is None and f is not None:
-            self._core = Corrector(self.settings)  # said once: finish again adds nothing
+            self._first = None  # given once: a second finish gives nothing
             out.append(CorrectedFootfall(f.stride, f.sample, f.t_s,
                                          Pose(0.0, 0.0, f.x_m, f.y_m, f.x_m, f.y_m)))
         return out
