@@ -15,7 +15,7 @@ from hde_link.adapters.foot_pdr import PdrSettings, dead_reckon, run_pdr
 
 from hde_link.cli import main
 from hde_link.io.errors import InputError
-from hde_link.io.imu_csv import ImuRecording, read_imu_csv
+from hde_link.io.imu_csv import ImuRecording, read_imu_csv, reading_notes
 from hde_link.replay_foot import replay_imu_csv
 
 HEADER = "t_s,gx_rad_s,gy_rad_s,gz_rad_s,ax_m_s2,ay_m_s2,az_m_s2"
@@ -365,6 +365,9 @@ def test_a_clock_gone_back_for_good_ends_the_recording_and_a_run_of_outliers_is_
     rec = read_imu_csv(path, lenient=True)  # what follows may be another recording: cut
     assert len(rec) == reset and rec.t_s[0] == 0.0
     assert rec.repairs["after_clock_reset"] == n - reset and rec.repairs["time_outliers"] == 0
+    assert f"{n - reset} x after clock reset (from where the clock went back for good: not " \
+        "read; a second recording, or the tracker restarted? Replay them as a file of their " \
+        "own)" in reading_notes(rec)[0]
     back = _write(tmp_path / "b.imu.csv", _with_times(  # back by 1 s: 200 samples behind
         lines, lambda k, t: t - 1.0 if k >= reset else None))
     rec = read_imu_csv(back, lenient=True)

@@ -170,7 +170,10 @@ def unit_scale(quantity: str, unit: str, table: dict[str, float]) -> float:
 
 
 #: repairs whose key alone says too little to a user
-_SAID = {"dropouts": "dropouts (steps over 2.5 median steps: samples missed, kept)"}
+_SAID = {"dropouts": "dropouts (steps over 2.5 median steps: samples missed, kept)",
+         "after_clock_reset": "after clock reset (from where the clock went back for good: "
+                              "not read; a second recording, or the tracker restarted? "
+                              "Replay them as a file of their own)"}
 
 
 def reading_notes(rec: ImuRecording) -> list[str]:
