@@ -40,11 +40,7 @@ def check_output(option: str, path: Path, others: tuple[tuple[str, Path], ...] =
                          f"in {suffix}: it would be overwritten")
     if path.is_dir():
         raise ValueError(f"{option}: {path} is a folder; give a file name")
-    folder = path.parent
-    while not folder.exists() and folder != folder.parent:
-        folder = folder.parent
-    if not folder.is_dir():
-        raise ValueError(f"{option}: {folder} is a file, not a folder (for {path})")
+    check_output_folder(option, path.parent)
     for name, other in others:
         if path.resolve() == other.resolve():
             raise ValueError(f"{option}: {path} is {name} too: it would be overwritten")
