@@ -89,10 +89,67 @@ def _parse_odom(fields: list[str], lineno: int, path: str, log_fields: int) -> P
     return x, y, th, t
 
 
-def _jump(prev: Pose, cur: Pose) -> str | None:
-    """Why `cur` does not follow `prev` as wheel odometry does (`pose_jump`), or None."""
-    return pose_jump(cur[0] - prev[0], cur[1] - prev[1], cur[2] - prev[2],
-                     "the previous ODOM line")
+class PoseRows:
+    """Poses taken from a file, one record at a time, into an `OdomLog`, with the rule for
+    a pose that jumps from the last one taken (`pose_jump`; the CARMEN reader's and the
+    pose CSV reader's): strict, an `InputError` naming the line; lenient, the record is
+    skipped and counted, and a record that follows on from it (an odometry reset) is taken
+    as a restart, so a reset costs one record, not the rest.
+
+    path: the file, for messages. since: what a jump is from, for messages ("the previous
+    ODOM line"). timed: the records' times are trusted (they increase), so a step up to
+    MAX_SPEED_M_S times the time since the last pose is travel too (`pose_jump`'s dt_s).
+    """
+
+    def __init__(self, path: str, lenient: bool, since: str, timed: bool = False) -> None:
+        self.path, self.lenient, self.since, self.timed = path, lenient, since, timed
+        self.skips = SkipCounter()
+        # plain typed arrays, not lists of tuples: 8 bytes a number (millions of records)
+        self._cols = [array("d") for _ in range(4)]  # x, y, theta, t
+        self._index, self._file_lines, self._restart = array("q"), array("q"), array("b")
+        self._restart_from = array("d")  # x, y, theta of the skipped pose a restart follows
+        self.last: Pose | None = None
+        self._jumped: Pose | None = None  # the last pose skipped for a jump (lenient)
+
+    def _jump(self, prev: Pose, cur: Pose) -> str | None:
+        """Why `cur` does not follow `prev` as wheel odometry does, or None."""
+        dt_s = cur[3] - prev[3] if self.timed else 0.0
+        return pose_jump(cur[0] - prev[0], cur[1] - prev[1], cur[2] - prev[2], self.since,
+                         dt_s if 0.0 < dt_s <= MAX_DURATION_S else 0.0)
+
+    def add(self, cur: Pose, number: int, lineno: int) -> bool:
+        """Takes pose `cur`, record `number` (the output's index) on file line `lineno`;
+        False when it was skipped for a jump (lenient; counted in `skips`).
+
+        Raises InputError: a jump, when not lenient.
+        """
+        jump = self._jump(self.last, cur) if self.last is not None else None
+        if jump is not None and not self.lenient:
+            raise InputError(self.path, lineno, jump)
+        jumped = self._jumped
+        is_restart = jump is not None and jumped is not None and self._jump(jumped, cur) is None
+        if jump is not None and not is_restart:
+            self.skips.add(InputError(self.path, lineno, jump))
+            self._jumped = cur
+            return False
+        self._restart_from.extend(jumped[:3] if is_restart and jumped else (math.nan,) * 3)
+        self._jumped = None
+        self.last = cur
+        for col, v in zip(self._cols, cur, strict=True):
+            col.append(v)
+        self._restart.append(is_restart)
+        self._index.append(number)
+        self._file_lines.append(lineno)
+        return True
+
+    def log(self) -> OdomLog:
+        """The poses taken (at least one: `last` is not None)."""
+        x, y, theta, t = (np.frombuffer(c, dtype=np.float64) for c in self._cols)
+        return OdomLog(np.frombuffer(self._index, dtype=np.int64), x, y, theta, t, self.skips,
+                       np.frombuffer(self._file_lines, dtype=np.int64),
+                       restart=np.frombuffer(self._restart, dtype=np.int8).astype(bool),
+                       restart_from=np.frombuffer(self._restart_from,
+                                                  dtype=np.float64).reshape(-1, 3))
 
 
 def _odom_name(word: str) -> bool:
@@ -138,18 +195,11 @@ def read_carmen(path: str | Path, *, lenient: bool = False, strict_time: bool = 
         OSError: the file cannot be read.
     """
     name = str(path)
-    # plain typed arrays, not lists of tuples: 8 bytes a number (a log of millions of lines)
-    cols = [array("d") for _ in range(4)]  # x, y, theta, t
-    index, file_lines, restart = array("q"), array("q"), array("b")
-    restart_from = array("d")  # x, y, theta of the skipped line a restart goes on from
-    last: Pose | None = None
-    skips = SkipCounter()
+    rows = PoseRows(name, lenient, "the previous ODOM line")
+    skips = rows.skips
     odom_no = -1
     log_fields = 0  # fields of the first accepted ODOM line, up to ODOM_FIELDS
     longer: list[tuple[int, int]] = []  # (line, fields) of accepted lines with unknown fields
-    # lenient: the pose of the last line skipped for a jump; a line that follows on from it
-    # (an odometry reset) is taken as a restart, so one reset costs one line, not the rest
-    jumped: Pose | None = None
     with open(regular_file(path), "rb") as fh:
         for lineno, raw in enumerate(fh, start=1):
             codec = "utf-8-sig" if lineno == 1 else "utf-8"  # a BOM, as spreadsheets write
@@ -187,33 +237,15 @@ def read_carmen(path: str | Path, *, lenient: bool = False, strict_time: bool = 
                     raise
                 skips.add(err)
                 continue
-            jump = _jump(last, cur) if last is not None else None
-            if jump is not None and not lenient:
-                raise InputError(name, lineno, jump)
-            is_restart = jump is not None and jumped is not None and _jump(jumped, cur) is None
-            if jump is not None and not is_restart:
-                skips.add(InputError(name, lineno, jump))
-                jumped = cur
+            if not rows.add(cur, odom_no, lineno):
                 continue
-            restart_from.extend(jumped[:3] if is_restart and jumped else (math.nan,) * 3)
-            jumped = None
-            last = cur
             log_fields = log_fields or min(len(fields), ODOM_FIELDS)  # unknown ones aside
             if len(fields) > ODOM_FIELDS:
                 longer.append((lineno, len(fields)))
-            for col, v in zip(cols, cur, strict=True):
-                col.append(v)
-            restart.append(is_restart)
-            index.append(odom_no)
-            file_lines.append(lineno)
-    if last is None:
+    if rows.last is None:
         raise InputError(name, 0, f"no usable ODOM line in the file ({skips.report()})"
                          if skips.total else "no ODOM line in the file")
-    x, y, theta, t = (np.frombuffer(c, dtype=np.float64) for c in cols)
-    log = OdomLog(np.frombuffer(index, dtype=np.int64), x, y, theta, t, skips,
-                  np.frombuffer(file_lines, dtype=np.int64),
-                  restart=np.frombuffer(restart, dtype=np.int8).astype(bool),
-                  restart_from=np.frombuffer(restart_from, dtype=np.float64).reshape(-1, 3))
+    log = rows.log()
     log.notes = _check_time(log, strict_time, name)
     if longer:
         log.notes.append(f"{len(longer)} ODOM line(s) have more than the {ODOM_FIELDS} fields "
