@@ -12,7 +12,12 @@ from hde_link.adapters.gyro_drift import MAX_DRIFT_DEG_H
 from hde_link.adapters.wheel_odometry import MAX_TRACK_WIDTH_M, MIN_TRACK_WIDTH_M
 from hde_link.cli_args import between, drift_deg_h, positive_s, whole_number
 from hde_link.io.imu_csv import GYRO_UNITS_RAD_S, TIME_UNITS_S
-from hde_link.io.odometry_csv import MAX_METRES_PER_TICK, MIN_METRES_PER_TICK
+from hde_link.io.odometry_csv import (
+    MAX_COUNTER_BITS,
+    MAX_METRES_PER_TICK,
+    MIN_COUNTER_BITS,
+    MIN_METRES_PER_TICK,
+)
 from hde_link.io.sniff import FORMATS, guess_format
 from hde_link.profiles import profile_names
 from hde_link.progress import ProgressBar
@@ -30,7 +35,8 @@ FORMAT_OPTIONS = {
     "time_unit": ("imu-csv", "wheels", "speed-yaw"), "gyro_unit": ("imu-csv", "speed-yaw"),
     "accel_unit": ("imu-csv",), "max_gap_s": ("imu-csv",),
     "inject_gyro_drift_deg_h": ("imu-csv",), "seed": ("imu-csv",),
-    "track_width_m": ("wheels",), "wheel_totals": ("wheels",), "metres_per_tick": ("wheels",)}
+    "track_width_m": ("wheels",), "wheel_totals": ("wheels",), "metres_per_tick": ("wheels",),
+    "counter_bits": ("wheels",)}
 
 
 def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -84,13 +90,25 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
                         "differenced row to row. Both totals 0 after others are counters reset "
                         "(no travel); a total that jumps faster than any wheel (50 m/s, 5 m a "
                         "row: a wide counter's wrap) is an error, or with --lenient a dropped "
-                        "row; a slower jump (a 16-bit counter's wrap between rows a second "
-                        "apart) reads as travel: log faster than a wrap takes")
+                        "row; without --counter-bits, a slower jump (a 16-bit counter's wrap "
+                        "between rows a second apart) reads as travel: give it for counters "
+                        "that wrap")
     w.add_argument("--metres-per-tick", type=between(MIN_METRES_PER_TICK, MAX_METRES_PER_TICK,
                                                      "m"), metavar="M",
                    help="the wheel columns count encoder ticks of M metres (the wheel's "
                         "circumference over the ticks per turn; its radius, m, for wheel "
                         "angles in rad); default: they are metres")
+    w.add_argument("--counter-bits", type=counter_bits, metavar="N",
+                   help=f"with --wheel-totals: the wheel columns are N-bit counters "
+                        f"({MIN_COUNTER_BITS} .. {MAX_COUNTER_BITS}; 16 for an STM32 timer) "
+                        "that wrap: each wheel's difference of the counts, in ticks, is taken "
+                        "modulo 2**N into -2**(N-1) .. 2**(N-1)-1, then scaled by "
+                        "--metres-per-tick. A count is a whole number 0 .. 2**N-1, or read "
+                        "signed -2**(N-1) .. 2**(N-1)-1; others are bad rows. Counts in plain "
+                        "digits are exact at any N; written as decimals or with an exponent "
+                        "(65535.0) only up to 2**53. Both counts 0 after others are still a "
+                        "reset; a difference faster than any wheel after the unwrap is still "
+                        "an error")
     g = p.add_argument_group("imu-csv options")
     g.add_argument("--accel-unit", choices=("m/s2", "g"), help="default: m/s2")
     g.add_argument("--max-gap-s", type=positive_s, metavar="S", help="longest step between "
@@ -101,6 +119,18 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
     g.add_argument("--seed", type=whole_number, metavar="S",
                    help="seed of the injected drift, a whole number >= 0 (default: 0)")
     p.set_defaults(run=run_replay)
+
+
+def counter_bits(text: str) -> int:
+    """argparse type of --counter-bits: a whole number MIN_COUNTER_BITS .. MAX_COUNTER_BITS."""
+    try:
+        value = whole_number(text)
+    except argparse.ArgumentTypeError:
+        value = -1
+    if not MIN_COUNTER_BITS <= value <= MAX_COUNTER_BITS:
+        raise argparse.ArgumentTypeError(f"must be a whole number of bits, {MIN_COUNTER_BITS} "
+                                         f".. {MAX_COUNTER_BITS}, got {text!r}")
+    return value
 
 
 def _methods() -> tuple[str, ...]:

@@ -5,6 +5,7 @@ named or, leniently, dropped as if they never came."""
 from __future__ import annotations
 
 import math
+import re
 from pathlib import Path
 
 import numpy as np
@@ -629,3 +630,161 @@ def test_a_time_unit_that_does_not_fit_is_asked_about(tmp_path: Path) -> None:
     assert any(n.endswith("39 jumped ahead: is t_s in ms/us/ns, not s (--time-unit)?")
                for n in rec.notes), rec.notes
 
+
+
+# --counter-bits: wheel totals of encoder counters that wrap (a 16-bit STM32 timer's)
+# forwards, a quarter turn, backwards past the start (the left count goes below 0), a turn
+# back and on: in ticks of TICK_M, 0.1 s apart, each count wrapping at 16 bits several times
+WRAP_TICKS = ([(500, 501)] * 150 + [(-157, 157)] * 20 + [(-500, -499)] * 300
+              + [(157, -157)] * 20 + [(500, 500)] * 50)
+WRAP_START = (100, 65000)
+
+
+def _counts(ticks: list[tuple[int, int]], start: tuple[int, int], step_s: float = 0.1,
+            wrap: str = "none") -> list[tuple[str, str, str]]:
+    """(time, left, right) cells of each wheel's total count, the start row first; `wrap`:
+    "none" (the totals as they run), "unsigned" (modulo 2**16, 0 .. 65535) or "signed"
+    (-32768 .. 32767)."""
+    left, right = start
+    cells = []
+    for k in range(len(ticks) + 1):
+        if k:
+            left, right = left + ticks[k - 1][0], right + ticks[k - 1][1]
+        a, b = {"none": (left, right), "unsigned": (left % 2**16, right % 2**16),
+                "signed": ((left + 2**15) % 2**16 - 2**15, (right + 2**15) % 2**16 - 2**15)
+                }[wrap]
+        cells.append((repr(round(1000.0 + k * step_s, 6)), str(a), str(b)))
+    return cells
+
+
+def _same_motion(tmp_path: Path, got: Track, ticks: list[tuple[int, int]],
+                 start: tuple[int, int], step_s: float = 0.1) -> None:
+    """`got` is the track of the motion `ticks`: that of its ticks since the row before, and
+    its raw track that of its totals unwrapped. (Those, in metres, are differenced after
+    scaling: their travel is the same but for the last bits, some 1e-15 m, which the
+    corrected heading may take to 1e-4 rad and more; the raw track holds them.)"""
+    totals = _counts(ticks, start, step_s)
+    per_row = [(t, str(a), str(b)) for (t, _, _), (a, b) in zip(totals, [(0, 0), *ticks],
+                                                                  strict=True)]
+    _assert_same_track(got, _replay(str(_csv(tmp_path, "t.wheels.csv", "t_s,left_m,right_m",
+                                             per_row)),
+                                    "--track-width-m", "0.4", "--metres-per-tick", str(TICK_M)))
+    unwrapped = _replay(str(_csv(tmp_path, "u.wheels.csv", "t_s,left_m,right_m", totals)),
+                        *TOTALS_ARGV)
+    for name in ("raw_heading_rad", "raw_x_m", "raw_y_m"):
+        assert np.abs(getattr(got, name) - getattr(unwrapped, name)).max() < 1e-9, name
+
+
+@pytest.mark.parametrize("wrap", ["unsigned", "signed"])
+def test_16_bit_counters_that_wrap_both_ways_read_as_the_totals_they_count(
+        tmp_path: Path, wrap: str, capsys: pytest.CaptureFixture[str]) -> None:
+    """Each wheel's difference of the counts is taken modulo 2**16 into -32768 .. 32767:
+    the track is the motion's, the wheels reversing across 0 too."""
+    lefts = [int(a) for _, a, _ in _counts(WRAP_TICKS, WRAP_START)]
+    assert min(lefts) < 0 < max(lefts) and max(lefts) - min(lefts) > 2 * 2**16  # it wraps
+    path = _csv(tmp_path, "w.wheels.csv", "t_s,left_m,right_m",
+                _counts(WRAP_TICKS, WRAP_START, wrap=wrap))
+    got = _replay(str(path), *TOTALS_ARGV, "--counter-bits", "16")
+    _same_motion(tmp_path, got, WRAP_TICKS, WRAP_START)
+    assert got.distance_m[-1] > 20.0 and got.notes == []
+    # without the option the first wrap is a jump faster than any wheel (unsigned: the
+    # right count's past 65535, at row 2; signed: the left's past 32767), and a width that
+    # is not the counters' unwraps none of them
+    first = {"unsigned": "4: right_m is faster than any mover (-6.5035 m",
+             "signed": "68: left_m is faster than any mover (-6.5036 m"}[wrap]
+    for extra, said in (([], ": a jump in a total may be a counter wrap or reset"),
+                        (["--counter-bits", "32"], ": a jump in a total, unwrapped as 32-bit "
+                                                   "counts, may be a counter reset or a "
+                                                   "wrong --counter-bits")):
+        assert main(["replay", str(path), *TOTALS_ARGV, *extra]) == 2
+        assert f"{path}:{first} in 0.1 s; at most 50 m/s and 1000 m){said}\n" in \
+            capsys.readouterr().err, extra
+
+
+def test_a_wrap_between_rows_a_second_apart_is_unwrapped_not_read_as_travel(
+        tmp_path: Path) -> None:
+    """6.6 m backwards in a second passes for motion: without --counter-bits the wrap reads
+    as travel (the limit --wheel-totals names); with it, as the motion's."""
+    ticks = ([(5000, 5010)] * 30 + [(-1000, 1000)] * 2) * 3
+    path = _csv(tmp_path, "w.wheels.csv", "t_s,left_m,right_m",
+                _counts(ticks, (0, 0), step_s=1.0, wrap="unsigned"))
+    got = _replay(str(path), *TOTALS_ARGV, "--counter-bits", "16")
+    _same_motion(tmp_path, got, ticks, (0, 0), step_s=1.0)
+    silent = _replay(str(path), *TOTALS_ARGV)
+    assert abs(silent.raw_x_m[-1] - got.raw_x_m[-1]) > 10.0  # read, but wrong
+
+
+@pytest.mark.parametrize(("cell", "said"), [
+    ("65536", "left_m is no 16-bit count ('65536'; 0 .. 65535, or read signed -32768 .. "
+              "32767; --counter-bits)"),
+    ("-32769", "left_m is no 16-bit count ('-32769'; 0 .. 65535"),
+    ("123456789", "left_m is no 16-bit count ('123456789'"),
+    ("70000.0", "left_m is no 16-bit count ('70000.0'"),
+    ("12.5", "left_m is not a whole number of ticks ('12.5'; --counter-bits 16 reads counts)"),
+])
+def test_a_count_no_counter_holds_is_named_and_leniently_dropped(
+        tmp_path: Path, cell: str, said: str) -> None:
+    rows = _counts(WRAP_TICKS, WRAP_START, wrap="unsigned")
+    opts = OdometryCsvOptions(wheel_totals=True, metres_per_tick=TICK_M, counter_bits=16)
+    clean = read_odometry_csv(_csv(tmp_path, "c.wheels.csv", "t_s,left_m,right_m", rows),
+                              "wheels", track_width_m=0.4, options=opts)
+    at = 200  # data row 200, file line 202
+    rows[at] = (rows[at][0], cell, rows[at][2])
+    path = _csv(tmp_path, "b.wheels.csv", "t_s,left_m,right_m", rows)
+    with pytest.raises(InputError, match="^" + re.escape(f"{path}:{at + 2}: {said}")):
+        read_odometry_csv(path, "wheels", track_width_m=0.4, options=opts)
+    rec = read_odometry_csv(path, "wheels", track_width_m=0.4, lenient=True, options=opts)
+    assert rec.skips.total == 1 and at + 2 not in rec.file_line.tolist()
+    # the row after takes up its travel: the same total travel as the clean file's
+    assert np.abs(rec.values.sum(axis=0) - clean.values.sum(axis=0)).max() < 1e-9
+    assert not any("went on" in n for n in rec.notes)
+
+
+def test_counts_are_read_exactly_in_digits_at_64_bits_and_as_decimals_up_to_2_53(
+        tmp_path: Path) -> None:
+    """A 64-bit unsigned counter going back from 0 reads 2**64 - 1: exact in digits (float64
+    would make it 2**64); written as decimals or with an exponent, counts are whole numbers
+    and exact only up to 2**53, so a count beyond that so written is refused."""
+    top = 2**64 - 1
+    rows = ["t_s,left_m,right_m", "0.0,3,5", f"0.1,{top - 996},{top - 994}",  # -1000 ticks
+            f"0.2,{top},{top - 894}", "0.3,1000.0,106.0"]  # 996 and 100 on, then 1001 past 0
+    opts = OdometryCsvOptions(wheel_totals=True, metres_per_tick=TICK_M, counter_bits=64)
+    rec = read_odometry_csv(_write(tmp_path, "\n".join(rows) + "\n"), "wheels",
+                            track_width_m=0.4, options=opts)
+    assert (rec.values / TICK_M).round(6).tolist() == [[0, 0], [-1000, -1000],
+                                                       [996, 100], [1001, 1001]]
+    rows[4] = "0.3,1.8446744073709552e19,106.0"
+    path = _write(tmp_path, "\n".join(rows) + "\n")
+    with pytest.raises(InputError, match=re.escape(
+            f"{path}:5: left_m is not exact ('1.8446744073709552e19': a count over 2**53 "
+            "written as a decimal or with an exponent; write it in digits)")):
+        read_odometry_csv(path, "wheels", track_width_m=0.4, options=opts)
+
+
+def test_counter_bits_is_for_wheel_totals_of_8_to_64_bits(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    wheels = _csv(tmp_path, "d.wheels.csv", "t_s,left_m,right_m", _wheel_rows())
+    speed = _csv(tmp_path, "d.speed-yaw.csv", "t_s,speed_m_s,yaw_rate_rad_s",
+                 [(t, repr(v), repr(w)) for t, v, w in SPEED_YAW])
+    width = ["--track-width-m", "0.4"]
+    for argv, said in (
+            ([str(wheels), *width, "--counter-bits", "16"],
+             "counter_bits (--counter-bits): only with wheel_totals (--wheel-totals)"),
+            ([str(speed), "--counter-bits", "16"],
+             "--counter-bits: only for --format wheels (this input is speed-yaw)"),
+            *(([str(wheels), *width, "--wheel-totals", "--counter-bits", n],
+               f"argument --counter-bits: must be a whole number of bits, 8 .. 64, got {n!r}")
+              for n in ("7", "65", "16.0", "-16", "x", "1_6"))):
+        assert main(["replay", *argv]) == 2, argv
+        assert said in capsys.readouterr().err, argv
+    for bad in (7, 65, 0, 16.0, True):
+        with pytest.raises(ValueError, match=re.escape(
+                f"counter_bits: {bad!r} must be a whole number of bits, 8 .. 64")):
+            read_odometry_csv(wheels, "wheels", track_width_m=0.4, options=OdometryCsvOptions(
+                wheel_totals=True, counter_bits=bad))  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match=r"only with wheel_totals \(--wheel-totals\)"):
+        read_odometry_csv(wheels, "wheels", track_width_m=0.4,
+                          options=OdometryCsvOptions(counter_bits=16))
+    with pytest.raises(ValueError, match=r"counter_bits \(--wheel-totals, --metres-per-tick, "
+                                         r"--counter-bits\): only for a wheels CSV"):
+        read_odometry_csv(speed, "speed-yaw", options=OdometryCsvOptions(counter_bits=16))

@@ -10,7 +10,8 @@ The first row is the start: its values are the state at the start, not motion si
 Blank and `#` comment lines before the header are skipped; other columns are named in a
 note, not read. A base's own export maps onto these by `OdometryCsvOptions`: other column
 names, times in ms, us or ns, a yaw rate in deg/s, wheel totals (odometers, encoder counts
-since power-on) instead of travel since the row before, encoder ticks instead of metres.
+since power-on) instead of travel since the row before, encoder ticks instead of metres,
+counters of so many bits that wrap.
 """
 
 from __future__ import annotations
@@ -28,7 +29,13 @@ from hde_link.adapters.wheel_odometry import (
     is_gap,
     most_wheel_travel_m,
 )
-from hde_link.core.types import MAX_DPSI_RAD, MAX_DURATION_S, MAX_LENGTH_M, MAX_SPEED_M_S
+from hde_link.core.types import (
+    MAX_DPSI_RAD,
+    MAX_DURATION_S,
+    MAX_LENGTH_M,
+    MAX_SPEED_M_S,
+    shown,
+)
 from hde_link.io.errors import InputError, SkipCounter
 from hde_link.io.imu_csv import (
     GYRO_UNITS_RAD_S,
@@ -53,6 +60,11 @@ MAX_TURN_RATE_RAD_S = 2.0 * math.pi
 #: wheel's radius (metres per radian, for wheel angles); ticks per metre or per turn are
 #: far above it
 MIN_METRES_PER_TICK, MAX_METRES_PER_TICK = 1e-9, 10.0
+#: the widths a wheel counter that wraps may have, bits (an 8-bit one wraps at 256 ticks)
+MIN_COUNTER_BITS, MAX_COUNTER_BITS = 8, 64
+#: float64 holds every whole number up to this exactly: a count written as a decimal or
+#: with an exponent is exact up to it; one in plain digits is read exactly at any width
+EXACT_FLOAT_COUNT = 2**53
 #: Rows closer than this (s) are no odometry's (1 kHz at most): a time read in a wrong unit
 MIN_STEP_S = 1e-3
 #: what a wheel-total row beyond any mover may be, said after its reason
@@ -75,6 +87,14 @@ class OdometryCsvOptions:
         at the first row), differenced row to row, not travel since the row before.
     metres_per_tick: a wheels CSV's wheel columns count encoder ticks of this many metres
         (MIN_METRES_PER_TICK .. MAX_METRES_PER_TICK); None: they are metres.
+    counter_bits: with wheel_totals, the wheel columns are counters of this many bits
+        (MIN_COUNTER_BITS .. MAX_COUNTER_BITS) that wrap: each wheel's difference of the
+        counts (before metres_per_tick, the wrap is in ticks) is taken modulo 2**bits into
+        -2**(bits-1) .. 2**(bits-1) - 1, as an encoder driver does. A count is a whole
+        number 0 .. 2**bits - 1 (read unsigned) or -2**(bits-1) .. 2**(bits-1) - 1 (read
+        signed); in plain digits it is read exactly at any width, written as a decimal or
+        with an exponent (`65535.0`) only up to EXACT_FLOAT_COUNT (float64's whole numbers).
+        None: the totals do not wrap.
     """
 
     column_map: str | None = None
@@ -82,6 +102,7 @@ class OdometryCsvOptions:
     gyro_unit: str = "rad/s"
     wheel_totals: bool = False
     metres_per_tick: float | None = None
+    counter_bits: int | None = None
 
 
 @dataclass
@@ -133,7 +154,8 @@ def read_odometry_csv(path: str | Path, layout: str, *, track_width_m: float | N
     that does not increase or jumps ahead more than a week; a wheel travelling faster than
     MAX_SPEED_M_S (or more than MAX_LENGTH_M in a row; with wheel totals, a total jumping,
     as a counter wrap or reset does), a speed over MAX_SPEED_M_S, a turn over MAX_DPSI_RAD
-    in a row; a speed-yaw row more than MAX_HELD_S after the one before.
+    in a row; a speed-yaw row more than MAX_HELD_S after the one before; with counter bits,
+    a count that is not a whole number or not one of such a counter (signed or unsigned).
     With `lenient`, a bad row after the first is dropped and counted (its motion is lost;
     wheel totals after it are differenced from the row kept before it, or, where only that
     fits, from the dropped row's: a counter wrapped or reset there), except a time: a row
@@ -147,7 +169,8 @@ def read_odometry_csv(path: str | Path, layout: str, *, track_width_m: float | N
             a column twice, no row after the start, a file that is not UTF-8.
         OSError: the file cannot be read. ValueError: an unknown layout; a track width
             missing for "wheels" or given for "speed-yaw"; a bad column map or unit;
-            wheel totals or ticks for "speed-yaw", a yaw-rate unit for "wheels".
+            wheel totals, ticks or counter bits for "speed-yaw", a yaw-rate unit for
+            "wheels"; counter bits without wheel totals, or not 8 .. 64.
     """
     opts = options or OdometryCsvOptions()
     if layout not in LAYOUTS:
@@ -163,6 +186,13 @@ def read_odometry_csv(path: str | Path, layout: str, *, track_width_m: float | N
     scales = _scales(layout, opts)
     scaled = scales != (1.0, 1.0, 1.0)
     totals = opts.wheel_totals
+    bits = opts.counter_bits  # checked by _scales: wheel totals of counters that wrap
+    if bits:
+        # the counts are kept as read, whole ticks; their differences are unwrapped, then
+        # scaled; tick_m, half, wrap: the metres of a tick, 2**(bits-1), 2**bits
+        tick_m, half = scales[1], 2 ** (bits - 1)
+        wrap = 2 * half
+        scaled = False
     name = str(path)
     header, records = csv_with_columns(path, columns, f" (a {layout} CSV has "
                                                       f"{','.join(columns)}{_mapped(opts)})")
@@ -191,6 +221,10 @@ def read_odometry_csv(path: str | Path, layout: str, *, track_width_m: float | N
             t_s, a, b = finite_cells(cells, columns, idx, line, name)
             if scaled:
                 t_s, a, b = t_s * scales[0], a * scales[1], b * scales[2]
+            elif bits:
+                t_s *= scales[0]
+                a = _count(cells[idx[1]], a, columns[1], bits, line, name)
+                b = _count(cells[idx[2]], b, columns[2], bits, line, name)
             if (t_s, a, b) == kept:
                 copies += 1  # the logger wrote a record twice: dropping it loses nothing
                 continue
@@ -211,11 +245,16 @@ def read_odometry_csv(path: str | Path, layout: str, *, track_width_m: float | N
             if totals:  # the start, or across a clock set again or a reset, they are a state
                 da, db = (0.0, 0.0) if kept is None or restart or reset else (a - kept[1],
                                                                               b - kept[2])
+                if bits:  # ints: each difference modulo 2**bits, signed, then to metres
+                    da, db = (da + half) % wrap - half, (db + half) % wrap - half
+                    da, db = da * tick_m, db * tick_m
             problem = "" if kept is None else _motion_problem(layout, da, db, dt,
                                                               track_width_m, columns)
             wrapped = False
             if problem and dropped is not None:  # wheel totals after a row dropped for them
                 wa, wb = a - dropped[0], b - dropped[1]
+                if bits:
+                    wa, wb = (((d + half) % wrap - half) * tick_m for d in (wa, wb))
                 wrapped = not _motion_problem(layout, wa, wb, dt, track_width_m, columns)
                 if wrapped:  # they go on from it: a counter wrapped or was reset there
                     problem, da, db = "", wa, wb
@@ -223,6 +262,9 @@ def read_odometry_csv(path: str | Path, layout: str, *, track_width_m: float | N
                 if totals:
                     dropped = a, b
                 hint = TOTALS_HINT if totals else TRAVEL_HINT if layout == "wheels" else ""
+                if bits:
+                    hint = (f": a jump in a total, unwrapped as {bits}-bit counts, may be a "
+                            "counter reset or a wrong --counter-bits")
                 if opts.time_unit != "s" and layout == "wheels":  # the unit may be the cause
                     hint += f" (is {columns[0]} in {opts.time_unit}, --time-unit?)"
                 raise InputError(name, line, problem + hint)
@@ -282,9 +324,10 @@ def _scales(layout: str, opts: OdometryCsvOptions) -> tuple[float, float, float]
     """
     time_s = unit_scale("time", opts.time_unit, TIME_UNITS_S)
     if layout == "speed-yaw":
-        if opts.wheel_totals or opts.metres_per_tick is not None:
-            raise ValueError("wheel_totals, metres_per_tick (--wheel-totals, --metres-per-"
-                             "tick): only for a wheels CSV (this is speed-yaw)")
+        if opts.wheel_totals or opts.metres_per_tick is not None or opts.counter_bits is not None:
+            raise ValueError("wheel_totals, metres_per_tick, counter_bits (--wheel-totals, "
+                             "--metres-per-tick, --counter-bits): only for a wheels CSV (this "
+                             "is speed-yaw)")
         return time_s, 1.0, unit_scale("gyro", opts.gyro_unit, GYRO_UNITS_RAD_S)
     if opts.gyro_unit != "rad/s":
         raise ValueError("gyro_unit (--gyro-unit): only for a speed-yaw CSV's yaw rate "
@@ -293,7 +336,43 @@ def _scales(layout: str, opts: OdometryCsvOptions) -> tuple[float, float, float]
     if not MIN_METRES_PER_TICK <= tick_m <= MAX_METRES_PER_TICK:
         raise ValueError(f"metres_per_tick: {tick_m!r} must be {MIN_METRES_PER_TICK:g} .. "
                          f"{MAX_METRES_PER_TICK:g} m")
+    bits = opts.counter_bits
+    if bits is not None:
+        if type(bits) is not int or not MIN_COUNTER_BITS <= bits <= MAX_COUNTER_BITS:
+            raise ValueError(f"counter_bits: {bits!r} must be a whole number of bits, "
+                             f"{MIN_COUNTER_BITS} .. {MAX_COUNTER_BITS}")
+        if not opts.wheel_totals:
+            raise ValueError("counter_bits (--counter-bits): only with wheel_totals "
+                             "(--wheel-totals): a counter that wraps is a total, and travel "
+                             "since the row before does not wrap")
     return time_s, tick_m, tick_m
+
+
+def _count(cell: str, value: float, column: str, bits: int, line: int, name: str) -> int:
+    """A `bits`-bit counter's count, exactly: `cell` (a CSV cell, which `finite_cells`
+    read as the finite `value`) in plain digits, or else `value` when it is whole and at most
+    EXACT_FLOAT_COUNT; 0 .. 2**bits - 1 or, read signed, -2**(bits-1) .. 2**(bits-1) - 1.
+
+    Raises:
+        InputError: not a whole number, not exact, or out of both ranges (naming `column`).
+    """
+    try:
+        count = int(cell)  # digits: exact at any width (finite_cells refused `1_000`)
+    except ValueError:
+        if not value.is_integer():
+            raise InputError(name, line, f"{column} is not a whole number of ticks "
+                                         f"({shown(cell.strip())}; --counter-bits {bits} "
+                                         "reads counts)") from None
+        if abs(value) > EXACT_FLOAT_COUNT:
+            raise InputError(name, line, f"{column} is not exact ({shown(cell.strip())}: "
+                                         "a count over 2**53 written as a decimal or with an "
+                                         "exponent; write it in digits)") from None
+        count = int(value)
+    if not -(2 ** (bits - 1)) <= count < 2**bits:
+        raise InputError(name, line, f"{column} is no {bits}-bit count ({shown(cell.strip())}"
+                                     f"; 0 .. {2**bits - 1}, or read signed {-(2 ** (bits - 1))}"
+                                     f" .. {2 ** (bits - 1) - 1}; --counter-bits)")
+    return count
 
 
 def _mapped(opts: OdometryCsvOptions) -> str:
@@ -371,7 +450,8 @@ def _notes(layout: str, header: list[str], columns: tuple[str, ...], opts: Odome
         else:
             why = ("a wrong track width" + (" or --metres-per-tick" if opts.metres_per_tick
                                             else "")
-                   + (", or a wheel total that wrapped?" if opts.wheel_totals else "?"))
+                   + (", or a wrong --counter-bits?" if opts.counter_bits else
+                      ", or a wheel total that wrapped?" if opts.wheel_totals else "?"))
         notes.append(f"{fast_turns} row(s) turn faster than a full turn a second, which no "
                      f"wheeled base does: {why}")
     unused = unused_columns(header, columns)
