@@ -18,6 +18,7 @@ from hde_link.io.odometry_csv import (
     MIN_COUNTER_BITS,
     MIN_METRES_PER_TICK,
 )
+from hde_link.io.pose_csv import HEADING_UNITS_RAD
 from hde_link.io.sniff import FORMATS, guess_format
 from hde_link.profiles import profile_names
 from hde_link.progress import ProgressBar
@@ -28,11 +29,12 @@ if TYPE_CHECKING:
     from hde_link.replay import Track
 
 DEFAULT_PROFILE = {"carmen": "robot", "imu-csv": "foot", "intervals": "foot",
-                   "wheels": "robot", "speed-yaw": "segway"}
+                   "wheels": "robot", "speed-yaw": "segway", "poses": "robot"}
 #: the options of some formats only (by their argparse names), and those formats
 FORMAT_OPTIONS = {
-    "column_map": ("imu-csv", "wheels", "speed-yaw"),
-    "time_unit": ("imu-csv", "wheels", "speed-yaw"), "gyro_unit": ("imu-csv", "speed-yaw"),
+    "column_map": ("imu-csv", "wheels", "speed-yaw", "poses"),
+    "time_unit": ("imu-csv", "wheels", "speed-yaw", "poses"),
+    "gyro_unit": ("imu-csv", "speed-yaw"), "heading_unit": ("poses",),
     "accel_unit": ("imu-csv",), "max_gap_s": ("imu-csv",),
     "inject_gyro_drift_deg_h": ("imu-csv",), "seed": ("imu-csv",),
     "track_width_m": ("wheels",), "wheel_totals": ("wheels",), "metres_per_tick": ("wheels",),
@@ -42,7 +44,7 @@ FORMAT_OPTIONS = {
 def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser(
         "replay", help="correct a recorded file offline (CARMEN odometry, foot IMU CSV, "
-                       "intervals, wheel-odometry CSVs)",
+                       "intervals, wheel-odometry and pose CSVs)",
         description="Replay a recorded file through the same path as the live service. "
                     "Without --out, prints a summary. Errors in the file name the line.")
     p.add_argument("input", type=Path, metavar="INPUT", help="recorded file")
@@ -50,11 +52,12 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
                    "from the content: ODOM lines = carmen, a header naming t_s and gz_rad_s = "
                    "imu-csv, an index,t_s,dpsi_rad,length_m header = intervals, "
                    "t_s,left_m,right_m = wheels (each wheel's travel since the row before; "
-                   "needs --track-width-m), t_s,speed_m_s,yaw_rate_rad_s = speed-yaw; with "
+                   "needs --track-width-m), t_s,speed_m_s,yaw_rate_rad_s = speed-yaw, "
+                   "t_s,x_m,y_m,theta_rad = poses (odometry poses, as CARMEN's); with "
                    "--column-map, the names it gives, and the format whose fields it names)")
     p.add_argument("--profile", help=f"profile name ({', '.join(profile_names())}) or path of "
-                   "a .toml file (default: robot for carmen and wheels, segway for speed-yaw, "
-                   "foot for imu-csv and intervals)")
+                   "a .toml file (default: robot for carmen, wheels and poses, segway for "
+                   "speed-yaw, foot for imu-csv and intervals)")
     p.add_argument("--method", choices=_methods(), help="core method (default: the profile's)")
     p.add_argument("--out", type=Path, metavar="OUT.csv",
                    help="write the corrected track to this CSV (- for standard output): one "
@@ -67,14 +70,15 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
                    help="skip (and count) bad records instead of stopping at the first")
     p.add_argument("--strict-time", action="store_true",
                    help="carmen only: a timestamp going backwards, standing still or jumping "
-                   "ahead more than a week is an error (in IMU CSVs, intervals and wheel CSVs "
-                   "it always is, unless --lenient)")
-    c = p.add_argument_group("CSV layout and units (imu-csv, wheels, speed-yaw)")
+                   "ahead more than a week is an error (in IMU CSVs, intervals, wheel and pose "
+                   "CSVs it always is, unless --lenient)")
+    c = p.add_argument_group("CSV layout and units (imu-csv, wheels, speed-yaw, poses)")
     c.add_argument("--column-map", metavar="MAP",
                    help="the file's column of each field it names, the others keeping their "
                         "default names: imu-csv t,gx,gy,gz,ax,ay,az (t=time,gx=GyroX,...); "
                         "wheels t,left,right (t=stamp,left=l_enc,right=r_enc); speed-yaw "
-                        "t,speed,yaw_rate")
+                        "t,speed,yaw_rate; poses t,x,y and theta, or a quaternion's qz,qw "
+                        "(and qx,qy)")
     c.add_argument("--time-unit", choices=tuple(TIME_UNITS_S),
                    help="unit of t (default: s; ns for ROS stamps)")
     c.add_argument("--gyro-unit", choices=tuple(GYRO_UNITS_RAD_S),
@@ -109,6 +113,9 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
                         "(65535.0) only up to 2**53. Both counts 0 after others are still a "
                         "reset; a difference faster than any wheel after the unwrap is still "
                         "an error")
+    o = p.add_argument_group("poses options")
+    o.add_argument("--heading-unit", choices=tuple(HEADING_UNITS_RAD),
+                   help="of the theta column (default: rad)")
     g = p.add_argument_group("imu-csv options")
     g.add_argument("--accel-unit", choices=("m/s2", "g"), help="default: m/s2")
     g.add_argument("--max-gap-s", type=positive_s, metavar="S", help="longest step between "
@@ -177,6 +184,14 @@ def replay_file(path: Path, fmt: str | None = None, profile: str | None = None,
             track = replay_carmen(path, prof.core, interval_m=prof.intervals.interval_m,
                                   interval_deg=prof.intervals.interval_deg, lenient=lenient,
                                   strict_time=strict_time, progress=callback)
+        elif fmt == "poses":
+            from hde_link.io.pose_csv import PoseCsvOptions
+            from hde_link.replay import replay_pose_csv
+
+            track = replay_pose_csv(
+                path, prof.core, options=PoseCsvOptions(**given),  # type: ignore[arg-type]
+                interval_m=prof.intervals.interval_m, interval_deg=prof.intervals.interval_deg,
+                lenient=lenient, progress=callback)
         elif fmt == "intervals":
             from hde_link.replay import replay_intervals_csv
 
@@ -208,8 +223,9 @@ def replay_file(path: Path, fmt: str | None = None, profile: str | None = None,
 def profile_unit_note(fmt: str, prof: Profile) -> str:
     """A note when the profile's drift unit (per second or per metre) is not the one of
     `fmt`'s usual heading source, saying when it is right; "" when it is that one."""
-    why = {("carmen", "s"): "right for a log whose heading comes from a gyro (a Segway's); "
-                            "wheel odometry's heading drifts per metre (profile robot)",
+    gyro = ("whose heading comes from a gyro (a Segway's); wheel odometry's heading "
+            "drifts per metre (profile robot)")
+    why = {("carmen", "s"): f"right for a log {gyro}", ("poses", "s"): f"right for poses {gyro}",
            ("imu-csv", "m"): "a foot IMU's gyro drifts per second (profile foot)",
            ("wheels", "s"): "wheel odometry's heading drifts per metre (profile robot)",
            ("speed-yaw", "m"): "right where the yaw rate comes from the wheels; a gyro's "
@@ -229,7 +245,7 @@ def summary(track: Track, path: Path, fmt: str, profile: str, method: str) -> st
         records = f"{len(track.index)} ODOM lines, {dist:.1f} m travelled (raw odometry)"
     elif fmt == "intervals":
         records = f"{len(track.index) - 1} intervals, {dist:.1f} m travelled"
-    elif fmt in ("wheels", "speed-yaw"):
+    elif fmt in ("wheels", "speed-yaw", "poses"):
         records = f"{len(track.index)} rows, {dist:.1f} m travelled (raw odometry)"
     else:
         samples = f"{h.records} IMU samples -> " if h else ""

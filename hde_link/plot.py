@@ -88,7 +88,7 @@ def check_reference_beside(path: str | Path, fmt: str) -> None:
 #: How far a simulator's truth time may be from the record's, s (the files round to 0.1 ms)
 TRUTH_TIME_TOLERANCE_S = 1e-3
 #: formats whose records are a wheeled base's, numbered as a robot reference's odom_index
-ODOMETRY_FORMATS = ("carmen", "wheels", "speed-yaw")
+ODOMETRY_FORMATS = ("carmen", "wheels", "speed-yaw", "poses")
 
 
 def _reference_file(path: Path, fmt: str) -> tuple[Path, str] | None:

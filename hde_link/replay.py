@@ -16,7 +16,9 @@ from hde_link.io.carmen import read_carmen
 from hde_link.tracker import Health, Tracker
 
 if TYPE_CHECKING:
+    from hde_link.io.carmen import OdomLog
     from hde_link.io.odometry_csv import OdometryCsvOptions
+    from hde_link.io.pose_csv import PoseCsvOptions
 
 Progress = Callable[[int, int], None]
 CHUNK = 65536  # ODOM lines converted to Python floats at a time
@@ -65,6 +67,32 @@ def replay_carmen(path: str | Path, settings: Settings, *, interval_m: float = 0
             backwards or standing still when `strict_time`.
     """
     log = read_carmen(path, lenient=lenient, strict_time=strict_time)
+    return replay_poses(log, settings, interval_m=interval_m, interval_deg=interval_deg,
+                        progress=progress, records="ODOM line(s)")
+
+
+def replay_pose_csv(path: str | Path, settings: Settings, *,
+                    options: PoseCsvOptions | None = None, interval_m: float = 0.3,
+                    interval_deg: float = 15.0, lenient: bool = False,
+                    progress: Progress | None = None) -> Track:
+    """Replay a pose CSV (`hde_link.io.pose_csv`, its own names and units in `options`) as
+    a CARMEN log's poses; one row per row taken, `index` its 0-based data row.
+
+    Raises:
+        InputError: a bad row (see `read_pose_csv`), unless `lenient`.
+        ValueError: a bad option (`read_pose_csv`).
+    """
+    from hde_link.io.pose_csv import read_pose_csv
+
+    log = read_pose_csv(path, lenient=lenient, options=options)
+    return replay_poses(log, settings, interval_m=interval_m, interval_deg=interval_deg,
+                        progress=progress, records="row(s)")
+
+
+def replay_poses(log: OdomLog, settings: Settings, *, interval_m: float, interval_deg: float,
+                 progress: Progress | None, records: str) -> Track:
+    """Replay the poses of a file (`read_carmen`, `read_pose_csv`) through `PoseOdometry`
+    and a Tracker; one row per pose, `records` naming them in the notes."""
     n = len(log.x_m)
     psi0 = float(log.theta_rad[0])
     tracker = Tracker(settings, TravelIntervals(interval_m, interval_deg), psi0,
@@ -79,7 +107,7 @@ def replay_carmen(path: str | Path, settings: Settings, *, interval_m: float = 0
         xs, ys, ths, ts, index, restart = (a[start - 1:stop].tolist() for a in (
             log.x_m, log.y_m, log.theta_rad, log.t_s, log.line_index, log.restart))
         for k in range(1, stop - start + 1):
-            dt_s = min(max(ts[k] - ts[k - 1], 0.0), MAX_DURATION_S)  # noted by read_carmen
+            dt_s = min(max(ts[k] - ts[k - 1], 0.0), MAX_DURATION_S)  # noted by the reader
             if restart[k]:  # odometry reset (lenient): the jump to the skipped line's pose
                 odom.reset(*log.restart_from[start - 1 + k])  # is not travel, the step on is
             inc = odom.push(xs[k], ys[k], ths[k], dt_s)
@@ -94,8 +122,8 @@ def replay_carmen(path: str | Path, settings: Settings, *, interval_m: float = 0
     notes = [log.skips.report()] if log.skips.total else []
     if log.restart.any():
         first = int(log.file_line[int(np.argmax(log.restart))])
-        notes.append(f"odometry taken up again after a jump at {int(log.restart.sum())} ODOM "
-                     f"line(s), first at line {first} (the track continues without the jump)")
+        notes.append(f"odometry taken up again after a jump at {int(log.restart.sum())} "
+                     f"{records}, first at line {first} (the track continues without the jump)")
     notes += log.notes
     return Track(log.line_index, log.t_s, *cols, health=tracker.health, notes=notes)
 

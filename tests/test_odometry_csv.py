@@ -452,7 +452,8 @@ def test_a_column_map_field_the_format_has_not_is_named_with_those_it_has(
              "with FIELD in t, speed, yaw_rate (a speed-yaw CSV's fields)"),
             (["--track-width-m", "0.4", "--column-map", "left=l,gz=GyroZ"],
              "--column-map: fields left, gz are no one format's (imu-csv: t, gx, gy, gz, ax, "
-             "ay, az; wheels: t, left, right; speed-yaw: t, speed, yaw_rate)"),
+             "ay, az; wheels: t, left, right; speed-yaw: t, speed, yaw_rate; poses: t, x, y, "
+             "theta, qx, qy, qz, qw)"),
             (["--track-width-m", "0.4", "--column-map", "left=l_enc,right=l_enc"],
              "column map: left and right both read column 'l_enc'")):
         assert main(["replay", str(wheels), *argv]) == 2, argv
@@ -474,8 +475,8 @@ def test_an_option_of_another_format_is_refused(tmp_path: Path,
             ([str(wheels), "--track-width-m", "0.4", "--accel-unit", "g"],
              "--accel-unit: only for --format imu-csv (this input is wheels)"),
             ([str(wheels), "--format", "intervals", "--time-unit", "ms"],
-             "--time-unit: only for --format imu-csv or wheels or speed-yaw (this input is "
-             "intervals)"),
+             "--time-unit: only for --format imu-csv or wheels or speed-yaw or poses (this "
+             "input is intervals)"),
             ([str(wheels), "--track-width-m", "0.4", "--metres-per-tick", "4096"],
              "argument --metres-per-tick: must be between 1e-09 and 10 m, got '4096'")):
         assert main(["replay", *argv]) == 2, argv

@@ -97,8 +97,9 @@ class PoseRows:
     as a restart, so a reset costs one record, not the rest.
 
     path: the file, for messages. since: what a jump is from, for messages ("the previous
-    ODOM line"). timed: the records' times are trusted (they increase), so a step up to
-    MAX_SPEED_M_S times the time since the last pose is travel too (`pose_jump`'s dt_s).
+    ODOM line"). timed: the records' times are trusted where they increase (within a
+    week), so a step up to MAX_SPEED_M_S times the time since the last pose is travel too
+    (`pose_jump`'s dt_s).
     """
 
     def __init__(self, path: str, lenient: bool, since: str, timed: bool = False) -> None:
@@ -246,7 +247,7 @@ def read_carmen(path: str | Path, *, lenient: bool = False, strict_time: bool = 
         raise InputError(name, 0, f"no usable ODOM line in the file ({skips.report()})"
                          if skips.total else "no ODOM line in the file")
     log = rows.log()
-    log.notes = _check_time(log, strict_time, name)
+    log.notes = check_time(log, strict_time, name)
     if longer:
         log.notes.append(f"{len(longer)} ODOM line(s) have more than the {ODOM_FIELDS} fields "
                          f"of an ODOM message, first at line {longer[0][0]} ({longer[0][1]} "
@@ -254,9 +255,10 @@ def read_carmen(path: str | Path, *, lenient: bool = False, strict_time: bool = 
     return log
 
 
-def _check_time(log: OdomLog, strict: bool, path: str) -> list[str]:
+def check_time(log: OdomLog, strict: bool, path: str,
+               records: str = "ODOM line(s)") -> list[str]:
     """Backwards, frozen or week-long steps of the timestamps: an error when `strict`, else
-    a counted note.
+    a counted note (of so many `records`).
 
     The robot adapter works on travel, so a bad clock costs nothing but the `t_s` column
     (replay takes a step back as 0 s, one of more than a week as a week).
@@ -271,7 +273,7 @@ def _check_time(log: OdomLog, strict: bool, path: str) -> list[str]:
         raise InputError(path, int(log.file_line[int(np.argmax(bad)) + 1]), f"timestamp {what}")
     for bad, what in kinds:
         first = int(np.argmax(bad)) + 1
-        notes.append(f"timestamp {what} at {int(bad.sum())} ODOM line(s), first at line "
+        notes.append(f"timestamp {what} at {int(bad.sum())} {records}, first at line "
                      f"{log.file_line[first]} (not used: intervals are of travel)")
     return notes
 

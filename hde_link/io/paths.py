@@ -8,13 +8,13 @@ from pathlib import Path
 
 #: endings of recorded files; NAME names the files beside one (NAME.reference.csv, ...)
 RECORDING_SUFFIXES = (".odom.log", ".imu.csv", ".intervals.csv", ".wheels.csv",
-                      ".speed-yaw.csv")
+                      ".speed-yaw.csv", ".poses.csv")
 
 
 def recording_name(path: Path) -> str:
     """NAME of a recording `NAME.odom.log`, `NAME.imu.csv`, `NAME.intervals.csv`,
-    `NAME.wheels.csv` or `NAME.speed-yaw.csv`; of any other file its stem (`walk.csv`:
-    `walk`)."""
+    `NAME.wheels.csv`, `NAME.speed-yaw.csv` or `NAME.poses.csv`; of any other file its stem
+    (`walk.csv`: `walk`)."""
     for suffix in RECORDING_SUFFIXES:
         if path.name.endswith(suffix) and path.name != suffix:
             return path.name.removesuffix(suffix)

@@ -7,13 +7,15 @@ from pathlib import Path
 from hde_link.io.errors import InputError
 from hde_link.io.imu_csv import DEFAULT_COLUMNS, FIELDS, parse_column_map
 from hde_link.io.odometry_csv import LAYOUT_FIELDS, LAYOUTS, layout_columns
+from hde_link.io.pose_csv import FIELDS as POSE_FIELDS
+from hde_link.io.pose_csv import ROS_ODOMETRY_COLUMNS, ROS_ODOMETRY_MAP, pose_columns
 from hde_link.io.text import regular_file
 
 #: the formats a file may be read as (`hde-link replay --help` describes each)
-FORMATS = ("carmen", "imu-csv", "intervals", "wheels", "speed-yaw")
+FORMATS = ("carmen", "imu-csv", "intervals", "wheels", "speed-yaw", "poses")
 SNIFF_LINES = 5000  # CARMEN logs may hold other messages before the first ODOM line
 #: the formats a --column-map applies to, and the fields it may name in each
-MAP_FIELDS = {"imu-csv": FIELDS, **LAYOUT_FIELDS}
+MAP_FIELDS = {"imu-csv": FIELDS, **LAYOUT_FIELDS, "poses": POSE_FIELDS}
 
 
 def guess_format(path: str | Path, column_map: str | None = None) -> str:
@@ -23,10 +25,11 @@ def guess_format(path: str | Path, column_map: str | None = None) -> str:
     not empty or a `#` comment is a comma-separated header: intervals if it names
     index,t_s,dpsi_rad,length_m; wheels if t_s,left_m,right_m, speed-yaw if
     t_s,speed_m_s,yaw_rate_rad_s (before imu-csv: a base's log may name its gyro's gz_rad_s
-    too); imu-csv if it names the time and gyro z columns (`t_s`, `gz_rad_s`). A
-    `column_map` renames a format's columns (its fields: MAP_FIELDS) and rules out the
-    formats without the fields it names; any header is then its format (imu-csv for a map
-    of `t` alone; the reader names the columns it lacks).
+    too); poses if t_s,x_m,y_m,theta_rad (or a map's columns of a quaternion); imu-csv if it
+    names the time and gyro z columns (`t_s`, `gz_rad_s`). A `column_map` renames a format's
+    columns (its fields: MAP_FIELDS) and rules out the formats without the fields it names; any
+    header is then its format (imu-csv for a map of `t` alone; the reader names the columns it
+    lacks).
 
     Raises:
         InputError: neither (the message lists the formats); OSError: unreadable file.
@@ -66,6 +69,8 @@ def guess_format(path: str | Path, column_map: str | None = None) -> str:
                 for fmt in LAYOUTS:  # before imu-csv: a base's gz_rad_s too
                     if fmt in mapped and set(layout_columns(fmt, column_map)) <= set(cells):
                         return fmt
+                if "poses" in mapped and set(pose_columns(column_map).values()) <= set(cells):
+                    return "poses"
                 if cells == ["t_s", "gz_rad_s"] and not fields:
                     raise InputError(str(path), lineno, "a z gyro's samples alone (the "
                                      "simulator's NAME.gyro.csv, for the links), not a "
@@ -75,6 +80,10 @@ def guess_format(path: str | Path, column_map: str | None = None) -> str:
                     return "imu-csv"
                 if fields and len(cells) > 1:
                     return mapped[0]
+                if not fields and ROS_ODOMETRY_COLUMNS["x"] in cells:
+                    raise InputError(str(path), lineno, "a ROS odometry export (rostopic echo "
+                                     "-p): replay it with --format poses --time-unit ns "
+                                     f"--column-map {ROS_ODOMETRY_MAP}")
                 if cells[:3] in (["odom_index", "x_m", "y_m"], ["stride", "x_m", "y_m"]):
                     raise InputError(str(path), lineno, "a reference (its header "
                                      f"{','.join(cells)[:50]}), not a recording: give the "
