@@ -46,7 +46,7 @@ from hde_link.io.imu_csv import (
     unused_columns,
     unused_note,
 )
-from hde_link.io.text import finite_cells
+from hde_link.io.text import row_values
 
 #: format name -> the columns it reads, time first
 LAYOUTS = {"wheels": ("t_s", "left_m", "right_m"),
@@ -215,10 +215,7 @@ def read_odometry_csv(path: str | Path, layout: str, *, track_width_m: float | N
             continue
         data_row += 1
         try:
-            if len(cells) > width and any(c.strip() for c in cells[width:]):
-                raise InputError(name, line, f"more cells than the header has ({len(cells)}, "
-                                             f"the header {width}: a decimal comma?)")
-            t_s, a, b = finite_cells(cells, columns, idx, line, name)
+            t_s, a, b = row_values(cells, width, columns, idx, line, name)
             if scaled:
                 t_s, a, b = t_s * scales[0], a * scales[1], b * scales[2]
             elif bits:

@@ -27,7 +27,7 @@ from hde_link.io.imu_csv import (
     unused_columns,
     unused_note,
 )
-from hde_link.io.text import finite_cells
+from hde_link.io.text import row_values
 
 #: the fields a column map may name; a heading is `theta`, or a quaternion's qz and qw
 #: (with qx, qy where the file has them: 0 when not named)
@@ -131,10 +131,7 @@ def read_pose_csv(path: str | Path, *, lenient: bool = False,
             continue
         data_row += 1
         try:
-            if len(cells) > width and any(c.strip() for c in cells[width:]):
-                raise InputError(name, line, f"more cells than the header has ({len(cells)}, "
-                                             f"the header {width}: a decimal comma?)")
-            values = finite_cells(cells, columns, idx, line, name)
+            values = row_values(cells, width, columns, idx, line, name)
             if values == kept:
                 copies += 1  # the logger wrote a record twice: dropping it loses nothing
                 continue

@@ -66,6 +66,16 @@ def parse_number(cell: str) -> float:
     return float(cell) if cell else float("nan")
 
 
+def row_values(cells: list[str], width: int, columns: tuple[str, ...], idx: list[int],
+               line: int, name: str) -> list[float]:
+    """`finite_cells` of a data row under a header of `width` cells, which it may not
+    outgrow (a decimal comma splits a number in two; empty cells after it are fine)."""
+    if len(cells) > width and any(c.strip() for c in cells[width:]):
+        raise InputError(name, line, f"more cells than the header has ({len(cells)}, the "
+                                     f"header {width}: a decimal comma?)")
+    return finite_cells(cells, columns, idx, line, name)
+
+
 def finite_cells(cells: list[str], columns: tuple[str, ...], idx: list[int], line: int,
                  name: str) -> list[float]:
     """The cells at `idx` of one CSV row as finite numbers, in the order of `columns`.
