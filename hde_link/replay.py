@@ -107,9 +107,11 @@ def replay_poses(log: OdomLog, settings: Settings, *, interval_m: float, interva
         xs, ys, ths, ts, index, restart = (a[start - 1:stop].tolist() for a in (
             log.x_m, log.y_m, log.theta_rad, log.t_s, log.line_index, log.restart))
         for k in range(1, stop - start + 1):
-            dt_s = min(max(ts[k] - ts[k - 1], 0.0), MAX_DURATION_S)  # noted by the reader
+            t_before = ts[k - 1]
             if restart[k]:  # odometry reset (lenient): the jump to the skipped line's pose
-                odom.reset(*log.restart_from[start - 1 + k])  # is not travel, the step on is
+                *pose, t_before = log.restart_from[start - 1 + k].tolist()  # is not travel,
+                odom.reset(*pose)  # the step on from it is
+            dt_s = min(max(ts[k] - t_before, 0.0), MAX_DURATION_S)  # noted by the reader
             inc = odom.push(xs[k], ys[k], ths[k], dt_s)
             assert inc is not None
             p = tracker.push(inc, index[k])

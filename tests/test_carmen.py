@@ -171,7 +171,7 @@ def test_a_lenient_odometry_reset_costs_one_line_and_the_track_does_not_jump(tmp
     assert log.skips.total == 1 and len(log.x_m) == 199
     assert 50 not in log.line_index.tolist()
     assert log.restart.tolist().count(True) == 1 and bool(log.restart[50])
-    assert log.restart_from[50].tolist() == [25.0, 0.0, 0.0]  # the skipped line's pose
+    assert log.restart_from[50].tolist()[:3] == [25.0, 0.0, 0.0]  # the skipped line's pose
     assert np.isnan(log.restart_from[49]).all()
     track = replay_carmen(path, Settings(), lenient=True)
     # 199 steps less the jump: the step on from the skipped line is travel; not 20 m more

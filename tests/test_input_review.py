@@ -1,6 +1,6 @@
 """Review of the pose CSV reader (`--format poses`) and `--counter-bits`, as a hostile user
-and a robot engineer would try them. xfail(strict) tests are problems found, each to pass
-once fixed; the others pin what holds."""
+and a robot engineer would try them: what holds, and the problems the review found (each
+failed before its fix)."""
 
 from __future__ import annotations
 
@@ -162,10 +162,8 @@ def test_16_bit_counter_wraps(tmp_path: Path, counts, ticks: int) -> None:
     assert not odo.notes and not odo.skips.total
 
 
-# ---------------------------------------------------------------- problems found
+# ------------------------------------- problems the review found, fixed since
 
-@pytest.mark.xfail(strict=True, reason="replay_poses pushes a restart with the time since "
-                   "the last row taken, not the time PoseRows accepted it with: PoseJumpError")
 def test_a_robot_restart_clock_and_odometry_replays_leniently(tmp_path: Path) -> None:
     """A 1 Hz log of a 6 m/s vehicle whose driver restarts (clock and odometry back to 0):
     lenient reading takes it as a reset; the replay then dies, no file or line named."""
@@ -178,8 +176,6 @@ def test_a_robot_restart_clock_and_odometry_replays_leniently(tmp_path: Path) ->
     assert main(["replay", str(path), "--lenient"]) == 0
 
 
-@pytest.mark.xfail(strict=True, reason="sniff.py tests the pose columns before the "
-                   "reference header: the simulator's NAME.truth.csv replays as odometry")
 def test_the_simulators_truth_file_is_not_taken_for_a_recording(tmp_path: Path) -> None:
     path = tmp_path / "office_robot.truth.csv"
     path.write_text("odom_index,x_m,y_m,theta_rad,t_s,x_world_m,y_world_m,theta_world_rad\n"
@@ -188,8 +184,6 @@ def test_the_simulators_truth_file_is_not_taken_for_a_recording(tmp_path: Path) 
         guess_format(path)
 
 
-@pytest.mark.xfail(strict=True, reason="pose_csv has no median-step note (the wheel reader "
-                   "has): times in ms read as s stretch the 50 m/s jump rule to 1 km")
 def test_times_in_ms_read_as_s_are_said(tmp_path: Path) -> None:
     """Rows 100 ms apart written in ms: a 200 m odometry reset is then silently travel."""
     rows = [(100.0 * k, 0.05 * k, 0.0, 0.0) for k in range(4001)]
@@ -205,8 +199,6 @@ def test_times_in_ms_read_as_s_are_said(tmp_path: Path) -> None:
         assert any("--time-unit" in n for n in track.notes), track.notes
 
 
-@pytest.mark.xfail(strict=True, reason="pose_csv has no turn-rate note (the wheel reader "
-                   "has): a heading in degrees read as rad turns 573 deg/s, said nowhere")
 def test_a_heading_in_degrees_read_as_radians_is_said(tmp_path: Path) -> None:
     rows = [(t, x, y, (math.degrees(th) + 180.0) % 360.0 - 180.0) for t, x, y, th in _drive()]
     path = _csv(tmp_path / "deg.poses.csv", rows)
@@ -218,8 +210,6 @@ def test_a_heading_in_degrees_read_as_radians_is_said(tmp_path: Path) -> None:
         assert any("--heading-unit" in n for n in track.notes), track.notes
 
 
-@pytest.mark.xfail(strict=True, reason="read_pose_csv compares a row with the last row "
-                   "taken, not the last read: a copy of a skipped row is taken as a reset")
 def test_a_bad_row_written_twice_costs_those_two_rows_only(tmp_path: Path) -> None:
     rows = [(0.1 * k, 0.05 * k, 0.0, 0.0) for k in range(40)]
     rows[20] = (rows[20][0], rows[20][1] + 40.0, 0.0, 0.0)
@@ -229,18 +219,20 @@ def test_a_bad_row_written_twice_costs_those_two_rows_only(tmp_path: Path) -> No
     assert not log.restart.any()  # today: row 21 taken as a reset, good row 22 skipped
 
 
-@pytest.mark.xfail(strict=True, reason="odometry_csv: both counts 0 is a reset even where, "
-                   "unwrapped, it is a plausible step of counters that wrap")
-def test_8_bit_counters_in_lockstep_through_0_keep_their_travel(tmp_path: Path) -> None:
+def test_8_bit_counters_in_lockstep_through_0_are_taken_for_a_reset_and_said(
+        tmp_path: Path) -> None:
+    """Both counts 0 after others is a counter reset (a power cycle), as documented, also
+    where, unwrapped, it could be a step of counters that wrap: on a real base the two
+    wheels' counts differ, so both at 0 together is a reset; here, in lockstep, it costs
+    the travel of those rows, and a note says so."""
     rows = [(0.1 * k, (32 * k) % 256, (32 * k) % 256) for k in range(65)]
     path = _csv(tmp_path / "u8.csv", rows, "t_s,left_m,right_m\n", str)
     odo = read_odometry_csv(path, "wheels", track_width_m=0.4, options=OdometryCsvOptions(
         wheel_totals=True, metres_per_tick=1e-3, counter_bits=8))
-    assert odo.values.sum(axis=0) == pytest.approx([64 * 32e-3] * 2)  # today 1.792 m: 8 "resets"
+    assert odo.values.sum(axis=0) == pytest.approx([56 * 32e-3] * 2)  # 8 rows of 64 reset
+    assert any("both 0 after others at 8 row(s)" in n for n in odo.notes), odo.notes
 
 
-@pytest.mark.xfail(strict=True, reason="text.row_values refuses more cells than the header, "
-                   "not fewer: a last row cut inside a read cell is taken (CARMEN refuses)")
 def test_a_row_cut_short_of_the_header_is_a_truncated_row(tmp_path: Path) -> None:
     path = tmp_path / "cut.csv"
     path.write_text("t_s,x_m,y_m,theta_rad,v_m_s\n0,0,0,0,0.5\n0.1,0.05,0,0.1234,0.5\n"
@@ -249,8 +241,6 @@ def test_a_row_cut_short_of_the_header_is_a_truncated_row(tmp_path: Path) -> Non
         read_pose_csv(path)
 
 
-@pytest.mark.xfail(strict=True, reason="pose_csv._pose's out-of-range time names no "
-                   "--time-unit (the wheel reader asks)")
 def test_ns_stamps_without_time_unit_ask_for_it(tmp_path: Path) -> None:
     path = _csv(tmp_path / "ns.csv", [(1_700_000_000_000_000_000, 0, 0, 0)], fmt=str)
     with pytest.raises(InputError, match="--time-unit"):

@@ -43,8 +43,9 @@ class OdomLog:
     still or jump (not used), ODOM lines with more fields than an ODOM message has.
     restart: per pose, True where lenient reading took up the odometry again after a
     skipped jump (a reset): this pose continues from the skipped line's, not the previous
-    accepted one's. restart_from: per pose, the skipped line's pose (x m, y m, theta rad)
-    where `restart` is True, NaN elsewhere: the step from it is travel, the jump to it not.
+    accepted one's. restart_from: per pose, the skipped line's pose and time (x m, y m,
+    theta rad, t s) where `restart` is True, NaN elsewhere: the step from it is travel, the
+    jump to it not.
     """
 
     line_index: np.ndarray
@@ -56,7 +57,7 @@ class OdomLog:
     file_line: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
     notes: list[str] = field(default_factory=list)
     restart: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool))
-    restart_from: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    restart_from: np.ndarray = field(default_factory=lambda: np.zeros((0, 4)))
 
 
 Pose = tuple[float, float, float, float]  # x m, y m, theta rad, t s
@@ -108,7 +109,7 @@ class PoseRows:
         # plain typed arrays, not lists of tuples: 8 bytes a number (millions of records)
         self._cols = [array("d") for _ in range(4)]  # x, y, theta, t
         self._index, self._file_lines, self._restart = array("q"), array("q"), array("b")
-        self._restart_from = array("d")  # x, y, theta of the skipped pose a restart follows
+        self._restart_from = array("d")  # x, y, theta, t of the skipped pose a restart follows
         self.last: Pose | None = None
         self._jumped: Pose | None = None  # the last pose skipped for a jump (lenient)
 
@@ -133,7 +134,7 @@ class PoseRows:
             self.skips.add(InputError(self.path, lineno, jump))
             self._jumped = cur
             return False
-        self._restart_from.extend(jumped[:3] if is_restart and jumped else (math.nan,) * 3)
+        self._restart_from.extend(jumped if is_restart and jumped else (math.nan,) * 4)
         self._jumped = None
         self.last = cur
         for col, v in zip(self._cols, cur, strict=True):
@@ -150,7 +151,7 @@ class PoseRows:
                        np.frombuffer(self._file_lines, dtype=np.int64),
                        restart=np.frombuffer(self._restart, dtype=np.int8).astype(bool),
                        restart_from=np.frombuffer(self._restart_from,
-                                                  dtype=np.float64).reshape(-1, 3))
+                                                  dtype=np.float64).reshape(-1, 4))
 
 
 def _odom_name(word: str) -> bool:

@@ -46,7 +46,7 @@ from hde_link.io.imu_csv import (
     unused_columns,
     unused_note,
 )
-from hde_link.io.text import row_values
+from hde_link.io.text import header_sizes, row_values
 
 #: format name -> the columns it reads, time first
 LAYOUTS = {"wheels": ("t_s", "left_m", "right_m"),
@@ -197,7 +197,7 @@ def read_odometry_csv(path: str | Path, layout: str, *, track_width_m: float | N
     header, records = csv_with_columns(path, columns, f" (a {layout} CSV has "
                                                       f"{','.join(columns)}{_mapped(opts)})")
     idx = [header.index(c) for c in columns]
-    width = len(header)
+    sizes = header_sizes(header)
     # plain typed arrays, not a tuple a row: 8 bytes a number (a log of millions of rows)
     rows, lines = array("q"), array("q")
     t_col, first_col, second_col, durations = (array("d") for _ in range(4))
@@ -215,7 +215,7 @@ def read_odometry_csv(path: str | Path, layout: str, *, track_width_m: float | N
             continue
         data_row += 1
         try:
-            t_s, a, b = row_values(cells, width, columns, idx, line, name)
+            t_s, a, b = row_values(cells, sizes, columns, idx, line, name)
             if scaled:
                 t_s, a, b = t_s * scales[0], a * scales[1], b * scales[2]
             elif bits:
@@ -228,7 +228,7 @@ def read_odometry_csv(path: str | Path, layout: str, *, track_width_m: float | N
             dt = t_s - kept[0] if kept else 0.0  # the start: its values are a state
             restart = kept is not None and not 0.0 < dt <= MAX_DURATION_S
             if restart:
-                ask = "" if dt <= 0 else _unit_question(columns[0], opts.time_unit)
+                ask = "" if dt <= 0 else unit_question(columns[0], opts.time_unit)
                 kind = "does not increase" if dt <= 0 else "jumps ahead more than a week"
                 if not lenient:
                     raise InputError(name, line, f"{columns[0]} {kind} ({t_s!r} after "
@@ -267,7 +267,7 @@ def read_odometry_csv(path: str | Path, layout: str, *, track_width_m: float | N
                 raise InputError(name, line, problem + hint)
             gap = layout == "speed-yaw" and is_gap(dt)
             if gap and not lenient:
-                ask = _unit_question(columns[0], opts.time_unit) if dt >= 10 * MAX_HELD_S else ""
+                ask = unit_question(columns[0], opts.time_unit) if dt >= 10 * MAX_HELD_S else ""
                 ask = f" ({ask})" if ask else ""
                 raise InputError(name, line, f"a gap of {dt:.9g} s since the row before (more "
                                              f"than {MAX_HELD_S:g} s): a speed held over it "
@@ -377,11 +377,27 @@ def _mapped(opts: OdometryCsvOptions) -> str:
     return ", as --column-map names them" if opts.column_map else ""
 
 
-def _unit_question(t_column: str, time_unit: str) -> str:
+def unit_question(t_column: str, time_unit: str) -> str:
     """`is T in ms/us/ns, not s (--time-unit)?` for rows far apart in `time_unit`; "" when
     no unit is finer."""
     finer = [u for u, k in TIME_UNITS_S.items() if k < TIME_UNITS_S[time_unit]]
     return f"is {t_column} in {'/'.join(finer)}, not {time_unit} (--time-unit)?" if finer else ""
+
+
+def step_note(steps_s: np.ndarray, t_column: str, time_unit: str) -> str:
+    """A note when odometry rows `steps_s` apart (s, > 0 where the time is known) are a
+    median of more than MAX_HELD_S or less than MIN_STEP_S apart, asking whether
+    `t_column` is in `time_unit`; "" when they are not."""
+    median_s = float(np.median(steps_s)) if len(steps_s) else 0.0
+    if median_s > MAX_HELD_S:
+        ask = unit_question(t_column, time_unit)
+        return (f"the rows are a median {median_s:.3g} s apart, where odometry comes at 10 Hz "
+                "and faster" + (f": {ask}" if ask else ""))
+    if 0.0 < median_s < 0.99 * MIN_STEP_S:  # 1 kHz is one, its stamps rounded (ns at 1.7e18)
+        return (f"the rows are a median {median_s:.3g} s apart, where odometry comes at "
+                f"{1 / MIN_STEP_S:g} Hz and slower: is {t_column} in {time_unit} "
+                "(--time-unit)?")
+    return ""
 
 
 def _motion_problem(layout: str, a: float, b: float, dt: float, track_width_m: float | None,
@@ -413,7 +429,7 @@ def _notes(layout: str, header: list[str], columns: tuple[str, ...], opts: Odome
            resets: list[int], fast_turns: int, durations: np.ndarray) -> list[str]:
     notes = []
     if restarts:
-        ask = _unit_question(columns[0], opts.time_unit) if jumps_ahead else ""
+        ask = unit_question(columns[0], opts.time_unit) if jumps_ahead else ""
         notes.append(f"{columns[0]} did not increase or jumped ahead more than a week at "
                      f"{len(restarts)} row(s), first at line {restarts[0]}: taken for a clock "
                      "set again, with no time since the row before"
@@ -430,16 +446,9 @@ def _notes(layout: str, header: list[str], columns: tuple[str, ...], opts: Odome
         notes.append(f"the wheel totals went on from a dropped row's at {len(went_on)} "
                      f"row(s), first at line {went_on[0]}: taken for a counter wrap or reset "
                      "there (the dropped row's travel is lost)")
-    steps = durations[1:]
-    median_s = float(np.median(steps)) if len(steps) else 0.0
-    if median_s > MAX_HELD_S:
-        ask = _unit_question(columns[0], opts.time_unit)
-        notes.append(f"the rows are a median {median_s:.3g} s apart, where "
-                     "odometry comes at 10 Hz and faster" + (f": {ask}" if ask else ""))
-    elif 0.0 < median_s < MIN_STEP_S:
-        notes.append(f"the rows are a median {median_s:.3g} s apart, where odometry comes at "
-                     f"{1 / MIN_STEP_S:g} Hz and slower: is {columns[0]} in "
-                     f"{opts.time_unit} (--time-unit)?")
+    step = step_note(durations[1:], columns[0], opts.time_unit)
+    if step:
+        notes.append(step)
     if fast_turns:
         if layout == "speed-yaw":
             why = ("a yaw rate in deg/s (--gyro-unit deg/s)?" if opts.gyro_unit == "rad/s"

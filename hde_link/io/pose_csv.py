@@ -15,6 +15,8 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+
 from hde_link.core.types import MAX_DURATION_S
 from hde_link.io.carmen import MAX_ABS, OdomLog, PoseRows, check_time
 from hde_link.io.errors import InputError
@@ -27,7 +29,8 @@ from hde_link.io.imu_csv import (
     unused_columns,
     unused_note,
 )
-from hde_link.io.text import row_values
+from hde_link.io.odometry_csv import MAX_TURN_RATE_RAD_S, step_note, unit_question
+from hde_link.io.text import header_sizes, row_values
 
 #: the fields a column map may name; a heading is `theta`, or a quaternion's qz and qw
 #: (with qx, qy where the file has them: 0 when not named)
@@ -121,37 +124,50 @@ def read_pose_csv(path: str | Path, *, lenient: bool = False,
     header, records = csv_with_columns(path, columns, f" (a pose CSV has "
                                                       f"{','.join(columns)}{mapped})")
     idx = [header.index(c) for c in columns]
-    width = len(header)
+    sizes = header_sizes(header)
     rows = PoseRows(name, lenient, "the row before", timed=True)
     copies = 0
     data_row = -1
-    kept: list[float] | None = None  # the last row taken, as read
+    before: list[float] | None = None  # the values of the row read before, taken or not
     for line, cells in records:
         if not cells or all(not c.strip() for c in cells):
             continue
         data_row += 1
         try:
-            values = row_values(cells, width, columns, idx, line, name)
-            if values == kept:
-                copies += 1  # the logger wrote a record twice: dropping it loses nothing
+            values = row_values(cells, sizes, columns, idx, line, name)
+            if values == before:  # the logger wrote a record twice: its copy is dropped,
+                copies += 1  # whatever became of it, so a bad record costs itself alone
                 continue
+            before = values
             cur = _pose(dict(zip(fields, values, strict=True)), time_s, heading_scale, quat,
-                        line, name, columns)
-            if kept is not None and not lenient:
+                        line, name, columns, opts.time_unit)
+            if rows.last is not None and not lenient:
                 _check_step(rows, cur, line, name, columns[0])
-            if not rows.add(cur, data_row, line):
-                continue
+            rows.add(cur, data_row, line)
         except InputError as err:
             if not lenient:
                 raise
             rows.skips.add(err)
-            continue
-        kept = values
     if rows.last is None:
         raise InputError(name, 0, f"no usable pose row in the file ({rows.skips.report()})"
                          if rows.skips.total else "no pose row in the file")
     log = rows.log()
     log.notes = check_time(log, False, name, "row(s)")
+    dt = np.diff(log.t_s)
+    step = step_note(dt, columns[0], opts.time_unit)
+    if step:
+        log.notes.append(step)
+    turn = np.abs(np.remainder(np.diff(log.theta_rad) + np.pi, 2 * np.pi) - np.pi)
+    fast = int(((turn > MAX_TURN_RATE_RAD_S * dt) & (dt > 0) & ~log.restart[1:]).sum())
+    if fast:
+        if quat:
+            why = "is the quaternion the base's orientation?"
+        elif opts.heading_unit == "rad":
+            why = "a heading in degrees (--heading-unit deg)?"
+        else:
+            why = f"is {cmap['theta']} the heading?"
+        log.notes.append(f"{fast} row(s) turn faster than a full turn a second, which no "
+                         f"wheeled base does: {why}")
     if copies:
         log.notes.insert(0, f"{copies} row(s) repeated the row before exactly (a record "
                             "written twice): dropped")
@@ -162,7 +178,8 @@ def read_pose_csv(path: str | Path, *, lenient: bool = False,
 
 
 def _pose(row: dict[str, float], time_s: float, heading_scale: float, quat: bool, line: int,
-          name: str, columns: tuple[str, ...]) -> tuple[float, float, float, float]:
+          name: str, columns: tuple[str, ...], time_unit: str
+          ) -> tuple[float, float, float, float]:
     """(x m, y m, theta rad, t s) of a row's values by field, in SI units.
 
     Raises InputError: a value beyond an odometry pose's, a quaternion of no orientation.
@@ -181,8 +198,9 @@ def _pose(row: dict[str, float], time_s: float, heading_scale: float, quat: bool
                            ("x", "y", "theta", "timestamp"), strict=True):
         if abs(v) > MAX_ABS[key]:
             unit = {"theta": "rad", "timestamp": "s"}.get(key, "m")
+            ask = unit_question(col, time_unit) if key == "timestamp" else ""
             raise InputError(name, line, f"{col} is out of range ({v:g} {unit}; at most "
-                                         f"{MAX_ABS[key]:g} {unit})")
+                                         f"{MAX_ABS[key]:g} {unit}){'; ' + ask if ask else ''}")
     return pose
 
 

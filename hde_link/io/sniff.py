@@ -66,6 +66,12 @@ def guess_format(path: str | Path, column_map: str | None = None) -> str:
                 cells = [c.strip().strip('"') for c in text.split(",")]
                 if {"index", "t_s", "dpsi_rad", "length_m"} <= set(cells):
                     return "intervals"
+                # a reference, or the simulator's truth (whose t_s,x_m,y_m,... pass for poses)
+                if not fields and cells[:3] in (["odom_index", "x_m", "y_m"],
+                                                ["stride", "x_m", "y_m"]):
+                    raise InputError(str(path), lineno, "a reference (its header "
+                                     f"{','.join(cells)[:50]}), not a recording: give the "
+                                     "recording beside it (NAME.odom.log, NAME.imu.csv)")
                 for fmt in LAYOUTS:  # before imu-csv: a base's gz_rad_s too
                     if fmt in mapped and set(layout_columns(fmt, column_map)) <= set(cells):
                         return fmt
@@ -84,10 +90,6 @@ def guess_format(path: str | Path, column_map: str | None = None) -> str:
                     raise InputError(str(path), lineno, "a ROS odometry export (rostopic echo "
                                      "-p): replay it with --format poses --time-unit ns "
                                      f"--column-map {ROS_ODOMETRY_MAP}")
-                if cells[:3] in (["odom_index", "x_m", "y_m"], ["stride", "x_m", "y_m"]):
-                    raise InputError(str(path), lineno, "a reference (its header "
-                                     f"{','.join(cells)[:50]}), not a recording: give the "
-                                     "recording beside it (NAME.odom.log, NAME.imu.csv)")
                 for sep in (";", "\t"):
                     if sep in text and "," not in text:
                         raise InputError(str(path), lineno, f"columns separated by {sep!r}: "

@@ -66,13 +66,27 @@ def parse_number(cell: str) -> float:
     return float(cell) if cell else float("nan")
 
 
-def row_values(cells: list[str], width: int, columns: tuple[str, ...], idx: list[int],
-               line: int, name: str) -> list[float]:
-    """`finite_cells` of a data row under a header of `width` cells, which it may not
-    outgrow (a decimal comma splits a number in two; empty cells after it are fine)."""
-    if len(cells) > width and any(c.strip() for c in cells[width:]):
+def header_sizes(header: list[str]) -> tuple[int, int]:
+    """(least, most) cells of a data row under `header`: its named columns (empty names at
+    its end, a trailing comma's, need no cell) and all its cells, for `row_values`."""
+    named = len(header)
+    while named and not header[named - 1].strip():
+        named -= 1
+    return named, len(header)
+
+
+def row_values(cells: list[str], sizes: tuple[int, int], columns: tuple[str, ...],
+               idx: list[int], line: int, name: str) -> list[float]:
+    """`finite_cells` of a data row under a header of `sizes` (`header_sizes`), which it may
+    neither fall short of (a row cut short: a logger stopped mid-line) nor outgrow (a decimal
+    comma splits a number in two; empty cells after it are fine)."""
+    least, most = sizes
+    if len(cells) < least:
+        raise InputError(name, line, f"a truncated row ({len(cells)} cells, the header "
+                                     f"names {least})")
+    if len(cells) > most and any(c.strip() for c in cells[most:]):
         raise InputError(name, line, f"more cells than the header has ({len(cells)}, the "
-                                     f"header {width}: a decimal comma?)")
+                                     f"header {most}: a decimal comma?)")
     return finite_cells(cells, columns, idx, line, name)
 
 
