@@ -15,7 +15,14 @@ from pathlib import Path
 
 import numpy as np
 
-from hde_link.core.types import MAX_DURATION_S, MAX_POSE_M, MAX_POSE_THETA_RAD, pose_jump
+from hde_link.core.types import (
+    MAX_DURATION_S,
+    MAX_POSE_M,
+    MAX_POSE_STEP_M,
+    MAX_POSE_THETA_RAD,
+    MAX_POSE_TURN_RAD,
+    pose_jump,
+)
 from hde_link.io.errors import InputError, SkipCounter
 from hde_link.io.text import finite_cells, parse_number, read_text, regular_file
 
@@ -115,9 +122,11 @@ class PoseRows:
 
     def _jump(self, prev: Pose, cur: Pose) -> str | None:
         """Why `cur` does not follow `prev` as wheel odometry does, or None."""
+        dx, dy, dth = cur[0] - prev[0], cur[1] - prev[1], cur[2] - prev[2]
+        if dx * dx + dy * dy <= MAX_POSE_STEP_M ** 2 and abs(dth) <= MAX_POSE_TURN_RAD:
+            return None  # most poses are a short step on: only a longer one needs the rule
         dt_s = cur[3] - prev[3] if self.timed else 0.0
-        return pose_jump(cur[0] - prev[0], cur[1] - prev[1], cur[2] - prev[2], self.since,
-                         dt_s if 0.0 < dt_s <= MAX_DURATION_S else 0.0)
+        return pose_jump(dx, dy, dth, self.since, dt_s if 0.0 < dt_s <= MAX_DURATION_S else 0.0)
 
     def add(self, cur: Pose, number: int, lineno: int) -> bool:
         """Takes pose `cur`, record `number` (the output's index) on file line `lineno`;
