@@ -194,8 +194,8 @@ def _pose(row: dict[str, float], time_s: float, heading_scale: float, quat: bool
     else:
         theta = row["theta"] * heading_scale
     pose = (row["x"], row["y"], theta, row["t"] * time_s)
-    for col, v, key in zip((columns[1], columns[2], "theta", columns[0]), pose,
-                           ("x", "y", "theta", "timestamp"), strict=True):
+    named = (columns[1], columns[2], "the quaternion's yaw" if quat else columns[3], columns[0])
+    for col, v, key in zip(named, pose, ("x", "y", "theta", "timestamp"), strict=True):
         if abs(v) > MAX_ABS[key]:
             unit = {"theta": "rad", "timestamp": "s"}.get(key, "m")
             ask = unit_question(col, time_unit) if key == "timestamp" else ""
