@@ -385,9 +385,9 @@ def unit_question(t_column: str, time_unit: str) -> str:
 
 
 def step_note(steps_s: np.ndarray, t_column: str, time_unit: str) -> str:
-    """A note when odometry rows `steps_s` apart (s, > 0 where the time is known) are a
-    median of more than MAX_HELD_S or less than MIN_STEP_S apart, asking whether
-    `t_column` is in `time_unit`; "" when they are not."""
+    """A note when odometry rows `steps_s` apart (s; 0 or less where a clock stood still or
+    was set again) are a median of more than MAX_HELD_S or less than MIN_STEP_S apart,
+    asking whether `t_column` is in `time_unit`; "" when they are not."""
     median_s = float(np.median(steps_s)) if len(steps_s) else 0.0
     if median_s > MAX_HELD_S:
         ask = unit_question(t_column, time_unit)
