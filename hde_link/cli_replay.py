@@ -103,7 +103,8 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
                         "circumference over the ticks per turn; its radius, m, for wheel "
                         "angles in rad); default: they are metres")
     w.add_argument("--counter-bits", type=counter_bits, metavar="N",
-                   help=f"with --wheel-totals: the wheel columns are N-bit counters "
+                   help=f"with --wheel-totals and --metres-per-tick: the wheel columns are "
+                        "N-bit counters "
                         f"({MIN_COUNTER_BITS} .. {MAX_COUNTER_BITS}; 16 for an STM32 timer) "
                         "that wrap: each wheel's difference of the counts, in ticks, is taken "
                         "modulo 2**N into -2**(N-1) .. 2**(N-1)-1, then scaled by "

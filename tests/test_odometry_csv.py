@@ -661,9 +661,8 @@ def _counts(ticks: list[tuple[int, int]], start: tuple[int, int], step_s: float 
 def _same_motion(tmp_path: Path, got: Track, ticks: list[tuple[int, int]],
                  start: tuple[int, int], step_s: float = 0.1) -> None:
     """`got` is the track of the motion `ticks`: that of its ticks since the row before, and
-    its raw track that of its totals unwrapped. (Those, in metres, are differenced after
-    scaling: their travel is the same but for the last bits, some 1e-15 m, which the
-    corrected heading may take to 1e-4 rad and more; the raw track holds them.)"""
+    that of its totals unwrapped, read without --counter-bits (totals are differenced in
+    ticks, then scaled: one travel, to the bit, with or without it)."""
     totals = _counts(ticks, start, step_s)
     per_row = [(t, str(a), str(b)) for (t, _, _), (a, b) in zip(totals, [(0, 0), *ticks],
                                                                   strict=True)]
@@ -672,8 +671,7 @@ def _same_motion(tmp_path: Path, got: Track, ticks: list[tuple[int, int]],
                                     "--track-width-m", "0.4", "--metres-per-tick", str(TICK_M)))
     unwrapped = _replay(str(_csv(tmp_path, "u.wheels.csv", "t_s,left_m,right_m", totals)),
                         *TOTALS_ARGV)
-    for name in ("raw_heading_rad", "raw_x_m", "raw_y_m"):
-        assert np.abs(getattr(got, name) - getattr(unwrapped, name)).max() < 1e-9, name
+    _assert_same_track(got, unwrapped)
 
 
 @pytest.mark.parametrize("wrap", ["unsigned", "signed"])
@@ -770,7 +768,9 @@ def test_counter_bits_is_for_wheel_totals_of_8_to_64_bits(
     width = ["--track-width-m", "0.4"]
     for argv, said in (
             ([str(wheels), *width, "--counter-bits", "16"],
-             "counter_bits (--counter-bits): only with wheel_totals (--wheel-totals)"),
+             "--counter-bits: only with --wheel-totals and --metres-per-tick M"),
+            ([str(wheels), *width, "--wheel-totals", "--counter-bits", "16"],
+             "--counter-bits: only with --wheel-totals and --metres-per-tick M"),
             ([str(speed), "--counter-bits", "16"],
              "--counter-bits: only for --format wheels (this input is speed-yaw)"),
             *(([str(wheels), *width, "--wheel-totals", "--counter-bits", n],
@@ -783,9 +783,10 @@ def test_counter_bits_is_for_wheel_totals_of_8_to_64_bits(
                 f"counter_bits: {bad!r} must be a whole number of bits, 8 .. 64")):
             read_odometry_csv(wheels, "wheels", track_width_m=0.4, options=OdometryCsvOptions(
                 wheel_totals=True, counter_bits=bad))  # type: ignore[arg-type]
-    with pytest.raises(ValueError, match=r"only with wheel_totals \(--wheel-totals\)"):
-        read_odometry_csv(wheels, "wheels", track_width_m=0.4,
-                          options=OdometryCsvOptions(counter_bits=16))
+    for opts in (OdometryCsvOptions(counter_bits=16, metres_per_tick=1e-4),
+                 OdometryCsvOptions(counter_bits=16, wheel_totals=True)):
+        with pytest.raises(ValueError, match=r"with wheel_totals and metres_per_tick"):
+            read_odometry_csv(wheels, "wheels", track_width_m=0.4, options=opts)
     with pytest.raises(ValueError, match=r"counter_bits \(--wheel-totals, --metres-per-tick, "
                                          r"--counter-bits\): only for a wheels CSV"):
         read_odometry_csv(speed, "speed-yaw", options=OdometryCsvOptions(counter_bits=16))

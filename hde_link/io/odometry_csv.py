@@ -184,15 +184,16 @@ def read_odometry_csv(path: str | Path, layout: str, *, track_width_m: float | N
         track_width_m = checked_track_width_m(track_width_m)
     columns = layout_columns(layout, opts.column_map)
     scales = _scales(layout, opts)
-    scaled = scales != (1.0, 1.0, 1.0)
     totals = opts.wheel_totals
+    # wheel totals are kept as read (ticks, or metres): their differences, unwrapped for
+    # counters that wrap, are scaled, so counts give one travel with or without bits
+    scaled = (scales[0] != 1.0 if totals else scales != (1.0, 1.0, 1.0))
     bits = opts.counter_bits  # checked by _scales: wheel totals of counters that wrap
-    if bits:
-        # the counts are kept as read, whole ticks; their differences are unwrapped, then
-        # scaled; tick_m, half, wrap: the metres of a tick, 2**(bits-1), 2**bits
-        tick_m, half = scales[1], 2 ** (bits - 1)
-        wrap = 2 * half
-        scaled = False
+    tick_m, half = scales[1], 2 ** (bits - 1) if bits else 0  # half: 2**(bits-1)
+
+    def travel_m(count: float) -> float:
+        """A wheel total's difference, in the file's unit, as metres."""
+        return ((count + half) % (2 * half) - half if bits else count) * tick_m
     name = str(path)
     header, records = csv_with_columns(path, columns, f" (a {layout} CSV has "
                                                       f"{','.join(columns)}{_mapped(opts)})")
@@ -208,7 +209,8 @@ def read_odometry_csv(path: str | Path, layout: str, *, track_width_m: float | N
     resets: list[int] = []  # wheel totals both 0 after others (counters reset)
     fast_turns = copies = jumps_ahead = 0
     data_row = -1
-    kept: tuple[float, float, float] | None = None  # the last row taken, as read, SI units
+    kept: tuple[float, float, float] | None = None  # the last row taken: t s, values as
+    # `travel_m` takes totals, else SI units
     dropped: tuple[float, float] | None = None  # totals of a row dropped for them since
     for line, cells in records:
         if not cells or all(not c.strip() for c in cells):
@@ -216,10 +218,11 @@ def read_odometry_csv(path: str | Path, layout: str, *, track_width_m: float | N
         data_row += 1
         try:
             t_s, a, b = row_values(cells, sizes, columns, idx, line, name)
-            if scaled:
-                t_s, a, b = t_s * scales[0], a * scales[1], b * scales[2]
-            elif bits:
+            if scaled and totals:
                 t_s *= scales[0]
+            elif scaled:
+                t_s, a, b = t_s * scales[0], a * scales[1], b * scales[2]
+            if bits:
                 a = _count(cells[idx[1]], a, columns[1], bits, line, name)
                 b = _count(cells[idx[2]], b, columns[2], bits, line, name)
             if (t_s, a, b) == kept:
@@ -240,18 +243,13 @@ def read_odometry_csv(path: str | Path, layout: str, *, track_width_m: float | N
             # both totals 0 after others: the counters were reset (a power cycle), no travel
             reset = totals and kept is not None and a == b == 0.0 and (kept[1] or kept[2])
             if totals:  # the start, or across a clock set again or a reset, they are a state
-                da, db = (0.0, 0.0) if kept is None or restart or reset else (a - kept[1],
-                                                                              b - kept[2])
-                if bits:  # ints: each difference modulo 2**bits, signed, then to metres
-                    da, db = (da + half) % wrap - half, (db + half) % wrap - half
-                    da, db = da * tick_m, db * tick_m
+                da, db = (0.0, 0.0) if kept is None or restart or reset else (
+                    travel_m(a - kept[1]), travel_m(b - kept[2]))
             problem = "" if kept is None else _motion_problem(layout, da, db, dt,
                                                               track_width_m, columns)
             wrapped = False
             if problem and dropped is not None:  # wheel totals after a row dropped for them
-                wa, wb = a - dropped[0], b - dropped[1]
-                if bits:
-                    wa, wb = (((d + half) % wrap - half) * tick_m for d in (wa, wb))
+                wa, wb = travel_m(a - dropped[0]), travel_m(b - dropped[1])
                 wrapped = not _motion_problem(layout, wa, wb, dt, track_width_m, columns)
                 if wrapped:  # they go on from it: a counter wrapped or was reset there
                     problem, da, db = "", wa, wb
@@ -338,10 +336,10 @@ def _scales(layout: str, opts: OdometryCsvOptions) -> tuple[float, float, float]
         if type(bits) is not int or not MIN_COUNTER_BITS <= bits <= MAX_COUNTER_BITS:
             raise ValueError(f"counter_bits: {bits!r} must be a whole number of bits, "
                              f"{MIN_COUNTER_BITS} .. {MAX_COUNTER_BITS}")
-        if not opts.wheel_totals:
-            raise ValueError("counter_bits (--counter-bits): only with wheel_totals "
-                             "(--wheel-totals): a counter that wraps is a total, and travel "
-                             "since the row before does not wrap")
+        if not opts.wheel_totals or opts.metres_per_tick is None:
+            raise ValueError("--counter-bits: only with --wheel-totals and --metres-per-tick "
+                             "M (counter_bits: with wheel_totals and metres_per_tick): a "
+                             "counter that wraps is a total of encoder ticks")
     return time_s, tick_m, tick_m
 
 
