@@ -90,6 +90,7 @@ def test_a_real_log_as_a_pose_csv_replays_as_its_carmen_log(tmp_path: Path, name
     assert keep.all()
     rows[-1] = len(ref.index) - 1  # the last heading, where the last interval closed
     _same(track, _rows(ref, rows), index=False)
+    assert not any("turn more than" in n for n in track.notes), track.notes  # radians
     if name == "intel":  # its clock goes back: said, not used
         assert any("goes backwards at 629 row(s)" in n for n in track.notes), track.notes
 
@@ -145,6 +146,25 @@ def test_a_heading_in_degrees(tmp_path: Path) -> None:
     cmap = "t=time,x=px,y=py,theta=yaw_deg"
     _same(_replay(deg, options=PoseCsvOptions(column_map=cmap, heading_unit="deg")),
           _replay(rad), 1e-9)
+
+
+def test_a_real_log_in_degrees_read_as_radians_asks_for_the_heading_unit(
+        tmp_path: Path) -> None:
+    """aces' headings in degrees (wrapped at 180) without --heading-unit: strict reading
+    stops at the first turn over 150 deg a row and asks; lenient reading notes the turns."""
+    _, log = _log("aces")
+    rows = "\n".join(f"{t!r},{x!r},{y!r},{math.degrees(th)!r}" for t, x, y, th in zip(
+        log.t_s.tolist(), log.x_m.tolist(), log.y_m.tolist(), log.theta_rad.tolist(),
+        strict=True))
+    path = _write(tmp_path, "t_s,x_m,y_m,theta_rad\n" + rows + "\n")
+    with pytest.raises(InputError, match=r"heading jumps more than 150 deg .*; a heading in "
+                                         r"degrees \(--heading-unit deg\)\?"):
+        read_pose_csv(path, lenient=False)
+    notes = read_pose_csv(path, lenient=True).notes
+    assert any("from the row before, faster than a full turn a second" in n
+               and "--heading-unit deg" in n for n in notes), notes
+    deg = read_pose_csv(path, options=PoseCsvOptions(heading_unit="deg"), lenient=True)
+    assert not any("turn more than" in n for n in deg.notes), deg.notes
 
 
 def test_the_cli_replays_a_pose_csv(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

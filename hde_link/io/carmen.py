@@ -107,11 +107,14 @@ class PoseRows:
     path: the file, for messages. since: what a jump is from, for messages ("the previous
     ODOM line"). timed: the records' times are trusted where they increase (within a
     week), so a step up to MAX_SPEED_M_S times the time since the last pose is travel too
-    (`pose_jump`'s dt_s).
+    (`pose_jump`'s dt_s). turn_hint: said after a heading jump's reason ("; a heading in
+    degrees ...?").
     """
 
-    def __init__(self, path: str, lenient: bool, since: str, timed: bool = False) -> None:
+    def __init__(self, path: str, lenient: bool, since: str, timed: bool = False,
+                 turn_hint: str = "") -> None:
         self.path, self.lenient, self.since, self.timed = path, lenient, since, timed
+        self.turn_hint = turn_hint
         self.skips = SkipCounter()
         # plain typed arrays, not lists of tuples: 8 bytes a number (millions of records)
         self._cols = [array("d") for _ in range(4)]  # x, y, theta, t
@@ -126,7 +129,8 @@ class PoseRows:
         if dx * dx + dy * dy <= MAX_POSE_STEP_M ** 2 and abs(dth) <= MAX_POSE_TURN_RAD:
             return None  # most poses are a short step on: only a longer one needs the rule
         dt_s = cur[3] - prev[3] if self.timed else 0.0
-        return pose_jump(dx, dy, dth, self.since, dt_s if 0.0 < dt_s <= MAX_DURATION_S else 0.0)
+        jump = pose_jump(dx, dy, dth, self.since, dt_s if 0.0 < dt_s <= MAX_DURATION_S else 0.0)
+        return jump + self.turn_hint if jump and jump.startswith("heading") else jump
 
     def add(self, cur: Pose, number: int, lineno: int) -> bool:
         """Takes pose `cur`, record `number` (the output's index) on file line `lineno`;

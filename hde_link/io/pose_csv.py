@@ -45,6 +45,12 @@ ROS_ODOMETRY_COLUMNS = {"t": "field.header.stamp", "x": "field.pose.pose.positio
                         "y": "field.pose.pose.position.y",
                         **{q: f"field.pose.pose.orientation.{q[1]}" for q in QUATERNION}}
 ROS_ODOMETRY_MAP = ",".join(f"{f}={c}" for f, c in ROS_ODOMETRY_COLUMNS.items())
+#: A turn of more than BIG_TURN_RAD from a row to the next, at more than a full turn a second
+#: (`MAX_TURN_RATE_RAD_S`), on more than FAST_TURN_SHARE of the rows is no wheeled base's (a
+#: heading in degrees read as rad turns a radian a row for each degree): a note. Real logs
+#: have a glitch now and then (aces and fhw: one row each) and clocks that bunch up (intel:
+#: 562 rows under a full turn a second by their stamps, none of them 0.5 rad)
+BIG_TURN_RAD, FAST_TURN_SHARE = 0.5, 0.01
 #: A quaternion whose norm is further than this from 1 is no orientation (an unset one is
 #: all 0): a bad row; a float32's rounding is far inside it
 MAX_NORM_ERROR = 0.1
@@ -125,7 +131,8 @@ def read_pose_csv(path: str | Path, *, lenient: bool = False,
                                                       f"{','.join(columns)}{mapped})")
     idx = [header.index(c) for c in columns]
     sizes = header_sizes(header)
-    rows = PoseRows(name, lenient, "the row before", timed=True)
+    rows = PoseRows(name, lenient, "the row before", timed=True,
+                    turn_hint="" if quat else f"; {_heading_question(cmap, opts.heading_unit)}")
     copies = 0
     data_row = -1
     before: list[float] | None = None  # the values of the row read before, taken or not
@@ -158,16 +165,12 @@ def read_pose_csv(path: str | Path, *, lenient: bool = False,
     if step:
         log.notes.append(step)
     turn = np.abs(np.remainder(np.diff(log.theta_rad) + np.pi, 2 * np.pi) - np.pi)
-    fast = int(((turn > MAX_TURN_RATE_RAD_S * dt) & (dt > 0) & ~log.restart[1:]).sum())
-    if fast:
-        if quat:
-            why = "is the quaternion the base's orientation?"
-        elif opts.heading_unit == "rad":
-            why = "a heading in degrees (--heading-unit deg)?"
-        else:
-            why = f"is {cmap['theta']} the heading?"
-        log.notes.append(f"{fast} row(s) turn faster than a full turn a second, which no "
-                         f"wheeled base does: {why}")
+    fast = int(((turn > MAX_TURN_RATE_RAD_S * dt) & (turn > BIG_TURN_RAD) & (dt > 0)
+                & ~log.restart[1:]).sum())
+    if fast > FAST_TURN_SHARE * len(turn):  # a glitch now and then is odometry's
+        log.notes.append(f"{fast} row(s) turn more than {math.degrees(BIG_TURN_RAD):.0f} deg "
+                         "from the row before, faster than a full turn a second, which no "
+                         f"wheeled base does: {_heading_question(cmap, opts.heading_unit)}")
     if copies:
         log.notes.insert(0, f"{copies} row(s) repeated the row before exactly (a record "
                             "written twice): dropped")
@@ -175,6 +178,15 @@ def read_pose_csv(path: str | Path, *, lenient: bool = False,
     if unused:
         log.notes.append(unused_note(unused, f"a pose CSV has {', '.join(columns)}{mapped}"))
     return log
+
+
+def _heading_question(cmap: dict[str, str], heading_unit: str) -> str:
+    """What to ask about a heading that turns faster than any base."""
+    if "qw" in cmap:
+        return "is the quaternion the base's orientation?"
+    if heading_unit == "rad":
+        return "a heading in degrees (--heading-unit deg)?"
+    return f"is {cmap['theta']} the heading?"
 
 
 def _pose(row: dict[str, float], time_s: float, heading_scale: float, quat: bool, line: int,
