@@ -242,12 +242,13 @@ def summary(track: Track, path: Path, fmt: str, profile: str, method: str) -> st
     """A few lines a person reads after a replay."""
     dist = float(track.distance_m[-1])
     h = track.health
+    n = len(track.index)
     if fmt == "carmen":
-        records = f"{len(track.index)} ODOM lines, {dist:.1f} m travelled (raw odometry)"
+        records = f"{n} ODOM line{'s' * (n != 1)}, {dist:.1f} m travelled (raw odometry)"
     elif fmt == "intervals":
-        records = f"{len(track.index) - 1} intervals, {dist:.1f} m travelled"
+        records = f"{n - 1} interval{'s' * (n != 2)}, {dist:.1f} m travelled"
     elif fmt in ("wheels", "speed-yaw", "poses"):
-        records = f"{len(track.index)} rows, {dist:.1f} m travelled (raw odometry)"
+        records = f"{n} row{'s' * (n != 1)}, {dist:.1f} m travelled (raw odometry)"
     else:
         samples = f"{h.records} IMU samples -> " if h else ""
         records = (f"{samples}{len(track.index)} footfalls ({len(track.index) - 1} strides), "

@@ -173,8 +173,9 @@ def replay_odometry_csv(path: str | Path, settings: Settings, layout: str, *,
             if progress is not None and k % every == 0:
                 progress(k, n)
     cols[0, -1] = tracker.finish(int(rec.row[-1])).heading_rad
-    cost = ("the next row kept takes up their travel (wheel totals), but where a total went "
-            "on from a dropped row's" if rec.wheel_totals else "their motion is lost")
+    cost = ("the next row kept takes up their travel (wheel totals), except where a total "
+            "went on from a dropped row's (a wrap or reset there: noted)" if rec.wheel_totals
+            else "their motion is lost")
     notes = [f"{rec.skips.report()}; {cost}"] if rec.skips.total else []
     return Track(rec.row, rec.t_s, *cols, health=tracker.health, notes=notes + rec.notes)
 

@@ -539,7 +539,8 @@ def test_lenient_totals_go_on_after_a_dropped_row_with_no_travel_made_up(
     _assert_same_track(got, without)
     assert got.notes[0] == ("skipped 1 record(s): 1 x left_m is faster than any mover (at line "
                             f"{at + 2}); the next row kept takes up their travel (wheel "
-                            "totals), but where a total went on from a dropped row's")
+                            "totals), except where a total went on from a dropped row's (a "
+                            "wrap or reset there: noted)")
     went_on = ("the wheel totals went on from a dropped row's at 1 row(s), first at line "
                f"{at + 3}: taken for a counter wrap or reset there (the dropped row's travel "
                "is lost)")

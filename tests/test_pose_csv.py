@@ -228,10 +228,12 @@ def test_quaternions_that_are_no_orientation(tmp_path: Path) -> None:
     text = "t,x,y,qz,qw\n0,0,0,0,1\n0.1,0.1,0,0,1\n0.2,0.2,0,0,0\n0.3,0.3,0,0,1\n"
     path = _write(tmp_path, text, "q.csv")
     opts = PoseCsvOptions(column_map="t=t,x=x,y=y,qz=qz,qw=qw")
-    with pytest.raises(InputError, match=r":4: the quaternion \(0, 0, 0, 0\) is no "
-                                         r"orientation \(norm 0"):
+    with pytest.raises(InputError, match=r":4: the quaternion is no orientation \(0, 0, 0, "
+                                         r"0: norm 0, not 1\)"):
         read_pose_csv(path, options=opts)
-    assert read_pose_csv(path, options=opts, lenient=True).line_index.tolist() == [0, 1, 3]
+    log = read_pose_csv(path, options=opts, lenient=True)
+    assert log.line_index.tolist() == [0, 1, 3]
+    assert "1 x the quaternion is no orientation (at line 4)" in log.skips.report()
 
 
 def test_a_row_written_twice_is_dropped_and_said(tmp_path: Path) -> None:
@@ -263,6 +265,7 @@ def test_files_without_poses(tmp_path: Path, text: str, says: str) -> None:
 
 def test_a_heading_unit_is_refused_with_a_quaternion(tmp_path: Path) -> None:
     path = _write(tmp_path, "t,x,y,qz,qw\n0,0,0,0,1\n", "q.csv")
-    with pytest.raises(ValueError, match="only for a theta column"):
-        read_pose_csv(path, options=PoseCsvOptions(column_map="t=t,x=x,y=y,qz=qz,qw=qw",
-                                                   heading_unit="deg"))
+    for unit in ("deg", "rad"):
+        with pytest.raises(ValueError, match="--heading-unit .*: only for a theta column"):
+            read_pose_csv(path, options=PoseCsvOptions(column_map="t=t,x=x,y=y,qz=qz,qw=qw",
+                                                       heading_unit=unit))

@@ -63,12 +63,13 @@ class PoseCsvOptions:
     column_map: `t=stamp,x=pos_x,...`: the file's column of each field it names (FIELDS;
         the others keep DEFAULT_COLUMNS' names), or None.
     time_unit: of the time column, a key of TIME_UNITS_S (s, ms, us, ns).
-    heading_unit: of a `theta` column, rad or deg (HEADING_UNITS_RAD).
+    heading_unit: of a `theta` column, rad or deg (HEADING_UNITS_RAD); None: rad (and none
+        may be given for a quaternion).
     """
 
     column_map: str | None = None
     time_unit: str = "s"
-    heading_unit: str = "rad"
+    heading_unit: str | None = None
 
 
 def pose_columns(column_map: str | None) -> dict[str, str]:
@@ -121,10 +122,11 @@ def read_pose_csv(path: str | Path, *, lenient: bool = False,
     fields, columns = tuple(cmap), tuple(cmap.values())
     time_s = unit_scale("time", opts.time_unit, TIME_UNITS_S)
     quat = "qw" in cmap
-    if quat and opts.heading_unit != "rad":
-        raise ValueError("heading_unit (--heading-unit): only for a theta column; a "
+    if quat and opts.heading_unit is not None:
+        raise ValueError("--heading-unit (heading_unit): only for a theta column; a "
                          "quaternion has no unit")
-    heading_scale = unit_scale("heading", opts.heading_unit, HEADING_UNITS_RAD)
+    heading_unit = opts.heading_unit or "rad"
+    heading_scale = unit_scale("heading", heading_unit, HEADING_UNITS_RAD)
     name = str(path)
     mapped = ", as --column-map names them" if opts.column_map else ""
     header, records = csv_with_columns(path, columns, f" (a pose CSV has "
@@ -132,7 +134,7 @@ def read_pose_csv(path: str | Path, *, lenient: bool = False,
     idx = [header.index(c) for c in columns]
     sizes = header_sizes(header)
     rows = PoseRows(name, lenient, "the row before", timed=True,
-                    turn_hint="" if quat else f"; {_heading_question(cmap, opts.heading_unit)}")
+                    turn_hint="" if quat else f"; {_heading_question(cmap, heading_unit)}")
     copies = 0
     data_row = -1
     before: list[float] | None = None  # the values of the row read before, taken or not
@@ -170,7 +172,7 @@ def read_pose_csv(path: str | Path, *, lenient: bool = False,
     if fast > FAST_TURN_SHARE * len(turn):  # a glitch now and then is odometry's
         log.notes.append(f"{fast} row(s) turn more than {math.degrees(BIG_TURN_RAD):.0f} deg "
                          "from the row before, faster than a full turn a second, which no "
-                         f"wheeled base does: {_heading_question(cmap, opts.heading_unit)}")
+                         f"wheeled base does: {_heading_question(cmap, heading_unit)}")
     if copies:
         log.notes.insert(0, f"{copies} row(s) repeated the row before exactly (a record "
                             "written twice): dropped")
@@ -200,8 +202,9 @@ def _pose(row: dict[str, float], time_s: float, heading_scale: float, quat: bool
         q = [row.get(f, 0.0) for f in QUATERNION]
         norm = math.sqrt(sum(v * v for v in q))
         if not abs(norm - 1.0) <= MAX_NORM_ERROR:
-            raise InputError(name, line, f"the quaternion ({', '.join(f'{v:g}' for v in q)}) "
-                                         f"is no orientation (norm {norm:.3g}, not 1)")
+            raise InputError(name, line, "the quaternion is no orientation ("
+                                         f"{', '.join(f'{v:g}' for v in q)}: norm "
+                                         f"{norm:.3g}, not 1)")
         theta = yaw_rad(*q)
     else:
         theta = row["theta"] * heading_scale

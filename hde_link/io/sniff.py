@@ -69,9 +69,10 @@ def guess_format(path: str | Path, column_map: str | None = None) -> str:
                 # a reference, or the simulator's truth (whose t_s,x_m,y_m,... pass for poses)
                 if not fields and cells[:3] in (["odom_index", "x_m", "y_m"],
                                                 ["stride", "x_m", "y_m"]):
-                    raise InputError(str(path), lineno, "a reference (its header "
-                                     f"{','.join(cells)[:50]}), not a recording: give the "
-                                     "recording beside it (NAME.odom.log, NAME.imu.csv)")
+                    shown = ",".join(cells[:4]) + (",..." if len(cells) > 4 else "")
+                    raise InputError(str(path), lineno, f"a reference (its header {shown}), "
+                                     "not a recording: give the recording beside it "
+                                     "(NAME.odom.log, NAME.wheels.csv, NAME.imu.csv, ...)")
                 for fmt in LAYOUTS:  # before imu-csv: a base's gz_rad_s too
                     if fmt in mapped and set(layout_columns(fmt, column_map)) <= set(cells):
                         return fmt
