@@ -14,7 +14,7 @@ import io
 import math
 import re
 import warnings
-from collections.abc import Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -222,15 +222,17 @@ def csv_records(text: str, path: Path, first_line: int = 1
         yield line, row
 
 
-def csv_with_columns(path: str | Path, columns: tuple[str, ...], what: str
+def csv_with_columns(path: str | Path, columns: tuple[str, ...],
+                     what: str | Callable[[list[str]], str]
                      ) -> tuple[list[str], Iterator[tuple[int, list[str]]]]:
     """(header, the records after it) of a UTF-8 CSV file that must name `columns` in its
     header row (its first record after any blank and `#` comment lines).
 
     Raises:
         InputError: no header (an empty file, or only blank and comment lines), a column
-            missing (naming the header's line; `what` follows the list of missing columns in
-            the message), a file that is not UTF-8. OSError: it cannot be read.
+            missing (naming the header's line; `what`, or what it says of the header,
+            follows the list of missing columns in the message), a file that is not UTF-8.
+            OSError: it cannot be read.
     """
     text, first = _skip_preamble(read_text(path))
     records = csv_records(text, Path(path), first)
@@ -241,7 +243,8 @@ def csv_with_columns(path: str | Path, columns: tuple[str, ...], what: str
     header = [h.strip() for h in row]
     missing = [c for c in columns if c not in header]
     if missing:
-        raise InputError(str(path), head_line, f"missing column(s) {', '.join(missing)}{what}")
+        said = what(header) if callable(what) else what
+        raise InputError(str(path), head_line, f"missing column(s) {', '.join(missing)}{said}")
     twice = _twice(header, columns)
     if twice:
         raise InputError(str(path), head_line, twice)

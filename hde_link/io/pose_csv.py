@@ -92,6 +92,14 @@ def pose_columns(column_map: str | None) -> dict[str, str]:
     return mapped_columns(given, defaults, "a pose CSV")
 
 
+def ros_hint(header: list[str]) -> str:
+    """What reads a ROS odometry export with this `header`; "" for another header."""
+    if ROS_ODOMETRY_COLUMNS["x"] not in header:
+        return ""
+    return ("a ROS odometry export (rostopic echo -p): replay it with --format poses "
+            f"--time-unit ns --column-map {ROS_ODOMETRY_MAP}")
+
+
 def yaw_rad(qx: float, qy: float, qz: float, qw: float) -> float:
     """The heading (rotation about z, counter-clockwise, rad) of an orientation quaternion
     (x, y, z, w; any norm): atan2 of the body x axis' y and x in the frame."""
@@ -129,8 +137,9 @@ def read_pose_csv(path: str | Path, *, lenient: bool = False,
     heading_scale = unit_scale("heading", heading_unit, HEADING_UNITS_RAD)
     name = str(path)
     mapped = ", as --column-map names them" if opts.column_map else ""
-    header, records = csv_with_columns(path, columns, f" (a pose CSV has "
-                                                      f"{','.join(columns)}{mapped})")
+    said = f" (a pose CSV has {','.join(columns)}{mapped})"
+    header, records = csv_with_columns(path, columns, lambda head: said + (
+        f"; {ros_hint(head)}" if not opts.column_map and ros_hint(head) else ""))
     idx = [header.index(c) for c in columns]
     sizes = header_sizes(header)
     rows = PoseRows(name, lenient, "the row before", timed=True,

@@ -8,7 +8,7 @@ from hde_link.io.errors import InputError
 from hde_link.io.imu_csv import DEFAULT_COLUMNS, FIELDS, parse_column_map
 from hde_link.io.odometry_csv import LAYOUT_FIELDS, LAYOUTS, layout_columns
 from hde_link.io.pose_csv import FIELDS as POSE_FIELDS
-from hde_link.io.pose_csv import ROS_ODOMETRY_COLUMNS, ROS_ODOMETRY_MAP, pose_columns
+from hde_link.io.pose_csv import pose_columns, ros_hint
 from hde_link.io.text import regular_file
 
 #: the formats a file may be read as (`hde-link replay --help` describes each)
@@ -87,10 +87,8 @@ def guess_format(path: str | Path, column_map: str | None = None) -> str:
                     return "imu-csv"
                 if fields and len(cells) > 1:
                     return mapped[0]
-                if not fields and ROS_ODOMETRY_COLUMNS["x"] in cells:
-                    raise InputError(str(path), lineno, "a ROS odometry export (rostopic echo "
-                                     "-p): replay it with --format poses --time-unit ns "
-                                     f"--column-map {ROS_ODOMETRY_MAP}")
+                if not fields and ros_hint(cells):
+                    raise InputError(str(path), lineno, ros_hint(cells))
                 for sep in (";", "\t"):
                     if sep in text and "," not in text:
                         raise InputError(str(path), lineno, f"columns separated by {sep!r}: "
