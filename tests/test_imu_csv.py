@@ -289,3 +289,18 @@ def test_a_header_of_only_commas_is_named_at_its_line(tmp_path: Path) -> None:
     p.write_text("# logger\n,,,\n0,0,0,0,0,0,9.8\n")
     with pytest.raises(ValueError, match=r"imu.csv: line 2: the header names no column"):
         read_imu_csv(p)
+
+
+def test_a_byte_that_is_not_utf8_is_an_error_or_leniently_an_invalid_cell(
+        tmp_path: Path) -> None:
+    """A bit flipped on the card: strict reading names the line; lenient reading takes the
+    cell for an invalid one (an isolated gyro cell interpolated, as a NaN would be)."""
+    path = _write(tmp_path, _rows(50))
+    data = path.read_bytes()
+    at = data.index(b"\n0.1,") + 6  # inside the gyro x cell of the sample at 0.1 s
+    path.write_bytes(data[:at] + b"\xff" + data[at + 1:])
+    with pytest.raises(Exception, match=r"imu\.csv:22: not UTF-8 text \(byte 0xff"):
+        read_imu_csv(path)
+    rec = read_imu_csv(path, lenient=True)
+    assert len(rec.t_s) == 50 and rec.gyro_rad_s[20, 0] == pytest.approx(0.2)
+    assert sum(rec.repairs.values()) == 1, rec.repairs

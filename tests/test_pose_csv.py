@@ -271,3 +271,23 @@ def test_a_heading_unit_is_refused_with_a_quaternion(tmp_path: Path) -> None:
         with pytest.raises(ValueError, match="--heading-unit .*: only for a theta column"):
             read_pose_csv(path, options=PoseCsvOptions(column_map="t=t,x=x,y=y,qz=qz,qw=qw",
                                                        heading_unit=unit))
+
+
+@pytest.mark.parametrize("fmt", ["poses", "wheels"])
+def test_a_byte_that_is_not_utf8_costs_its_row_with_lenient(tmp_path: Path, fmt: str) -> None:
+    """A bit flipped on the card: strict reading names the line; lenient reading skips the
+    row whose cell it is in, and says why, as a CARMEN log's line is skipped."""
+    head, row = {"poses": ("t_s,x_m,y_m,theta_rad", "{t:.1f},{x:.2f},0,0"),
+                 "wheels": ("t_s,left_m,right_m", "{t:.1f},0.05,0.05")}[fmt]
+    data = (head + "\n" + "".join(row.format(t=0.1 * k, x=0.05 * k) + "\n"
+                                  for k in range(50))).encode()
+    at = data.index(b"\n1.2,") + 2  # in the time cell of line 14
+    path = tmp_path / f"r.{fmt}.csv"
+    path.write_bytes(data[:at] + b"\xff" + data[at + 1:])
+    width = {"track_width_m": 0.4} if fmt == "wheels" else {}
+    with pytest.raises(InputError, match=r":14: not UTF-8 text \(byte 0xff"):
+        replay_file(path, fmt, options=width, progress=False)
+    track, _, _ = replay_file(path, fmt, lenient=True, options=width, progress=False)
+    assert len(track.index) == 49 and 12 not in track.index.tolist()
+    assert "1 x t_s holds bytes that are not UTF-8 text (at line 14)" in \
+        track.notes[0], track.notes

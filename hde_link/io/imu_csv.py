@@ -223,7 +223,7 @@ def csv_records(text: str, path: Path, first_line: int = 1
 
 
 def csv_with_columns(path: str | Path, columns: tuple[str, ...],
-                     what: str | Callable[[list[str]], str]
+                     what: str | Callable[[list[str]], str], lenient: bool = False
                      ) -> tuple[list[str], Iterator[tuple[int, list[str]]]]:
     """(header, the records after it) of a UTF-8 CSV file that must name `columns` in its
     header row (its first record after any blank and `#` comment lines).
@@ -231,10 +231,10 @@ def csv_with_columns(path: str | Path, columns: tuple[str, ...],
     Raises:
         InputError: no header (an empty file, or only blank and comment lines), a column
             missing (naming the header's line; `what`, or what it says of the header,
-            follows the list of missing columns in the message), a file that is not UTF-8.
-            OSError: it cannot be read.
+            follows the list of missing columns in the message), a file that is not UTF-8
+            (`lenient`: its bytes read as U+FFFD, `read_text`). OSError: it cannot be read.
     """
-    text, first = _skip_preamble(read_text(path))
+    text, first = _skip_preamble(read_text(path, lenient))
     records = csv_records(text, Path(path), first)
     head_line, row = next(records, (first, []))
     if not row:
@@ -333,7 +333,7 @@ def _read_table(path: Path, cmap: dict[str, str], lenient: bool, repairs: dict[s
     """Rows of the 7 fields as floats (empty / 'nan' cells -> NaN), their file line numbers,
     the line numbers of all data rows (the short rows, which lenient drops, too) and the
     header's columns not read."""
-    text, first = _skip_preamble(read_text(path))
+    text, first = _skip_preamble(read_text(path, lenient))
     end = _LINE.match(text).end()  # type: ignore[union-attr]  # (it matches "" too)
     one_line = '"' not in text[:end]  # a quoted header cell may run on over lines
     records = csv_records(text[:end] if one_line else text, path, first)
@@ -436,8 +436,8 @@ def _parse_row(row: list[str], idx: list[int], line: int, path: Path,
     for f, i in zip(FIELDS, idx, strict=True):
         cell = row[i].strip()
         try:
-            out.append(parse_number(cell))
-        except ValueError:
+            out.append(math.nan if "\ufffd" in cell else parse_number(cell))  # a byte that
+        except ValueError:  # is not UTF-8, read leniently: an invalid cell, as NaN
             raise ValueError(f"{path}: line {line}, column {cmap[f]}: not a number: "
                              f"{cell!r}") from None
     return out

@@ -71,7 +71,7 @@ def read_intervals_csv(path: str | Path, *, lenient: bool = False) -> IntervalRe
     """
     name = str(path)
     header, records = csv_with_columns(path, COLUMNS,
-                                       f" (an intervals CSV has {','.join(COLUMNS)})")
+                                       f" (an intervals CSV has {','.join(COLUMNS)})", lenient)
     idx = [header.index(c) for c in COLUMNS]
     rows: list[list[float]] = []
     durations: list[float] = []

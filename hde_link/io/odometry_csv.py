@@ -196,7 +196,8 @@ def read_odometry_csv(path: str | Path, layout: str, *, track_width_m: float | N
         return ((count + half) % (2 * half) - half if bits else count) * tick_m
     name = str(path)
     header, records = csv_with_columns(path, columns, f" (a {layout} CSV has "
-                                                      f"{','.join(columns)}{_mapped(opts)})")
+                                                      f"{','.join(columns)}{_mapped(opts)})",
+                                       lenient)
     idx = [header.index(c) for c in columns]
     sizes = header_sizes(header)
     # plain typed arrays, not a tuple a row: 8 bytes a number (a log of millions of rows)

@@ -9,19 +9,22 @@ from hde_link.core.types import shown
 from hde_link.io.errors import InputError
 
 
-def read_text(path: str | Path) -> str:
+def read_text(path: str | Path, lenient: bool = False) -> str:
     """The whole file as text (UTF-8; a leading byte-order mark, as spreadsheet programs
-    write it, is dropped).
+    write it, is dropped). `lenient`: bytes that are not UTF-8 read as U+FFFD, which no
+    number holds (a row with one in a cell that is read is a bad row, skipped and counted).
 
     Raises:
-        InputError: the file is not UTF-8 text (names the line of the first bad byte), or
-            not a regular file (`regular_file`).
+        InputError: the file is not UTF-8 text (names the line of the first bad byte;
+            not when `lenient`), or not a regular file (`regular_file`).
         OSError: the file cannot be read.
     """
     data = regular_file(path).read_bytes()
     try:
         return data.decode("utf-8-sig")
     except UnicodeDecodeError as e:
+        if lenient:
+            return data.decode("utf-8-sig", errors="replace")
         line = data.count(b"\n", 0, e.start) + 1
         raise InputError(str(path), line, f"not UTF-8 text (byte 0x{data[e.start]:02x} at "
                                           f"offset {e.start})") from None
@@ -109,7 +112,9 @@ def finite_cells(cells: list[str], columns: tuple[str, ...], idx: list[int], lin
         try:
             v = parse_number(cell)
         except ValueError:
-            raise InputError(name, line, f"{col} is not a number ({shown(cell)})") from None
+            what = ("holds bytes that are not UTF-8 text" if "\ufffd" in cell
+                    else "is not a number")
+            raise InputError(name, line, f"{col} {what} ({shown(cell)})") from None
         if not math.isfinite(v):
             raise InputError(name, line, f"{col} is not finite ({shown(cell)})")
         out.append(v)
