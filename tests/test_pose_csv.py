@@ -125,6 +125,9 @@ def test_a_ros_odometry_export_with_quaternions_and_ns_stamps(tmp_path: Path) ->
         guess_format(ros)
     with pytest.raises(InputError, match=r"missing column\(s\) t_s, .*; a ROS odometry export"):
         read_pose_csv(ros)  # --format poses without the map
+    assert guess_format(ros, "t=field.header.stamp") == "poses"  # a map of the time alone
+    with pytest.raises(InputError, match=r"missing column\(s\) x_m, .*; a ROS odometry export"):
+        read_pose_csv(ros, options=PoseCsvOptions(column_map="t=field.header.stamp"))
     track = _replay(ros, options=PoseCsvOptions(column_map=ROS_MAP, time_unit="ns"))
     _same(track, _replay(plain), 1e-9)
     assert abs(track.t_s[-1] - t_ns[-1] * 1e-9) < 1e-6

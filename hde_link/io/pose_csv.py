@@ -139,7 +139,7 @@ def read_pose_csv(path: str | Path, *, lenient: bool = False,
     mapped = ", as --column-map names them" if opts.column_map else ""
     said = f" (a pose CSV has {','.join(columns)}{mapped})"
     header, records = csv_with_columns(path, columns, lambda head: said + (
-        f"; {ros_hint(head)}" if not opts.column_map and ros_hint(head) else ""), lenient)
+        f"; {ros_hint(head)}" if ros_hint(head) else ""), lenient)
     idx = [header.index(c) for c in columns]
     sizes = header_sizes(header)
     rows = PoseRows(name, lenient, "the row before", timed=True,

@@ -85,8 +85,9 @@ def guess_format(path: str | Path, column_map: str | None = None) -> str:
                                      "NAME.speed-yaw.csv beside it")
                 if imu and imu["t"] in cells and imu["gz"] in cells:
                     return "imu-csv"
-                if fields and len(cells) > 1:
-                    return mapped[0]
+                if fields and len(cells) > 1:  # a ROS odometry export mapped in part: poses,
+                    # whose reader says what reads it
+                    return "poses" if "poses" in mapped and ros_hint(cells) else mapped[0]
                 if not fields and ros_hint(cells):
                     raise InputError(str(path), lineno, ros_hint(cells))
                 for sep in (";", "\t"):
