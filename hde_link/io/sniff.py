@@ -28,8 +28,8 @@ def guess_format(path: str | Path, column_map: str | None = None) -> str:
     too); poses if t_s,x_m,y_m,theta_rad (or a map's columns of a quaternion); imu-csv if it
     names the time and gyro z columns (`t_s`, `gz_rad_s`). A `column_map` renames a format's
     columns (its fields: MAP_FIELDS) and rules out the formats without the fields it names; any
-    header is then its format (imu-csv for a map of `t` alone; the reader names the columns it
-    lacks).
+    header is then its format (imu-csv for a map of `t` alone, poses for a ROS odometry
+    export's; the reader names the columns it lacks).
 
     Raises:
         InputError: neither (the message lists the formats); OSError: unreadable file.
