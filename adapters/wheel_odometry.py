@@ -16,9 +16,7 @@ from hde_link.core.types import (
     MAX_DURATION_S,
     MAX_LENGTH_M,
     MAX_POSE_M,
-    MAX_POSE_STEP_M,
     MAX_POSE_THETA_RAD,
-    MAX_POSE_TURN_RAD,
     MAX_SPEED_M_S,
     Interval,
     most_travel_m,
@@ -134,9 +132,7 @@ class PoseOdometry:
         dx, dy, dth = pose[0] - last[0], pose[1] - last[1], pose[2] - last[2]
         if not (type(dt_s) is float and 0.0 <= dt_s <= MAX_DURATION_S):
             _checked(Increment(dt_s, 0.0, 0.0, 0.0))  # a bad dt_s is refused before its use
-        # most poses are a short step on: only a longer one needs the rule's full test
-        short = dx * dx + dy * dy <= MAX_POSE_STEP_M ** 2 and abs(dth) <= MAX_POSE_TURN_RAD
-        jump = None if short else pose_jump(dx, dy, dth, dt_s=float(dt_s))
+        jump = pose_jump(dx, dy, dth, dt_s=float(dt_s))
         if jump is not None:
             self._last = pose
             raise PoseJumpError(f"{jump}: taken as an odometry reset, the odometry goes on "

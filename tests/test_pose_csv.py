@@ -294,3 +294,18 @@ def test_a_byte_that_is_not_utf8_costs_its_row_with_lenient(tmp_path: Path, fmt:
     assert len(track.index) == 49 and 12 not in track.index.tolist()
     assert "1 x t_s holds bytes that are not UTF-8 text (at line 14)" in \
         track.notes[0], track.notes
+
+
+def test_a_reboot_after_a_pause_is_a_reset_not_travel(tmp_path: Path) -> None:
+    """100 m driven, 30 s without a row, then the odometry back at 0: over a gap longer than
+    MAX_POSE_GAP_S a pose 100 m back is a jump (strict: an error naming the gap; lenient:
+    a reset taken up), not 100 m of travel."""
+    rows = [(0.1 * k, 0.1 * k, 0.0, 0.0) for k in range(1001)]
+    rows += [(130.0 + 0.1 * j, 0.1 * j, 0.0, 0.0) for j in range(50)]
+    path = _write(tmp_path, "t_s,x_m,y_m,theta_rad\n" + "".join(
+        f"{t:.1f},{x:.1f},{y},{th}\n" for t, x, y, th in rows))
+    with pytest.raises(InputError, match=r":1003: pose jumps more than 5 m \(100\.00 m since "
+                                         r"the row before, 30 s after it: a gap"):
+        read_pose_csv(path)
+    track = _replay(path, lenient=True)
+    assert track.distance_m[-1] == pytest.approx(100.0 + 4.9)  # every step but the jump

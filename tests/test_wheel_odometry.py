@@ -213,11 +213,17 @@ def test_an_increment_just_within_the_bound_by_x2_y2_but_not_by_hypot_is_refused
     assert tr.health.rejected == 1
 
 
-def test_a_clocked_step_beyond_any_interval_is_a_reset_however_long_the_wait():
+def test_a_far_pose_is_travel_at_1_hz_and_a_reset_after_a_gap():
+    """Up to MAX_POSE_GAP_S (2 s) between poses, 50 m/s is travel (odometry at 1 Hz); after
+    a longer gap (a dropout, a reboot) a pose more than 5 m on is a reset, however long the
+    wait: 100 m back after 30 s, or 2 km after ten minutes, is not travel."""
     odo = PoseOdometry()
     odo.push(0.0, 0.0, 0.0)
-    with pytest.raises(PoseJumpError, match="more than 1000 m"):
-        odo.push(2000.0, 0.0, 0.0, 600.0)  # 2 km in ten minutes: a reset, not travel
+    assert odo.push(20.0, 0.0, 0.0, 1.0).dx_m == pytest.approx(20.0)
+    for x, dt in ((-80.0, 30.0), (2000.0, 600.0)):
+        with pytest.raises(PoseJumpError, match=r"more than 5 m \(.* s after it: a gap, "
+                                                r"over which it may have been reset"):
+            odo.push(x, 0.0, 0.0, dt)
     assert odo.push(2000.5, 0.0, 0.0, 0.1).dx_m == pytest.approx(0.5)
 
 

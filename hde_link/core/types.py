@@ -23,6 +23,10 @@ MAX_POSE_STEP_M = 5.0
 MAX_POSE_TURN_RAD = math.radians(150.0)
 #: Fastest travel of any mover HDE serves, m/s (180 km/h: ten times a Segway's top speed).
 MAX_SPEED_M_S = 50.0
+#: Longest time between two odometry poses over which a step beyond MAX_POSE_STEP_M may be
+#: travel, s: odometry comes at 1 Hz and faster (with jitter); over a longer gap (a dropout,
+#: a reboot) the odometry may have been reset, and a far pose is a jump
+MAX_POSE_GAP_S = 2.0
 
 
 def most_travel_m(dt_s: float) -> float:
@@ -37,12 +41,16 @@ def pose_jump(dx_m: float, dy_m: float, dtheta_rad: float,
     """Why a step (dx_m, dy_m, dtheta_rad) between consecutive odometry poses is not wheel
     odometry (a pose or heading jump), or None when it is one; `since` names the pose the
     step is from, for the message. With the time between the poses (`dt_s` > 0, a clock
-    that is trusted), a step up to MAX_SPEED_M_S times it is travel too (odometry at 1 Hz),
-    up to the longest interval (MAX_LENGTH_M)."""
+    that is trusted) up to MAX_POSE_GAP_S, a step up to MAX_SPEED_M_S times it is travel too
+    (odometry at 1 Hz); over a longer gap, MAX_POSE_STEP_M is the most."""
+    if dx_m * dx_m + dy_m * dy_m <= MAX_POSE_STEP_M ** 2 and abs(dtheta_rad) <= MAX_POSE_TURN_RAD:
+        return None  # most poses are a short step on: only a longer one needs the full rule
     step_m = math.hypot(dx_m, dy_m)
-    limit_m = most_travel_m(dt_s)
+    limit_m = most_travel_m(dt_s) if dt_s <= MAX_POSE_GAP_S else MAX_POSE_STEP_M
     if step_m > limit_m:
-        return f"pose jumps more than {limit_m:g} m ({step_m:.2f} m since {since})"
+        gap = f", {dt_s:.3g} s after it: a gap, over which it may have been reset" if (
+            dt_s > MAX_POSE_GAP_S) else ""
+        return f"pose jumps more than {limit_m:g} m ({step_m:.2f} m since {since}{gap})"
     turn_rad = abs(math.remainder(dtheta_rad, math.tau))
     if turn_rad > MAX_POSE_TURN_RAD:
         return (f"heading jumps more than {math.degrees(MAX_POSE_TURN_RAD):g} deg "

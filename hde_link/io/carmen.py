@@ -18,9 +18,7 @@ import numpy as np
 from hde_link.core.types import (
     MAX_DURATION_S,
     MAX_POSE_M,
-    MAX_POSE_STEP_M,
     MAX_POSE_THETA_RAD,
-    MAX_POSE_TURN_RAD,
     pose_jump,
 )
 from hde_link.io.errors import InputError, SkipCounter
@@ -107,14 +105,14 @@ class PoseRows:
     path: the file, for messages. since: what a jump is from, for messages ("the previous
     ODOM line"). timed: the records' times are trusted where they increase (within a
     week), so a step up to MAX_SPEED_M_S times the time since the last pose is travel too
-    (`pose_jump`'s dt_s). turn_hint: said after a heading jump's reason ("; a heading in
-    degrees ...?").
+    (`pose_jump`'s dt_s). turn_hint, gap_hint: said after the reason of a heading jump ("; a
+    heading in degrees ...?") and of a pose jump over a gap ("; is t_s in ms ...?").
     """
 
     def __init__(self, path: str, lenient: bool, since: str, timed: bool = False,
-                 turn_hint: str = "") -> None:
+                 turn_hint: str = "", gap_hint: str = "") -> None:
         self.path, self.lenient, self.since, self.timed = path, lenient, since, timed
-        self.turn_hint = turn_hint
+        self.turn_hint, self.gap_hint = turn_hint, gap_hint
         self.skips = SkipCounter()
         # plain typed arrays, not lists of tuples: 8 bytes a number (millions of records)
         self._cols = [array("d") for _ in range(4)]  # x, y, theta, t
@@ -125,12 +123,13 @@ class PoseRows:
 
     def _jump(self, prev: Pose, cur: Pose) -> str | None:
         """Why `cur` does not follow `prev` as wheel odometry does, or None."""
-        dx, dy, dth = cur[0] - prev[0], cur[1] - prev[1], cur[2] - prev[2]
-        if dx * dx + dy * dy <= MAX_POSE_STEP_M ** 2 and abs(dth) <= MAX_POSE_TURN_RAD:
-            return None  # most poses are a short step on: only a longer one needs the rule
         dt_s = cur[3] - prev[3] if self.timed else 0.0
-        jump = pose_jump(dx, dy, dth, self.since, dt_s if 0.0 < dt_s <= MAX_DURATION_S else 0.0)
-        return jump + self.turn_hint if jump and jump.startswith("heading") else jump
+        jump = pose_jump(cur[0] - prev[0], cur[1] - prev[1], cur[2] - prev[2], self.since,
+                         dt_s if 0.0 < dt_s <= MAX_DURATION_S else 0.0)
+        if jump is None:
+            return None
+        return jump + (self.turn_hint if jump.startswith("heading") else
+                       self.gap_hint if "a gap, over which" in jump else "")
 
     def add(self, cur: Pose, number: int, lineno: int) -> bool:
         """Takes pose `cur`, record `number` (the output's index) on file line `lineno`;

@@ -142,8 +142,10 @@ def read_pose_csv(path: str | Path, *, lenient: bool = False,
         f"; {ros_hint(head)}" if ros_hint(head) else ""), lenient)
     idx = [header.index(c) for c in columns]
     sizes = header_sizes(header)
+    ask = unit_question(columns[0], opts.time_unit)
     rows = PoseRows(name, lenient, "the row before", timed=True,
-                    turn_hint="" if quat else f"; {_heading_question(cmap, heading_unit)}")
+                    turn_hint="" if quat else f"; {_heading_question(cmap, heading_unit)}",
+                    gap_hint=f"; or {ask}" if ask else "")
     copies = 0
     data_row = -1
     before: list[float] | None = None  # the values of the row read before, taken or not
