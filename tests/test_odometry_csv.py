@@ -67,7 +67,7 @@ WHEELS = "t_s,left_m,right_m\n0,0,0\n" + "".join(
 
 
 @pytest.mark.parametrize(("row", "said"), [
-    ("3.0,0.05", "a truncated row (2 cells, the header names 3)"),
+    ("3.0,0.05", "a truncated row (2 cells, 3 needed)"),
     ("3.0,x,0.05", "left_m is not a number ('x')"),
     ("3.0,nan,0.05", "left_m is not finite ('nan')"),
     ("3.0,,0.05", "left_m is empty"),

@@ -309,3 +309,17 @@ def test_a_reboot_after_a_pause_is_a_reset_not_travel(tmp_path: Path) -> None:
         read_pose_csv(path)
     track = _replay(path, lenient=True)
     assert track.distance_m[-1] == pytest.approx(100.0 + 4.9)  # every step but the jump
+
+
+def test_rows_may_leave_off_a_trailing_column_not_read_but_the_last_may_not_be_cut(
+        tmp_path: Path) -> None:
+    """A status column some rows leave off is fine; the last row, short of the header in a
+    cell that is read, is where a logger stopped mid-line, and may have cut the number."""
+    rows = "".join(f"{0.1 * k:.1f},{0.05 * k:.2f},0,0{',ok' * (k % 2)}\n" for k in range(20))
+    head = "t_s,x_m,y_m,theta_rad,status\n"
+    assert len(read_pose_csv(_write(tmp_path, head + rows)).x_m) == 20
+    cut = _write(tmp_path, head + rows + "2.0,0.1,0,0.1\n", "cut.csv")  # 0.1234 cut to 0.1?
+    with pytest.raises(InputError, match=r"cut\.csv:22: a truncated row \(4 cells, the header "
+                                         r"names 5\)"):
+        read_pose_csv(cut)
+    assert len(read_pose_csv(cut, lenient=True).x_m) == 20

@@ -46,7 +46,7 @@ from hde_link.io.imu_csv import (
     unused_columns,
     unused_note,
 )
-from hde_link.io.text import header_sizes, row_values
+from hde_link.io.text import data_rows, header_sizes, row_values
 
 #: format name -> the columns it reads, time first
 LAYOUTS = {"wheels": ("t_s", "left_m", "right_m"),
@@ -213,12 +213,10 @@ def read_odometry_csv(path: str | Path, layout: str, *, track_width_m: float | N
     kept: tuple[float, float, float] | None = None  # the last row taken: t s, values as
     # `travel_m` takes totals, else SI units
     dropped: tuple[float, float] | None = None  # totals of a row dropped for them since
-    for line, cells in records:
-        if not cells or all(not c.strip() for c in cells):
-            continue
+    for line, cells, last in data_rows(records):
         data_row += 1
         try:
-            t_s, a, b = row_values(cells, sizes, columns, idx, line, name)
+            t_s, a, b = row_values(cells, sizes, columns, idx, line, name, last)
             if scaled and totals:
                 t_s *= scales[0]
             elif scaled:

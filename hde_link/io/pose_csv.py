@@ -30,7 +30,7 @@ from hde_link.io.imu_csv import (
     unused_note,
 )
 from hde_link.io.odometry_csv import MAX_TURN_RATE_RAD_S, step_note, unit_question
-from hde_link.io.text import header_sizes, row_values
+from hde_link.io.text import data_rows, header_sizes, row_values
 
 #: the fields a column map may name; a heading is `theta`, or a quaternion's qz and qw
 #: (with qx, qy where the file has them: 0 when not named)
@@ -149,12 +149,10 @@ def read_pose_csv(path: str | Path, *, lenient: bool = False,
     copies = 0
     data_row = -1
     before: list[float] | None = None  # the values of the row read before, taken or not
-    for line, cells in records:
-        if not cells or all(not c.strip() for c in cells):
-            continue
+    for line, cells, last in data_rows(records):
         data_row += 1
         try:
-            values = row_values(cells, sizes, columns, idx, line, name)
+            values = row_values(cells, sizes, columns, idx, line, name, last)
             if values == before:  # the logger wrote a record twice: its copy is dropped,
                 copies += 1  # whatever became of it, so a bad record costs itself alone
                 continue

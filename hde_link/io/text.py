@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable, Iterator
 from pathlib import Path
 
 from hde_link.core.types import shown
@@ -78,13 +79,29 @@ def header_sizes(header: list[str]) -> tuple[int, int]:
     return named, len(header)
 
 
+def data_rows(records: Iterable[tuple[int, list[str]]]
+              ) -> Iterator[tuple[int, list[str], bool]]:
+    """(line, cells, last) of each CSV record that is not blank; `last`: no such record
+    follows (where a logger that stopped mid-line cut it)."""
+    held: tuple[int, list[str]] | None = None
+    for line, cells in records:
+        if not cells or all(not c.strip() for c in cells):
+            continue
+        if held is not None:
+            yield (*held, False)
+        held = line, cells
+    if held is not None:
+        yield (*held, True)
+
+
 def row_values(cells: list[str], sizes: tuple[int, int], columns: tuple[str, ...],
-               idx: list[int], line: int, name: str) -> list[float]:
+               idx: list[int], line: int, name: str, last: bool = False) -> list[float]:
     """`finite_cells` of a data row under a header of `sizes` (`header_sizes`), which it may
-    neither fall short of (a row cut short: a logger stopped mid-line) nor outgrow (a decimal
-    comma splits a number in two; empty cells after it are fine)."""
+    not outgrow (a decimal comma splits a number in two; empty cells after it are fine),
+    and, the `last` row, not fall short of in a cell that is read (a logger stopped
+    mid-line there may have cut the number; rows before it may leave cells off)."""
     least, most = sizes
-    if len(cells) < least:
+    if last and len(cells) < least and len(cells) - 1 in idx:
         raise InputError(name, line, f"a truncated row ({len(cells)} cells, the header "
                                      f"names {least})")
     if len(cells) > most and any(c.strip() for c in cells[most:]):
