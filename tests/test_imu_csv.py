@@ -304,3 +304,6 @@ def test_a_byte_that_is_not_utf8_is_an_error_or_leniently_an_invalid_cell(
     rec = read_imu_csv(path, lenient=True)
     assert len(rec.t_s) == 50 and rec.gyro_rad_s[20, 0] == pytest.approx(0.2)
     assert sum(rec.repairs.values()) == 1, rec.repairs
+    path.write_bytes(data[:at] + "\ufffd".encode() + data[at + 1:])  # valid UTF-8 text
+    with pytest.raises(ValueError, match=r"line 22, column gx_rad_s: not a number"):
+        read_imu_csv(path)  # strict: a cell someone else decoded leniently is no number

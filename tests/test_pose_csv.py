@@ -292,7 +292,7 @@ def test_a_byte_that_is_not_utf8_costs_its_row_with_lenient(tmp_path: Path, fmt:
         replay_file(path, fmt, options=width, progress=False)
     track, _, _ = replay_file(path, fmt, lenient=True, options=width, progress=False)
     assert len(track.index) == 49 and 12 not in track.index.tolist()
-    assert "1 x t_s holds bytes that are not UTF-8 text (at line 14)" in \
+    assert "1 x t_s holds U+FFFD, the mark of bytes that are not UTF-8 text (at line 14)" in \
         track.notes[0], track.notes
 
 

@@ -374,7 +374,7 @@ def _read_table(path: Path, cmap: dict[str, str], lenient: bool, repairs: dict[s
                                  "the row)")
             repairs["short_rows"] += 1
             continue
-        rows.append(_parse_row(row, idx, line, path, cmap))
+        rows.append(_parse_row(row, idx, line, path, cmap, lenient))
         lines.append(line)
     return (np.array(rows, dtype=float).reshape(-1, 7), np.array(lines, dtype=int),
             np.array(all_lines, dtype=int), unused)
@@ -431,13 +431,14 @@ _NOT_SPACE = re.compile(r"\S")
 
 
 def _parse_row(row: list[str], idx: list[int], line: int, path: Path,
-               cmap: dict[str, str]) -> list[float]:
+               cmap: dict[str, str], lenient: bool) -> list[float]:
     out = []
     for f, i in zip(FIELDS, idx, strict=True):
         cell = row[i].strip()
         try:
-            out.append(math.nan if "\ufffd" in cell else parse_number(cell))  # a byte that
-        except ValueError:  # is not UTF-8, read leniently: an invalid cell, as NaN
+            # a byte that is not UTF-8, read leniently (U+FFFD): an invalid cell, as NaN
+            out.append(math.nan if lenient and "\ufffd" in cell else parse_number(cell))
+        except ValueError:
             raise ValueError(f"{path}: line {line}, column {cmap[f]}: not a number: "
                              f"{cell!r}") from None
     return out

@@ -13,7 +13,8 @@ from hde_link.io.errors import InputError
 def read_text(path: str | Path, lenient: bool = False) -> str:
     """The whole file as text (UTF-8; a leading byte-order mark, as spreadsheet programs
     write it, is dropped). `lenient`: bytes that are not UTF-8 read as U+FFFD, which no
-    number holds (a row with one in a cell that is read is a bad row, skipped and counted).
+    number holds (the readers skip a row with one in a cell they read, or, IMU CSVs, repair
+    the cell as a NaN).
 
     Raises:
         InputError: the file is not UTF-8 text (names the line of the first bad byte;
@@ -129,8 +130,8 @@ def finite_cells(cells: list[str], columns: tuple[str, ...], idx: list[int], lin
         try:
             v = parse_number(cell)
         except ValueError:
-            what = ("holds bytes that are not UTF-8 text" if "\ufffd" in cell
-                    else "is not a number")
+            what = ("holds U+FFFD, the mark of bytes that are not UTF-8 text" if "\ufffd" in
+                    cell else "is not a number")
             raise InputError(name, line, f"{col} {what} ({shown(cell)})") from None
         if not math.isfinite(v):
             raise InputError(name, line, f"{col} is not finite ({shown(cell)})")
