@@ -107,11 +107,15 @@ def replay_poses(log: OdomLog, settings: Settings, *, interval_m: float, interva
         xs, ys, ths, ts, index, restart = (a[start - 1:stop].tolist() for a in (
             log.x_m, log.y_m, log.theta_rad, log.t_s, log.line_index, log.restart))
         for k in range(1, stop - start + 1):
-            t_before = ts[k - 1]
-            if restart[k]:  # odometry reset (lenient): the jump to the skipped line's pose
-                *pose, t_before = log.restart_from[start - 1 + k].tolist()  # is not travel,
-                odom.reset(*pose)  # the step on from it is
-            dt_s = min(max(ts[k] - t_before, 0.0), MAX_DURATION_S)  # noted by the reader
+            since_s = ts[k] - ts[k - 1]
+            if restart[k]:
+                # an odometry reset (lenient): the jump to the skipped line's pose is not
+                # travel, the step on from it is; its time counts from the line kept before
+                # or, where the clock was set back with the odometry, from the skipped line
+                *pose, skipped_t_s = log.restart_from[start - 1 + k].tolist()
+                odom.reset(*pose)
+                since_s = max(since_s, ts[k] - skipped_t_s)
+            dt_s = min(max(since_s, 0.0), MAX_DURATION_S)  # noted by the reader
             inc = odom.push(xs[k], ys[k], ths[k], dt_s)
             assert inc is not None
             p = tracker.push(inc, index[k])
