@@ -163,7 +163,7 @@ def replay_file(path: Path, fmt: str | None = None, profile: str | None = None,
     from hde_link.profiles_load import load_profile
 
     given = {k: v for k, v in (options or {}).items() if v is not None and v is not False}
-    fmt = fmt or guess_format(path, given.get("column_map"))  # type: ignore[arg-type]
+    fmt = fmt or guess_format(path, given.get("column_map"), lenient)  # type: ignore[arg-type]
     wrong: dict[tuple[str, ...], list[str]] = {}
     for k in given:
         if fmt not in FORMAT_OPTIONS[k]:
@@ -302,7 +302,7 @@ def run_replay(args: argparse.Namespace) -> int:
 
         check_can_plot("--plot")
     options = format_options(args)
-    fmt = args.format or guess_format(args.input, args.column_map)
+    fmt = args.format or guess_format(args.input, args.column_map, args.lenient)
     if args.plot is not None:  # a bad reference is said before the replay, not after it
         from hde_link.plot import check_reference_beside
 

@@ -323,3 +323,15 @@ def test_rows_may_leave_off_a_trailing_column_not_read_but_the_last_may_not_be_c
                                          r"names 5\)"):
         read_pose_csv(cut)
     assert len(read_pose_csv(cut, lenient=True).x_m) == 20
+
+
+def test_a_header_with_a_byte_that_is_not_utf8_is_guessed_with_lenient(tmp_path: Path) -> None:
+    """A Latin-1 degree sign in a column not read (`temp_°C`): --lenient reads the file, as
+    with --format given."""
+    path = tmp_path / "w.wheels.csv"
+    path.write_bytes(b"t_s,left_m,right_m,temp_\xb0C\n" + b"".join(
+        f"{0.1 * k:.1f},0.05,0.05,21\n".encode() for k in range(20)))
+    with pytest.raises(InputError, match=r":1: not UTF-8 text \(byte 0xb0"):
+        guess_format(path)
+    assert guess_format(path, lenient=True) == "wheels"
+    assert main(["replay", str(path), "--track-width-m", "0.4", "--lenient"]) == 0

@@ -18,7 +18,8 @@ SNIFF_LINES = 5000  # CARMEN logs may hold other messages before the first ODOM 
 MAP_FIELDS = {"imu-csv": FIELDS, **LAYOUT_FIELDS, "poses": POSE_FIELDS}
 
 
-def guess_format(path: str | Path, column_map: str | None = None) -> str:
+def guess_format(path: str | Path, column_map: str | None = None, lenient: bool = False
+                 ) -> str:
     """One of FORMATS, from the first lines of the file.
 
     carmen: an `ODOM` line within the first SNIFF_LINES lines. Else the first line that is
@@ -29,7 +30,9 @@ def guess_format(path: str | Path, column_map: str | None = None) -> str:
     names the time and gyro z columns (`t_s`, `gz_rad_s`). A `column_map` renames a format's
     columns (its fields: MAP_FIELDS) and rules out the formats without the fields it names; any
     header is then its format (imu-csv for a map of `t` alone, poses for a ROS odometry
-    export's; the reader names the columns it lacks).
+    export's; the reader names the columns it lacks). `lenient`: a line that is not UTF-8 is
+    read with U+FFFD for its bad bytes, as the readers then take it (else it is skipped, and
+    named if no format fits).
 
     Raises:
         InputError: neither (the message lists the formats); OSError: unreadable file.
@@ -49,12 +52,15 @@ def guess_format(path: str | Path, column_map: str | None = None) -> str:
     with open(regular_file(path), "rb") as fh:
         for lineno, raw in zip(range(1, SNIFF_LINES + 1), fh, strict=False):
             lines = lineno
-            try:  # a BOM is not text
-                text = raw.decode("utf-8-sig" if lineno == 1 else "utf-8")
+            codec = "utf-8-sig" if lineno == 1 else "utf-8"  # a BOM is not text
+            try:
+                text = raw.decode(codec)
             except UnicodeDecodeError as e:
                 not_text = not_text or InputError(str(path), lineno, "not UTF-8 text (byte "
                                                                       f"0x{raw[e.start]:02x})")
-                continue
+                if not lenient:
+                    continue
+                text = raw.decode(codec, errors="replace")  # as the readers take it
             if "\r" in text.rstrip("\r\n"):  # CR-only line ends, which the CSV readers take
                 text = next((s for s in text.splitlines()  # as lines too: the first that counts
                              if s.strip() and not s.strip().startswith("#")), "")
