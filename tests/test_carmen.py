@@ -226,3 +226,15 @@ def test_odom_fields_after_the_tenth_are_unknown_fields_read_around_and_noted(tm
     lines[0] += " 7.5"  # on the first line too: the others are not "cut short" for it
     log = read_carmen(_log(tmp_path, lines))
     assert len(log.x_m) == 6 and "2 ODOM line(s) have more than the 10 fields" in log.notes[0]
+
+
+def test_a_corrupt_line_written_twice_costs_those_two_lines_only(tmp_path: Path) -> None:
+    """Lenient: the copy of a line skipped for a jump is no reset to go on from (the pose
+    CSV reader drops such copies too): both are skipped, the lines after them are kept."""
+    lines = [f"ODOM {0.1 * k:.1f} 0 0 0 0 0 {k} h {k}" for k in range(10)]
+    lines[5:5] = ["ODOM 50.0 0 0 0 0 0 4.5 h 4.5"] * 2
+    path = tmp_path / "dup.odom.log"
+    path.write_text("\n".join(lines) + "\n")
+    log = read_carmen(path, lenient=True)
+    assert log.line_index.tolist() == [0, 1, 2, 3, 4, 7, 8, 9, 10, 11]
+    assert not log.restart.any() and log.x_m[-1] == 0.9 and log.skips.total == 2

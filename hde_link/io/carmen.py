@@ -141,7 +141,9 @@ class PoseRows:
         if jump is not None and not self.lenient:
             raise InputError(self.path, lineno, jump)
         jumped = self._jumped
-        is_restart = jump is not None and jumped is not None and self._jump(jumped, cur) is None
+        # a copy of the skipped record (written twice) is no sign of a reset: skipped too
+        is_restart = (jump is not None and jumped is not None and cur != jumped
+                      and self._jump(jumped, cur) is None)
         if jump is not None and not is_restart:
             self.skips.add(InputError(self.path, lineno, jump))
             self._jumped = cur
