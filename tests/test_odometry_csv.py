@@ -791,3 +791,19 @@ def test_counter_bits_is_for_wheel_totals_of_8_to_64_bits(
     with pytest.raises(ValueError, match=r"counter_bits \(--wheel-totals, --metres-per-tick, "
                                          r"--counter-bits\): only for a wheels CSV"):
         read_odometry_csv(speed, "speed-yaw", options=OdometryCsvOptions(counter_bits=16))
+
+
+def test_a_bad_total_written_twice_costs_those_two_rows_only(tmp_path: Path) -> None:
+    """Lenient: the copy of a row dropped for a jump is dropped as a copy, not taken for a
+    total that went on from it (which cost the good row after it and made up notes)."""
+    totals = [(repr(round(10.0 + 0.1 * k, 1)), str(500 * k), str(501 * k)) for k in range(60)]
+    clean = _replay(str(_csv(tmp_path, "c.wheels.csv", "t_s,left_m,right_m",
+                             totals[:30] + totals[32:])), *TOTALS_ARGV)
+    bad = (totals[30][0], str(500 * 30 + 10**7), totals[30][2])  # 1 km: no wheel's
+    rows = totals[:30] + [bad, bad] + totals[32:]  # the same record twice
+    got = _replay(str(_csv(tmp_path, "w.wheels.csv", "t_s,left_m,right_m", rows)),
+                  *TOTALS_ARGV, "--lenient")
+    assert got.index.tolist() == [k for k in range(60) if k not in (30, 31)]
+    assert got.raw_x_m[-1] == pytest.approx(clean.raw_x_m[-1], abs=1e-9)
+    assert not any(n.startswith("the wheel totals went on") for n in got.notes), got.notes
+    assert any("1 row(s) repeated the row before exactly" in n for n in got.notes), got.notes

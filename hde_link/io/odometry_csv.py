@@ -196,7 +196,7 @@ def read_odometry_csv(path: str | Path, layout: str, *, track_width_m: float | N
         return ((count + half) % (2 * half) - half if bits else count) * tick_m
     name = str(path)
     header, records = csv_with_columns(path, columns, f" (a {layout} CSV has "
-                                                      f"{','.join(columns)}{_mapped(opts)})",
+                                                      f"{','.join(columns)}{mapped_note(opts.column_map)})",
                                        lenient)
     idx = [header.index(c) for c in columns]
     sizes = header_sizes(header)
@@ -212,6 +212,7 @@ def read_odometry_csv(path: str | Path, layout: str, *, track_width_m: float | N
     data_row = -1
     kept: tuple[float, float, float] | None = None  # the last row taken: t s, values as
     # `travel_m` takes totals, else SI units
+    before: tuple[float, float, float] | None = None  # the row read before, taken or not
     dropped: tuple[float, float] | None = None  # totals of a row dropped for them since
     for line, cells, last in data_rows(records):
         data_row += 1
@@ -224,9 +225,10 @@ def read_odometry_csv(path: str | Path, layout: str, *, track_width_m: float | N
             if bits:
                 a = _count(cells[idx[1]], a, columns[1], bits, line, name)
                 b = _count(cells[idx[2]], b, columns[2], bits, line, name)
-            if (t_s, a, b) == kept:
-                copies += 1  # the logger wrote a record twice: dropping it loses nothing
+            if (t_s, a, b) == before:  # the logger wrote a record twice: its copy is dropped,
+                copies += 1  # whatever became of it, so a bad record costs itself alone
                 continue
+            before = t_s, a, b
             dt = t_s - kept[0] if kept else 0.0  # the start: its values are a state
             restart = kept is not None and not 0.0 < dt <= MAX_DURATION_S
             if restart:
@@ -369,9 +371,9 @@ def _count(cell: str, value: float, column: str, bits: int, line: int, name: str
     return count
 
 
-def _mapped(opts: OdometryCsvOptions) -> str:
+def mapped_note(column_map: str | None) -> str:
     """What follows the columns read in a message when a column map named them."""
-    return ", as --column-map names them" if opts.column_map else ""
+    return ", as --column-map names them" if column_map else ""
 
 
 def unit_question(t_column: str, time_unit: str) -> str:
@@ -460,5 +462,5 @@ def _notes(layout: str, header: list[str], columns: tuple[str, ...], opts: Odome
     unused = unused_columns(header, columns)
     if unused:
         notes.append(unused_note(unused, f"a {layout} CSV has {', '.join(columns)}"
-                                         f"{_mapped(opts)}"))
+                                         f"{mapped_note(opts.column_map)}"))
     return notes

@@ -29,7 +29,7 @@ from hde_link.io.imu_csv import (
     unused_columns,
     unused_note,
 )
-from hde_link.io.odometry_csv import MAX_TURN_RATE_RAD_S, step_note, unit_question
+from hde_link.io.odometry_csv import MAX_TURN_RATE_RAD_S, mapped_note, step_note, unit_question
 from hde_link.io.text import data_rows, header_sizes, row_values
 
 #: the fields a column map may name; a heading is `theta`, or a quaternion's qz and qw
@@ -136,7 +136,7 @@ def read_pose_csv(path: str | Path, *, lenient: bool = False,
     heading_unit = opts.heading_unit or "rad"
     heading_scale = unit_scale("heading", heading_unit, HEADING_UNITS_RAD)
     name = str(path)
-    mapped = ", as --column-map names them" if opts.column_map else ""
+    mapped = mapped_note(opts.column_map)
     said = f" (a pose CSV has {','.join(columns)}{mapped})"
     header, records = csv_with_columns(path, columns, lambda head: said + (
         f"; {ros_hint(head)}" if ros_hint(head) else ""), lenient)
