@@ -65,8 +65,9 @@ MIN_COUNTER_BITS, MAX_COUNTER_BITS = 8, 64
 #: float64 holds every whole number up to this exactly: a count written as a decimal or
 #: with an exponent is exact up to it; one in plain digits is read exactly at any width
 EXACT_FLOAT_COUNT = 2**53
-#: Rows closer than this (s) are no odometry's (1 kHz at most): a time read in a wrong unit
-MIN_STEP_S = 1e-3
+#: Rows closer than this (s) are no odometry's (1 kHz at most): a time read in a wrong unit.
+#: A median step within STEP_ROUNDING of it is 1 kHz, its stamps rounded (ns at 1.7e18)
+MIN_STEP_S, STEP_ROUNDING = 1e-3, 0.01
 #: what a wheel-total row beyond any mover may be, said after its reason
 TOTALS_HINT = ": a jump in a total may be a counter wrap or reset"
 #: ... and a wheel-travel row's: the usual mistakes of an export
@@ -87,14 +88,14 @@ class OdometryCsvOptions:
         at the first row), differenced row to row, not travel since the row before.
     metres_per_tick: a wheels CSV's wheel columns count encoder ticks of this many metres
         (MIN_METRES_PER_TICK .. MAX_METRES_PER_TICK); None: they are metres.
-    counter_bits: with wheel_totals, the wheel columns are counters of this many bits
-        (MIN_COUNTER_BITS .. MAX_COUNTER_BITS) that wrap: each wheel's difference of the
-        counts (before metres_per_tick, the wrap is in ticks) is taken modulo 2**bits into
-        -2**(bits-1) .. 2**(bits-1) - 1, as an encoder driver does. A count is a whole
-        number 0 .. 2**bits - 1 (read unsigned) or -2**(bits-1) .. 2**(bits-1) - 1 (read
-        signed); in plain digits it is read exactly at any width, written as a decimal or
-        with an exponent (`65535.0`) only up to EXACT_FLOAT_COUNT (float64's whole numbers).
-        None: the totals do not wrap.
+    counter_bits: with wheel_totals and metres_per_tick, the wheel columns are counters of
+        this many bits (MIN_COUNTER_BITS .. MAX_COUNTER_BITS) that wrap: each wheel's
+        difference of the counts (before metres_per_tick, the wrap is in ticks) is taken
+        modulo 2**bits into -2**(bits-1) .. 2**(bits-1) - 1, as an encoder driver does. A
+        count is a whole number 0 .. 2**bits - 1 (read unsigned) or -2**(bits-1) ..
+        2**(bits-1) - 1 (read signed); in plain digits it is read exactly at any width,
+        written as a decimal or with an exponent (`65535.0`) only up to EXACT_FLOAT_COUNT
+        (float64's whole numbers). None: the totals do not wrap.
     """
 
     column_map: str | None = None
@@ -170,7 +171,8 @@ def read_odometry_csv(path: str | Path, layout: str, *, track_width_m: float | N
         OSError: the file cannot be read. ValueError: an unknown layout; a track width
             missing for "wheels" or given for "speed-yaw"; a bad column map or unit;
             wheel totals, ticks or counter bits for "speed-yaw", a yaw-rate unit for
-            "wheels"; counter bits without wheel totals, or not 8 .. 64.
+            "wheels"; counter bits without wheel totals and metres per tick, or not
+            8 .. 64.
     """
     opts = options or OdometryCsvOptions()
     if layout not in LAYOUTS:
@@ -191,9 +193,9 @@ def read_odometry_csv(path: str | Path, layout: str, *, track_width_m: float | N
     bits = opts.counter_bits  # checked by _scales: wheel totals of counters that wrap
     tick_m, half = scales[1], 2 ** (bits - 1) if bits else 0  # half: 2**(bits-1)
 
-    def travel_m(count: float) -> float:
-        """A wheel total's difference, in the file's unit, as metres."""
-        return ((count + half) % (2 * half) - half if bits else count) * tick_m
+    def travel_m(diff: float) -> float:
+        """A wheel total's difference (in the file's unit: ticks or metres) as metres."""
+        return ((diff + half) % (2 * half) - half if bits else diff) * tick_m
     name = str(path)
     header, records = csv_with_columns(path, columns, f" (a {layout} CSV has "
                                                       f"{','.join(columns)}{mapped_note(opts.column_map)})",
@@ -353,7 +355,7 @@ def _count(cell: str, value: float, column: str, bits: int, line: int, name: str
         InputError: not a whole number, not exact, or out of both ranges (naming `column`).
     """
     try:
-        count = int(cell)  # digits: exact at any width (finite_cells refused `1_000`)
+        count = int(cell)  # digits: exact at any width (`1_000` parse_number refused)
     except ValueError:
         if not value.is_integer():
             raise InputError(name, line, f"{column} is not a whole number of ticks "
@@ -392,7 +394,7 @@ def step_note(steps_s: np.ndarray, t_column: str, time_unit: str) -> str:
         ask = unit_question(t_column, time_unit)
         return (f"the rows are a median {median_s:.3g} s apart, where odometry comes at 10 Hz "
                 "and faster" + (f": {ask}" if ask else ""))
-    if 0.0 < median_s < 0.99 * MIN_STEP_S:  # 1 kHz is one, its stamps rounded (ns at 1.7e18)
+    if 0.0 < median_s < (1.0 - STEP_ROUNDING) * MIN_STEP_S:
         return (f"the rows are a median {median_s:.3g} s apart, where odometry comes at "
                 f"{1 / MIN_STEP_S:g} Hz and slower: is {t_column} in {time_unit} "
                 "(--time-unit)?")
