@@ -49,7 +49,7 @@ ROS_ODOMETRY_MAP = ",".join(f"{f}={c}" for f, c in ROS_ODOMETRY_COLUMNS.items())
 #: (`MAX_TURN_RATE_RAD_S`), on more than FAST_TURN_SHARE of the rows is no wheeled base's (a
 #: heading in degrees read as rad turns a radian a row for each degree): a note. Real logs
 #: have a glitch now and then (aces and fhw: one row each) and clocks that bunch up (intel:
-#: 562 rows under a full turn a second by their stamps, none of them 0.5 rad)
+#: 562 rows over a full turn a second by their stamps, none of them 0.5 rad)
 BIG_TURN_RAD, FAST_TURN_SHARE = 0.5, 0.01
 #: A quaternion whose norm is further than this from 1 is no orientation (an unset one is
 #: all 0): a bad row; a float32's rounding is far inside it
@@ -171,14 +171,14 @@ def read_pose_csv(path: str | Path, *, lenient: bool = False,
                          if rows.skips.total else "no pose row in the file")
     log = rows.log()
     log.notes = check_time(log, False, name, "row(s)")
-    dt = np.diff(log.t_s)
-    step = step_note(dt, columns[0], opts.time_unit)
+    dt_s = np.diff(log.t_s)
+    step = step_note(dt_s, columns[0], opts.time_unit)
     if step:
         log.notes.append(step)
-    turn = np.abs(np.remainder(np.diff(log.theta_rad) + np.pi, 2 * np.pi) - np.pi)
-    fast = int(((turn > MAX_TURN_RATE_RAD_S * dt) & (turn > BIG_TURN_RAD) & (dt > 0)
+    turn_rad = np.abs(np.remainder(np.diff(log.theta_rad) + np.pi, 2 * np.pi) - np.pi)
+    fast = int(((turn_rad > MAX_TURN_RATE_RAD_S * dt_s) & (turn_rad > BIG_TURN_RAD) & (dt_s > 0)
                 & ~log.restart[1:]).sum())
-    if fast > FAST_TURN_SHARE * len(turn):  # a glitch now and then is odometry's
+    if fast > FAST_TURN_SHARE * len(turn_rad):  # a glitch now and then is odometry's
         log.notes.append(f"{fast} row(s) turn more than {math.degrees(BIG_TURN_RAD):.0f} deg "
                          "from the row before, faster than a full turn a second, which no "
                          f"wheeled base does: {_heading_question(cmap, heading_unit)}")
@@ -233,8 +233,8 @@ def _check_step(rows: PoseRows, cur: tuple[float, float, float, float], line: in
     """Strict reading: a time that does not increase from the last row taken, or jumps
     ahead more than a week, is an error naming `line`."""
     assert rows.last is not None
-    dt = cur[3] - rows.last[3]
-    if not 0.0 < dt <= MAX_DURATION_S:
-        kind = "does not increase" if dt <= 0 else "jumps ahead more than a week"
+    dt_s = cur[3] - rows.last[3]
+    if not 0.0 < dt_s <= MAX_DURATION_S:
+        kind = "does not increase" if dt_s <= 0 else "jumps ahead more than a week"
         raise InputError(name, line, f"{t_column} {kind} ({cur[3]!r} after {rows.last[3]!r} "
                                      "s; --lenient takes the poses without their times)")
