@@ -17,6 +17,7 @@ import numpy as np
 
 from hde_link.core.types import (
     MAX_DURATION_S,
+    MAX_POSE_GAP_S,
     MAX_POSE_M,
     MAX_POSE_THETA_RAD,
     pose_jump,
@@ -124,12 +125,14 @@ class PoseRows:
     def _jump(self, prev: Pose, cur: Pose) -> str | None:
         """Why `cur` does not follow `prev` as wheel odometry does, or None."""
         dt_s = cur[3] - prev[3] if self.timed else 0.0
+        dt_s = dt_s if 0.0 < dt_s <= MAX_DURATION_S else 0.0
         jump = pose_jump(cur[0] - prev[0], cur[1] - prev[1], cur[2] - prev[2], self.since,
-                         dt_s if 0.0 < dt_s <= MAX_DURATION_S else 0.0)
+                         dt_s)
         if jump is None:
             return None
-        return jump + (self.turn_hint if jump.startswith("heading") else
-                       self.gap_hint if "a gap, over which" in jump else "")
+        if jump.startswith("heading"):
+            return jump + self.turn_hint
+        return jump + (self.gap_hint if dt_s > MAX_POSE_GAP_S else "")
 
     def add(self, cur: Pose, number: int, lineno: int) -> bool:
         """Takes pose `cur`, record `number` (the output's index) on file line `lineno`;
