@@ -198,7 +198,8 @@ GOOD = "t_s,x_m,y_m,theta_rad\n0.0,0,0,0\n0.1,0.1,0,0\n0.2,0.2,0,0\n0.3,0.3,0,0\
     ("0.4,9.4,0,0", "pose jumps more than 5 m"),
     ("0.4,0.4,0,3", "heading jumps more than 150 deg"),
     ("0.3,0.4,0,0", "t_s does not increase"),
-    ("1e7,0.4,0,0", "t_s jumps ahead more than a week"),
+    ("1e7,0.4,0,0", "t_s jumps ahead more than a week (10000000.0 after 0.3 s; --lenient "
+                    "takes the poses without their times; is t_s in ms/us/ns, not s"),
 ])
 def test_a_bad_row_is_named_or_skipped(tmp_path: Path, row: str, says: str) -> None:
     path = _write(tmp_path, GOOD + row + "\n0.5,0.5,0,0\n")

@@ -234,12 +234,9 @@ def read_odometry_csv(path: str | Path, layout: str, *, track_width_m: float | N
             dt = t_s - kept[0] if kept else 0.0  # the start: its values are a state
             restart = kept is not None and not 0.0 < dt <= MAX_DURATION_S
             if restart:
-                ask = "" if dt <= 0 else unit_question(columns[0], opts.time_unit)
-                kind = "does not increase" if dt <= 0 else "jumps ahead more than a week"
                 if not lenient:
-                    raise InputError(name, line, f"{columns[0]} {kind} ({t_s!r} after "
-                                                 f"{kept[0]!r} s; --lenient takes it for a "
-                                                 f"clock set again{'; ' + ask if ask else ''})")
+                    raise time_step_error(name, line, columns[0], opts.time_unit, t_s,
+                                          kept[0], "takes it for a clock set again")
                 jumps_ahead += dt > 0
                 dt = 0.0
             da, db = a, b
@@ -383,6 +380,17 @@ def unit_question(t_column: str, time_unit: str) -> str:
     no unit is finer."""
     finer = [u for u, k in TIME_UNITS_S.items() if k < TIME_UNITS_S[time_unit]]
     return f"is {t_column} in {'/'.join(finer)}, not {time_unit} (--time-unit)?" if finer else ""
+
+
+def time_step_error(name: str, line: int, t_column: str, time_unit: str, t_s: float,
+                    before_s: float, lenient_does: str) -> InputError:
+    """The strict reader's error for a row whose time `t_s` (s) does not increase from the
+    row taken before (`before_s`) or jumps ahead of it by more than a week, saying what
+    `--lenient` does with it (`lenient_does`) and, for a jump, asking about the unit."""
+    ask = "" if t_s <= before_s else unit_question(t_column, time_unit)
+    kind = "does not increase" if t_s <= before_s else "jumps ahead more than a week"
+    return InputError(name, line, f"{t_column} {kind} ({t_s!r} after {before_s!r} s; "
+                                  f"--lenient {lenient_does}{'; ' + ask if ask else ''})")
 
 
 def step_note(steps_s: np.ndarray, t_column: str, time_unit: str) -> str:

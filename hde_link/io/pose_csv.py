@@ -29,7 +29,13 @@ from hde_link.io.imu_csv import (
     unused_columns,
     unused_note,
 )
-from hde_link.io.odometry_csv import MAX_TURN_RATE_RAD_S, mapped_note, step_note, unit_question
+from hde_link.io.odometry_csv import (
+    MAX_TURN_RATE_RAD_S,
+    mapped_note,
+    step_note,
+    time_step_error,
+    unit_question,
+)
 from hde_link.io.text import data_rows, header_sizes, row_values
 
 #: the fields a column map may name; a heading is `theta`, or a quaternion's qz and qw
@@ -159,8 +165,10 @@ def read_pose_csv(path: str | Path, *, lenient: bool = False,
             before = values
             cur = _pose(dict(zip(fields, values, strict=True)), time_s, heading_scale, quat,
                         line, name, columns, opts.time_unit)
-            if rows.last is not None and not lenient:
-                _check_step(rows, cur, line, name, columns[0])
+            if rows.last is not None and not lenient and not (
+                    0.0 < cur[3] - rows.last[3] <= MAX_DURATION_S):
+                raise time_step_error(name, line, columns[0], opts.time_unit, cur[3],
+                                      rows.last[3], "takes the poses without their times")
             rows.add(cur, data_row, line)
         except InputError as err:
             if not lenient:
@@ -226,15 +234,3 @@ def _pose(row: dict[str, float], time_s: float, heading_scale: float, quat: bool
             raise InputError(name, line, f"{col} is out of range ({v:g} {unit}; at most "
                                          f"{MAX_ABS[key]:g} {unit}){'; ' + ask if ask else ''}")
     return pose
-
-
-def _check_step(rows: PoseRows, cur: tuple[float, float, float, float], line: int,
-                name: str, t_column: str) -> None:
-    """Strict reading: a time that does not increase from the last row taken, or jumps
-    ahead more than a week, is an error naming `line`."""
-    assert rows.last is not None
-    dt_s = cur[3] - rows.last[3]
-    if not 0.0 < dt_s <= MAX_DURATION_S:
-        kind = "does not increase" if dt_s <= 0 else "jumps ahead more than a week"
-        raise InputError(name, line, f"{t_column} {kind} ({cur[3]!r} after {rows.last[3]!r} "
-                                     "s; --lenient takes the poses without their times)")
