@@ -2,12 +2,18 @@
 
 from __future__ import annotations
 
+import math
+from dataclasses import replace
+
+import numpy as np
 import pytest
 
 from hde_link.core import settings_for
 from hde_link.eval_foot import evaluate_walks, hde_corrector, identity
-from hde_link.eval_robot import evaluate_dir
+from hde_link.eval_robot import evaluate_dir, score
+from hde_link.io.carmen import OdomLog, read_carmen, read_reference
 from hde_link.io.paths import recorded_data_dir
+from hde_link.replay import Track, replay_poses
 
 
 @pytest.fixture(scope="module")
@@ -55,3 +61,48 @@ def test_foot_walks_keep_or_gain_accuracy(data_dir):
     assert hde["gdinav-33"]["final_error_pct"] < 0.5 * pdr["gdinav-33"]["final_error_pct"]
     for name, row in hde.items():
         assert row["final_error_pct"] <= pdr[name]["final_error_pct"] + 0.1, name
+
+
+def _turned(log: OdomLog, turn_rad: float, mirrored: bool) -> OdomLog:
+    """The log as a robot in the same building turned by `turn_rad` (and mirrored: y and
+    the heading negated first) would have recorded it."""
+    sign = -1.0 if mirrored else 1.0
+    c, s = math.cos(turn_rad), math.sin(turn_rad)
+    at = log.restart_from.copy()
+    x, y = np.array([log.x_m, at[:, 0]]), sign * np.array([log.y_m, at[:, 1]])
+    at[:, 0], at[:, 1] = c * x[1] - s * y[1], s * x[1] + c * y[1]
+    at[:, 2] = sign * at[:, 2] + turn_rad
+    return replace(log, x_m=c * x[0] - s * y[0], y_m=s * x[0] + c * y[0],
+                   theta_rad=sign * log.theta_rad + turn_rad, restart_from=at)
+
+
+@pytest.mark.parametrize("name", ["aces", "csail"])
+def test_a_building_turned_or_mirrored_in_the_odometry_frame_is_corrected_alike(name: str):
+    """Where the building lies in the odometry's frame (the start heading) and which way
+    the robot counts turns are not the corrector's to know: a quarter turn gives the same
+    track turned, to rounding, and any other angle or a mirror image scores as well (the
+    sweep over 0..330 deg and mirrors: aces 3.7-3.9, csail 31.4-39.4 deg against raw 52.2;
+    docs/experiments.md, nineteenth session)."""
+    data = recorded_data_dir() / "robot"
+    if not data.is_dir():
+        pytest.skip(f"recorded data not found at {data}")
+    log, ref = read_carmen(data / f"{name}.odom.log"), read_reference(
+        data / f"{name}.reference.csv")
+    settings = settings_for("robot")
+
+    def replayed(turn_deg: float, mirrored: bool) -> Track:
+        return replay_poses(_turned(log, math.radians(turn_deg), mirrored), settings,
+                            interval_m=0.3, interval_deg=15.0, progress=None,
+                            records="ODOM line(s)")
+
+    base, quarter = replayed(0.0, False), replayed(90.0, False)
+    assert np.abs(quarter.heading_rad - base.heading_rad - math.pi / 2).max() < 1e-9
+    assert np.abs(quarter.x_m + base.y_m).max() < 1e-6
+    raw = score(base, ref)["raw_heading_deg"]
+    for turn_deg, mirrored in ((37.0, False), (37.0, True), (0.0, True)):
+        scored = score(replayed(turn_deg, mirrored),
+                       {**ref, "y_m": -ref["y_m"], "theta_rad": -ref["theta_rad"]}
+                       if mirrored else ref)
+        assert scored["raw_heading_deg"] == pytest.approx(raw, abs=1e-6)
+        limit = 4.5 if name == "aces" else raw  # aces's grid; csail no worse than raw
+        assert scored["hde_heading_deg"] < limit, (turn_deg, mirrored, scored)
