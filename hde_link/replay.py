@@ -10,7 +10,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from hde_link.adapters.wheel_odometry import PoseOdometry, TravelIntervals
-from hde_link.core import Settings
+from hde_link.core import Correction, Settings
 from hde_link.core.types import MAX_DURATION_S
 from hde_link.io.carmen import read_carmen
 from hde_link.tracker import Health, Tracker
@@ -45,6 +45,44 @@ class Track:
         """Distance travelled up to each row (raw odometry), m."""
         step = np.hypot(np.diff(self.raw_x_m), np.diff(self.raw_y_m))
         return np.concatenate([[0.0], np.cumsum(step)])
+
+
+def correction_columns(corrections: list[Correction], which: list[int] | np.ndarray,
+                       settings: Settings) -> dict[str, np.ndarray]:
+    """The core's outputs as of each output row, as extra columns of the output CSV: those
+    of the last interval corrected by then (`which`: its position in `corrections`, -1
+    before the first interval ends; then no drift is removed, no fix made, and the grid is
+    not known yet). The drift the correction removes is in deg/m for a drift per metre
+    (`progress_unit` m: wheel odometry) and in deg/h for one per second (a gyro's)."""
+    before = (0.0, 0.0, 0.0, 0.0, 0.0 if settings.method == "none" else 1.0)
+    table = np.array([(c.drift_rad_per_unit, c.attenuation, c.straight, c.compliant,
+                       c.suspended) for c in corrections] + [before], dtype=float)
+    rows = table[np.asarray(which, dtype=np.int64)]  # -1: the last row, `before`
+    per_m = settings.progress_unit == "m"
+    drift = np.degrees(rows[:, 0]) * (1.0 if per_m else 3600.0)
+    flags = rows[:, 2:].astype(np.int64)
+    return {"drift_deg_per_m" if per_m else "drift_deg_per_h": drift,
+            "attenuation": rows[:, 1], "straight": flags[:, 0], "compliant": flags[:, 1],
+            "suspended": flags[:, 2]}
+
+
+class _CorrectionsByRow:
+    """Which of a Tracker's corrections each output row is as of (`correction_columns`)."""
+
+    def __init__(self, health: Health, rows: int) -> None:
+        self.health = health
+        self.made: list[Correction] = []
+        self.which = [-1] * rows
+
+    def row(self, k: int) -> None:
+        """Row k comes after the records pushed so far (and `Tracker.finish`, if called)."""
+        if self.health.intervals != len(self.made):
+            assert self.health.last is not None
+            self.made.append(self.health.last)
+        self.which[k] = len(self.made) - 1
+
+    def columns(self, settings: Settings) -> dict[str, np.ndarray]:
+        return correction_columns(self.made, self.which, settings)
 
 
 def rows_at(track: Track, index: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -101,6 +139,7 @@ def replay_poses(log: OdomLog, settings: Settings, *, interval_m: float, interva
     cols[:, 0] = psi0, psi0, log.x_m[0], log.y_m[0], log.x_m[0], log.y_m[0]
     odom = PoseOdometry()
     odom.push(float(log.x_m[0]), float(log.y_m[0]), psi0)
+    by_row = _CorrectionsByRow(tracker.health, n)
     every = max(n // 100, 1)
     for start in range(1, n, CHUNK):  # Python floats a chunk at a time: lists cost 4x arrays
         stop = min(start + CHUNK, n)
@@ -121,17 +160,20 @@ def replay_poses(log: OdomLog, settings: Settings, *, interval_m: float, interva
             p = tracker.push(inc, index[k])
             j = start - 1 + k
             cols[:, j] = p.heading_rad, p.raw_heading_rad, p.x_m, p.y_m, p.raw_x_m, p.raw_y_m
+            by_row.row(j)
             if progress is not None and j % every == 0:
                 progress(j, n)
     p = tracker.finish(int(log.line_index[-1]))
     cols[0, -1] = p.heading_rad
+    by_row.row(n - 1)
     notes = [log.skips.report()] if log.skips.total else []
     if log.restart.any():
         first = int(log.file_line[int(np.argmax(log.restart))])
         notes.append(f"odometry taken up again after a jump at {int(log.restart.sum())} "
                      f"{records}, first at line {first} (the track continues without the jump)")
     notes += log.notes
-    return Track(log.line_index, log.t_s, *cols, health=tracker.health, notes=notes)
+    return Track(log.line_index, log.t_s, *cols, extra=by_row.columns(settings),
+                 health=tracker.health, notes=notes)
 
 
 def replay_odometry_csv(path: str | Path, settings: Settings, layout: str, *,
@@ -160,6 +202,7 @@ def replay_odometry_csv(path: str | Path, settings: Settings, layout: str, *,
     n = len(rec.row)
     tracker = Tracker(settings, TravelIntervals(interval_m, interval_deg))
     cols = np.zeros((6, n))
+    by_row = _CorrectionsByRow(tracker.health, n)
     every = max(n // 100, 1)
     for start in range(1, n, CHUNK):  # Python floats a chunk at a time: lists cost 4x arrays
         stop = min(start + CHUNK, n)
@@ -174,14 +217,17 @@ def replay_odometry_csv(path: str | Path, settings: Settings, layout: str, *,
                                  f"adapter ({exc})") from None
             p = tracker.push(inc, rows[j])
             cols[:, k] = p.heading_rad, p.raw_heading_rad, p.x_m, p.y_m, p.raw_x_m, p.raw_y_m
+            by_row.row(k)
             if progress is not None and k % every == 0:
                 progress(k, n)
     cols[0, -1] = tracker.finish(int(rec.row[-1])).heading_rad
+    by_row.row(n - 1)
     cost = ("the next row kept takes up their travel (wheel totals), except where a total "
             "went on from a dropped row's (a wrap or reset there: noted)" if rec.wheel_totals
             else "their motion is lost")
     notes = [f"{rec.skips.report()}; {cost}"] if rec.skips.total else []
-    return Track(rec.row, rec.t_s, *cols, health=tracker.health, notes=notes + rec.notes)
+    return Track(rec.row, rec.t_s, *cols, extra=by_row.columns(settings),
+                 health=tracker.health, notes=notes + rec.notes)
 
 
 def too_fine_note(mean_length_m: float, settings: Settings) -> str:
@@ -246,5 +292,6 @@ def replay_intervals_csv(path: str | Path, settings: Settings, *, lenient: bool 
     fine = too_fine_note(float(moving.mean()), settings) if len(moving) else ""
     if fine:
         notes.append(fine)
-    return Track(rec.index, rec.t_s, heading, raw, x, y, raw_x, raw_y, health=health,
-                 notes=notes)
+    return Track(rec.index, rec.t_s, heading, raw, x, y, raw_x, raw_y,
+                 extra=correction_columns(corr, np.arange(-1, len(corr)), settings),
+                 health=health, notes=notes)

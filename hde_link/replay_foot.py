@@ -29,7 +29,7 @@ from hde_link.adapters.foot_pdr import (
 from hde_link.core import IntervalRefusedError, Settings, run
 from hde_link.io.errors import InputError
 from hde_link.io.imu_csv import ImuRecording, read_imu_csv, reading_notes
-from hde_link.replay import Progress, Track
+from hde_link.replay import Progress, Track, correction_columns
 from hde_link.tracker import Health
 
 
@@ -125,7 +125,9 @@ def replay_recording(rec: ImuRecording, path: str | Path, settings: Settings,
         notes.append(f"{strides} stride(s) hold saturated IMU samples: they may be wrong")
     _tick(progress, 3)
     return Track(ff.stride, ff.t_s, np.r_[psi0, heading], np.r_[psi0, raw], x, y, raw_x, raw_y,
-                 extra={"sample": rec.file_row[ff.sample]}, health=health, notes=notes)
+                 extra={"sample": rec.file_row[ff.sample],
+                        **correction_columns(corr, np.arange(-1, len(corr)), settings)},
+                 health=health, notes=notes)
 
 
 def pdr_notes(result: PdrResult, rec: ImuRecording) -> list[str]:

@@ -355,6 +355,52 @@ def test_the_plots_error_legend_gives_the_eval_figures(tmp_path: Path) -> None:
 
 
 @needs_foot
+def _square_wheels(tmp_path: Path, left_m: float, right_m: float) -> Path:
+    """A wheels CSV: a 20 m square three times round, 0.4 m track, one wheel long."""
+    rows, t = ["t_s,left_m,right_m", "0.0,0,0"], 0.0
+    for _ in range(12):
+        for _ in range(400):
+            t += 0.1
+            rows.append(f"{t:.1f},{left_m},{right_m}")
+        for _ in range(20):  # a quarter turn on the spot, left
+            t += 0.1
+            rows.append(f"{t:.1f},-0.0157,0.0157")
+    path = tmp_path / f"square_{left_m}_{right_m}.wheels.csv"
+    path.write_text("\n".join(rows) + "\n", encoding="utf-8")
+    return path
+
+
+@pytest.mark.parametrize(("left_m", "right_m"), [(0.05, 0.05005), (0.05005, 0.05)])
+def test_the_output_csv_says_what_the_core_did_and_the_drift_it_removes(
+        tmp_path: Path, left_m: float, right_m: float) -> None:
+    """One wheel 0.1 % long turns the odometry by 0.143 deg/m, to the side of the shorter
+    wheel. A user reads the drift the corrector removes, with its sign, row by row, when it
+    knew the grid (unknown at the start, known once it locked), and where it judged the
+    travel straight."""
+    true_deg_m = math.degrees((right_m - left_m) / 0.4 / (0.5 * (left_m + right_m)))
+    path, out = _square_wheels(tmp_path, left_m, right_m), tmp_path / "out.csv"
+    assert main(["replay", str(path), "--track-width-m", "0.4", "--profile",
+                 "robot-calibrated", "--out", str(out)]) == 0
+    header, rows = read_csv(out)
+    assert header[8:] == ["drift_deg_per_m", "attenuation", "straight", "compliant",
+                          "suspended"]
+    drift = [float(r["drift_deg_per_m"]) for r in rows]
+    assert drift[0] == 0.0 and 0.5 < drift[-1] / true_deg_m < 1.2, (drift[-1], true_deg_m)
+    suspended = [r["suspended"] for r in rows]
+    assert suspended[0] == "1" and set(suspended[-2000:]) == {"0"}
+    # a side's first metres after the corner are not straight travel, its middle is
+    assert {r["straight"] for k, r in enumerate(rows[1:]) if k % 420 in range(20, 60)
+            and k > 420} == {"0"}
+    assert {r["straight"] for k, r in enumerate(rows[1:]) if k % 420 in range(200, 400)} == {
+        "1"}
+    assert "1" in {r["compliant"] for r in rows}  # some runs along the grid fixed the heading
+    assert main(["replay", str(path), "--track-width-m", "0.4", "--method", "none", "--out",
+                 str(out)]) == 0
+    _, rows = read_csv(out)
+    assert {(r["drift_deg_per_m"], r["suspended"], r["compliant"]) for r in rows} == {
+        ("0.000000", "0", "0")}
+
+
 def test_replay_of_a_foot_walk_keeps_the_output_contract(tmp_path: Path) -> None:
     walk = FOOT / "xio-short.imu.csv"
     out, again = tmp_path / "a.csv", tmp_path / "b.csv"
@@ -364,6 +410,7 @@ def test_replay_of_a_foot_walk_keeps_the_output_contract(tmp_path: Path) -> None
                  "--inject-gyro-drift-deg-h", "300", "--seed", "3"]) == 0
     header, rows = read_csv(out)
     assert header[:6] == CONTRACT and "sample" in header
+    assert "drift_deg_per_h" in header and "drift_deg_per_m" not in header  # a gyro's drift
     assert [int(r["index"]) for r in rows] == list(range(len(rows))) and len(rows) > 5
     samples = [int(r["sample"]) for r in rows]
     assert samples == sorted(samples)
