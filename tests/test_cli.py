@@ -401,6 +401,30 @@ def test_the_output_csv_says_what_the_core_did_and_the_drift_it_removes(
         ("0.000000", "0", "0")}
 
 
+def test_a_segways_gyro_bias_is_the_drift_it_removes_per_hour(tmp_path: Path) -> None:
+    """Speed and yaw rate, a gyro biased by 0.05 deg/s (180 deg/h), a Segway driving 20 m
+    sides of a square, one lap left about, the next right about: the drift is per second of
+    the gyro (`segway` profile), and a user reads it in deg/h, near the bias. (Laps all one
+    way about would turn 360 deg every 88 s: drift and turn scale then explain the same
+    error, and the drift read is not the bias.)"""
+    bias = math.radians(0.05)
+    rows, t = ["t_s,speed_m_s,yaw_rate_rad_s", "0,0,0"], 0.0
+    for lap in range(8):
+        for _ in range(4):
+            for _ in range(200):
+                t += 0.1
+                rows.append(f"{t:.1f},1.0,{bias:.9f}")
+            for _ in range(20):  # a quarter turn in 2 s
+                t += 0.1
+                rows.append(f"{t:.1f},0.3,{(-1) ** lap * math.pi / 4 + bias:.9f}")
+    path, out = tmp_path / "square.speed-yaw.csv", tmp_path / "out.csv"
+    path.write_text("\n".join(rows) + "\n", encoding="utf-8")
+    assert main(["replay", str(path), "--out", str(out)]) == 0
+    header, rows_out = read_csv(out)
+    assert "drift_deg_per_h" in header
+    assert 0.8 < float(rows_out[-1]["drift_deg_per_h"]) / 180.0 < 1.2, rows_out[-1]
+
+
 def test_replay_of_a_foot_walk_keeps_the_output_contract(tmp_path: Path) -> None:
     walk = FOOT / "xio-short.imu.csv"
     out, again = tmp_path / "a.csv", tmp_path / "b.csv"

@@ -103,6 +103,49 @@ def test_pf_removes_drift_and_scale_error_on_a_square_loop():
     assert out[-1].drift_rad_per_unit == pytest.approx(1.0 * DEG, abs=0.3 * DEG)
 
 
+@pytest.mark.parametrize("method", ["none", "paper", "pf"])
+def test_the_corrected_rate_adds_up_to_the_corrected_heading(method: str):
+    """`dpsi_rad` is the corrected heading change of each interval (the corrected rate),
+    not the measured one: summed from the start it is the corrected heading, fixes
+    included."""
+    ivs, _ = _loop(sides=8, side_intervals=70, turn_deg=90, turn_scale=1.03,
+                   drift_deg_per_m=1.0)
+    out = run(settings_for("robot", method), ivs, 0.2)
+    heading = np.array([c.heading_rad for c in out])
+    rate = np.array([c.dpsi_rad for c in out])
+    assert np.abs(0.2 + np.cumsum(rate) - heading).max() < 1e-9
+    if method != "none":  # the fixes and the drift taken out are in it
+        assert np.abs(rate - np.array([iv.dpsi_rad for iv in ivs])).max() > 0.5 * DEG
+
+
+def test_pf_moves_the_heading_at_most_fix_max_deg_at_an_epoch():
+    """A heading 6 deg off a given grid is walked back in steps of at most `fix_max_deg`
+    (1 deg here), not put back at once."""
+    settings = replace(settings_for("robot"), grid_offset_deg=0.0, fix_max_deg=1.0)
+    ivs, truth = _loop(sides=16, side_intervals=70, turn_deg=90, turn_scale=1.0,
+                       drift_deg_per_m=0.0)
+    out = run(settings, ivs, 6 * DEG)
+    fixes = np.array([c.dpsi_rad - iv.dpsi_rad for c, iv in zip(out, ivs, strict=True)])
+    assert 0.9 * DEG < np.abs(fixes).max() < 1.1 * DEG
+    heading = np.array([c.heading_rad for c in out])
+    assert _err_deg(heading, np.array(truth) + 6 * DEG)[-1] > 5.0  # it was walked back
+    assert _err_deg(heading, np.array(truth))[-1] < 1.0
+
+
+def test_paper_attenuator_makes_the_pull_per_metre_not_per_interval():
+    """The paper's travel-size attenuator (eq. 8, a step-size attenuator for footfalls):
+    an interval shorter than `step_threshold_m` pulls in proportion to its length, so the
+    same 60 m straight cut into 3 cm or 30 cm intervals ends at the same heading."""
+    settings = replace(settings_for("foot", "paper"), grid_offset_deg=0.0)
+    short = Corrector(settings, 5 * DEG).push(Interval(1, 0.1, 0.0, 0.03))
+    assert short.attenuation == pytest.approx(0.03 / settings.step_threshold_m)
+    ends = [run(settings, [Interval(i + 1, length_m / 1.4, 0.0, length_m)
+                           for i in range(round(60 / length_m))], 5 * DEG)[-1].heading_rad
+            for length_m in (0.3, 0.03)]
+    assert abs(ends[0] - 5 * DEG) > 0.5 * DEG  # it pulled
+    assert abs(ends[0] - ends[1]) < 0.1 * DEG
+
+
 def test_pf_takes_out_a_fast_drift_along_the_first_corridor_before_it_knows_the_grid():
     # 60 m straight on, odometry drifting 3 deg/m (intel's): no turn yet, so no grid, but
     # the straight windows show the drift, and it is taken out before the lock
