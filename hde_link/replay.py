@@ -10,7 +10,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from hde_link.adapters.wheel_odometry import PoseOdometry, TravelIntervals
-from hde_link.core import Correction, Settings
+from hde_link.core import Correction, Settings, initial_state
 from hde_link.core.types import MAX_DURATION_S
 from hde_link.io.carmen import read_carmen
 from hde_link.tracker import Health, Tracker
@@ -52,9 +52,11 @@ def correction_columns(corrections: list[Correction], which: list[int] | np.ndar
     """The core's outputs as of each output row, as extra columns of the output CSV: those
     of the last interval corrected by then (`which`: its position in `corrections`, -1
     before the first interval ends; then no drift is removed, no fix made, and the grid is
-    not known yet). The drift the correction removes is in deg/m for a drift per metre
-    (`progress_unit` m: wheel odometry) and in deg/h for one per second (a gyro's)."""
-    before = (0.0, 0.0, 0.0, 0.0, 0.0 if settings.method == "none" else 1.0)
+    not known yet unless the settings give it). The drift the correction removes is in
+    deg/m for a drift per metre (`progress_unit` m: wheel odometry) and in deg/h for one
+    per second (a gyro's)."""
+    unknown = settings.method != "none" and initial_state(settings).grid_rad is None
+    before = (0.0, 0.0, 0.0, 0.0, 1.0 if unknown else 0.0)
     table = np.array([(c.drift_rad_per_unit, c.attenuation, c.straight, c.compliant,
                        c.suspended) for c in corrections] + [before], dtype=float)
     rows = table[np.asarray(which, dtype=np.int64)]  # -1: the last row, `before`
