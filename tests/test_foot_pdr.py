@@ -108,6 +108,21 @@ def test_drift_injection_is_seeded_and_about_the_vertical() -> None:
     assert np.abs(np.diff(bias[:, :2000], axis=1)).max() < 0.05
 
 
+def test_the_injected_bias_wanders_by_its_sigma_over_many_correlation_times():
+    """Over 3000 s (ten correlation times) the Gauss-Markov wander forgets where it began:
+    the bias moves by sigma sqrt(2) (1-sigma over 600 seeds; measured 1.37), not less, so
+    --inject-gyro-drift-deg-h R gives the wander its name says."""
+    n = 3000  # one sample a second, standing still (no g-sensitivity shift)
+    rng = np.random.default_rng(1)
+    rec = ImuRecording(np.arange(n, dtype=float), 0.001 * rng.standard_normal((n, 3)),
+                       np.array([0.0, 0.0, 9.80665]) + 0.02 * rng.standard_normal((n, 3)))
+    sigma = np.radians(300.0) / 3600.0
+    moved = [(inject_gyro_drift(rec, 300.0, seed=k).gyro_rad_s[[0, -1], 2]
+              - rec.gyro_rad_s[[0, -1], 2]) / sigma for k in range(600)]
+    change = np.array([m[1] - m[0] for m in moved])
+    assert np.std(change) == pytest.approx(np.sqrt(2.0), rel=0.08)
+
+
 @needs_data
 @pytest.mark.parametrize("name", GDINAV)
 def test_one_footfall_per_reference_stride(name: str) -> None:

@@ -31,6 +31,9 @@ def test_robot_raw_scores_are_the_issues_measured_figures(robot_rows):
     43.5 and fhw 90.8, so the test tells the two rules apart."""
     raw = {name: round(r["raw_heading_deg"], 1) for name, r in robot_rows.items()}
     assert raw == {"aces": 24.2, "intel": 88.3, "fhw": 90.2, "csail": 52.2}
+    # and raw position error, % of distance, as the README's table gives it
+    pos = {name: round(r["raw_position_pct"], 1) for name, r in robot_rows.items()}
+    assert pos == {"aces": 4.9, "intel": 8.4, "fhw": 11.8, "csail": 10.9}
 
 
 def test_robot_heading_improves_where_the_building_is_a_grid(robot_rows):

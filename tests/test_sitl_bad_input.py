@@ -55,6 +55,9 @@ HALL = {"name": "h", "polygon_m": [[10, 1], [20, 1], [20, 8], [10, 8]],
      r"duration_s: 604800 s at 150 Hz would take about 14\.5 GB of memory .*at most 2 GB"),
     ({"mover": "robot", "duration_s": 3600, "odometry_params": {"rate_hz": 10000}},
      "a robot keeps every sample"),
+    # a negative size of a key with no range of its own (a spread, a rate): >= 0
+    ({"gait": {"stride_sd_m": -0.01}}, r"gait\.stride_sd_m: must be >= 0, got -0\.01"),
+    ({"gait": {"stride_sd_s": -0.01}}, r"gait\.stride_sd_s: must be >= 0, got -0\.01"),
     # probabilities, ranges, NaN
     ({"behaviour_params": {"stand_prob": 2.0}}, r"stand_prob: must be between 0 and 1, got 2\.0"),
     ({"behaviour": "challenge", "behaviour_params": {"room_visit_prob": 2.0}},

@@ -40,6 +40,9 @@ def test_table3_set_pdr_errors_are_of_the_papers_size_and_hde_removes_them(tmp_p
     assert 70 < avg["none"]["rpe_m"] < 220
     for m in res["methods"]:
         assert set(avg[m]) >= {"heading_err_deg", "rpe_m"}
+        # the average return error in % is of the average distance, as the paper's is
+        assert avg[m]["rpe_pct"] == pytest.approx(100 * avg[m]["rpe_m"] / avg["distance_m"],
+                                                  abs=1e-3)
     # measured 2026-12-21: paper 9.7 deg (its oscillation, docs/methods.md), pf 1.42 deg and
     # 0.217 %: pf must stay better than the paper's own figures for its walks
     assert avg["paper"]["heading_err_deg"] < 0.5 * avg["none"]["heading_err_deg"]

@@ -8,8 +8,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hde_link.sitl.behaviour import Leg
 from hde_link.sitl.errors import GyroErrors, Temperature, gauss_markov
-from hde_link.sitl.presets import IMU_PRESETS, NIMU, imu_preset, odom_preset
+from hde_link.sitl.presets import IMU_PRESETS, NIMU, OdometryParams, imu_preset, odom_preset
+from hde_link.sitl.robot import Drive, drive, wheel_odometry
 from hde_link.sitl.scenario import scenario_from_dict
 from hde_link.sitl.simulation import simulate
 
@@ -132,3 +134,59 @@ def test_a_simulated_nimu_walk_replays_through_the_foot_pdr(tmp_path):
     end_err_m = math.hypot(ff.x_m[n - 1] - (truth["x_m"][n - 1] - truth["x_m"][0]),
                            ff.y_m[n - 1] - (truth["y_m"][n - 1] - truth["y_m"][0]))
     assert end_err_m < 0.03 * res["distance_m"]
+
+
+def test_a_temperature_that_does_not_change_adds_no_bias():
+    """The temperature term is its coefficient times the change since the start: at a
+    steady 25 C a gyro with that term alone reads 0 at rest, and 10 C warmer later it reads
+    10 times the coefficient drawn."""
+    p = imu_preset("bmi270").scaled(arw_deg_rt_h=0, bias_instability_deg_h=0,
+                                    turn_on_bias_deg_s=0, scale_factor_ppm=0, g_sens_deg_s_g=0)
+    t = np.arange(0.0, 60.0, 1.0 / p.rate_hz)
+    rest, force = np.zeros((len(t), 3)), np.zeros((len(t), 3))
+    force[:, 2] = 9.80665
+    steady = GyroErrors(p, np.random.default_rng(1), Temperature(start_c=25, end_c=25,
+                                                                 wander_c=0))
+    assert np.abs(steady.rate_error_rad_s(t, rest, force)).max() < 1e-12
+    warmer = GyroErrors(p, np.random.default_rng(1), Temperature(start_c=25, end_c=35,
+                                                                 settle_s=1.0, wander_c=0))
+    assert np.allclose(warmer.rate_error_rad_s(t, rest, force)[-1],
+                       10.0 * warmer.temp_coef_rad_s_c, rtol=1e-6)
+
+
+#: 10 laps of a 10 m square, left about: 40 quarter turns on the spot, 400 m
+_SQUARE = [(0.0, 0.0), (10.0, 0.0), (10.0, 10.0), (0.0, 10.0)] * 10 + [(0.0, 0.0)]
+
+
+def _odometry_heading_errors_deg(seeds: range, **errors: float
+                                 ) -> tuple[np.ndarray, OdometryParams]:
+    """The raw odometry heading's error at the end of the square (deg), per seed, of a
+    Pioneer base with only the `errors` given (the others 0, a perfect gyro)."""
+    p = odom_preset("pioneer", **{"track_width_err": 0.0, "turn_slip": 0.0,
+                                  "slip_noise": 0.0, "wheel_radius_err": 0.0,
+                                  "ticks_per_m": 0.0, **errors})
+    motion = drive([Leg("corridor", _SQUARE, [2.0] * (len(_SQUARE) - 1))], Drive(), p.rate_hz)
+    out = []
+    for seed in seeds:
+        rng = np.random.default_rng(seed)
+        log = wheel_odometry(motion, p, GyroErrors(imu_preset("ideal"), rng), rng)
+        out.append(math.degrees(log.theta_rad[-1] + motion.theta_rad[0]
+                                - motion.theta_rad[-1]))
+    return np.array(out), p
+
+
+def test_a_track_width_error_turns_the_odometry_by_its_share_of_every_turn():
+    """Encoders of a base whose true track differs from the nominal one report each turn
+    that much too large or small: after 40 quarter turns (3600 deg) a 2 % error (1 sigma)
+    leaves tens of degrees."""
+    errors, _ = _odometry_heading_errors_deg(range(5), track_width_err=0.02)
+    assert np.abs(errors).max() > 10.0 and np.std(errors) > 20.0
+
+
+def test_wheel_slip_grows_with_the_square_root_of_distance():
+    """slip_noise is m per sqrt(m) per wheel: over 400 m the heading's 1-sigma is
+    sqrt(2) slip_noise sqrt(400 m) / track width (Pioneer: 4.3 deg)."""
+    errors, p = _odometry_heading_errors_deg(range(30), slip_noise=0.001)
+    expected = math.degrees(math.sqrt(2.0) * p.slip_noise * math.sqrt(400.0)
+                            / p.track_width_m)
+    assert 0.6 * expected < np.std(errors) < 1.5 * expected
