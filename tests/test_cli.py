@@ -115,6 +115,8 @@ def test_format_is_guessed_from_the_content(tmp_path: Path,
     imu.write_text("t_s,gx_rad_s,gy_rad_s,gz_rad_s,ax_m_s2,ay_m_s2,az_m_s2\n0,0,0,0,0,0,9.8\n")
     assert main(["replay", str(imu)]) == 2  # read as imu-csv: too short to be a walk
     assert "fewer than 2 usable samples" in capsys.readouterr().err
+    params = [f"PARAM robot_param_{k} {k}" for k in range(2000)]  # a CARMEN log's header
+    assert guess_format(write_log(tmp_path, params + odom_lines(), "params.log")) == "carmen"
     bom = tmp_path / "excel.csv"  # a spreadsheet's CSV starts with a byte-order mark
     bom.write_bytes(b"\xef\xbb\xbft_s,gx_rad_s,gy_rad_s,gz_rad_s,ax_m_s2,ay_m_s2,az_m_s2\n")
     assert guess_format(bom) == "imu-csv"

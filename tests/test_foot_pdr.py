@@ -108,6 +108,15 @@ def test_drift_injection_is_seeded_and_about_the_vertical() -> None:
     assert np.abs(np.diff(bias[:, :2000], axis=1)).max() < 0.05
 
 
+def test_the_default_seed_gives_the_same_drift_every_time() -> None:
+    """`--inject-gyro-drift-deg-h R` without `--seed` is seed 0: a rerun gives the same
+    walk; only `seed=None` draws afresh."""
+    rec = _still(5.0)
+    again = [inject_gyro_drift(rec, 300.0).gyro_rad_s for _ in range(2)]
+    assert np.array_equal(again[0], again[1])
+    assert not np.array_equal(inject_gyro_drift(rec, 300.0, seed=None).gyro_rad_s, again[0])
+
+
 def test_the_injected_bias_wanders_by_its_sigma_over_many_correlation_times():
     """Over 3000 s (ten correlation times) the Gauss-Markov wander forgets where it began:
     the bias moves by sigma sqrt(2) (1-sigma over 600 seeds; measured 1.37), not less, so

@@ -124,6 +124,38 @@ def test_single_nan_is_interpolated_and_counted(tmp_path: Path) -> None:
     assert rec.accel_m_s2[6, 2] == pytest.approx(9.8)
 
 
+def test_a_nan_between_uneven_steps_is_interpolated_in_time(tmp_path: Path) -> None:
+    """A lost sample 1 ms after the one before and 9 ms before the one after (a logger with
+    uneven stamps) takes the value a straight line through its neighbours has at its
+    time, not their midpoint."""
+    rows: list[list[object]] = [list(r) for r in _rows()]
+    rows[5][0] = rows[4][0] + 0.001
+    rows[5][1] = "nan"  # gx runs 0.04 at row 4 and 0.06 at row 6, 10 ms later
+    rec = read_imu_csv(_write(tmp_path, rows))
+    assert rec.repairs["nan_interpolated"] == 1
+    assert rec.gyro_rad_s[5, 0] == pytest.approx(0.04 + 0.02 * 0.001 / 0.010)
+
+
+def test_a_dropout_is_a_step_of_more_than_two_and_a_half_ordinary_ones(tmp_path: Path) -> None:
+    """Stamps that jitter (a step twice the usual now and then) lose no sample; a step of
+    three is a dropout, counted and kept."""
+    rows = _rows(40)
+    t = 0.0
+    for k, row in enumerate(rows):
+        t += 0.005 * (2 if k in (10, 20) else 3 if k == 30 else 1) if k else 0.0
+        row[0] = t
+    rec = read_imu_csv(_write(tmp_path, rows))
+    assert rec.repairs["dropouts"] == 1
+
+
+def test_saturation_is_within_half_a_percent_of_a_given_full_scale(tmp_path: Path) -> None:
+    rows = _rows(20)
+    full = np.radians(500.0)
+    rows[8][2], rows[12][2] = 0.97 * full, 0.996 * full  # a fast turn, and the clip
+    rec = read_imu_csv(_write(tmp_path, rows), gyro_range_rad_s=full)
+    assert np.flatnonzero(rec.saturated).tolist() == [12]
+
+
 def test_nan_run_is_error_or_dropped_rows(tmp_path: Path) -> None:
     rows: list[list[object]] = list(_rows())
     rows[4][2] = rows[5][2] = "nan"
