@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 
 from hde_link.cli import main
+from hde_link.cli_replay import FORMAT_OPTIONS
 from hde_link.io.paths import recorded_data_dir
 from hde_link.io.sniff import guess_format
 
@@ -888,3 +889,30 @@ def test_a_plot_without_matplotlib_is_refused_before_anything_runs(
     assert "demo: plots need matplotlib" in capsys.readouterr().err
     assert not out.exists() and not (tmp_path / "demo").exists()
 
+
+#: an example of each option that only some formats take (`cli_replay.FORMAT_OPTIONS`)
+FORMAT_ONLY_ARGS = {
+    "column_map": ["--column-map", "t=time"], "time_unit": ["--time-unit", "ms"],
+    "gyro_unit": ["--gyro-unit", "deg/s"], "heading_unit": ["--heading-unit", "deg"],
+    "accel_unit": ["--accel-unit", "g"], "max_gap_s": ["--max-gap-s", "0.1"],
+    "inject_gyro_drift_deg_h": ["--inject-gyro-drift-deg-h", "100"],
+    "seed": ["--seed", "1"], "track_width_m": ["--track-width-m", "0.5"],
+    "wheel_totals": ["--wheel-totals"], "metres_per_tick": ["--metres-per-tick", "0.001"],
+    "counter_bits": ["--counter-bits", "16"],
+}
+
+
+def test_every_option_of_some_formats_only_is_tried_below() -> None:
+    assert set(FORMAT_ONLY_ARGS) == set(FORMAT_OPTIONS)
+
+
+@pytest.mark.parametrize("option", sorted(FORMAT_ONLY_ARGS))
+def test_an_option_of_other_formats_on_a_carmen_log_is_an_error(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str], option: str) -> None:
+    """Not silently ignored: `--heading-unit deg` on a log whose theta is in rad would
+    replay as if it had been said."""
+    log = write_log(tmp_path, odom_lines())
+    assert main(["replay", str(log), *FORMAT_ONLY_ARGS[option]]) == 2
+    err = capsys.readouterr().err
+    assert f"{FORMAT_ONLY_ARGS[option][0]}: only for --format" in err
+    assert "(this input is carmen)" in err

@@ -6,6 +6,7 @@ who starts walking is tracked from the first standstill."""
 from __future__ import annotations
 
 import re
+from dataclasses import replace
 from functools import cache
 
 import numpy as np
@@ -462,3 +463,78 @@ def test_the_buffers_shrink_after_a_burst() -> None:
 def test_a_scalar_time_to_push_many_is_a_valueerror() -> None:
     with pytest.raises(ValueError, match="t_s is not an array of real numbers"):
         FootPdrStream().push_many(1.0, np.zeros((1, 3)), np.zeros((1, 3)))
+
+
+def _jittery_standstill_then_steps() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A foot standing 2 s then stepping each second, sampled about every 0.05 s: steps of
+    0.045 and 0.055 s alternate, so half of them are over max_gap_s = 0.05."""
+    rng = np.random.default_rng(4)
+    n = 8 * 20
+    t = np.cumsum(np.r_[0.0, np.tile([0.045, 0.055], n // 2)[:n - 1]])
+    gyro = 0.003 * rng.standard_normal((n, 3)) + 0.01
+    accel = np.array([0.3, -0.2, 9.8]) + 0.02 * rng.standard_normal((n, 3))
+    phase = (t - 2.0) % 1.0
+    swing = (t >= 2.0) & (phase < 0.4)
+    gyro[swing, 1] += 5.0 * np.sin(np.pi * phase[swing] / 0.4)
+    accel[swing, 0] += 8.0 * np.sin(2 * np.pi * phase[swing] / 0.4)
+    return t, gyro, accel
+
+
+def test_half_the_steps_over_max_gap_s_is_the_sample_period_not_gaps() -> None:
+    """An IMU slower than max_gap_s, jittering about it, is refused as the CSV reader
+    refuses such a file, not tracked with every other step closed up as a gap."""
+    t, gyro, accel = _jittery_standstill_then_steps()
+    st = FootPdrStream()
+    out = st.push_many(t, gyro, accel) + st.finish()
+    h = st.health()
+    assert out == []
+    assert "more than max_gap_s=0.05 s" in h.error
+    assert h.start_sample is None and h.window_samples is None and h.step_s is None
+    assert h.standstill_failures >= 1
+
+
+def _run_one_by_one(t: np.ndarray, gyro: np.ndarray, accel: np.ndarray
+                    ) -> tuple[Footfalls, StreamHealth]:
+    st = FootPdrStream()
+    out = [f for k in range(len(t)) for f in st.push(t[k], gyro[k], accel[k])] + st.finish()
+    return footfalls_of(out), st.health()
+
+
+def test_a_repeated_stamp_after_a_gap_does_not_confirm_the_held_sample() -> None:
+    """The sample after a gap waits for the next to confirm its time; a next one stamped
+    the same (other values) does not: the held sample is a time outlier, dropped and
+    counted, and two samples never go into the filter at one time."""
+    t, gyro, accel = _standstill_then_steps()
+    cut = slice(1000, 1040)  # a 0.2 s gap in the walk (mid-stance of the fourth step)
+    t, gyro, accel = (np.delete(x, cut, axis=0) for x in (t, gyro, accel))
+    k = 1000  # the first sample after the gap, then one more at its time, other values
+    t2 = np.insert(t, k + 1, t[k])
+    gyro2 = np.insert(gyro, k + 1, gyro[k] + 0.01, axis=0)
+    accel2 = np.insert(accel, k + 1, accel[k] + 0.01, axis=0)
+    got, h = _run_one_by_one(t2, gyro2, accel2)
+    assert h.time_outliers == 1 and h.gaps == 1 and h.samples == len(t2) - 1
+    # the same as the stream without the held sample: the repeat goes on in its place
+    want, _ = _run_one_by_one(np.delete(t2, k), np.delete(gyro2, k, axis=0),
+                              np.delete(accel2, k, axis=0))
+    assert len(got) == len(want) > 3
+    assert got.t_s.tolist() == want.t_s.tolist()
+    assert np.abs(got.x_m - want.x_m).max() < 1e-12
+
+
+def test_a_first_stance_shorter_than_stance_min_s_is_no_start_standstill() -> None:
+    """A first stance shorter than stance_min_s is no stance phase, so no start standstill
+    either (run_pdr refuses it): the stream starts at the first stance phase that is one."""
+    # 0.5 s still at the start: longer than still_min_s (0.3 s), shorter than stance_min_s
+    s = replace(DEFAULTS, stance_min_s=0.58)
+    t, gyro, accel = _standstill_then_steps(seconds_still=0.5)
+    with pytest.raises(ValueError, match="no standstill at the start"):
+        run_pdr(ImuRecording(t, gyro, accel), s)
+    st = FootPdrStream(s)
+    out = st.push_many(t, gyro, accel) + st.finish()
+    h = st.health()
+    assert h.standstill_failures >= 1
+    assert h.start_sample is not None and t[h.start_sample] > 0.5  # at a later stance
+    k = h.start_sample  # from there on, the batch's footfalls
+    want = run_pdr(ImuRecording(t[k:], gyro[k:], accel[k:]), s).footfalls
+    got = footfalls_of(out)
+    assert (got.sample - k).tolist() == want.sample.tolist()

@@ -807,3 +807,31 @@ def test_a_bad_total_written_twice_costs_those_two_rows_only(tmp_path: Path) -> 
     assert got.raw_x_m[-1] == pytest.approx(clean.raw_x_m[-1], abs=1e-9)
     assert not any(n.startswith("the wheel totals went on") for n in got.notes), got.notes
     assert any("1 row(s) repeated the row before exactly" in n for n in got.notes), got.notes
+
+
+def _pivot_then_power_cycle(tmp_path: Path) -> Path:
+    rows = ["t_s,left_m,right_m", "0.0,0.0,0.0"]
+    rows += [f"{0.1 * k:.1f},0.0,{0.02 * k:.2f}" for k in range(1, 21)]  # pivot: 1 rad left
+    rows += [f"{0.1 * k:.1f},{0.05 * (k - 21):.2f},{0.05 * (k - 21):.2f}"  # reset, straight on
+             for k in range(21, 61)]
+    path = tmp_path / "p.wheels.csv"
+    path.write_text("\n".join(rows) + "\n", encoding="utf-8")
+    return path
+
+
+def test_both_totals_0_after_one_was_0_are_a_reset_not_a_turn_back(tmp_path: Path) -> None:
+    path = _pivot_then_power_cycle(tmp_path)
+    opts = OdometryCsvOptions(wheel_totals=True)
+    rec = read_odometry_csv(path, "wheels", track_width_m=0.4, options=opts)
+    assert rec.values[21].tolist() == [0.0, 0.0]  # the reset row: no travel
+    assert ("the wheel totals were both 0 after others at 1 row(s), first at line 23: taken "
+            "for counters reset (a power cycle), with no travel since the row before"
+            ) in rec.notes
+    track = replay_odometry_csv(path, load_profile("robot").with_method("none").core, "wheels",
+                                track_width_m=0.4, options=opts)
+    # the pivot turned 1 rad; from the reset on, the base drove 1.95 m straight along that
+    # heading (not back at 0 deg after a false turn of -1 rad at the reset row)
+    assert track.raw_heading_rad[-1] == pytest.approx(1.0, abs=1e-9)
+    dx, dy = track.raw_x_m[-1] - track.raw_x_m[21], track.raw_y_m[-1] - track.raw_y_m[21]
+    assert math.hypot(dx, dy) == pytest.approx(1.95, abs=1e-6)
+    assert math.atan2(dy, dx) == pytest.approx(1.0, abs=1e-6)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from pathlib import Path
 
 import pytest
@@ -114,3 +115,17 @@ def test_a_folder_named_like_a_shipped_profile_does_not_hide_it(tmp_path: Path,
     assert load_profile("robot").name == "robot"
     with pytest.raises(ValueError, match="is not a regular file"):
         load_profile("./robot")
+
+
+def test_noise_scale_min_above_max_is_refused_naming_both() -> None:
+    with pytest.raises(ValueError, match=r"^noise_scale_min: 2\.0 must be > 0 and at most "
+                                         r"noise_scale_max \(0\.5\)"):
+        replace(settings_for("robot"), noise_scale_min=2.0, noise_scale_max=0.5)
+
+
+def test_a_profile_raising_only_the_minimum_names_the_file_and_the_key(tmp_path: Path) -> None:
+    path = tmp_path / "p.toml"
+    path.write_text('base = "robot"\n[core]\nnoise_scale_min = 3\n', encoding="utf-8")
+    with pytest.raises(ValueError, match=rf"^{path}: \[core\] noise_scale_min: 3\.0 must be > 0 "
+                                         r"and at most noise_scale_max \(1\.0\)"):
+        load_profile(path)

@@ -251,3 +251,25 @@ def test_a_plan_named_by_a_relative_path_is_found_beside_the_scenario(tmp_path, 
     with pytest.raises(ValueError, match=r"building file 'plans/gone\.toml' not found \(looked "
                                          r"for .*plans/gone\.toml and plans/gone\.toml\)"):
         simulate(str(sc))
+
+
+DESK_PLAN = {"footprint_m": [[-5, -5], [50, -5], [50, 20], [-5, 20]],
+        "corridor": [{"name": "main", "width_m": 2.0, "points_m": [[0, 0], [40, 0]]}]}
+DESK_ROOM = {"name": "r", "polygon_m": [[0, 1], [4, 1], [4, 5], [0, 5]], "door_m": [2, 1]}
+
+
+@pytest.mark.parametrize("desk", [
+    [[10, 10], [11, 10], [11, 11], [10, 11]],  # wholly outside
+    [[3, 3], [4.5, 3], [4.5, 4], [3, 4]],  # through the wall at x = 4
+    [[1, 4], [2, 4], [2, 5.5], [1, 5.5]],  # through the back wall at y = 5
+])
+def test_furniture_outside_its_room_is_refused(desk):
+    room = {**DESK_ROOM, "furniture_m": [desk]}
+    with pytest.raises(ValueError, match=r"^b\.toml: room 'r': furniture is outside the room"):
+        building_from_dict({**DESK_PLAN, "room": [room]}, "b.toml")
+
+
+def test_furniture_inside_its_room_loads():
+    room = {**DESK_ROOM, "furniture_m": [[[1, 3], [3, 3], [3, 4], [1, 4]]]}
+    b = building_from_dict({**DESK_PLAN, "room": [room]}, "b.toml")
+    assert b.room("r").furniture_m == (((1, 3), (3, 3), (3, 4), (1, 4)),)

@@ -2,10 +2,14 @@
 
 from __future__ import annotations
 
+import math
+
 import pytest
 from hde_link.sitl.geometry import (
     alongside,
     distance_to_polygon_edge,
+    distance_to_polyline,
+    fillet,
     point_in_polygon,
     polygons_overlap_at,
 )
@@ -71,3 +75,28 @@ def test_alongside_measures_the_part_of_a_wall_beside_a_line_along_it():
     assert alongside(a, b, (5, -3), (5, 3), 0.5)[0] == pytest.approx(0.0)  # across
     assert alongside(a, b, (4, -1), (6, 1), 0.5)[0] == pytest.approx(1.0)  # 45 deg across
     assert alongside(a, b, (5, 0.1), (5, 0.1), 0.5)[0] == 0.0  # a wall of no length
+
+
+FILLET_ROUTES = {
+    "u-turn round a 1 m leg": [(0.0, 0.0), (10.0, 0.0), (10.0, 1.0), (0.0, 1.0)],
+    "zigzag of short legs": [(0.0, 0.0), (3.0, 0.0), (3.0, 0.8), (6.0, 0.8), (6.0, 0.0),
+                             (9.0, 0.0)],
+    "staircase": [(0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (2.0, 1.0), (2.0, 2.0), (3.0, 2.0)],
+}
+
+
+@pytest.mark.parametrize("name", FILLET_ROUTES)
+@pytest.mark.parametrize("radius_m", [0.5, 2.0, 10.0])
+def test_a_fillet_stays_by_the_route_and_never_goes_back(name: str, radius_m: float) -> None:
+    pts = FILLET_ROUTES[name]
+    out = fillet(pts, radius_m)
+    assert out[0] == pts[0] and out[-1] == pts[-1]
+    shortest = min(math.dist(a, b) for a, b in zip(pts[:-1], pts[1:], strict=True))
+    # a corner is cut by at most 0.45 of its shorter leg: never further off than that
+    assert max(distance_to_polyline(q, pts) for q in out) <= 0.45 * shortest + 1e-9
+    steps = [(b[0] - a[0], b[1] - a[1]) for a, b in zip(out[:-1], out[1:], strict=True)
+             if math.dist(a, b) > 1e-12]
+    for (ux, uy), (vx, vy) in zip(steps[:-1], steps[1:], strict=True):
+        assert ux * vx + uy * vy > 0  # each step goes on, none turns back
+    length = sum(math.dist(a, b) for a, b in zip(out[:-1], out[1:], strict=True))
+    assert length <= sum(math.dist(a, b) for a, b in zip(pts[:-1], pts[1:], strict=True))

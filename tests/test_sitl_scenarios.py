@@ -10,7 +10,14 @@ import pytest
 from hde_link.sitl.run import main_run, run_scenario
 from hde_link.sitl.scenario import load_scenario, scenario_from_dict, scenario_names
 from hde_link.sitl.simulation import simulate
-from hde_link.sitl.streaming import FootfallSample, ImuSample, WheelSample, YawRateSample, stream
+from hde_link.sitl.streaming import (
+    FootfallSample,
+    ImuSample,
+    WheelSample,
+    YawRateSample,
+    samples,
+    stream,
+)
 
 BASE = {"name": "t", "building": "office", "mover": "walker", "duration_s": 300, "seed": 1,
         "start": {"position_m": [0, 5], "heading_deg": 0}}
@@ -206,3 +213,19 @@ def test_a_live_stream_with_bad_samples_goes_on_as_if_they_never_came(mover):
     pose, refused = run(good, broken)
     assert refused == len(broken) > 5
     assert run([(k, s) for k, s in good if k not in broken], {}) == (pose, 0)
+
+
+def test_a_stride_is_stamped_with_the_footfall_that_ends_it():
+    """The footfall walker's live stream says what its NAME.intervals.csv says: each stride
+    stamped with the time of the footfall that ends it, its duration the step from the
+    footfall before."""
+    rec = simulate(scenario_from_dict({**BASE, "duration_s": 120}))
+    out = list(samples(rec))
+    assert out and all(isinstance(s, FootfallSample) for s in out)
+    ff_t = rec.footfalls.t_s
+    assert [s.index for s in out] == list(range(1, len(ff_t)))
+    t = np.array([s.t_s for s in out])
+    assert np.array_equal(t, ff_t[1:])  # the intervals CSV's t_s after its start row
+    dur = np.array([s.duration_s for s in out])
+    assert np.allclose(t - dur, ff_t[:-1], atol=1e-9)  # each from the footfall before
+    assert t[-1] == ff_t[-1]  # the stream ends with the walk's last footfall
