@@ -14,8 +14,10 @@ from hde_link.cli import main
 from hde_link.eval_foot import format_notes, read_stride_reference, score_recording
 from hde_link.io.errors import InputError
 from hde_link.io.imu_csv import ImuRecording, read_imu_csv
+from hde_link.io.paths import recorded_data_dir
 from hde_link.profiles_load import load_profile
 
+FOOT = recorded_data_dir() / "foot"
 HEADER = "t_s,gx_rad_s,gy_rad_s,gz_rad_s,ax_m_s2,ay_m_s2,az_m_s2"
 RATE_HZ = 200.0
 
@@ -329,3 +331,20 @@ def test_a_recording_without_a_stride_says_so(tmp_path: Path,
     assert main(["replay", str(_write(tmp_path / "still.imu.csv", still))]) == 0
     out = capsys.readouterr().out
     assert "0 strides" in out and "no stride found in 16.0 s" in out
+
+
+@pytest.mark.skipif(not FOOT.is_dir(), reason=f"no foot IMU walks at {FOOT}")
+def test_the_saturation_note_counts_strides_not_samples(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    lines = (FOOT / "xio-short.imu.csv").read_text(encoding="utf-8").splitlines()
+    data = np.array([[float(v) for v in ln.split(",")] for ln in lines[1:]])
+    k = int(np.argmax(np.abs(data[:, 2])))  # the hardest swing of the walk, gy
+    clipped = data.copy()
+    clipped[k - 2:k + 3, 2] = np.sign(data[k, 2]) * 2 * abs(data[k, 2])  # five clipped samples
+    walk = tmp_path / "clipped.imu.csv"
+    walk.write_text("\n".join([lines[0], *(",".join(f"{v:.9g}" for v in row)
+                                            for row in clipped)]) + "\n", encoding="utf-8")
+    assert main(["replay", str(walk), "--out", str(tmp_path / "o.csv")]) == 0
+    said = capsys.readouterr()
+    text = said.out + said.err
+    assert "1 stride(s) hold saturated IMU samples" in text, text

@@ -9,12 +9,13 @@ import re
 import shutil
 import subprocess
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from hde_link.cli import main
+from hde_link.cli import build_parser, main
 from hde_link.cli_replay import FORMAT_OPTIONS
 from hde_link.io.paths import recorded_data_dir
 from hde_link.io.sniff import guess_format
@@ -183,6 +184,15 @@ def test_bench_replay_times_every_log_and_a_fresh_process(
     fresh = re.search(r"^a fresh process +(\d+\.\d\d) s CPU", out, re.M)
     assert fresh and float(fresh[1]) > 0  # its Python start alone costs CPU
     assert out.count("target: under 2 s of CPU") == 2
+    from hde_link.bench_replay import TARGET_CPU_S
+
+    loaded = re.search(r"^all 2 logs +(\d+\.\d\d) s CPU", out, re.M)
+    assert loaded
+    for what, cpu_s in (("once loaded", float(loaded[1])), ("from a fresh process",
+                                                            float(fresh[1]))):
+        # the verdict follows the figure printed above it
+        line = next(ln for ln in out.splitlines() if ln.startswith("target:") and what in ln)
+        assert line.endswith(": met" if cpu_s < TARGET_CPU_S else ": NOT met"), (line, cpu_s)
 
 
 @pytest.mark.parametrize(("bad", "reason"), [
@@ -519,7 +529,24 @@ def test_bench_core_prints_ratios_for_every_method(capsys: pytest.CaptureFixture
     assert main(argv) == 0
     out = capsys.readouterr().out
     assert "x none" in out and "JIT" in out
-    assert all(any(line.startswith(m + " ") for line in out.splitlines()) for m in METHODS)
+    from hde_link.bench_core import TARGET_PER_S
+
+    def number(text: str) -> float:
+        return float(text.replace(",", ""))
+
+    table = {}
+    for m in METHODS:
+        cells = next(ln for ln in out.splitlines() if ln.startswith(m + " ")).split()[1:]
+        table[m] = [(number(cells[2 * k]), float(cells[2 * k + 1])) for k in range(3)]
+    for k, api in enumerate(("run_arrays", "push()", "step()")):
+        for m in METHODS:  # "x none": this method's rate over none's, in the same run
+            rate, ratio = table[m][k]
+            assert ratio == pytest.approx(rate / table["none"][k][0], rel=0.01, abs=0.006)
+        slowest = min(table[m][k][0] for m in METHODS)
+        line = next(ln for ln in out.splitlines() if ln.strip().startswith(api + " "))
+        said = re.search(r"slowest method ([\d,]+)/s", line)
+        assert said and number(said[1]) == pytest.approx(slowest, abs=1.0), (line, slowest)
+        assert ("NOT met" not in line) == (slowest >= TARGET_PER_S), line
 
 
 def test_sitl_run_is_reachable(capsys: pytest.CaptureFixture[str]) -> None:
@@ -540,6 +567,67 @@ def _log_with_reference(tmp_path: Path) -> Path:
     write_log(tmp_path, lines)
     (tmp_path / "run.reference.csv").write_text("\n".join(ref) + "\n", encoding="utf-8")
     return tmp_path
+
+
+def test_eval_robot_filter_seeds_table_gives_the_mean_and_the_worst_seed(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """The help: per log the mean and the worst heading error, both from the per-seed
+    figures printed beside them (by the score's rule, and after 50 m in its own frame)."""
+    folder = _log_with_reference(tmp_path)
+    assert main(["eval", "robot", str(folder), "--method", "pf", "--filter-seeds", "3"]) == 0
+    out = capsys.readouterr().out
+    rows = re.findall(r"^run +(\d+\.\d) +(\d+\.\d)  ((?:\d+\.\d ?)+)$", out, re.M)
+    assert len(rows) == 2, out
+    for mean, worst, per_seed in rows:
+        errs = [float(e) for e in per_seed.split()]
+        assert len(errs) == 3
+        assert float(worst) == pytest.approx(max(errs), abs=0.051), (worst, errs)
+        assert float(mean) == pytest.approx(sum(errs) / 3, abs=0.051), (mean, errs)
+
+
+def test_eval_robot_names_the_profile_whose_method_it_scores(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    folder = _log_with_reference(tmp_path)
+    assert main(["eval", "robot", str(folder), "--profile", "robot-calibrated"]) == 0
+    out = capsys.readouterr().out
+    # the profile's method is not the command's default (that is the `robot` profile's)
+    assert "(profile robot-calibrated's)" in out and "(default)" not in out, out
+
+
+@needs_foot
+def test_eval_foot_seed_chooses_the_injected_drift(tmp_path: Path) -> None:
+    shutil.copy(FOOT / "xio-short.imu.csv", tmp_path)
+    figures = []
+    for seed in ("1", "2"):
+        out = tmp_path / f"s{seed}.json"
+        assert main(["eval", "foot", str(tmp_path), "--method", "none",
+                     "--inject-gyro-drift-deg-h", "200", "--seed", seed,
+                     "--json", str(out)]) == 0
+        data = json.loads(out.read_text())
+        assert data["seed"] == int(seed)
+        figures.append(data["results"]["none"])
+    assert figures[0] != figures[1], figures  # another seed, another wandering bias
+
+
+def test_demo_duration_takes_the_ends_of_its_documented_range() -> None:
+    for text in ("60", "86400"):  # --help: "60 to 86400"
+        assert build_parser().parse_args(["demo", "--duration-s", text]).duration_s == float(
+            text)
+
+
+def test_demo_seed_changes_the_route_and_the_plot_shows_the_truth(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str],
+        plotted: dict[str, object]) -> None:
+    logs = []
+    for seed in ("0", "1"):
+        out = tmp_path / seed
+        assert main(["demo", "--out", str(out), "--seed", seed, "--duration-s", "60"]) == 0
+        assert f"(seed {seed})" in capsys.readouterr().out
+        logs.append((out / "demo_robot.odom.log").read_text())
+    assert logs[0].splitlines()[2:] != logs[1].splitlines()[2:]  # "seed of route and errors"
+    # the plot is drawn against the simulator's truth, as `replay` of the log would draw it
+    ref = plotted["demo_robot.png"]
+    assert ref is not None and "demo_robot.truth.csv" in ref.label  # type: ignore[attr-defined]
 
 
 def test_eval_robot_scores_filter_seeds_and_a_late_start(tmp_path: Path,
@@ -916,3 +1004,63 @@ def test_an_option_of_other_formats_on_a_carmen_log_is_an_error(
     err = capsys.readouterr().err
     assert f"{FORMAT_ONLY_ARGS[option][0]}: only for --format" in err
     assert "(this input is carmen)" in err
+
+
+@needs_foot
+@pytest.mark.parametrize("numpy_differs", [False, True])
+def test_bench_pdr_compares_the_footfalls_of_kernel_and_numpy(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch,
+        numpy_differs: bool) -> None:
+    import hde_link.bench_pdr as bench
+
+    shutil.copy(FOOT / "xio-short.imu.csv", tmp_path)
+    if numpy_differs:  # a NumPy filter that finds its footfalls one sample late
+        real = bench.run_pdr
+
+        def late(rec, settings=None, filter_fn=None, **kw):  # type: ignore[no-untyped-def]
+            res = real(rec, filter_fn=filter_fn)
+            if filter_fn is bench.zupt_filter_numpy:
+                ff = res.footfalls
+                res = replace(res, footfalls=replace(ff, sample=np.asarray(ff.sample) + 1))
+            return res
+
+        monkeypatch.setattr(bench, "run_pdr", late)
+    assert main(["bench", "pdr", str(tmp_path), "--repeat", "1"]) == 0
+    out = capsys.readouterr().out
+    assert f"same footfalls: {not numpy_differs};" in out, out
+
+
+@needs_foot
+def test_a_walks_reference_strides_are_drawn_turned_onto_the_raw_track() -> None:
+    """The legend's raw error is the distance from each raw footfall to the reference stride as
+    drawn: the reference is turned about the start onto the raw track (eval foot's fit)."""
+    from hde_link.cli_replay import replay_file
+    from hde_link.plot import reference_beside
+
+    walk = FOOT / "gdinav-33.imu.csv"
+    track, fmt, _ = replay_file(walk, progress=False)
+    ref = reference_beside(walk, track, fmt)
+    assert ref is not None and ref.heading_rad is None
+    drawn_off = np.hypot(track.raw_x_m[ref.rows] - ref.x_m, track.raw_y_m[ref.rows] - ref.y_m)
+    np.testing.assert_allclose(drawn_off, ref.errors["raw"][0], atol=1e-6)
+    assert ref.x_m[0] == pytest.approx(track.raw_x_m[0], abs=0.5)  # about the start
+
+
+@needs_robot
+def test_the_corrected_legend_gives_the_error_in_raws_frame_as_drawn(tmp_path: Path) -> None:
+    """A SLAM reference is drawn turned onto raw odometry: the corrected curve's legend gives
+    the mean error in that frame first, then eval robot's own-frame figure."""
+    from hde_link.cli_replay import replay_file
+    from hde_link.eval_robot import score
+    from hde_link.io.carmen import read_reference
+    from hde_link.plot import reference_beside
+
+    log = ROBOT / "aces.odom.log"
+    track, fmt, _ = replay_file(log, progress=False)
+    ref = reference_beside(log, track, fmt)
+    assert ref is not None
+    s = score(track, read_reference(ROBOT / "aces.reference.csv"))
+    assert s["hde_heading_deg_raw_frame"] != pytest.approx(s["hde_heading_deg"], abs=0.1)
+    legend = ref.errors["corrected"][1]
+    assert legend.startswith(f"corrected: mean {s['hde_heading_deg_raw_frame']:.1f} deg after "
+                             "20 m in raw's frame, as drawn;"), legend

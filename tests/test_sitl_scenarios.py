@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -229,3 +230,15 @@ def test_a_stride_is_stamped_with_the_footfall_that_ends_it():
     dur = np.array([s.duration_s for s in out])
     assert np.allclose(t - dur, ff_t[:-1], atol=1e-9)  # each from the footfall before
     assert t[-1] == ff_t[-1]  # the stream ends with the walk's last footfall
+
+
+def test_a_segways_next_command_replays_its_carmen_log_with_the_segway_profile(
+        tmp_path: Path) -> None:
+    from hde_link.sitl.record_io import write_recording
+    from hde_link.sitl.run import next_replay
+
+    sc = replace(load_scenario("campus_segway"), duration_s=120.0)
+    meta = write_recording(simulate(sc), tmp_path)
+    said = next_replay(meta)
+    assert "speed-yaw" in meta["files"]
+    assert f"hde-link replay {meta['files']['odom']} --profile segway" in said, said

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import re
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -11,8 +12,9 @@ import pytest
 from hde_link.sitl.behaviour import Leg
 from hde_link.sitl.errors import GyroErrors, Temperature, gauss_markov
 from hde_link.sitl.presets import IMU_PRESETS, NIMU, OdometryParams, imu_preset, odom_preset
+from hde_link.sitl.record_io import write_recording
 from hde_link.sitl.robot import Drive, drive, wheel_odometry
-from hde_link.sitl.scenario import scenario_from_dict
+from hde_link.sitl.scenario import load_scenario, scenario_from_dict
 from hde_link.sitl.simulation import simulate
 
 BASE = {"name": "t", "building": "office", "mover": "imu_walker", "duration_s": 40, "seed": 3,
@@ -190,3 +192,84 @@ def test_wheel_slip_grows_with_the_square_root_of_distance():
     expected = math.degrees(math.sqrt(2.0) * p.slip_noise * math.sqrt(400.0)
                             / p.track_width_m)
     assert 0.6 * expected < np.std(errors) < 1.5 * expected
+
+
+DOC = Path(__file__).resolve().parents[1] / "docs" / "sitl.md"
+
+
+def _short(name: str, duration_s: float, **changes: object):
+    return replace(load_scenario(name), duration_s=duration_s, **changes)
+
+
+def test_a_corridor_stride_is_about_1_4_m_and_1_1_s() -> None:
+    # walker_footfall's docstring and docs/sitl.md: one footfall = two steps, ~1.4 m, ~1.1 s
+    rec = simulate(_short("office_walk", 300.0))
+    ff = rec.footfalls
+    corridor = np.array([k == "walk" for k in ff.kind])  # not a room visit
+    assert corridor.sum() > 50
+    assert np.median(ff.walking_s[corridor]) == pytest.approx(1.1, abs=0.05)
+    assert np.median(ff.length_m[corridor]) == pytest.approx(1.4, abs=0.1)
+
+
+def _doc_rows(first_cell: str) -> dict[str, list[str]]:
+    rows = {}
+    for line in DOC.read_text(encoding="utf-8").splitlines():
+        m = re.match(r"\| `([\w-]+)` \|(.*)\|$", line)
+        if m and line.count("|") > 8:
+            rows[m[1]] = [c.strip() for c in m[2].split("|")]
+    return rows
+
+
+def _num(cell: str) -> float:
+    """`80 (600)` -> 80, `0.5 %` -> 0.005, `0.10 (tuned)` -> 0.1."""
+    value = float(cell.split()[0])
+    return value / 100 if cell.split()[1:2] == ["%"] else value
+
+
+def test_the_presets_are_the_documented_values() -> None:
+    from hde_link.sitl.presets import IMU_PRESETS, ODOM_PRESETS
+
+    rows = _doc_rows("preset")
+    for name, p in IMU_PRESETS.items():
+        cells = rows[name]
+        assert [_num(c) for c in cells[:7]] == pytest.approx(
+            [p.rate_hz, p.arw_deg_rt_h, p.bias_instability_deg_h, p.turn_on_bias_deg_s,
+             p.temp_coef_deg_s_c, p.scale_factor_ppm, p.g_sens_deg_s_g]), name
+    for name, p in ODOM_PRESETS.items():
+        cells = rows[name]
+        assert [_num(c) for c in cells[:7]] == pytest.approx(
+            [p.track_width_m, p.track_width_err, p.wheel_radius_err, p.slip_noise,
+             p.turn_slip, p.ticks_per_m, p.rate_hz]), name
+
+
+def _robot_files(tmp_path: Path, name: str = "office_robot") -> dict:
+    return write_recording(simulate(_short(name, 120.0)), tmp_path)
+
+
+def test_a_robots_carmen_log_gives_tv_and_rv_in_their_columns(tmp_path: Path) -> None:
+    # ODOM x y theta tv rv accel timestamp ...: tv the speed (m/s), rv the turn rate (rad/s)
+    meta = _robot_files(tmp_path)
+    rows = np.array([[float(v) for v in ln.split()[1:8]]
+                     for ln in Path(meta["files"]["odom"]).read_text().splitlines()
+                     if ln.startswith("ODOM ")])
+    x, y, th, tv, rv, t = rows[:, 0], rows[:, 1], rows[:, 2], rows[:, 3], rows[:, 4], rows[:, 6]
+    dt = np.diff(t)
+    speed = np.hypot(np.diff(x), np.diff(y)) / dt
+    turn = np.diff(np.unwrap(th)) / dt
+    moving = speed > 0.1
+    assert moving.sum() > 100
+    assert np.median(np.abs(np.abs(tv[1:][moving]) - speed[moving])) < 0.05
+    assert np.median(np.abs(rv[1:] - turn)) < 0.05
+
+
+def test_a_robots_gyro_csv_is_in_rad_s(tmp_path: Path) -> None:
+    # NAME.gyro.csv: `t_s,gz_rad_s`; its integral is the heading the base turned, rad
+    meta = _robot_files(tmp_path)
+    gyro = np.loadtxt(meta["files"]["gyro"], delimiter=",", skiprows=1)
+    truth = np.loadtxt(meta["files"]["truth"], delimiter=",", skiprows=1)
+    true_rate = np.diff(np.unwrap(truth[:, 3])) / np.diff(truth[:, 4])
+    assert np.abs(true_rate).max() > 0.3  # it turned corners
+    # the gyro's errors (a turn-on bias, noise) aside, it reads the true rate, rad/s: not
+    # 57 times it (deg/s)
+    slope = np.polyfit(true_rate, gyro[1:, 1], 1)[0]
+    assert slope == pytest.approx(1.0, abs=0.1)
