@@ -184,6 +184,16 @@ def test_the_simulators_truth_file_is_not_taken_for_a_recording(tmp_path: Path) 
         guess_format(path)
 
 
+def _asks_for(path: Path, option: str) -> None:
+    """Replaying `path` names `option`: in its error, or, if it replays, in a note."""
+    try:
+        track = _replay(path)
+    except InputError as err:
+        assert option in str(err)
+    else:
+        assert any(option in n for n in track.notes), track.notes
+
+
 def test_times_in_ms_read_as_s_are_said(tmp_path: Path) -> None:
     """Rows 100 ms apart written in ms: a 200 m odometry reset is then silently travel."""
     rows = [(100.0 * k, 0.05 * k, 0.0, 0.0) for k in range(4001)]
@@ -191,23 +201,13 @@ def test_times_in_ms_read_as_s_are_said(tmp_path: Path) -> None:
     path = _csv(tmp_path / "ms.poses.csv", rows)
     with pytest.raises(InputError, match="pose jumps"):  # as with --time-unit ms
         read_pose_csv(path, options=PoseCsvOptions(time_unit="ms"))
-    try:
-        track = _replay(path)
-    except InputError as err:
-        assert "--time-unit" in str(err)
-    else:
-        assert any("--time-unit" in n for n in track.notes), track.notes
+    _asks_for(path, "--time-unit")
 
 
 def test_a_heading_in_degrees_read_as_radians_is_said(tmp_path: Path) -> None:
     rows = [(t, x, y, (math.degrees(th) + 180.0) % 360.0 - 180.0) for t, x, y, th in _drive()]
     path = _csv(tmp_path / "deg.poses.csv", rows)
-    try:
-        track = _replay(path)
-    except InputError as err:
-        assert "--heading-unit" in str(err)
-    else:
-        assert any("--heading-unit" in n for n in track.notes), track.notes
+    _asks_for(path, "--heading-unit")
 
 
 def test_a_bad_row_written_twice_costs_those_two_rows_only(tmp_path: Path) -> None:
