@@ -325,3 +325,20 @@ def test_a_wheel_faster_than_any_mover_is_refused_live_as_in_a_wheel_csv():
     assert w.push(6.0, 6.0) == clean.push(6.0, 6.0)  # no time: travel up to 1 km
     with pytest.raises(ValueError, match="faster than any mover"):
         w.push(1000.5, 1000.5)
+
+
+def test_each_record_s_displacement_is_turned_by_the_correction_at_its_middle(data_dir):
+    """Eq. (15) on a real log: the corrected track is the raw one, each record's
+    displacement turned by the mean of the corrections before and after it (a fix inside a
+    record turns half of it), so positions follow the corrected heading at mid-record."""
+    from hde_link.replay import replay_carmen
+
+    track = replay_carmen(data_dir / "robot" / "aces.odom.log", settings_for("robot"))
+    corr = track.heading_rad - track.raw_heading_rad
+    assert np.ptp(corr) > math.radians(10)  # the correction changes along the log
+    turn = 0.5 * (corr[:-2] + corr[1:-1])  # the last row's heading is after `finish`
+    dx, dy = np.diff(track.raw_x_m)[:-1], np.diff(track.raw_y_m)[:-1]
+    want_x = np.cos(turn) * dx - np.sin(turn) * dy
+    want_y = np.sin(turn) * dx + np.cos(turn) * dy
+    assert np.abs(np.diff(track.x_m)[:-1] - want_x).max() < 1e-9
+    assert np.abs(np.diff(track.y_m)[:-1] - want_y).max() < 1e-9
