@@ -21,30 +21,29 @@ from hde_link.io.paths import recorded_data_dir
 
 CONTRACT = ["index", "t_s", "heading_deg", "raw_heading_deg", "x_m", "y_m"]
 TRACK_WIDTH_M = 0.4
+DT_S = 0.1  # the written files' rows
 SEEDS = range(3)
 
 
-def _drive(dt_s: float = 0.1, legs: int = 6) -> list[tuple[float, float, float]]:
+def _drive(legs: int = 6) -> list[tuple[float, float, float]]:
     """(t_s, speed_m_s, yaw_rate_rad_s) of a base driving 8 m legs at 0.5 m/s with quarter
     turns on the spot at 0.5 rad/s between them."""
     rows: list[tuple[float, float, float]] = []
     t = 0.0
     for _ in range(legs):
-        for speed, rate, n in ((0.5, 0.0, 160), (0.0, 0.5, round(math.pi / 2 / 0.5 / dt_s))):
+        for speed, rate, n in ((0.5, 0.0, 160), (0.0, 0.5, round(math.pi / 2 / 0.5 / DT_S))):
             for _ in range(n):
-                t += dt_s
+                t += DT_S
                 rows.append((round(t, 6), speed, rate))
     return rows
 
 
 def _sources(folder: Path, data: Path | None) -> dict[str, tuple[Path, list[str]]]:
     """name -> (a clean file of that format, the options replay needs for it)."""
-    drive = _drive()
-    dt = 0.1
     x = y = th = 0.0
     poses, wheels, speed_yaw, intervals, odom = [], [], [], ["0,0.0,0,0"], []
-    for k, (t, v, w) in enumerate(drive, start=1):
-        ds, dpsi = v * dt, w * dt
+    for k, (t, v, w) in enumerate(_drive(), start=1):
+        ds, dpsi = v * DT_S, w * DT_S
         x += ds * math.cos(th + 0.5 * dpsi)
         y += ds * math.sin(th + 0.5 * dpsi)
         th += dpsi
