@@ -1,16 +1,17 @@
 """`hde-link replay` on files mangled at random (seeded): a byte lost or added, a line cut,
 repeated, dropped or swapped, a cell made NaN, inf, empty or scaled by up to 1e9, CRLF line
-ends, a stray line; with and without --lenient. Whatever the damage, replay either writes a
-well-formed output (the contract's header, rows of finite numbers, indexes increasing) and
-exits 0, or says what is wrong and exits 2 leaving no output behind; never a traceback.
-(A longer run of this check, 4,000 files with random --method, --profile, --format, --plot
-and --inject-gyro-drift-deg-h too, found no other outcome; 6,000 more, checked for
-tracebacks only, none; 2026-12-21.)"""
+ends, a stray line; with and without --lenient, now and then with another --method,
+--profile or --format. Whatever the damage, replay either writes a well-formed output (the
+contract's header, rows of finite numbers, indexes increasing) and exits 0, or says what is
+wrong and exits 2 leaving no output behind; never a traceback. (Longer runs, 2026-12-21:
+40 seeds of this test, 2,800 files; 4,000 files with --plot and --inject-gyro-drift-deg-h
+too; 6,000 more checked for tracebacks only: no other outcome.)"""
 
 from __future__ import annotations
 
 import itertools
 import math
+import os
 import random
 from pathlib import Path
 
@@ -22,7 +23,9 @@ from hde_link.io.paths import recorded_data_dir
 CONTRACT = ["index", "t_s", "heading_deg", "raw_heading_deg", "x_m", "y_m"]
 TRACK_WIDTH_M = 0.4
 DT_S = 0.1  # the written files' rows
-SEEDS = range(3)
+#: a longer run: HDE_LINK_MANGLED_SEEDS=100 python3 -m pytest tests/test_replay_mangled.py
+SEEDS = range(int(os.environ.get("HDE_LINK_MANGLED_SEEDS", "3")))
+FORMATS = ("carmen", "imu-csv", "intervals", "wheels", "speed-yaw", "poses")
 
 
 def _drive(legs: int = 6) -> list[tuple[float, float, float]]:
@@ -146,10 +149,16 @@ def test_a_mangled_file_is_replayed_whole_or_refused_cleanly(
         bad = tmp_path / f"in.{name}"
         bad.write_bytes(_mangled(path.read_bytes(), op, rng))
         out = tmp_path / f"{name}.out.csv"
-        lenient = ["--lenient"] if rng.random() < 0.5 else []
-        rc = main(["replay", str(bad), "--out", str(out), *opts, *lenient])
+        more = ["--lenient"] if rng.random() < 0.5 else []
+        if rng.random() < 0.2:
+            more += ["--method", rng.choice(["none", "paper", "pf"])]
+        if rng.random() < 0.2:
+            more += ["--profile", rng.choice(["robot", "robot-calibrated", "segway", "foot"])]
+        if rng.random() < 0.1:  # mostly the wrong one: an error naming it
+            more += ["--format", rng.choice(FORMATS)]
+        rc = main(["replay", str(bad), "--out", str(out), *opts, *more])
         err = capsys.readouterr().err
-        what = f"{name}, {op}, seed {seed} {lenient}: {err[-300:]}"
+        what = f"{name}, {op}, seed {seed} {more}: {err[-300:]}"
         assert "Traceback" not in err, what
         assert rc in (0, 2), what
         if rc == 2:
