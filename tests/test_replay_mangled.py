@@ -19,13 +19,13 @@ import pytest
 
 from hde_link.cli import main
 from hde_link.io.paths import recorded_data_dir
+from hde_link.io.sniff import FORMATS
 
 CONTRACT = ["index", "t_s", "heading_deg", "raw_heading_deg", "x_m", "y_m"]
 TRACK_WIDTH_M = 0.4
 DT_S = 0.1  # the written files' rows
-#: a longer run: HDE_LINK_MANGLED_SEEDS=100 python3 -m pytest tests/test_replay_mangled.py
+#: a longer run: HDE_LINK_MANGLED_SEEDS=40 python3 -m pytest tests/test_replay_mangled.py
 SEEDS = range(int(os.environ.get("HDE_LINK_MANGLED_SEEDS", "3")))
-FORMATS = ("carmen", "imu-csv", "intervals", "wheels", "speed-yaw", "poses")
 
 
 def _drive(legs: int = 6) -> list[tuple[float, float, float]]:
