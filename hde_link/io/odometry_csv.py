@@ -197,9 +197,8 @@ def read_odometry_csv(path: str | Path, layout: str, *, track_width_m: float | N
         """A wheel total's difference (in the file's unit: ticks or metres) as metres."""
         return ((diff + half) % (2 * half) - half if bits else diff) * tick_m
     name = str(path)
-    header, records = csv_with_columns(path, columns, f" (a {layout} CSV has "
-                                                      f"{','.join(columns)}{mapped_note(opts.column_map)})",
-                                       lenient)
+    has = f" (a {layout} CSV has {','.join(columns)}{mapped_note(opts.column_map)})"
+    header, records = csv_with_columns(path, columns, has, lenient)
     idx = [header.index(c) for c in columns]
     sizes = header_sizes(header)
     # plain typed arrays, not a tuple a row: 8 bytes a number (a log of millions of rows)
