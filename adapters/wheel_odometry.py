@@ -63,10 +63,13 @@ class Increment:
         """Why no mover makes this increment (a field that is not a finite real number, a
         negative or week-long duration, a heading change or travel beyond an `Interval`'s
         bounds), or None when it is fine."""
-        try:
-            d, a, x, y = self._floats()
-        except ValueError as exc:
-            return str(exc)
+        d, a, x, y = self.duration_s, self.dpsi_rad, self.dx_m, self.dy_m
+        if not (type(d) is float and type(a) is float and type(x) is float
+                and type(y) is float):  # the live path has floats: no call
+            try:
+                d, a, x, y = self._floats()
+            except ValueError as exc:
+                return str(exc)
         # NaN fails every comparison, so this also refuses what is not finite
         # the travel as `length_m` computes it, so that an accepted increment's length is
         # within the bound to the last bit (x*x + y*y may pass where hypot is over it)
@@ -132,14 +135,17 @@ class PoseOdometry:
         dx, dy, dth = pose[0] - last[0], pose[1] - last[1], pose[2] - last[2]
         if not (type(dt_s) is float and 0.0 <= dt_s <= MAX_DURATION_S):
             _checked(Increment(dt_s, 0.0, 0.0, 0.0))  # a bad dt_s is refused before its use
-        jump = pose_jump(dx, dy, dth, dt_s=float(dt_s))
+        dt = float(dt_s)
+        jump = pose_jump(dx, dy, dth, dt_s=dt)
         if jump is not None:
             self._last = pose
             raise PoseJumpError(f"{jump}: taken as an odometry reset, the odometry goes on "
                                 f"from {pose} and the jump is not travel")
-        inc = _checked(Increment(dt_s, math.remainder(dth, math.tau), dx, dy))
         self._last = pose
-        return inc
+        # within `Increment.problem`'s bounds by the checks above: dt_s; poses within
+        # MAX_POSE_M, so the step is finite, and no longer than pose_jump lets through (at
+        # most MAX_LENGTH_M); the turn within half a turn
+        return Increment(dt, math.remainder(dth, math.tau), dx, dy)
 
     def reset(self, x_m: float, y_m: float, theta_rad: float) -> None:
         """The odometry was reset: the next increment is from this pose (no travel to it).

@@ -37,9 +37,11 @@ def replay_all(paths: list[Path]) -> list[float]:
 
 
 def fresh_process_cpu_s(paths: list[Path]) -> float:
-    """CPU seconds of a new Python process that imports hde-link and replays the logs once."""
+    """CPU seconds of a new Python process that imports hde-link and replays the logs once,
+    run as the `hde-link` program runs (`run_as_command`)."""
     code = ("import sys; from pathlib import Path; from hde_link.bench_replay import "
-            "replay_all; replay_all([Path(a) for a in sys.argv[1:]])")
+            "replay_all; from hde_link.cli import run_as_command; run_as_command(lambda: "
+            "replay_all([Path(a) for a in sys.argv[1:]]))")
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     subprocess.run([sys.executable, "-c", code, *map(str, paths)], check=True)
     after = resource.getrusage(resource.RUSAGE_CHILDREN)

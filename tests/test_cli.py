@@ -70,6 +70,20 @@ def test_module_runs_as_a_program() -> None:
     assert done.returncode == 0 and "replay" in done.stdout
 
 
+def test_the_program_runs_main_with_one_blas_thread_and_ends_frozen() -> None:
+    # `hde-link` sets OPENBLAS_NUM_THREADS before numpy is first imported, which only works
+    # while importing the command's module does not import numpy; its exit status is main's
+    code = ("import os, sys, gc; import hde_link.cli as c; assert 'numpy' not in sys.modules; "
+            "os.environ.pop('OPENBLAS_NUM_THREADS', None); sys.argv[1:] = ['replay']; "
+            "status = c.command(); import numpy; "
+            "assert os.environ['OPENBLAS_NUM_THREADS'] == '1' and gc.get_freeze_count() > 0; "
+            "sys.exit(status)")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=120, check=False)
+    assert done.returncode == 2, done.stderr  # `replay` without a log: a usage error
+    assert "usage:" in done.stderr and "Traceback" not in done.stderr
+
+
 def test_no_command_or_unknown_option_is_a_usage_error() -> None:
     assert main([]) == 2
     assert main(["replay", "x.log", "--no-such-option"]) == 2

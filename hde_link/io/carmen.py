@@ -79,21 +79,25 @@ def _parse_odom(fields: list[str], lineno: int, path: str, log_fields: int) -> P
     if len(fields) < log_fields:
         raise InputError(path, lineno, f"ODOM line has {len(fields)} fields, the log's first "
                                        f"has {log_fields}: a truncated line")
-    cells = dict(zip(MAX_ABS, (fields[1], fields[2], fields[3], fields[7]), strict=True))
     values = []
-    for name, cell in cells.items():
+    for name, column, most in _ODOM_CELLS:
+        cell = fields[column]
         try:
             v = parse_number(cell)
         except ValueError:
             raise InputError(path, lineno, f"ODOM {name} is not a number ({cell!r})") from None
-        if not math.isfinite(v):
-            raise InputError(path, lineno, "ODOM pose or timestamp is not finite")
-        if abs(v) > MAX_ABS[name]:
+        if not abs(v) <= most:  # NaN fails it too
+            if not math.isfinite(v):
+                raise InputError(path, lineno, "ODOM pose or timestamp is not finite")
             raise InputError(path, lineno, f"ODOM {name} is out of range ({v:g}; |{name}| "
-                                           f"<= {MAX_ABS[name]:g})")
+                                           f"<= {most:g})")
         values.append(v)
     x, y, th, t = values
     return x, y, th, t
+
+
+#: (name, field, largest |value|) of the cells of an ODOM line that the reader takes.
+_ODOM_CELLS = tuple(zip(MAX_ABS, (1, 2, 3, 7), MAX_ABS.values(), strict=True))
 
 
 class PoseRows:
