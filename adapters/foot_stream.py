@@ -40,6 +40,10 @@ from .stance import (
 )
 from .zupt_kernel import zupt_filter_resume
 
+#: Largest |t_s| of a sample, s (317 years: seconds since 1970 until 2286): beyond it a
+#: float64 no longer tells times a few microseconds apart, and a clock set back, shifted
+#: onto the stream's (`StreamHealth.clock_resets`), would lose its steps.
+MAX_TIME_S = 1e10
 WAITING = "waiting for a standstill"
 TRACKING = "tracking"
 FINISHED = "finished"
@@ -76,7 +80,7 @@ class StreamHealth:
     """Samples taken (the next one taken gets this sample index)."""
     invalid: int = 0
     """Dropped: a value not finite or beyond any sensor (|gyro| > 1000 rad/s,
-    |accel| > 10000 m/s^2, the CSV reader's bounds)."""
+    |accel| > 10000 m/s^2, the CSV reader's bounds), or a time beyond MAX_TIME_S."""
     time_not_increasing: int = 0
     """Dropped: a time at or before the last taken sample's, with other values (but see
     clock_resets)."""
@@ -136,7 +140,10 @@ class FootPdrStream:
 
     def __init__(self, settings: PdrSettings = DEFAULTS, max_gap_s: float = 0.05) -> None:
         """max_gap_s: longest step integrated as it is, s (the CSV reader's default); a longer
-        one is a gap, closed up to one ordinary step. Raises ValueError unless finite > 0."""
+        one is a gap, closed up to one ordinary step. Raises ValueError unless finite > 0, or
+        when `settings` are not a PdrSettings."""
+        if not isinstance(settings, PdrSettings):
+            raise ValueError(f"PDR settings: not a PdrSettings ({type(settings).__name__})")
         if not 0 < real_number("max_gap_s", max_gap_s) < math.inf:
             raise ValueError(f"max_gap_s: {max_gap_s!r} must be a finite number > 0")
         self.settings, self.max_gap_s = settings, float(max_gap_s)
@@ -148,7 +155,7 @@ class FootPdrStream:
             stance_min_s=s.stance_min_s, bias_max_s=s.bias_max_s, still_min_s=s.still_min_s)
         self._state = np.zeros(1, STATE)  # the kernels change it in place
         self._state["screen"] = _record(SCREEN, max_gap_s=self.max_gap_s,
-                                        gyro_max_rad_s=MAX_GYRO_RAD_S,
+                                        time_max_s=MAX_TIME_S, gyro_max_rad_s=MAX_GYRO_RAD_S,
                                         accel_max_m_s2=MAX_ACCEL_M_S2, behind_first=-np.inf,
                                         behind_last=-np.inf)
         self._state["attempt"] = self._fresh
@@ -165,8 +172,9 @@ class FootPdrStream:
 
         Raises ValueError when t_s is not a real number (a string, None, a bool), gyro or
         accel not three real numbers (a list of another length, a string, None inside) or
-        saturated neither a bool nor a number: a caller's mistake, not a sample. Numbers no
-        sensor gives (NaN, inf, beyond the bounds) are a sample, counted and dropped."""
+        saturated neither a bool nor a number (or NaN; a number is saturated unless 0): a
+        caller's mistake, not a sample. Numbers no sensor gives (NaN, inf, beyond the bounds)
+        are a sample, counted and dropped."""
         t, gyro, accel, sat = _one_sample(t_s, gyro_rad_s, accel_m_s2, saturated)
         if self._health.state == FINISHED:
             self._health.after_finish += 1
@@ -183,7 +191,7 @@ class FootPdrStream:
         not a sample); bad samples are counted and dropped."""
         t, gyro, accel = _reals("t_s", t_s), _reals("gyro_rad_s", gyro_rad_s), \
             _reals("accel_m_s2", accel_m_s2)
-        sat = np.zeros(len(t)) if saturated is None else _reals("saturated", saturated, True)
+        sat = np.zeros(len(t)) if saturated is None else _flags(saturated)
         if t.ndim != 1 or gyro.shape != (len(t), 3) or accel.shape != (len(t), 3) \
                 or sat.shape != t.shape:
             raise ValueError(f"t_s {t.shape}, gyro {gyro.shape}, accel {accel.shape}, "
@@ -225,20 +233,22 @@ class FootPdrStream:
         start standstill (a failed attempt hands the samples after the one that decided it
         to the next), the filter's batch and the footfalls; then room for the next sample."""
         a, out = self._a, []
-        while True:
-            if a["n"] == 0:
-                if not self._new_track(at_end):
-                    break
-                detect(self._state, *self._buf.arrays, at_end)
-            if not a["started"]:
-                failed_at = self._try_start(at_end)
-                if failed_at is not None:
-                    self._next_attempt(failed_at + 1)
-                    continue
-            if self._filter is not None:
-                out = self._filter.advance(self._state, self._buf, self._first)
-            break
-        self._buf.make_room(a, 2)
+        try:
+            while True:
+                if a["n"] == 0:
+                    if not self._new_track(at_end):
+                        break
+                    detect(self._state, *self._buf.arrays, at_end)
+                if not a["started"]:
+                    failed_at = self._try_start(at_end)
+                    if failed_at is not None:
+                        self._next_attempt(failed_at + 1)
+                        continue
+                if self._filter is not None:
+                    out = self._filter.advance(self._state, self._buf, self._first)
+                break
+        finally:  # the compiled push writes the next sample unchecked: room even after a raise
+            self._buf.make_room(a, 2)
         return out
 
     def _new_track(self, at_end: bool) -> bool:
@@ -257,14 +267,20 @@ class FootPdrStream:
             ordinary = dt[dt <= self.max_gap_s]
             if len(dt) - len(ordinary) <= len(dt) // 4:
                 step_s = float(np.median(ordinary))
-                n = window_length(self.settings.stance_window_s, step_s)
-                self._a["step_s"], self._a["n"], self._ready_at = step_s, n, ready_at
-                self._health.step_s, self._health.window_samples = step_s, n
-                return True
-            self._health.error = (
-                f"the samples are {float(np.median(dt)):.3g} s apart (median), "
-                f"{len(dt) - len(ordinary)} of {len(dt)} steps more than max_gap_s="
-                f"{self.max_gap_s} s: are the times in ms, us or ns, or is the IMU that slow?")
+                try:
+                    n = window_length(self.settings.stance_window_s, step_s)
+                except ValueError as exc:  # samples too close: that attempt fails too
+                    self._health.error = str(exc)
+                else:
+                    self._a["step_s"], self._a["n"], self._ready_at = step_s, n, ready_at
+                    self._health.step_s, self._health.window_samples = step_s, n
+                    return True
+            else:
+                self._health.error = (
+                    f"the samples are {float(np.median(dt)):.3g} s apart (median), "
+                    f"{len(dt) - len(ordinary)} of {len(dt)} steps more than max_gap_s="
+                    f"{self.max_gap_s} s: are the times in ms, us or ns, or is the IMU that "
+                    "slow?")
             self._health.standstill_failures += 1
             self._next_attempt(ready_at + 1)
         return False
@@ -450,34 +466,50 @@ def _one_sample(t_s: object, gyro: object, accel: object, saturated: object
     ValueError on what is not a real number, three of them, or a bool or number."""
     if not isinstance(t_s, float):
         t_s = real_number("t_s", t_s)
-    if isinstance(saturated, (bool, np.bool_)):
-        saturated = float(saturated)
-    elif not isinstance(saturated, float):
-        saturated = real_number("saturated", saturated)
-    return t_s, _three("gyro_rad_s", gyro), _three("accel_m_s2", accel), saturated
+    if saturated is False or saturated is True or isinstance(saturated, np.bool_):
+        sat = float(saturated)
+    else:  # a number: saturated unless 0, as bool() reads it (but NaN is no flag)
+        sat = real_number("saturated", saturated)
+        if math.isnan(sat):
+            raise ValueError("saturated: NaN is neither saturated nor not (a bool, or 0 or 1)")
+        sat = float(sat != 0.0)
+    return t_s, _three("gyro_rad_s", gyro), _three("accel_m_s2", accel), sat
 
 
 def _three(name: str, x: object) -> np.ndarray:
-    """x as a contiguous float (3,) array, or ValueError naming it."""
+    """x as a (3,) array as `_reals` gives it, or ValueError naming it."""
     if type(x) is np.ndarray and x.dtype is _FLOAT and x.shape == (3,) \
-            and x.flags.c_contiguous:
+            and x.flags.c_contiguous and x.flags.writeable:
         return x
     v = _reals(name, x)
     if v.shape != (3,):
         raise ValueError(f"{name} must be 3 real numbers, not {shown(x)}")
-    return np.ascontiguousarray(v)
+    return v
 
 
 def _reals(name: str, x: object, bools: bool = False) -> np.ndarray:
-    """x as a float array, or ValueError naming it when its values are not real numbers
-    (strings, None, complex; bools unless `bools`)."""
+    """x as a C-ordered, writable float64 array: the one kind the compiled kernels are
+    compiled for (any other would compile them again, a stall of seconds on the live path).
+    ValueError naming it when its values are not real numbers (strings, None, complex; bools
+    unless `bools`), or it is a masked array (its mask would be lost)."""
+    if isinstance(x, np.ma.MaskedArray):
+        raise ValueError(f"{name}: a masked array: drop or fill the masked values first")
     try:
         v = np.asarray(x)
-    except ValueError:  # ragged
+    except Exception:  # ragged, or an object that fails to give its values
         raise ValueError(f"{name} is not an array of real numbers ({shown(x)})") from None
     if v.dtype.kind not in ("iufb" if bools else "iuf") or v.ndim == 0:
         raise ValueError(f"{name} is not an array of real numbers ({shown(x)})")
-    return v.astype(float, copy=False)
+    return np.require(v, _FLOAT, ("C", "W"))
+
+
+def _flags(saturated: object) -> np.ndarray:
+    """push_many's saturated flags as 1.0 or 0.0 (saturated unless 0, as bool() reads a
+    number); ValueError on what `_reals` refuses, or a NaN flag."""
+    v = _reals("saturated", saturated, True)
+    if np.isnan(v).any():
+        raise ValueError("saturated: NaN is neither saturated nor not (bools, or 0 and 1)")
+    return (v != 0.0).astype(_FLOAT)
 
 
 def _record(dtype: np.dtype, **fields: float) -> np.ndarray:

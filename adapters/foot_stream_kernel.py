@@ -26,7 +26,8 @@ SCREEN = np.dtype([
     ("samples", np.int64), *((name, np.int64) for name in COUNTERS),
     ("gap_time_s", np.float64),
     ("behind_first", np.float64), ("behind_last", np.float64), ("clock_offset_s", np.float64),
-    ("max_gap_s", np.float64), ("gyro_max_rad_s", np.float64), ("accel_max_m_s2", np.float64)])
+    ("max_gap_s", np.float64), ("time_max_s", np.float64), ("gyro_max_rad_s", np.float64),
+    ("accel_max_m_s2", np.float64)])
 # A start attempt (then the track): sample indices count from its first sample. rows: taken;
 # off: the sample in the buffers' row 0; base: the first held (the filter's row 0); summed:
 # read by the detector (times closed up, running sums); k_stat: statistic final; first_out:
@@ -74,8 +75,8 @@ def push_chunk(t_s, gyro, accel, saturated, at_end, state, cols, vecs, flags, ev
 def _screen(row, sc, a, t, vecs, sat):
     """Check a sample (t, gyro, accel, saturated) against the last one taken: take it, hold
     it (after a gap, until the next confirms its time) or drop it and count why."""
+    ok = abs(row[0]) <= sc.time_max_s
     row[0] += sc.clock_offset_s
-    ok = abs(row[0]) < np.inf
     for j in range(1, 7):
         ok = ok and abs(row[j]) <= (sc.gyro_max_rad_s if j < 4 else sc.accel_max_m_s2)
     if not ok:

@@ -7,10 +7,15 @@ rate; see docs/foot-pdr.md for the detector's form.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numba import njit
 
 G_NOMINAL_M_S2 = 9.80665
+#: The shortest step between a foot IMU's samples, s (10 kHz): samples closer than that (at
+#: the median) are times in other units, or stamps a host gave a burst of samples at once.
+MIN_STEP_S = 1e-4
 
 
 def moving_mean(x: np.ndarray, n: int) -> np.ndarray:
@@ -30,7 +35,15 @@ def window_samples(t_s: np.ndarray, window_s: float) -> int:
 
 
 def window_length(window_s: float, step_s: float) -> int:
-    """Number of samples a window of window_s seconds spans, step_s seconds a sample."""
+    """Number of samples a window of window_s seconds spans, step_s seconds a sample.
+
+    Raises ValueError when step_s is below MIN_STEP_S (a window of more samples than a
+    stream can hold, or than an int holds) or not finite."""
+    if not MIN_STEP_S <= step_s < math.inf:
+        raise ValueError(f"the samples are {step_s:.3g} s apart (median), closer than any "
+                         f"foot IMU's ({MIN_STEP_S:g} s, {1 / MIN_STEP_S:g} Hz): are the times "
+                         "in other units (--time-unit s, ms or us), or stamped by a host "
+                         "that took the samples in bursts?")
     return max(1, int(round(window_s / step_s)))
 
 

@@ -19,10 +19,12 @@ from hde_link.core.types import (
     MAX_POSE_THETA_RAD,
     MAX_SPEED_M_S,
     Interval,
+    is_record_number,
     most_travel_m,
     pose_jump,
     real_number,
     real_numbers,
+    shown,
     within,
 )
 
@@ -252,6 +254,10 @@ class SpeedYawRate:
             raise ValueError(f"record refused, the state is kept: speed_m_s {speed!r} is not "
                              f"finite or faster than any mover (|speed| <= {MAX_SPEED_M_S:g} "
                              "m/s)")
+        if not abs(rate) <= MAX_DPSI_RAD:  # also over a dropout, where it is not used
+            raise ValueError(f"record refused, the state is kept: yaw_rate_rad_s {rate!r} is "
+                             f"not finite or faster than any mover (|yaw rate| <= "
+                             f"{MAX_DPSI_RAD:.1f} rad/s, ten turns a second)")
         if is_gap(dt):
             inc = _arc(self, 0.0, 0.0, dt)
             self.gaps += 1
@@ -320,10 +326,21 @@ class TravelIntervals:
         self._interval_rad = math.radians(deg)
 
     def push(self, inc: Increment, index: int) -> tuple[Interval, ...]:
-        """Adds one increment (record `index`, `inc` within `Increment.problem`'s bounds);
-        returns the intervals it closes: none, one, or two when the open interval had to be
-        closed early (see the class) before this increment."""
-        inc = inc.as_floats()  # numpy's float16 sums would stall
+        """Adds one increment (record `index`); returns the intervals it closes: none, one,
+        or two when the open interval had to be closed early (see the class) before this
+        increment.
+
+        Raises:
+            ValueError: `inc` is not an Increment, or one no mover makes
+                (`Increment.problem`), or `index` is not a whole number >= 0 (the source's
+                record number); nothing changes.
+        """
+        if not isinstance(inc, Increment):
+            raise ValueError(f"not an Increment: {shown(inc)}")
+        if not is_record_number(index):
+            raise ValueError(f"index {shown(index)}: not a whole number >= 0 (the source's "
+                             "record number)")
+        inc = _checked(inc)  # as floats: numpy's float16 sums would stall
         early = None
         length_m = inc.length_m
         if self._count and not (self._t_s + inc.duration_s <= MAX_DURATION_S

@@ -118,7 +118,7 @@ class FootTracker:
                  max_gap_s: float = 0.05) -> None:
         Corrector(settings)  # the settings are checked now, not at the first long stride
         self.settings = settings
-        self._stream = FootPdrStream(pdr, max_gap_s)
+        self._stream = FootPdrStream(pdr, max_gap_s)  # checks pdr
         self._strides = StrideIntervals(pdr.min_stride_m)
         self._core: Corrector | None = None
         self._first: Footfall | None = None

@@ -54,8 +54,6 @@ class Health:
                    last=corrections[-1] if corrections else None)
 
 
-_INCREMENT_OR_NONE = (Increment, type(None))
-
 
 class Tracker:
     """Applies HDE to a stream of increments, one corrected pose per record.
@@ -104,16 +102,21 @@ class Tracker:
         `health.rejected` and changes nothing.
         """
         h = self.health
-        if not (isinstance(inc, _INCREMENT_OR_NONE) and is_record_number(index)) or (
-                inc is not None and inc.problem() is not None):
+        if inc is None:
+            if is_record_number(index):
+                h.records += 1
+            else:
+                h.rejected += 1
+            return self._pose
+        try:
+            closed = self._intervals.push(inc, index)  # checks inc and index first
+        except ValueError:
             h.rejected += 1
             return self._pose
         h.records += 1
-        if inc is None:
-            return self._pose
         inc = inc.as_floats()
         self._raw_rad += inc.dpsi_rad
-        for interval in self._intervals.push(inc, index):
+        for interval in closed:
             self._apply(interval)
         return self._advance(inc)
 

@@ -109,7 +109,11 @@ def _checked(settings: Settings, state: State) -> State:
                 and len(particles) == (_l.PARTICLES_SIZE if settings.method == "pf" else 0)
                 and _is_f64(vector.dtype) and _is_f64(particles.dtype)
                 and params.tobytes() == known[1] and _ring_head_ok(vector)):
-            return state
+            if params.flags.writeable and particles.flags.writeable:
+                return state
+            # read-only (restored from bytes, a memory map): the kernel is compiled for
+            # writable arrays (the particles are written at an epoch)
+            return State(params.copy(), vector, particles.copy())
     raise _not_a_state(settings, state)
 
 
@@ -206,18 +210,18 @@ def step(settings: Settings, state: State, interval: Interval) -> tuple[State, C
             `settings` (`initial_state`, `step`, `run_arrays`).
     """
     duration_s, dpsi_rad, length_m = _as_floats(interval)
-    vector = _checked(settings, state).vector.copy()
+    params, vector, particles = _checked(settings, state)
+    vector = vector.copy()
     # `out` is only read when the update succeeds, and then every field is written
     out = np.empty(_l.OUT_SIZE)
     try:
-        particles = _k.update_copying(state.params, vector, state.particles, duration_s,
-                                      dpsi_rad, length_m, out)
+        after = _k.update_copying(params, vector, particles, duration_s, dpsi_rad, length_m,
+                                  out)
     except ZeroDivisionError:
         raise _unrunnable() from None
-    if particles is None:
+    if after is None:
         raise _refused(interval)
-    return _new_tuple(State, (state.params, vector, particles)), _correction(interval.index,
-                                                                              out)
+    return _new_tuple(State, (params, vector, after)), _correction(interval.index, out)
 
 
 class IntervalRefusedError(ValueError):
@@ -261,7 +265,7 @@ class Corrector:
     @property
     def state(self) -> State:
         """A copy of the current state (for `step`, or to keep)."""
-        return State(self._params, self._vector.copy(), self._particles.copy())
+        return State(self._params.copy(), self._vector.copy(), self._particles.copy())
 
     def push(self, interval: Interval) -> Correction:
         """Advance by one interval.

@@ -82,8 +82,13 @@ def is_record_number(index: object) -> bool:
     if type(index) is int:
         return index >= 0
     # numpy's timedelta64 is a numpy integer that int() refuses: a duration, no record number
-    return (isinstance(index, np.integer | numbers.Integral)
-            and not isinstance(index, bool | np.timedelta64) and int(index) >= 0)
+    if not isinstance(index, np.integer | numbers.Integral) or isinstance(
+            index, bool | np.timedelta64):
+        return False
+    try:
+        return int(index) >= 0
+    except Exception:  # an Integral whose int() fails is no record number
+        return False
 
 
 def within(name: str, value: object, limit: float, unit: str, what: str) -> float:

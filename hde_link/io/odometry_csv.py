@@ -425,6 +425,9 @@ def _motion_problem(layout: str, a: float, b: float, dt: float, track_width_m: f
         if abs(a) > MAX_SPEED_M_S:
             return (f"{columns[1]} is faster than any mover ({a:.6g} m/s; at most "
                     f"{MAX_SPEED_M_S:g})")
+        if abs(b) > MAX_DPSI_RAD:  # SpeedYawRate's bound, also over a gap
+            return (f"{columns[2]} turns faster than any mover ({b:.6g} rad/s; at most "
+                    f"{MAX_DPSI_RAD:.3g}, ten turns a second)")
         turn = 0.0 if is_gap(dt) else b * dt  # over a gap: no motion is taken
     if abs(turn) > MAX_DPSI_RAD:
         return (f"a turn beyond any mover ({turn:.6g} rad since the row before; at most "
