@@ -93,9 +93,10 @@ _F64 = np.dtype(np.float64)
 
 
 def _checked(settings: Settings, state: State) -> State:
-    """`state` if it is one the core made with `settings`; else ValueError. A state whose
-    vectors do not have the core's layout would make the compiled kernel read and write out
-    of their bounds (and crash the process); one made with other settings would run them."""
+    """`state` if it is one the core made with `settings` (with writable copies of any
+    read-only arrays the kernel takes as they are); else ValueError. A state whose vectors
+    do not have the core's layout would make the compiled kernel read and write out of their
+    bounds (and crash the process); one made with other settings would run them."""
     known = _PACKED.get(id(settings))
     if known is None or known[0] is not settings:
         known = (settings, pack(settings).tobytes())
