@@ -287,7 +287,7 @@ def format_options(args: argparse.Namespace) -> dict[str, object]:
 
 
 def run_replay(args: argparse.Namespace) -> int:
-    from hde_link.io.paths import check_output
+    from hde_link.io.paths import all_or_none, check_output
 
     to_stdout = args.out is not None and str(args.out) in ("-", "/dev/stdout")
     # the input and the references beside it (`--plot` reads them) are never written
@@ -318,17 +318,20 @@ def run_replay(args: argparse.Namespace) -> int:
         ref = reference_beside(args.input, track, fmt)
     if args.out is None:
         print(summary(track, args.input, fmt, profile, method))
-    else:  # the CSV on standard output: what is said about it goes to standard error
-        from hde_link.io.track_csv import write_rows, write_track_csv
+    said: list[str] = []
+    with all_or_none():  # the CSV and the plot, or neither
+        if args.out is not None:
+            from hde_link.io.track_csv import write_rows, write_track_csv
 
-        said = sys.stderr if to_stdout else sys.stdout
-        rows = write_rows(sys.stdout, track) if to_stdout else write_track_csv(args.out, track)
-        print(f"wrote {'standard output' if to_stdout else args.out} ({rows} rows)", file=said)
-        for note in track.notes:
-            print(f"note: {note}", file=said)
-    if args.plot is not None:
-        write_plot(track, args.input, fmt, profile, method, args.plot, ref)
-        print(f"wrote {args.plot}", file=sys.stderr if to_stdout else sys.stdout)
+            rows = write_rows(sys.stdout, track) if to_stdout else \
+                write_track_csv(args.out, track)
+            said.append(f"wrote {'standard output' if to_stdout else args.out} ({rows} rows)")
+            said += [f"note: {note}" for note in track.notes]
+        if args.plot is not None:
+            write_plot(track, args.input, fmt, profile, method, args.plot, ref)
+            said.append(f"wrote {args.plot}")
+    for line in said:  # the CSV on standard output: what is said about it goes to stderr
+        print(line, file=sys.stderr if to_stdout else sys.stdout)
     return 0
 
 

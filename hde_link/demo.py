@@ -89,7 +89,7 @@ def errors(track: Track, truth: dict[str, np.ndarray]) -> dict[str, float]:
 def run_demo(args: argparse.Namespace) -> int:
     from hde_link.cli_replay import replay_file, write_plot
     from hde_link.io.carmen import read_reference
-    from hde_link.io.paths import check_output_folder
+    from hde_link.io.paths import all_or_none, check_output_folder
     from hde_link.io.track_csv import write_track_csv
     from hde_link.plot import check_can_plot, reference_beside
     from hde_link.sitl.record_io import write_recording
@@ -104,9 +104,10 @@ def run_demo(args: argparse.Namespace) -> int:
     log = Path(meta["files"]["odom"])
     track, fmt, prof = replay_file(log, "carmen", "robot", args.method)
     csv_path, png_path = out / f"{NAME}.hde.csv", out / f"{NAME}.png"
-    write_track_csv(csv_path, track)
-    write_plot(track, log, fmt, prof.name, prof.core.method, png_path,
-               reference_beside(log, track, fmt))
+    with all_or_none():
+        write_track_csv(csv_path, track)
+        write_plot(track, log, fmt, prof.name, prof.core.method, png_path,
+                   reference_beside(log, track, fmt))
     e = errors(track, read_reference(meta["files"]["truth"]))
     print(f"hde-link demo: simulated {SCENARIO} (seed {args.seed}): "
           f"{meta['distance_m']:.0f} m, a recording of {meta['duration_s'] / 60:.1f} min "

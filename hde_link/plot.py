@@ -12,6 +12,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from hde_link.io.paths import written
 from hde_link.replay import Track, rows_at
 
 if TYPE_CHECKING:
@@ -258,9 +259,11 @@ def plot_track(track: Track, out_png: str | Path, title: str,
         _correction(ax_e, dist, track)
     fig.suptitle(title, fontsize=13)
     out = Path(out_png)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=110)
-    plt.close(fig)
+    try:
+        with written(out, "wb") as fh:
+            fig.savefig(fh, dpi=110, format="png")
+    finally:
+        plt.close(fig)
     return out
 
 

@@ -18,6 +18,7 @@ from typing import Any
 from hde_link.adapters.foot_pdr import PdrSettings
 from hde_link.adapters.wheel_odometry import TravelIntervals
 from hde_link.core import Settings, settings_for
+from hde_link.core.types import real_number, shown
 from hde_link.io.text import read_text
 from hde_link.profiles import profile_names, shipped_profile
 
@@ -150,6 +151,10 @@ def _checked(where: str, default: Any, value: Any) -> Any:
         if not isinstance(value, int):
             raise ValueError(f"{where}: must be a whole number, got {value!r}")
         return value
-    if math.isinf(value) or (math.isnan(value) and not math.isnan(default)):
-        raise ValueError(f"{where}: must be a finite number, got {value!r}")
-    return float(value)
+    try:
+        number = real_number(where, value)  # an int too large for a float is none
+    except ValueError:
+        number = math.inf
+    if math.isinf(number) or (math.isnan(number) and not math.isnan(default)):
+        raise ValueError(f"{where}: must be a finite number, got {shown(value)}")
+    return number

@@ -14,6 +14,7 @@ from hde_link.sitl.geometry import (
     distance_to_polygon_edge,
     point_in_polygon,
     segment_enters_polygon,
+    segments_cross,
 )
 from hde_link.sitl.graph import Graph
 
@@ -89,18 +90,22 @@ def _choose(g: Graph, u: int, prev: int | None, beh: Behaviour, rng: np.random.G
 
 def room_search_points(room: Room, n: int, rng: np.random.Generator) -> list[Point]:
     """Door, a point inside, then n places around the furniture (no segment through it)."""
-    door = room.door_m
-    cx = sum(p[0] for p in room.polygon_m) / len(room.polygon_m)
-    cy = sum(p[1] for p in room.polygon_m) / len(room.polygon_m)
+    door, poly = room.door_m, room.polygon_m
+    cx = sum(p[0] for p in poly) / len(poly)
+    cy = sum(p[1] for p in poly) / len(poly)
     d = math.dist(door, (cx, cy))
-    inside = (door[0] + (cx - door[0]) / d, door[1] + (cy - door[1]) / d)
+    # a metre in, towards the middle; half way to it in a room less than 2 m deep
+    step = min(1.0, 0.5 * d) / d if d > 0 else 0.0
+    inside = (door[0] + (cx - door[0]) * step, door[1] + (cy - door[1]) * step)
     pts = [door, inside]
-    xs, ys = [p[0] for p in room.polygon_m], [p[1] for p in room.polygon_m]
+    xs, ys = [p[0] for p in poly], [p[1] for p in poly]
+    edges = list(zip(poly, poly[1:] + poly[:1], strict=True))
     for _ in range(n):
         for _try in range(60):
             q = (rng.uniform(min(xs), max(xs)), rng.uniform(min(ys), max(ys)))
-            if not point_in_polygon(q, room.polygon_m) or \
-                    distance_to_polygon_edge(q, room.polygon_m) < 0.5:
+            if not point_in_polygon(q, poly) or distance_to_polygon_edge(q, poly) < 0.5:
+                continue
+            if any(segments_cross(pts[-1], q, a, b) for a, b in edges):  # a room's corner
                 continue
             if any(point_in_polygon(q, f) or distance_to_polygon_edge(q, f) < 0.4
                    for f in room.furniture_m):

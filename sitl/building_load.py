@@ -28,6 +28,7 @@ from hde_link.sitl.geometry import (
     segments_cross,
 )
 
+from hde_link.core.types import real_number
 from hde_link.io.text import is_file, read_text
 
 BUILDINGS_DIR = Path(__file__).parent / "buildings"
@@ -70,7 +71,11 @@ MAX_COUNT = 1000
 
 
 def _finite(v: Any) -> bool:
-    return not isinstance(v, bool) and isinstance(v, int | float) and math.isfinite(v)
+    """Whether `v` is a finite real number (an int too large for a float is not)."""
+    try:
+        return math.isfinite(real_number("", v))
+    except ValueError:
+        return False
 
 
 class _Ctx:
@@ -167,6 +172,9 @@ def _name(ctx: _Ctx, table: dict[str, Any], kind: str, i: int) -> str:
     name = table.get("name", f"{kind}[{i}]")
     if not isinstance(name, str) or not name:
         raise ctx.fail(f"{kind}[{i}]", f"key 'name' must be a non-empty string, got {name!r}")
+    if name.startswith("door:"):
+        raise ctx.fail(f"{kind}[{i}]", f"key 'name' must not start with 'door:' (the names of "
+                                       f"the links the plan makes to rooms' doors), got {name!r}")
     return name
 
 

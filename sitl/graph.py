@@ -115,6 +115,10 @@ def build_graph(b: Building) -> Graph:
             g.adj.setdefault(c, []).append((a, len(g.edges) - 1))
             if name.startswith("door:room "):
                 g.room_doors.setdefault(a, []).append(name[len("door:room "):])
+    if not g.edges:
+        raise ValueError(f"{b.source}: the plan has nowhere to go: its corridors are shorter "
+                         f"than {2 * SNAP_M:g} m (their ends are one point) and it has no hall "
+                         "with two doors")
     _check_connected(g, b.source)
     return g
 

@@ -25,6 +25,8 @@ from typing import Any
 import numpy as np
 from hde_link.sitl.simulation import Recording
 
+from hde_link.io.paths import all_or_none, written
+
 
 def _regions(rec: Recording, x: np.ndarray, y: np.ndarray) -> list[str]:
     out = []
@@ -41,7 +43,7 @@ def write_walker_truth(path: Path, rec: Recording) -> None:
     heading = np.concatenate([[psi[0] if len(psi) else 0.0], psi])
     sample = rec.imu.footfall_sample if rec.imu is not None else None
     regions = _regions(rec, ff.x_m, ff.y_m)
-    with open(path, "w", encoding="utf-8") as fh:
+    with written(path, encoding="utf-8") as fh:
         fh.write("index,t_s,x_m,y_m,heading_rad,region" + (",sample" if sample is not None
                                                             else "") + "\n")
         for i in range(len(ff.t_s)):
@@ -53,7 +55,7 @@ def write_walker_truth(path: Path, rec: Recording) -> None:
 def write_intervals(path: Path, rec: Recording) -> None:
     ff, vg = rec.footfalls, rec.virtual
     assert ff is not None and vg is not None
-    with open(path, "w", encoding="utf-8") as fh:
+    with written(path, encoding="utf-8") as fh:
         fh.write("index,t_s,dpsi_rad,length_m\n")
         fh.write(f"0,{ff.t_s[0]:.4f},0,0\n")  # the start (hde_link.io.intervals_csv)
         for i in range(len(vg.dpsi_rad)):
@@ -64,15 +66,16 @@ def write_imu_csv(path: Path, rec: Recording) -> None:
     imu = rec.imu
     assert imu is not None
     data = np.column_stack([imu.t_s, imu.gyro_rad_s, imu.accel_m_s2])
-    np.savetxt(path, data, delimiter=",", fmt=["%.5f"] + ["%.7f"] * 6, comments="",
-               header="t_s,gx_rad_s,gy_rad_s,gz_rad_s,ax_m_s2,ay_m_s2,az_m_s2")
+    with written(path, encoding="utf-8") as fh:
+        np.savetxt(fh, data, delimiter=",", fmt=["%.5f"] + ["%.7f"] * 6, comments="",
+                   header="t_s,gx_rad_s,gy_rad_s,gz_rad_s,ax_m_s2,ay_m_s2,az_m_s2")
 
 
 def write_carmen(path: Path, rec: Recording) -> None:
     od = rec.odometry
     assert od is not None
     th = np.remainder(od.theta_rad + math.pi, 2 * math.pi) - math.pi
-    with open(path, "w", encoding="utf-8") as fh:
+    with written(path, encoding="utf-8") as fh:
         fh.write(f"# hde-link sitl: scenario {rec.scenario.name}, seed {rec.scenario.seed}\n")
         fh.write("# ODOM x y theta tv rv accel timestamp host logger_timestamp\n")
         for i in range(len(od.t_s)):
@@ -91,8 +94,9 @@ def write_wheel_csv(out: Path, rec: Recording) -> tuple[str, Path]:
     assert od is not None
     layout, first, second = wheel_columns(rec)
     path = out / f"{rec.scenario.name}.{layout}.csv"
-    np.savetxt(path, np.column_stack([od.t_s, first, second]), delimiter=",", comments="",
-               fmt=["%.5f", "%.9f", "%.9f"], header=",".join(LAYOUTS[layout]))
+    with written(path, encoding="utf-8") as fh:
+        np.savetxt(fh, np.column_stack([od.t_s, first, second]), delimiter=",", comments="",
+                   fmt=["%.5f", "%.9f", "%.9f"], header=",".join(LAYOUTS[layout]))
     return layout, path
 
 
@@ -110,12 +114,14 @@ def write_robot_truth(path: Path, rec: Recording) -> None:
     assert m is not None and od is not None
     x, y, th = robot_truth_odom_frame(rec)
     data = np.column_stack([np.arange(len(x)), x, y, th, m.t_s, m.x_m, m.y_m, m.theta_rad])
-    np.savetxt(path, data, delimiter=",", comments="",
-               fmt=["%d", "%.5f", "%.5f", "%.7f", "%.4f", "%.5f", "%.5f", "%.7f"],
-               header="odom_index,x_m,y_m,theta_rad,t_s,x_world_m,y_world_m,theta_world_rad")
-    np.savetxt(path.with_name(path.name.replace(".truth.csv", ".gyro.csv")),
-               np.column_stack([od.t_s, od.gyro_z_rad_s]), delimiter=",", comments="",
-               fmt=["%.5f", "%.8f"], header="t_s,gz_rad_s")
+    with written(path, encoding="utf-8") as fh:
+        np.savetxt(fh, data, delimiter=",", comments="",
+                   fmt=["%d", "%.5f", "%.5f", "%.7f", "%.4f", "%.5f", "%.5f", "%.7f"],
+                   header="odom_index,x_m,y_m,theta_rad,t_s,x_world_m,y_world_m,theta_world_rad")
+    gyro_path = path.with_name(path.name.replace(".truth.csv", ".gyro.csv"))
+    with written(gyro_path, encoding="utf-8") as fh:
+        np.savetxt(fh, np.column_stack([od.t_s, od.gyro_z_rad_s]), delimiter=",", comments="",
+                   fmt=["%.5f", "%.8f"], header="t_s,gz_rad_s")
 
 
 def summary(rec: Recording) -> dict[str, Any]:
@@ -141,8 +147,13 @@ def summary(rec: Recording) -> dict[str, Any]:
 
 
 def write_recording(rec: Recording, out_dir: str | Path) -> dict[str, Any]:
-    """Write every file of the recording; returns the summary with a `files` map."""
-    out = Path(out_dir)
+    """Write every file of the recording, all or none (`all_or_none`); returns the summary
+    with a `files` map."""
+    with all_or_none():
+        return _write_recording(rec, Path(out_dir))
+
+
+def _write_recording(rec: Recording, out: Path) -> dict[str, Any]:
     out.mkdir(parents=True, exist_ok=True)
     name = rec.scenario.name
     files: dict[str, str] = {"truth": str(out / f"{name}.truth.csv")}
@@ -166,5 +177,6 @@ def write_recording(rec: Recording, out_dir: str | Path) -> dict[str, Any]:
     meta["sensor_params"] = asdict(rec.scenario.imu)
     meta["odometry_params"] = asdict(rec.scenario.odometry)
     files["meta"] = str(out / f"{name}.meta.json")
-    (out / f"{name}.meta.json").write_text(json.dumps(meta, indent=2) + "\n", encoding="utf-8")
+    with written(out / f"{name}.meta.json", encoding="utf-8") as fh:
+        fh.write(json.dumps(meta, indent=2) + "\n")
     return meta

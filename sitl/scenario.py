@@ -21,6 +21,8 @@ from hde_link.sitl.robot import Drive
 from hde_link.sitl.walker_footfall import Gait
 from hde_link.sitl.walker_imu import SwingModel
 
+from hde_link.core.types import real_number
+from hde_link.core.types import shown as shown_value
 from hde_link.io.text import is_dir, is_file, read_text
 
 SCENARIOS_DIR = Path(__file__).parent / "scenarios"
@@ -79,10 +81,11 @@ LIMITS: dict[str, tuple[float, float]] = {
     "sensor_params.g_sens_deg_s_g": (0.0, 10.0),
     "sensor_params.accel_noise_m_s2_rt_hz": (0.0, 0.02),
     "sensor_params.accel_bias_m_s2": (0.0, 5.0),
-    "sensor_params.stride_length_scale": (0.0, 0.5),
+    # 1-sigma sizes of a per-run scale: 10 % draws no stride of 0 m, no wheel of no radius
+    "sensor_params.stride_length_scale": (0.0, 0.1),
     "sensor_params.stride_length_noise_m": (0.0, 0.5),
     "sensor_params.stride_heading_noise_deg": (0.0, 30.0),
-    "odometry_params.track_width_err": (0.0, 0.5), "odometry_params.wheel_radius_err": (0.0, 0.5),
+    "odometry_params.track_width_err": (0.0, 0.1), "odometry_params.wheel_radius_err": (0.0, 0.1),
     "odometry_params.slip_noise": (0.0, 1.0), "odometry_params.turn_slip": (0.0, 1.0),
     "odometry_params.ticks_per_m": (0.0, 1e7),
     "gait.sway_m": (0.0, 0.5), "gait.wander_m": (0.0, 1.0), "gait.edge_margin_m": (0.0, 5.0),
@@ -122,14 +125,29 @@ def _fail(source: str, where: str, msg: str) -> ValueError:
 
 def _number(source: str, where: str, v: Any) -> float:
     """`v` checked against the rules for key `where` (`LIMITS`, else >= 0 or any sign)."""
-    if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
-        raise _fail(source, where, f"must be a finite number, got {v!r}")
+    try:
+        x = real_number(where, v)  # an int too large for a float is none
+    except ValueError:
+        x = math.nan
+    if not math.isfinite(x):
+        raise _fail(source, where, f"must be a finite number, got {shown_value(v)}")
     signed = where.endswith(("_deg", "_c", "start.position_m"))
     lo, hi = LIMITS.get(where, (-math.inf if signed else 0.0, math.inf))
-    if not lo <= v <= hi:
+    if not lo <= x <= hi:
         bound = f">= {lo:g}" if hi == math.inf else f"between {lo:g} and {hi:g}"
-        raise _fail(source, where, f"must be {bound}, got {v!r}")
-    return float(v)
+        raise _fail(source, where, f"must be {bound}, got {shown_value(v)}")
+    return x
+
+
+def memory_problem(mover: str, rate_hz: float, seconds: float) -> str:
+    """Why a run of `mover` lasting `seconds` at `rate_hz` cannot be held in memory (a mover
+    that keeps every sample: BYTES_PER_SAMPLE), "" when it can."""
+    need = seconds * rate_hz * BYTES_PER_SAMPLE.get(mover, 0)
+    if need <= MAX_MEMORY_BYTES:
+        return ""
+    return (f"at {rate_hz:g} Hz would take about {need / 1e9:.1f} GB of memory (a {mover} "
+            f"keeps every sample; at most {MAX_MEMORY_BYTES / 1e9:g} GB): shorten it or lower "
+            "the rate")
 
 
 def _table(source: str, key: str, v: Any) -> dict[str, Any]:
@@ -213,13 +231,10 @@ def scenario_from_dict(d: dict[str, Any], source: str = "<dict>") -> Scenario:
         raise _fail(source, "sensor_params.rate_hz", f"must be at least {MIN_FOOT_IMU_HZ:g} Hz "
                     f"for a foot-mounted IMU, got {imu.rate_hz:g}: a swing lasts about 0.4 s "
                     "and the foot PDR's stance window 0.1 s")
-    if mover in BYTES_PER_SAMPLE:
-        rate = imu.rate_hz if mover == "imu_walker" else odo.rate_hz
-        need = (bias_time + duration) * rate * BYTES_PER_SAMPLE[mover]
-        if need > MAX_MEMORY_BYTES:
-            raise _fail(source, "duration_s", f"{duration:g} s at {rate:g} Hz would take about "
-                        f"{need / 1e9:.1f} GB of memory (a {mover} keeps every sample; at "
-                        f"most {MAX_MEMORY_BYTES / 1e9:g} GB): shorten it or lower the rate")
+    rate = imu.rate_hz if mover == "imu_walker" else odo.rate_hz
+    too_much = memory_problem(mover, rate, bias_time + duration)
+    if too_much:
+        raise _fail(source, "duration_s", f"{duration:g} s {too_much}")
     gait = _apply(source, "gait", Gait(), d.get("gait", {}))
     for sd, mean in (("stride_sd_m", "stride_m"), ("stride_sd_s", "stride_s")):
         if getattr(gait, sd) > MAX_SPREAD * getattr(gait, mean):

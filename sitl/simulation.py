@@ -6,6 +6,7 @@ sensor errors and the measurement noise, so changing the sensor keeps the same w
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -16,8 +17,8 @@ from hde_link.sitl.building_load import load_building
 from hde_link.sitl.errors import GyroErrors
 from hde_link.sitl.geometry import distance_to_polygon_edge, point_in_polygon
 from hde_link.sitl.graph import build_graph
-from hde_link.sitl.robot import Motion, OdometryLog, drive, wheel_odometry
-from hde_link.sitl.scenario import Scenario, load_scenario
+from hde_link.sitl.robot import Drive, Motion, OdometryLog, drive, wheel_odometry
+from hde_link.sitl.scenario import Scenario, load_scenario, memory_problem
 from hde_link.sitl.walker_footfall import Footfalls, VirtualGyro, footfalls_from_legs, virtual_gyro
 from hde_link.sitl.walker_imu import ImuRecording, imu_walker
 
@@ -50,6 +51,30 @@ def _standstill(sc: Scenario, start: tuple[float, float]) -> Footfalls:
     e = np.zeros(0)
     return Footfalls(np.array([sc.bias_time_s]), np.array([start[0]]), np.array([start[1]]),
                      e, e, [])
+
+
+def _affordable(sc: Scenario, seconds: float, rate_hz: float) -> None:
+    """ValueError when the run as planned (its stands, room searches, gait and swing tail
+    can make it last far longer than duration_s) would not fit in memory."""
+    too_much = memory_problem(sc.mover, rate_hz, seconds)
+    if too_much:
+        raise ValueError(f"{sc.source}: duration_s: the run as planned lasts {seconds:.0f} s "
+                         f"(duration_s {sc.duration_s:g} s, with the stands, room searches, "
+                         f"gait and swing tail its settings give) and {too_much}")
+
+
+def _driving_s(legs: list[Leg], drv: Drive) -> float:
+    """The time a wheeled mover takes along the legs, s: at its speed, its stands, and a
+    turn on the spot at every corner (rounded corners, slower, take more)."""
+    seconds = 0.0
+    for leg in legs:
+        if leg.kind == "stand":
+            seconds += leg.duration_s
+            continue
+        pts = leg.points_m
+        seconds += sum(math.dist(p, q) for p, q in zip(pts[:-1], pts[1:], strict=True)) \
+            / drv.speed_m_s + len(pts) * math.pi / drv.turn_rate_rad_s
+    return seconds
 
 
 def simulate(scenario: Scenario | str | Path) -> Recording:
@@ -93,6 +118,7 @@ def simulate(scenario: Scenario | str | Path) -> Recording:
             rec.virtual = virtual_gyro(ff, sc.imu, errors, rng_meas, sc.bias_time_s)
         else:
             tail = sc.duration_s if sc.behaviour_name == "standing" else sc.swing.tail_s
+            _affordable(sc, float(ff.t_s[-1]) + tail, sc.imu.rate_hz)
             rec.imu = imu_walker(ff, sc.imu, errors, rng_meas, replace(sc.swing, tail_s=tail))
         return rec
     heading_from_gyro = sc.mover == "segway"
@@ -104,6 +130,7 @@ def simulate(scenario: Scenario | str | Path) -> Recording:
         rec.motion = Motion(t, z + p[0], z + p[1], z + np.radians(sc.behaviour.start_heading_deg),
                             z, z)
     else:
+        _affordable(sc, sc.bias_time_s + _driving_s(legs, sc.drive), sc.odometry.rate_hz)
         rec.motion = drive(legs, sc.drive, sc.odometry.rate_hz, hold_s=sc.bias_time_s)
     rec.odometry = wheel_odometry(rec.motion, sc.odometry, errors, rng_meas, heading_from_gyro)
     return rec

@@ -11,6 +11,8 @@ import math
 from pathlib import Path
 from typing import Any
 
+from hde_link.io.paths import written
+
 
 def plain(value: Any) -> Any:
     """Plain JSON values: numpy scalars as Python ones, NaN (no such figure) as null."""
@@ -30,6 +32,6 @@ def dumps(data: Any) -> str:
 
 def write_json(path: str | Path, data: Any) -> None:
     """Write `data` as strict JSON to `path`, making its folder."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(dumps(data) + "\n", encoding="utf-8")
+    text = dumps(data) + "\n"
+    with written(Path(path), encoding="utf-8") as fh:
+        fh.write(text)

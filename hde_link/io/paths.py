@@ -3,8 +3,14 @@ that a typo costs nothing."""
 
 from __future__ import annotations
 
+import contextlib
+import contextvars
 import os
+import stat
+import tempfile
+from collections.abc import Iterator
 from pathlib import Path
+from typing import IO, Any
 
 #: endings of recorded files; NAME names the files beside one (NAME.reference.csv, ...)
 RECORDING_SUFFIXES = (".odom.log", ".imu.csv", ".intervals.csv", ".wheels.csv",
@@ -67,6 +73,70 @@ def _hard_links(path: Path) -> int:
         return path.stat().st_nlink if path.is_file() else 0
     except (OSError, ValueError):
         return 0
+
+
+@contextlib.contextmanager
+def written(path: Path, mode: str = "w", **open_kw: Any) -> Iterator[IO[Any]]:
+    """A file to write `path` with: a new file beside it, put in its place (os.replace) when
+    the block ends without an error (inside `all_or_none`: when that ends), and removed when
+    it raises. A write that fails part way (a full disk) leaves no half-written file, and
+    the file that was there as it was. The folders are made. A link is written through to
+    its file; a device or pipe that is there (/dev/null) is written as it is."""
+    target = path.resolve() if path.is_symlink() else path
+    if target.exists() and not target.is_file():
+        with open(target, mode, **open_kw) as fh:
+            yield fh
+        return
+    target.parent.mkdir(parents=True, exist_ok=True)
+    fd, part = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".part")
+    try:
+        with os.fdopen(fd, mode, **open_kw) as fh:
+            yield fh
+        os.chmod(part, stat.S_IMODE(target.stat().st_mode) if target.exists() else _MODE)
+    except BaseException as exc:
+        with contextlib.suppress(OSError):
+            os.unlink(part)
+        if isinstance(exc, OSError) and exc.filename is None:  # a full disk: name the file
+            raise OSError(exc.errno, exc.strerror, str(path)) from None
+        raise
+    pending = _PENDING.get()
+    if pending is None:
+        os.replace(part, target)
+    else:
+        pending.append((part, target))
+
+
+@contextlib.contextmanager
+def all_or_none() -> Iterator[None]:
+    """The files `written` inside the block are put in place together when it ends without
+    an error, and none of them when it raises (a command that fails leaves no output)."""
+    pending: list[tuple[str, Path]] = []
+    token = _PENDING.set(pending)
+    try:
+        yield
+    except BaseException:
+        for part, _ in pending:
+            with contextlib.suppress(OSError):
+                os.unlink(part)
+        raise
+    finally:
+        _PENDING.reset(token)
+    for part, target in pending:
+        os.replace(part, target)
+
+
+_PENDING: contextvars.ContextVar[list[tuple[str, Path]] | None] = contextvars.ContextVar(
+    "pending_outputs", default=None)
+
+
+def _default_mode() -> int:
+    """The permissions a new file gets (0666 less the umask), which mkstemp's 0600 is not."""
+    mask = os.umask(0)
+    os.umask(mask)
+    return 0o666 & ~mask
+
+
+_MODE = _default_mode()
 
 
 def recorded_data_dir() -> Path:

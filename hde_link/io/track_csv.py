@@ -14,6 +14,7 @@ from typing import TextIO
 
 import numpy as np
 
+from hde_link.io.paths import written
 from hde_link.replay import Track
 
 
@@ -52,7 +53,5 @@ def write_track_csv(path: str | Path, track: Track) -> int:
     Raises:
         OSError: the file cannot be written.
     """
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with open(path, "w", encoding="utf-8", newline="") as fh:
+    with written(Path(path), encoding="utf-8", newline="") as fh:
         return write_rows(fh, track)
