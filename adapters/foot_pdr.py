@@ -63,21 +63,25 @@ class PdrSettings:
     """Strides shorter than this keep the previous stride heading (atan2 of ~0 is noise), m."""
 
     def __post_init__(self) -> None:
-        """Every setting a real number > 0, except stance_min_s and min_stride_m (>= 0) and
-        zupt_fraction (in (0, 1]), and at most its bound in `_MAX` (beyond any gait or
-        sensor; larger numbers overflow the filter). Raises ValueError naming the setting."""
+        """Every setting a real number of at least _LEAST, except stance_min_s and
+        min_stride_m (>= 0) and zupt_fraction (in [_LEAST, 1]), and at most its bound in
+        `_MAX` (beyond any gait or sensor; larger numbers overflow the filter). Raises
+        ValueError naming the setting."""
         for f in fields(self):
             value, top = real_number(f.name, getattr(self, f.name)), _MAX[f.name]
             if f.name in ("stance_min_s", "min_stride_m"):
                 ok, rule = value >= 0, f"a number >= 0 and at most {top:g}"
             elif f.name == "zupt_fraction":
-                ok, rule = value > 0, "in (0, 1]"
+                ok, rule = value >= _LEAST, f"in [{_LEAST:g}, 1]"
             else:
-                ok, rule = value > 0, f"a number > 0 and at most {top:g}"
+                ok, rule = value >= _LEAST, f"a number >= {_LEAST:g} and at most {top:g}"
             if not (ok and value <= top):
                 raise ValueError(f"{f.name}: {getattr(self, f.name)!r} must be {rule}")
 
 
+#: Smallest value of a PdrSettings field that must be > 0: smaller is no threshold, noise
+#: or time a sensor has, and its square (the stance detector's scales) would round to 0.
+_LEAST = 1e-9
 #: Largest value of each PdrSettings field: times in s (a standstill of ten minutes, a
 #: stance of two seconds), rates rad/s, forces m/s^2 (beyond any sensor), lengths m.
 _MAX = {"bias_max_s": 600.0, "still_min_s": 60.0, "still_window_s": 10.0,

@@ -91,6 +91,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line `argv` (default: sys.argv[1:]); returns the exit status."""
     args_in = list(sys.argv[1:] if argv is None else argv)
     try:
+        _no_empty_argument(args_in)
         delegated = DELEGATED.get((args_in[0], args_in[1])) if len(args_in) >= 2 else None
         if delegated is not None:
             if tuple(args_in[:2]) in USE_CORE and not {"-h", "--help"} & set(args_in):
@@ -109,11 +110,29 @@ def main(argv: Sequence[str] | None = None) -> int:
     except BrokenPipeError:  # `hde-link ... | head`: the reader left; say nothing more
         _silence_stdout()
         return 1
+    except MemoryError:  # a file or a count far beyond any recording
+        if os.environ.get("HDE_LINK_DEBUG"):
+            raise
+        print("hde-link: error: out of memory: an input file, or a count or duration given, "
+              "is larger than this machine can hold", file=sys.stderr)
+        return 2
     except (ValueError, OSError) as exc:  # InputError is a ValueError
         if os.environ.get("HDE_LINK_DEBUG"):
             raise
         print_error(exc)
         return 2
+
+
+def _no_empty_argument(args: list[str]) -> None:
+    """A usage error (SystemExit 2) for an empty argument: argparse would take `--scenario ''`
+    for no scenario (the whole set), `--out ''` for the current folder, `''` for a file."""
+    for k, arg in enumerate(args):
+        if arg == "" or (arg.startswith("--") and arg.endswith("=")):
+            before = args[k - 1] if k else ""
+            where = arg.rstrip("=") if arg else before if before.startswith("-") else \
+                f"argument {k + 1}" + (f" (after {before})" if before else "")
+            print(f"hde-link: error: {where}: empty; give a value", file=sys.stderr)
+            raise SystemExit(2)
 
 
 def command() -> int:

@@ -79,9 +79,10 @@ def _methods(method: str | None, default: str) -> list[str]:
 
 def _check_json(args: argparse.Namespace) -> None:
     if args.json_out is not None:
-        from hde_link.io.paths import check_output
+        from hde_link.io.paths import check_output, profile_read
 
-        check_output("--json", args.json_out, suffix=".json")
+        check_output("--json", args.json_out, profile_read(getattr(args, "profile", None)),
+                     suffix=".json")
 
 
 def run_robot(args: argparse.Namespace) -> int:

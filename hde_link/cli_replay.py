@@ -287,12 +287,14 @@ def format_options(args: argparse.Namespace) -> dict[str, object]:
 
 
 def run_replay(args: argparse.Namespace) -> int:
-    from hde_link.io.paths import all_or_none, check_output
+    from hde_link.io.paths import all_or_none, check_output, profile_read
 
     to_stdout = args.out is not None and str(args.out) in ("-", "/dev/stdout")
-    # the input and the references beside it (`--plot` reads them) are never written
+    # the input, the references beside it (`--plot` reads them) and a profile's file are
+    # never written
     inputs = (("INPUT", args.input), *(("the reference beside INPUT", p) for p in
-                                       references_beside(args.input)))
+                                       references_beside(args.input)),
+              *profile_read(args.profile))
     if args.out is not None and not to_stdout:
         check_output("--out", args.out, inputs)
     if args.plot is not None:

@@ -23,7 +23,7 @@ from hde_link.sitl.simulation import Recording, simulate
 from hde_link.angles import wrap_rad_array
 from hde_link.cli import print_error
 from hde_link.io.json_out import dumps, write_json
-from hde_link.io.paths import check_output
+from hde_link.io.paths import check_output, profile_read
 from hde_link.progress import ProgressBar
 
 #: The paper's walk durations (Table 3), minutes; walks 1-4 are challenge walks.
@@ -432,7 +432,8 @@ def main_eval(argv: list[str] | None = None) -> int:
                  "sets its sensor and seed; --seeds runs it at other seeds)")
     try:
         if args.json_out:
-            check_output("--json", Path(args.json_out), suffix=".json")
+            check_output("--json", Path(args.json_out), profile_read(args.profile),
+                         suffix=".json")
         if args.robots:
             with ProgressBar("eval sitl --robots") as bar:
                 res = evaluate_robots(seeds=tuple(args.seeds or ROBOT_SEEDS),

@@ -86,6 +86,47 @@ def test_all_or_none_puts_files_in_place_together_and_a_device_stays_one(
     assert Path("/dev/null").is_char_device()
 
 
+def test_a_profile_file_is_an_input_never_written(tmp_path: Path,
+                                                  capsys: pytest.CaptureFixture[str]) -> None:
+    log = write_log(tmp_path, odom_lines())
+    prof = tmp_path / "mine.toml"
+    prof.write_text('base = "robot"\n')
+    assert main(["replay", str(log), "--profile", str(prof), "--out", str(prof)]) == 2
+    assert "is --profile too" in capsys.readouterr().err
+    assert prof.read_text() == 'base = "robot"\n'
+
+
+@pytest.mark.parametrize(("argv", "said"), [
+    (["eval", "sitl", "--scenario", ""], "--scenario: empty"),  # ran the whole Table-3 set
+    (["demo", "--out="], "--out: empty"),  # wrote into the current folder
+    (["replay", ""], "argument 2 (after replay): empty"),
+])
+def test_an_empty_argument_is_a_usage_error(argv: list[str], said: str,
+                                            capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(argv) == 2
+    assert said in capsys.readouterr().err
+
+
+def test_out_of_memory_is_an_error_not_a_traceback(monkeypatch: pytest.MonkeyPatch,
+                                                   capsys: pytest.CaptureFixture[str]) -> None:
+    import hde_link.bench_core as bench
+
+    def too_big(*args: object) -> None:
+        raise MemoryError
+
+    monkeypatch.setattr(bench, "synthetic_stream", too_big)
+    assert main(["bench", "core", "--intervals", "100000000000"]) == 2
+    assert "error: out of memory" in capsys.readouterr().err
+
+
+def test_a_pdr_threshold_whose_square_is_zero_is_refused() -> None:
+    # 1e-200 squared is 0: a division by zero in the stance detector
+    from hde_link.adapters.foot_pdr import PdrSettings
+
+    with pytest.raises(ValueError, match="stance_gyro_rad_s: 1e-200 must be a number >= 1e-09"):
+        PdrSettings(stance_gyro_rad_s=1e-200)
+
+
 # --- the simulator's loaders -------------------------------------------------------------
 
 @pytest.mark.parametrize(("change", "pattern"), [

@@ -56,6 +56,12 @@ def check_output(option: str, path: Path, others: tuple[tuple[str, Path], ...] =
                          "them too; give a new file name")
 
 
+def profile_read(profile: str | None) -> tuple[tuple[str, Path], ...]:
+    """("--profile", its file) when `profile` names a file (not a shipped profile's name):
+    one of the `others` of `check_output`, never to be written."""
+    return (("--profile", Path(profile)),) if profile and Path(profile).is_file() else ()
+
+
 def check_output_folder(option: str, folder: Path) -> None:
     """Raise ValueError naming `option` when `folder`, or a folder of its path, is a file
     (said before a simulation runs, not after it). Missing folders are fine (they are
