@@ -195,15 +195,16 @@ def test_bad_foot_option_is_named(tmp_path: Path, capsys: pytest.CaptureFixture[
 # --- PDR settings ----------------------------------------------------------------------------
 
 @pytest.mark.parametrize(("key", "value", "rule"), [
-    ("gyro_noise_rad_s_sqrt_hz", 0, "> 0"), ("zupt_velocity_std_m_s", 0, "> 0"),
-    ("stance_gyro_rad_s", 0, "> 0"), ("bias_max_s", 0, "> 0"),
-    ("zupt_fraction", 2, "in (0, 1]"), ("zupt_fraction", 0, "in (0, 1]"),
+    ("gyro_noise_rad_s_sqrt_hz", 0, ">= 1e-09"), ("zupt_velocity_std_m_s", 0, ">= 1e-09"),
+    ("stance_gyro_rad_s", 0, ">= 1e-09"), ("bias_max_s", 0, ">= 1e-09"),
+    ("zupt_fraction", 2, "in [1e-09, 1]"), ("zupt_fraction", 0, "in [1e-09, 1]"),
 ])
 def test_pdr_setting_out_of_range_names_the_key(tmp_path: Path, key: str, value: float,
                                                 rule: str) -> None:
     path = tmp_path / "p.toml"
     path.write_text(f'base = "foot"\n[pdr]\n{key} = {value}\n')
-    with pytest.raises(ValueError, match=rf"p\.toml: \[pdr\] {key}: .* must be .*{rule[-3:]}"):
+    said = rf"p\.toml: \[pdr\] {key}: .* must be .*{re.escape(rule)}"
+    with pytest.raises(ValueError, match=said):
         load_profile(path)
     with pytest.raises(ValueError, match=key):
         PdrSettings(**{key: value})

@@ -149,7 +149,7 @@ def test_a_recording_built_from_lists_and_ints_is_taken_as_floats() -> None:
 
 
 @pytest.mark.parametrize(("key", "value", "named"), [
-    ("stance_window_s", 1e300, "stance_window_s: 1e\\+300 must be a number > 0 and at most 2"),
+    ("stance_window_s", 1e300, "stance_window_s: 1e\\+300 must be a number >= 1e-09 and at most 2"),
     ("gyro_noise_rad_s_sqrt_hz", 1e200, "gyro_noise_rad_s_sqrt_hz: 1e\\+200 must be"),
     ("initial_tilt_std_rad", 1e300, "initial_tilt_std_rad: 1e\\+300 must be"),
     ("min_stride_m", 1e9, "min_stride_m: 1000000000.0 must be a number >= 0 and at most 10"),
