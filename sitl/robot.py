@@ -40,6 +40,12 @@ class Motion:
     w_rad_s: np.ndarray  # yaw rate over the step ending at each sample
 
 
+#: The largest turn a Segway-like mover makes while moving, rad: the steps of a rounded
+#: corner (`fillet`: a quarter turn in 8) are far below it; a larger turn (a U-turn, a
+#: corner at the start of a leg, which is not rounded) is made on the spot.
+MAX_MOVING_TURN_RAD = math.radians(45.0)
+
+
 def _profile(legs: list[Leg], drv: Drive, dt: float) -> tuple[np.ndarray, np.ndarray, float]:
     """Per-step (distance, rotation) arrays and the start heading."""
     ds, dth = [np.zeros(1)], [np.zeros(1)]
@@ -53,6 +59,7 @@ def _profile(legs: list[Leg], drv: Drive, dt: float) -> tuple[np.ndarray, np.nda
             continue
         pts = fillet(leg.points_m, drv.corner_radius_m, per_arc=8) if drv.corner_radius_m \
             else leg.points_m
+        segs = []  # (length, turn before it)
         for a, b in zip(pts[:-1], pts[1:], strict=True):
             length = math.dist(a, b)
             if length < 1e-6:
@@ -62,21 +69,50 @@ def _profile(legs: list[Leg], drv: Drive, dt: float) -> tuple[np.ndarray, np.nda
                 heading = first = h
             turn = math.remainder(h - heading, math.tau)
             heading += turn
-            v = drv.speed_m_s
-            if drv.corner_radius_m and abs(turn) > 1e-6:  # a rounded corner: slow down
-                r = length / abs(turn)
-                v = min(v, math.sqrt(drv.max_lateral_m_s2 * r))
-            elif abs(turn) > 1e-6:  # turn in place first
+            segs.append((length, turn))
+        if drv.corner_radius_m:
+            _rounded(segs, drv, dt, ds, dth)
+            continue
+        for length, turn in segs:  # turn in place first
+            if abs(turn) > 1e-6:
                 n = max(1, math.ceil(abs(turn) / (drv.turn_rate_rad_s * dt)))
                 ds.append(np.zeros(n))
                 dth.append(np.full(n, turn / n))
-                turn = 0.0
-            n = max(1, math.ceil(length / (v * dt)))
+            n = max(1, math.ceil(length / (drv.speed_m_s * dt)))
             ds.append(np.full(n, length / n))
-            dth.append(np.full(n, turn / n))
+            dth.append(np.zeros(n))
     if first is None:
         raise ValueError("the behaviour produced no driving")
     return np.concatenate(ds), np.concatenate(dth), first
+
+
+def _rounded(segs: list[tuple[float, float]], drv: Drive, dt: float, ds: list[np.ndarray],
+             dth: list[np.ndarray]) -> None:
+    """A Segway-like mover along one leg's segments (length, turn before it): a turn up to
+    MAX_MOVING_TURN_RAD is made while moving, over the last half of the segment before it
+    and the first half of the one after it (at most), half on each, so that the path keeps
+    to the segments' line; at the start of the leg, or larger, on the spot. Slower where
+    it turns: lateral acceleration at most max_lateral_m_s2."""
+    moving = [k > 0 and abs(t) <= MAX_MOVING_TURN_RAD for k, (_, t) in enumerate(segs)]
+    half = [0.5 * min(segs[k - 1][0], segs[k][0]) if moving[k] else 0.0
+            for k in range(len(segs))] + [0.0]
+    for k, (length, turn) in enumerate(segs):
+        if not moving[k] and abs(turn) > 1e-6:
+            n = max(1, math.ceil(abs(turn) / (drv.turn_rate_rad_s * dt)))
+            ds.append(np.zeros(n))
+            dth.append(np.full(n, turn / n))
+        after = 0.5 * segs[k + 1][1] if k + 1 < len(segs) and moving[k + 1] else 0.0
+        for part_m, part_rad in ((half[k], 0.5 * turn if moving[k] else 0.0),
+                                 (length - half[k] - half[k + 1], 0.0),
+                                 (half[k + 1], after)):
+            if part_m < 1e-9:
+                continue
+            v = drv.speed_m_s
+            if abs(part_rad) > 1e-9:
+                v = min(v, math.sqrt(drv.max_lateral_m_s2 * part_m / abs(part_rad)))
+            n = max(1, math.ceil(part_m / (v * dt)))
+            ds.append(np.full(n, part_m / n))
+            dth.append(np.full(n, part_rad / n))
 
 
 def drive(legs: list[Leg], drv: Drive, rate_hz: float, t0_s: float = 0.0,

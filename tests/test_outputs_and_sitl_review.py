@@ -200,3 +200,19 @@ def test_a_run_longer_than_its_duration_is_refused_before_it_fills_memory() -> N
                              "behaviour_params": {"stand_prob": 1, "stand_s": [3600, 3600]}})
     with pytest.raises(ValueError, match="the run as planned lasts .* GB of memory"):
         simulate(sc)
+
+
+@pytest.mark.parametrize("scenario", ["campus_segway", "office_robot"])
+def test_a_wheeled_mover_keeps_to_its_plan(scenario: str) -> None:
+    # the Segway spread each corner that was not rounded (a U-turn, a leg's first corner)
+    # over the whole next segment, driving arcs: 77 % of campus_segway's samples lay more
+    # than 0.3 m outside every corridor, room and hall, up to 28 m off its route
+    from dataclasses import replace
+
+    from hde_link.sitl.scenario import load_scenario
+
+    rec = simulate(replace(load_scenario(scenario), duration_s=600))
+    m, b = rec.motion, rec.building
+    assert m is not None
+    pts = list(zip(m.x_m[::25].tolist(), m.y_m[::25].tolist(), strict=True))
+    assert all(b.element_at(p, margin_m=0.3) is not None for p in pts)
