@@ -261,6 +261,38 @@ def scenario_from_dict(d: dict[str, Any], source: str = "<dict>") -> Scenario:
         temperature=_apply(source, "temperature", Temperature(), d.get("temperature", {})))
 
 
+#: Scenario's tables, by the names their keys have in a scenario file (`_number`'s rules)
+_TABLES = {"behaviour": "behaviour_params", "imu": "sensor_params",
+           "odometry": "odometry_params", "gait": "gait", "drive": "drive", "swing": "swing",
+           "temperature": "temperature"}
+_KEYS = {"start_m": "start.position_m", "start_heading_deg": "start.heading_deg"}
+
+
+def check_scenario(sc: Scenario) -> Scenario:
+    """`sc` if every value in it is one `scenario_from_dict` takes (a Scenario changed with
+    dataclasses.replace is not checked otherwise: a NaN duration planned for ever); else
+    ValueError naming the key as a scenario file has it."""
+    if not isinstance(sc, Scenario):
+        raise ValueError(f"not a Scenario: {shown_value(sc)}")
+    if sc.mover not in MOVERS or sc.behaviour_name not in BEHAVIOURS:
+        raise _fail(sc.source, "mover", f"unknown mover {sc.mover!r} or behaviour "
+                                        f"{sc.behaviour_name!r}")
+    if isinstance(sc.seed, bool) or not isinstance(sc.seed, int) or sc.seed < 0:
+        raise _fail(sc.source, "seed", f"must be an integer >= 0, got {shown_value(sc.seed)}")
+    for key in ("duration_s", "bias_time_s"):
+        _number(sc.source, key, getattr(sc, key))
+    for attr, table in _TABLES.items():
+        obj = getattr(sc, attr)
+        for f in fields(obj):
+            v = getattr(obj, f.name)
+            if isinstance(v, str | bool):
+                continue
+            key = _KEYS.get(f.name, f"{table}.{f.name}")
+            for x in v if isinstance(v, tuple) else (v,):
+                _number(sc.source, key, x)
+    return sc
+
+
 def load_scenario(name_or_path: str | Path) -> Scenario:
     """A scenario by name (`sitl/scenarios/NAME.toml`) or path.
 

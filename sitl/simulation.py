@@ -18,7 +18,7 @@ from hde_link.sitl.errors import GyroErrors
 from hde_link.sitl.geometry import distance_to_polygon_edge, point_in_polygon
 from hde_link.sitl.graph import build_graph
 from hde_link.sitl.robot import Drive, Motion, OdometryLog, drive, wheel_odometry
-from hde_link.sitl.scenario import Scenario, load_scenario, memory_problem
+from hde_link.sitl.scenario import Scenario, check_scenario, load_scenario, memory_problem
 from hde_link.sitl.walker_footfall import Footfalls, VirtualGyro, footfalls_from_legs, virtual_gyro
 from hde_link.sitl.walker_imu import ImuRecording, imu_walker
 
@@ -81,7 +81,7 @@ def simulate(scenario: Scenario | str | Path) -> Recording:
     """Simulate a scenario (object, name or path). Raises ValueError for a bad scenario."""
     if not isinstance(scenario, Scenario | str | Path):
         raise ValueError(f"scenario: {scenario!r} is not a Scenario, a name or a path")
-    sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
+    sc = check_scenario(scenario) if isinstance(scenario, Scenario) else load_scenario(scenario)
     b = load_building(sc.building, f"{sc.source}: building", Path(sc.source).parent)
     x, y = sc.behaviour.start_m
     if b.element_at((x, y), margin_m=START_REACH_M) is None:

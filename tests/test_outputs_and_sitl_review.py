@@ -216,3 +216,22 @@ def test_a_wheeled_mover_keeps_to_its_plan(scenario: str) -> None:
     assert m is not None
     pts = list(zip(m.x_m[::25].tolist(), m.y_m[::25].tolist(), strict=True))
     assert all(b.element_at(p, margin_m=0.3) is not None for p in pts)
+
+
+@pytest.mark.parametrize(("change", "said"), [
+    ({"duration_s": float("nan")}, "duration_s: must be a finite number"),  # planned for ever
+    ({"seed": 1.5}, "seed: must be an integer"),
+    ({"mover": "boat"}, "unknown mover 'boat'"),  # ran as a wheeled robot
+    ({"bias_time_s": -10.0}, "bias_time_s: must be between 0"),  # NaN headings
+])
+def test_a_scenario_changed_in_python_is_checked_as_a_file_is(change: dict, said: str) -> None:
+    from dataclasses import replace
+
+    from hde_link.sitl.presets import imu_preset
+    from hde_link.sitl.scenario import load_scenario
+
+    sc = load_scenario("office_walk")
+    with pytest.raises(ValueError, match=said):
+        simulate(replace(sc, **change))
+    with pytest.raises(ValueError, match="sensor_params.rate_hz: must be between 1"):
+        simulate(replace(sc, imu=imu_preset("nimu", rate_hz=0)))  # a division by zero
