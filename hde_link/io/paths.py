@@ -107,7 +107,7 @@ def written(path: Path, mode: str = "w", **open_kw: Any) -> Iterator[IO[Any]]:
         raise
     pending = _PENDING.get()
     if pending is None:
-        os.replace(part, target)
+        _put_in_place([(part, target)])
     else:
         pending.append((part, target))
 
@@ -127,8 +127,19 @@ def all_or_none() -> Iterator[None]:
         raise
     finally:
         _PENDING.reset(token)
-    for part, target in pending:
-        os.replace(part, target)
+    _put_in_place(pending)
+
+
+def _put_in_place(parts: list[tuple[str, Path]]) -> None:
+    """Each new file onto its place; if one cannot be put there, the rest are removed."""
+    try:
+        for part, target in parts:
+            os.replace(part, target)
+    except OSError:
+        for part, _ in parts:  # those put in place are no longer there to remove
+            with contextlib.suppress(OSError):
+                os.unlink(part)
+        raise
 
 
 _PENDING: contextvars.ContextVar[list[tuple[str, Path]] | None] = contextvars.ContextVar(
