@@ -22,22 +22,15 @@ from hde_link.foot_tracker import FootTracker
 from hde_link.io.errors import InputError
 from hde_link.io.odometry_csv import read_odometry_csv
 from hde_link.tracker import Tracker
+from tests.test_bad_foot_input import _walk as walk_rows
 
-RATE_HZ = 200.0
 STILL = ([0.0, 0.0, 0.0], [0.0, 0.0, 9.80665])
 
 
-def _walk(steps: int = 6, still_s: float = 2.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(t, gyro, accel) of a still start, then one 0.4 s swing a second (pitch there and
-    back, pushed forward)."""
-    t = np.arange(int((still_s + steps + 1.0) * RATE_HZ)) / RATE_HZ
-    gyro = np.zeros((len(t), 3))
-    accel = np.tile([0.0, 0.0, 9.80665], (len(t), 1))
-    for k in range(steps):
-        swing = (t >= still_s + k) & (t < still_s + k + 0.4)
-        wave = np.sin(2 * np.pi * (t[swing] - still_s - k) / 0.4)
-        gyro[swing, 1], accel[swing, 0] = 4.0 * wave, 10.0 * wave
-    return t, gyro, accel
+def _walk(steps: int = 6) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(t, gyro, accel) of test_bad_foot_input's walk: a still start, then a swing a second."""
+    rows = np.array(walk_rows(steps))
+    return rows[:, 0].copy(), rows[:, 1:4].copy(), rows[:, 4:7].copy()
 
 
 def _footfalls(st: FootPdrStream, t: np.ndarray, gyro: np.ndarray, accel: np.ndarray,
