@@ -75,15 +75,21 @@ def _profile(legs: list[Leg], drv: Drive, dt: float) -> tuple[np.ndarray, np.nda
             continue
         for length, turn in segs:  # turn in place first
             if abs(turn) > 1e-6:
-                n = max(1, math.ceil(abs(turn) / (drv.turn_rate_rad_s * dt)))
-                ds.append(np.zeros(n))
-                dth.append(np.full(n, turn / n))
+                _on_the_spot(turn, drv, dt, ds, dth)
             n = max(1, math.ceil(length / (drv.speed_m_s * dt)))
             ds.append(np.full(n, length / n))
             dth.append(np.zeros(n))
     if first is None:
         raise ValueError("the behaviour produced no driving")
     return np.concatenate(ds), np.concatenate(dth), first
+
+
+def _on_the_spot(turn: float, drv: Drive, dt: float, ds: list[np.ndarray],
+                 dth: list[np.ndarray]) -> None:
+    """A turn of `turn` rad on the spot, at drv.turn_rate_rad_s."""
+    n = max(1, math.ceil(abs(turn) / (drv.turn_rate_rad_s * dt)))
+    ds.append(np.zeros(n))
+    dth.append(np.full(n, turn / n))
 
 
 def _rounded(segs: list[tuple[float, float]], drv: Drive, dt: float, ds: list[np.ndarray],
@@ -98,9 +104,7 @@ def _rounded(segs: list[tuple[float, float]], drv: Drive, dt: float, ds: list[np
             for k in range(len(segs))] + [0.0]
     for k, (length, turn) in enumerate(segs):
         if not moving[k] and abs(turn) > 1e-6:
-            n = max(1, math.ceil(abs(turn) / (drv.turn_rate_rad_s * dt)))
-            ds.append(np.zeros(n))
-            dth.append(np.full(n, turn / n))
+            _on_the_spot(turn, drv, dt, ds, dth)
         after = 0.5 * segs[k + 1][1] if k + 1 < len(segs) and moving[k + 1] else 0.0
         for part_m, part_rad in ((half[k], 0.5 * turn if moving[k] else 0.0),
                                  (length - half[k] - half[k + 1], 0.0),
