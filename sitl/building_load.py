@@ -68,6 +68,8 @@ _KEYS = {
 DOOR_REACH_M = 1.5
 #: Most rooms in a room_row, and most segments of an arc.
 MAX_COUNT = 1000
+#: Most rooms and halls in a plan (the largest shipped plan, `uni`, has 96 rooms).
+MAX_PLACES = 1000
 
 
 def _finite(v: Any) -> bool:
@@ -380,6 +382,10 @@ def building_from_dict(d: dict[str, Any], source: str = "<dict>") -> Building:
     if not b.corridors:
         raise ValueError(f"{source}: top level: no [[corridor]] or [[walkway]]: nothing to "
                          "walk along")
+    places = len(b.rooms) + len(b.halls)
+    if places > MAX_PLACES:
+        raise ValueError(f"{source}: {places} rooms and halls: at most {MAX_PLACES} (each is "
+                         "checked against every other: a plan of thousands took minutes)")
     _add_door_links(b)
     _check(b)
     return b

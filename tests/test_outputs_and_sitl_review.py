@@ -235,3 +235,11 @@ def test_a_scenario_changed_in_python_is_checked_as_a_file_is(change: dict, said
         simulate(replace(sc, **change))
     with pytest.raises(ValueError, match="sensor_params.rate_hz: must be between 1"):
         simulate(replace(sc, imu=imu_preset("nimu", rate_hz=0)))  # a division by zero
+
+
+def test_a_plan_of_thousands_of_rooms_is_refused_at_once() -> None:
+    # 3 rows of 1000 rooms took 26 s to check, 10 rows longer than two minutes
+    rows = [{"name": f"R{k}", "x0_m": 0, "y_m": 6.1 + 10 * k, "count": 600, "width_m": 1,
+             "depth_m": 3} for k in range(2)]
+    with pytest.raises(ValueError, match="1200 rooms and halls: at most 1000"):
+        building_from_dict({**PLAN, "room_row": rows}, "b.toml")
