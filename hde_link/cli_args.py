@@ -39,6 +39,14 @@ def drift_deg_h(text: str) -> float:
     return value
 
 
+def file_path(text: str) -> Path:
+    """argparse type: the path of a file to write; a name ending in a slash is a folder's
+    (Path would drop the slash and write a file of the folder's name)."""
+    if text.endswith(("/", "\\")) and text not in ("/", "\\"):
+        raise argparse.ArgumentTypeError(f"{text!r} names a folder: give a file name")
+    return Path(text)
+
+
 def whole_number(text: str) -> int:
     """argparse type: a whole number >= 0 (a seed, a count), in plain digits (not Python's
     `1_000`)."""

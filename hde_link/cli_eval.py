@@ -10,7 +10,7 @@ import argparse
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from hde_link.cli_args import count, distance_m, drift_deg_h, whole_number
+from hde_link.cli_args import count, distance_m, drift_deg_h, file_path, whole_number
 from hde_link.io.paths import beside, no_input
 
 if TYPE_CHECKING:
@@ -64,7 +64,7 @@ def _common(p: argparse.ArgumentParser, profile: str, dir_help: str) -> None:
     from hde_link.core import METHODS
 
     p.add_argument("data_dir", type=Path, metavar="DIR", help=dir_help)
-    p.add_argument("--json", dest="json_out", type=Path, metavar="OUT.json",
+    p.add_argument("--json", dest="json_out", type=file_path, metavar="OUT.json",
                    help="also write the figures here (its name ends in .json)")
     p.add_argument("--method", choices=METHODS, help="score only this method")
     p.add_argument("--profile", help=f"profile (default: {profile})")

@@ -10,7 +10,7 @@ from typing import TYPE_CHECKING
 
 from hde_link.adapters.gyro_drift import MAX_DRIFT_DEG_H
 from hde_link.adapters.wheel_odometry import MAX_TRACK_WIDTH_M, MIN_TRACK_WIDTH_M
-from hde_link.cli_args import between, drift_deg_h, positive_s, whole_number
+from hde_link.cli_args import between, drift_deg_h, file_path, positive_s, whole_number
 from hde_link.io.imu_csv import GYRO_UNITS_RAD_S, TIME_UNITS_S
 from hde_link.io.odometry_csv import (
     MAX_COUNTER_BITS,
@@ -59,11 +59,11 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
                    "a .toml file (default: robot for carmen, wheels and poses, segway for "
                    "speed-yaw, foot for imu-csv and intervals)")
     p.add_argument("--method", choices=_methods(), help="core method (default: the profile's)")
-    p.add_argument("--out", type=Path, metavar="OUT.csv",
+    p.add_argument("--out", type=file_path, metavar="OUT.csv",
                    help="write the corrected track to this CSV (- for standard output): one "
                         "row per ODOM line, CSV row or footfall, headings in degrees (README: "
                         "Output CSV)")
-    p.add_argument("--plot", type=Path, metavar="OUT.png",
+    p.add_argument("--plot", type=file_path, metavar="OUT.png",
                    help="write a plot of the track to this PNG, with the errors against "
                         "NAME.reference.csv or NAME.truth.csv when one sits beside INPUT")
     p.add_argument("--lenient", action="store_true",

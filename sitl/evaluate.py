@@ -390,13 +390,13 @@ def main_eval(argv: list[str] | None = None) -> int:
     [--robots [--profile P]]`: returns the exit code."""
     from hde_link.sitl.presets import IMU_PRESETS
 
-    from hde_link.cli_args import whole_number
+    from hde_link.cli_args import file_path, whole_number
 
     ap = argparse.ArgumentParser(
         prog="hde-link eval sitl",
         description="Table-3-like evaluation on simulated walks (with --scenario: one "
                     "walker's scenario; with --robots: robots on the office floor).")
-    ap.add_argument("--json", dest="json_out", metavar="OUT.json",
+    ap.add_argument("--json", dest="json_out", type=file_path, metavar="OUT.json",
                     help="write the figures to this JSON file (its name ends in .json)")
     ap.add_argument("--sensor", choices=list(IMU_PRESETS),
                     help="IMU preset of the Table-3 set (default: nimu; not with --scenario "
@@ -432,7 +432,7 @@ def main_eval(argv: list[str] | None = None) -> int:
                  "sets its sensor and seed; --seeds runs it at other seeds)")
     try:
         if args.json_out:
-            check_output("--json", Path(args.json_out), profile_read(args.profile),
+            check_output("--json", args.json_out, profile_read(args.profile),
                          suffix=".json")
         if args.robots:
             with ProgressBar("eval sitl --robots") as bar:
@@ -461,9 +461,9 @@ def main_eval(argv: list[str] | None = None) -> int:
     return 0
 
 
-def _write_json(path: str | None, res: dict[str, Any]) -> None:
+def _write_json(path: Path | None, res: dict[str, Any]) -> None:
     """The figures as JSON at `path` (nothing when None; NaN as null)."""
-    if path:
+    if path is not None:
         write_json(path, res)
 
 

@@ -243,3 +243,13 @@ def test_a_plan_of_thousands_of_rooms_is_refused_at_once() -> None:
              "depth_m": 3} for k in range(2)]
     with pytest.raises(ValueError, match="1200 rooms and halls: at most 1000"):
         building_from_dict({**PLAN, "room_row": rows}, "b.toml")
+
+
+@pytest.mark.parametrize("argv", [["replay", "x.odom.log", "--out", "newdir/"],
+                                  ["replay", "x.odom.log", "--plot", "p.png/"],
+                                  ["eval", "sitl", "--json", "x.json/"]])
+def test_an_output_file_named_with_a_trailing_slash_is_a_usage_error(
+        argv: list[str], capsys: pytest.CaptureFixture[str]) -> None:
+    # Path dropped the slash: a file named after the folder was written
+    assert main(argv) == 2
+    assert "names a folder: give a file name" in capsys.readouterr().err
