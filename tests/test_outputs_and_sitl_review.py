@@ -253,3 +253,17 @@ def test_an_output_file_named_with_a_trailing_slash_is_a_usage_error(
     # Path dropped the slash: a file named after the folder was written
     assert main(argv) == 2
     assert "names a folder: give a file name" in capsys.readouterr().err
+
+
+def test_a_link_left_in_an_output_folder_is_replaced_not_written_through(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    # `sitl run` wrote through it, over a file outside the folder the user named
+    precious = tmp_path / "precious.txt"
+    precious.write_text("keep me\n")
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "office_walk.truth.csv").symlink_to(precious)
+    assert main(["sitl", "run", "office_walk", "--out", str(out)]) == 0
+    assert precious.read_text() == "keep me\n"
+    truth = out / "office_walk.truth.csv"
+    assert not truth.is_symlink() and truth.read_text().startswith("index,t_s,x_m,y_m")

@@ -86,9 +86,10 @@ def written(path: Path, mode: str = "w", **open_kw: Any) -> Iterator[IO[Any]]:
     """A file to write `path` with: a new file beside it, put in its place (os.replace) when
     the block ends without an error (inside `all_or_none`: when that ends), and removed when
     it raises. A write that fails part way (a full disk) leaves no half-written file, and
-    the file that was there as it was. The folders are made. A link is written through to
-    its file; a device or pipe that is there (/dev/null) is written as it is."""
-    target = path.resolve() if path.is_symlink() else path
+    the file that was there as it was. The folders are made. A link there is replaced, the
+    file it links to left as it is (a link left in an output folder never leads a write
+    outside it); a device or pipe that is there (/dev/null) is written as it is."""
+    target = path
     if target.exists() and not target.is_file():
         with open(target, mode, **open_kw) as fh:
             yield fh
