@@ -12,11 +12,14 @@ from hde_link.adapters.gyro_drift import MAX_DRIFT_DEG_H
 
 
 def finite(text: str) -> float:
-    """argparse type: a finite number."""
+    """argparse type: a finite number, as the file readers take one (not Python's `1_000`,
+    nor digits of other scripts)."""
     try:
-        value = float(text)
+        value = float(text) if text.isascii() and "_" not in text else math.nan
     except ValueError:
         raise argparse.ArgumentTypeError(f"must be a number, got {text!r}") from None
+    if math.isnan(value) and text.strip().lower() not in ("nan", "+nan", "-nan"):
+        raise argparse.ArgumentTypeError(f"must be a number, got {text!r}")
     if not math.isfinite(value):
         raise argparse.ArgumentTypeError(f"must be a finite number, got {text!r}")
     return value
@@ -48,12 +51,9 @@ def file_path(text: str) -> Path:
 
 
 def whole_number(text: str) -> int:
-    """argparse type: a whole number >= 0 (a seed, a count), in plain digits (not Python's
-    `1_000`)."""
-    try:
-        value = int(text) if "_" not in text else -1
-    except ValueError:
-        value = -1
+    """argparse type: a whole number >= 0 (a seed, a count), in plain digits 0-9 (not
+    Python's `1_000`, `+5`, ` 5 ` or digits of other scripts)."""
+    value = int(text) if text.isascii() and text.isdigit() else -1
     if value < 0:
         raise argparse.ArgumentTypeError(f"must be a whole number >= 0, got {text!r}")
     return value

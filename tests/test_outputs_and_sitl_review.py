@@ -267,3 +267,14 @@ def test_a_link_left_in_an_output_folder_is_replaced_not_written_through(
     assert precious.read_text() == "keep me\n"
     truth = out / "office_walk.truth.csv"
     assert not truth.is_symlink() and truth.read_text().startswith("index,t_s,x_m,y_m")
+
+
+@pytest.mark.parametrize(("argv", "said"), [
+    (["eval", "sitl", "--seeds", "+5"], "must be a whole number >= 0, got '+5'"),
+    (["eval", "sitl", "--seeds", "\u0661\u0662"], "must be a whole number >= 0"),  # read as 12
+    (["demo", "--duration-s", "1_000"], "must be a number, got '1_000'"),  # read as 1000
+])
+def test_numbers_on_the_command_line_are_plain_digits(argv: list[str], said: str,
+                                                      capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(argv) == 2
+    assert said in capsys.readouterr().err
