@@ -127,12 +127,18 @@ def _no_empty_argument(args: list[str]) -> None:
     """A usage error (SystemExit 2) for an empty argument: argparse would take `--scenario ''`
     for no scenario (the whole set), `--out ''` for the current folder, `''` for a file."""
     for k, arg in enumerate(args):
-        if arg == "" or (arg.startswith("--") and arg.endswith("=")):
+        if arg.startswith("--") and arg.endswith("="):  # --out=
+            where = arg.rstrip("=")
+        elif arg == "":
             before = args[k - 1] if k else ""
-            where = arg.rstrip("=") if arg else before if before.startswith("-") else \
-                f"argument {k + 1}" + (f" (after {before})" if before else "")
-            print(f"hde-link: error: {where}: empty; give a value", file=sys.stderr)
-            raise SystemExit(2)
+            if before.startswith("-"):  # --out ''
+                where = before
+            else:
+                where = f"argument {k + 1}" + (f" (after {before})" if before else "")
+        else:
+            continue
+        print(f"hde-link: error: {where}: empty; give a value", file=sys.stderr)
+        raise SystemExit(2)
 
 
 def command() -> int:

@@ -15,11 +15,11 @@ def finite(text: str) -> float:
     """argparse type: a finite number, as the file readers take one (not Python's `1_000`,
     nor digits of other scripts)."""
     try:
-        value = float(text) if text.isascii() and "_" not in text else math.nan
+        if not text.isascii() or "_" in text:
+            raise ValueError(text)
+        value = float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"must be a number, got {text!r}") from None
-    if math.isnan(value) and text.strip().lower() not in ("nan", "+nan", "-nan"):
-        raise argparse.ArgumentTypeError(f"must be a number, got {text!r}")
     if not math.isfinite(value):
         raise argparse.ArgumentTypeError(f"must be a finite number, got {text!r}")
     return value

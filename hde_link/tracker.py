@@ -54,7 +54,6 @@ class Health:
                    last=corrections[-1] if corrections else None)
 
 
-
 class Tracker:
     """Applies HDE to a stream of increments, one corrected pose per record.
 

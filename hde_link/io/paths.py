@@ -89,17 +89,16 @@ def written(path: Path, mode: str = "w", **open_kw: Any) -> Iterator[IO[Any]]:
     the file that was there as it was. The folders are made. A link there is replaced, the
     file it links to left as it is (a link left in an output folder never leads a write
     outside it); a device or pipe that is there (/dev/null) is written as it is."""
-    target = path
-    if target.exists() and not target.is_file():
-        with open(target, mode, **open_kw) as fh:
+    if path.exists() and not path.is_file():
+        with open(path, mode, **open_kw) as fh:
             yield fh
         return
-    target.parent.mkdir(parents=True, exist_ok=True)
-    fd, part = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".part")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, part = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".part")
     try:
         with os.fdopen(fd, mode, **open_kw) as fh:
             yield fh
-        os.chmod(part, stat.S_IMODE(target.stat().st_mode) if target.exists() else _MODE)
+        os.chmod(part, stat.S_IMODE(path.stat().st_mode) if path.exists() else _MODE)
     except BaseException as exc:
         with contextlib.suppress(OSError):
             os.unlink(part)
@@ -108,9 +107,9 @@ def written(path: Path, mode: str = "w", **open_kw: Any) -> Iterator[IO[Any]]:
         raise
     pending = _PENDING.get()
     if pending is None:
-        _put_in_place([(part, target)])
+        _put_in_place([(part, path)])
     else:
-        pending.append((part, target))
+        pending.append((part, path))
 
 
 @contextlib.contextmanager
