@@ -220,45 +220,26 @@ def scenario_from_dict(d: dict[str, Any], source: str = "<dict>") -> Scenario:
         raise ValueError(f"{source}: {exc}") from None
     imu = _apply(source, "sensor_params", imu, d.get("sensor_params", {}))
     odo = _apply(source, "odometry_params", odo, d.get("odometry_params", {}))
-    seed = d["seed"]
-    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-        raise _fail(source, "seed", f"must be an integer >= 0, got {seed!r}")
     drive = Drive(speed_m_s=1.5, turn_rate_rad_s=1.0, corner_radius_m=1.0) \
         if mover == "segway" else Drive()
     duration = _number(source, "duration_s", d["duration_s"])
     bias_time = _number(source, "bias_time_s", d.get("bias_time_s", 25.0))
-    if mover == "imu_walker" and imu.rate_hz < MIN_FOOT_IMU_HZ:
-        raise _fail(source, "sensor_params.rate_hz", f"must be at least {MIN_FOOT_IMU_HZ:g} Hz "
-                    f"for a foot-mounted IMU, got {imu.rate_hz:g}: a swing lasts about 0.4 s "
-                    "and the foot PDR's stance window 0.1 s")
-    rate = imu.rate_hz if mover == "imu_walker" else odo.rate_hz
-    too_much = memory_problem(mover, rate, bias_time + duration)
-    if too_much:
-        raise _fail(source, "duration_s", f"{duration:g} s {too_much}")
     gait = _apply(source, "gait", Gait(), d.get("gait", {}))
-    for sd, mean in (("stride_sd_m", "stride_m"), ("stride_sd_s", "stride_s")):
-        if getattr(gait, sd) > MAX_SPREAD * getattr(gait, mean):
-            raise _fail(source, f"gait.{sd}", f"must be at most {MAX_SPREAD:g} x gait.{mean} "
-                        f"({getattr(gait, mean):g}), got {getattr(gait, sd):g}: a wider spread "
-                        "draws strides of negative length or duration")
     swing = _apply(source, "swing", SwingModel(), d.get("swing", {}))
-    if swing.min_swing_s > swing.max_swing_s:
-        raise _fail(source, "swing.min_swing_s", f"must be at most swing.max_swing_s "
-                    f"({swing.max_swing_s:g}), got {swing.min_swing_s:g}")
     drive = _apply(source, "drive", drive, d.get("drive", {}))
     if mover in ("robot", "segway"):  # the route is planned at the speed it is driven at
         if "speed_m_s" in d.get("behaviour_params", {}):
             raise _fail(source, "behaviour_params.speed_m_s", f"a {mover} drives at "
                         "drive.speed_m_s: give its speed there")
         beh = replace(beh, speed_m_s=drive.speed_m_s)
-    return Scenario(
+    return check_scenario(Scenario(
         name=d.get("name", Path(source).stem), source=source, building=d["building"],
         mover=mover, behaviour_name=beh_name, behaviour=beh, imu=imu, odometry=odo,
-        duration_s=duration, seed=seed, bias_time_s=bias_time,
+        duration_s=duration, seed=d["seed"], bias_time_s=bias_time,
         gait=gait,
         drive=drive,
         swing=swing,
-        temperature=_apply(source, "temperature", Temperature(), d.get("temperature", {})))
+        temperature=_apply(source, "temperature", Temperature(), d.get("temperature", {}))))
 
 
 #: Scenario's tables, by the names their keys have in a scenario file (`_number`'s rules)
@@ -269,18 +250,20 @@ _KEYS = {"start_m": "start.position_m", "start_heading_deg": "start.heading_deg"
 
 
 def check_scenario(sc: Scenario) -> Scenario:
-    """`sc` if every value in it is one `scenario_from_dict` takes (a Scenario changed with
-    dataclasses.replace is not checked otherwise: a NaN duration planned for ever); else
-    ValueError naming the key as a scenario file has it."""
+    """`sc` if every value in it is one a scenario file may give, and they fit each other;
+    else ValueError naming the key as a scenario file has it. The rules of both a file
+    (`scenario_from_dict` ends here) and a Scenario changed with dataclasses.replace (a NaN
+    duration planned for ever)."""
     if not isinstance(sc, Scenario):
         raise ValueError(f"not a Scenario: {shown_value(sc)}")
+    source = sc.source
     if sc.mover not in MOVERS or sc.behaviour_name not in BEHAVIOURS:
-        raise _fail(sc.source, "mover", f"unknown mover {sc.mover!r} or behaviour "
-                                        f"{sc.behaviour_name!r}")
+        raise _fail(source, "mover", f"unknown mover {sc.mover!r} or behaviour "
+                                     f"{sc.behaviour_name!r}")
     if isinstance(sc.seed, bool) or not isinstance(sc.seed, int) or sc.seed < 0:
-        raise _fail(sc.source, "seed", f"must be an integer >= 0, got {shown_value(sc.seed)}")
+        raise _fail(source, "seed", f"must be an integer >= 0, got {shown_value(sc.seed)}")
     for key in ("duration_s", "bias_time_s"):
-        _number(sc.source, key, getattr(sc, key))
+        _number(source, key, getattr(sc, key))
     for attr, table in _TABLES.items():
         obj = getattr(sc, attr)
         for f in fields(obj):
@@ -289,7 +272,24 @@ def check_scenario(sc: Scenario) -> Scenario:
                 continue
             key = _KEYS.get(f.name, f"{table}.{f.name}")
             for x in v if isinstance(v, tuple) else (v,):
-                _number(sc.source, key, x)
+                _number(source, key, x)
+    imu, gait, swing = sc.imu, sc.gait, sc.swing
+    if sc.mover == "imu_walker" and imu.rate_hz < MIN_FOOT_IMU_HZ:
+        raise _fail(source, "sensor_params.rate_hz", f"must be at least {MIN_FOOT_IMU_HZ:g} Hz "
+                    f"for a foot-mounted IMU, got {imu.rate_hz:g}: a swing lasts about 0.4 s "
+                    "and the foot PDR's stance window 0.1 s")
+    rate = imu.rate_hz if sc.mover == "imu_walker" else sc.odometry.rate_hz
+    too_much = memory_problem(sc.mover, rate, sc.bias_time_s + sc.duration_s)
+    if too_much:
+        raise _fail(source, "duration_s", f"{sc.duration_s:g} s {too_much}")
+    for sd, mean in (("stride_sd_m", "stride_m"), ("stride_sd_s", "stride_s")):
+        if getattr(gait, sd) > MAX_SPREAD * getattr(gait, mean):
+            raise _fail(source, f"gait.{sd}", f"must be at most {MAX_SPREAD:g} x gait.{mean} "
+                        f"({getattr(gait, mean):g}), got {getattr(gait, sd):g}: a wider spread "
+                        "draws strides of negative length or duration")
+    if swing.min_swing_s > swing.max_swing_s:
+        raise _fail(source, "swing.min_swing_s", f"must be at most swing.max_swing_s "
+                    f"({swing.max_swing_s:g}), got {swing.min_swing_s:g}")
     return sc
 
 
