@@ -230,7 +230,7 @@ def test_the_kernel_follows_the_papers_equations_written_out(kind, ndirs) -> Non
     """Random intervals (variable T_i, standing still, turns, noise, drift): the core's
     output heading and I are the transcription's (to float rounding)."""
     s = replace(settings_for(kind, "paper"), grid_offset_deg=0.0, dominant_directions=ndirs,
-                ic_deg_per_u=0.05)
+                ic_deg_per_u=0.05, excursion_max_deg=0.0)  # the guard is not the paper's
     rng = np.random.default_rng(ndirs)
     n = 1500
     dur, length = rng.uniform(0.5, 1.5, n), rng.uniform(0.0, 1.6, n)
@@ -244,3 +244,51 @@ def test_the_kernel_follows_the_papers_equations_written_out(kind, ndirs) -> Non
                                  s.tau_u, s.step_threshold_m)
     assert np.abs(out[:, 0] - heading).max() < 1e-10
     assert np.abs(out[:, 3] - rate).max() < 1e-12
+
+
+
+CURVE_N = int(round(0.5 * math.pi * 60.0 / 0.3))  # intervals of 0.3 m round a 60 m radius
+LAP_N = 206  # intervals of one side of the square: 60 m straight, 6 turning
+
+
+def _loop_then_curve(drift_deg_per_m: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A robot's intervals: twice round a 60 m square on the grid (0.3 m each, corners
+    turned in place in 15-degree intervals), then a 90-degree curve of 60 m radius (94 m,
+    0.95 deg/m) and 60 m straight on; the odometry drifts by drift_deg_per_m.
+    Returns (measured heading change, travel, true heading after each interval)."""
+    leg, corner = np.zeros(200), np.full(6, 15 * DEG)
+    true_dpsi = np.concatenate([*([leg, corner] * 8), np.full(CURVE_N, 0.5 * math.pi / CURVE_N),
+                                leg])
+    length_m = np.full(len(true_dpsi), 0.3)
+    for k in range(8):
+        length_m[k * LAP_N + len(leg):(k + 1) * LAP_N] = 0.0  # turning in place
+    measured = true_dpsi + math.radians(drift_deg_per_m) * length_m
+    return measured, length_m, np.cumsum(true_dpsi)
+
+
+@pytest.mark.parametrize("drift_deg_per_m", [0.0, 0.3, -0.3])
+def test_a_curved_corridor_is_not_taken_for_drift_once_the_grid_is_followed(
+        drift_deg_per_m) -> None:
+    """The guard (excursion_max_deg): after two rounds along the grid, the controller takes
+    a long curve for drift and starts to hold the heading on the grid line; past the bound
+    that is undone, and the heading comes out of the curve on the next corridor's line.
+    (The error runs past the bound before the undo: the excess is of the drift's
+    integral, and the curve turns the heading on meanwhile.) The paper as printed (no
+    guard) slips a quarter turn; before the curve the guard changes nothing."""
+    measured, length_m, truth = _loop_then_curve(drift_deg_per_m)
+    errors, held = {}, {}
+    for bound in (10.0, 0.0):
+        s = replace(settings_for("robot", "paper"), excursion_max_deg=bound)
+        _, out, ok = run_arrays(s, np.ones(len(measured)), measured, length_m)
+        assert ok.all()
+        errors[bound] = np.degrees(np.angle(np.exp(1j * (out[:, 0] - truth))))
+        held[bound] = out[:, 7] == 1.0  # the suspended flag
+    guarded, printed = errors[10.0], errors[0.0]
+    curve_start = 8 * LAP_N
+    lock = int(np.argmin(held[10.0]))  # suspended until the first run defines the grid
+    assert held[10.0][curve_start:].any() and not held[10.0][lock:curve_start].any()
+    assert not held[0.0][lock:].any()
+    assert np.abs(guarded[curve_start:]).max() < 20.0
+    assert abs(guarded[-1]) < 3.0
+    assert abs(printed[-1]) > 60.0
+    assert np.array_equal(guarded[:curve_start], printed[:curve_start])

@@ -8,11 +8,11 @@ from __future__ import annotations
 
 # settings vector (hde_link.core.settings.pack)
 (P_METHOD, P_UNIT, P_NDIRS, P_GRID, P_STRAIGHT_TURN, P_STRAIGHT_RATIO, P_WINDOW,
- P_RUN_MAX, P_ACQUIRE, P_IC, P_TAU, P_STEP_THR,
+ P_RUN_MAX, P_ACQUIRE, P_IC, P_TAU, P_STEP_THR, P_EXCURSION, P_DRIFT_MEMORY,
  P_SIGMA_Z, P_SIGMA_TURN, P_Q_HEAD, P_Q_TURN, P_DRIFT0, P_Q_DRIFT, P_SCALE0, P_Q_SCALE,
  P_ON0, P_MIX_WINDOWS, P_MODE_RAD, P_SEED, P_FIX_MAX, P_WANDER, P_EVIDENCE_MIN,
- P_NOISE_MIN, P_NOISE_MAX, P_MOVE) = range(30)
-N_PARAMS = 30
+ P_NOISE_MIN, P_NOISE_MAX, P_MOVE) = range(32)
+N_PARAMS = 32
 
 M_NONE, M_PAPER, M_PF = 0, 1, 2
 U_SECONDS = 0
@@ -31,8 +31,13 @@ U_SECONDS = 0
  S_GRID_TURN,
  # pf: the leading hypothesis' drift of the raw heading since the start (unwrapped: a - a0)
  # and its spread; 1 when the output frame is the start's (the lock took the start grid)
- S_DRIFTED, S_DRIFTED_VAR, S_FRAME_START) = range(40)
-N_SCALARS = 40
+ S_DRIFTED, S_DRIFTED_VAR, S_FRAME_START,
+ # paper's guard: the settled drift, the correction beyond it, the mean offset from the
+ # grid on straight stretches, progress calm (excess under half the bound) or held,
+ # armed (1/0), holding (1/0), travel straight along the grid while holding
+ S_DRIFT_SLOW, S_EXCESS, S_ABS_E, S_CALM_U, S_HELD_U, S_ARMED, S_HOLD,
+ S_COMPLY_M) = range(48)
+N_SCALARS = 48
 
 RING = 64  # recent interval ends of the raw track: path (m), progress (u), heading, position
 S_RING_PATH = N_SCALARS

@@ -10,11 +10,22 @@ from numba import njit
 from hde_link.core.layout import (
     O_ATTEN,
     P_ACQUIRE,
+    P_DRIFT_MEMORY,
+    P_EXCURSION,
     P_IC,
     P_STEP_THR,
     P_TAU,
+    P_WINDOW,
+    S_ABS_E,
+    S_ARMED,
+    S_CALM_U,
+    S_COMPLY_M,
     S_DRIFT,
+    S_DRIFT_SLOW,
+    S_EXCESS,
     S_GRID,
+    S_HELD_U,
+    S_HOLD,
     S_LOCKED,
     S_NDIRS,
     S_OMEGA_PREV,
@@ -62,8 +73,14 @@ def paper_update(p: np.ndarray, s: np.ndarray, u: float, dpsi: float, length_m: 
     # filter's lag in the loop, and every turn left a swing that never decayed.)
     if s[S_LOCKED]:
         e = wrap_rad(s[S_PSI] - s[S_GRID], 2.0 * math.pi / s[S_NDIRS])
+        if s[S_HOLD]:
+            atten = 0.0
+            out[O_ATTEN] = 0.0
+            _hold(p, s, u, length_m, e, straight)
         sign = 1.0 if e > 0.0 else (-1.0 if e < 0.0 else 0.0)
         s[S_DRIFT] -= sign * p[P_IC] * atten
+        if p[P_EXCURSION] > 0.0 and not s[S_HOLD]:
+            _guard(p, s, u, e, straight)
     omega = s[S_W2] + s[S_DRIFT]  # eq. (9)
     # eq. (13a), (13b): de-lagging inverts the two filter stages
     omega_star = omega + tau / u * (omega - s[S_OMEGA_PREV])
@@ -72,3 +89,44 @@ def paper_update(p: np.ndarray, s: np.ndarray, u: float, dpsi: float, length_m: 
     s[S_OMEGA_STAR_PREV] = omega_star
     # eq. (14) read as psi_i = psi_{i-1} + omega_d T_i (../shared/paper/NOTES.md item 2)
     return float(omega_d * u)
+
+
+@njit(cache=True)
+def _guard(p: np.ndarray, s: np.ndarray, u: float, e: float, straight: bool) -> None:
+    """The core's guard on the paper's controller (not in the paper; excursion_max_deg).
+
+    A binary I-controller takes a long curved corridor for drift: it turns the drift until
+    the heading stays on the grid line while the mover goes round, and each pass slips the
+    heading a quarter turn. Drift is a property of the sensor and changes slowly, so once
+    the heading has been seen to follow the grid with the drift settled, a correction that
+    runs away from the settled drift is the surroundings, not the sensor: past the bound
+    it is undone and the controller holds (`_hold`).
+    """
+    k = min(u / p[P_DRIFT_MEMORY], 1.0)
+    bound = p[P_EXCURSION]
+    s[S_EXCESS] = s[S_EXCESS] * (1.0 - k) + (s[S_DRIFT] - s[S_DRIFT_SLOW]) * u
+    calm = abs(s[S_EXCESS]) < 0.5 * bound
+    if calm or not s[S_ARMED]:  # an excursion does not move the drift it is measured from
+        s[S_DRIFT_SLOW] += (s[S_DRIFT] - s[S_DRIFT_SLOW]) * k
+    if straight:
+        s[S_ABS_E] += (abs(e) - s[S_ABS_E]) * k
+    s[S_CALM_U] = s[S_CALM_U] + u if calm else 0.0
+    follows = s[S_ABS_E] < 0.25 * bound
+    s[S_ARMED] = 1.0 if follows and (s[S_ARMED] or s[S_CALM_U] >= p[P_DRIFT_MEMORY]) else 0.0
+    if s[S_ARMED] and abs(s[S_EXCESS]) > bound:
+        s[S_DRIFT] = s[S_DRIFT_SLOW]  # the de-lagging gives back what it added to the rise
+        s[S_PSI] -= s[S_EXCESS]
+        s[S_EXCESS] = 0.0
+        s[S_HOLD] = s[S_SUSPENDED] = 1.0
+        s[S_HELD_U] = s[S_COMPLY_M] = s[S_CALM_U] = 0.0
+
+
+@njit(cache=True)
+def _hold(p: np.ndarray, s: np.ndarray, u: float, length_m: float, e: float,
+          straight: bool) -> None:
+    """While the guard holds: it ends once the heading has run straight within the bound
+    of a dominant direction for window_m, or after drift_memory_u of progress."""
+    s[S_HELD_U] += u
+    s[S_COMPLY_M] = s[S_COMPLY_M] + length_m if straight and abs(e) < p[P_EXCURSION] else 0.0
+    if s[S_COMPLY_M] >= p[P_WINDOW] or s[S_HELD_U] >= p[P_DRIFT_MEMORY]:
+        s[S_HOLD] = s[S_SUSPENDED] = 0.0

@@ -21,7 +21,7 @@ PROGRESS_UNITS = ("s", "m")
 WHOLE = ("dominant_directions", "seed")
 #: settings that must be more than 0 (a window, a time constant, a spread)
 POSITIVE = ("window_m", "run_max_m", "heading_sigma_deg", "turn_sigma_deg", "straight_turn_deg",
-            "mixture_windows", "tau_u", "mode_deg")
+            "mixture_windows", "tau_u", "mode_deg", "drift_memory_u")
 #: Largest value of the settings that have no bound of their own: beyond them the filter's
 #: variances overflow (a sigma of 1e200 deg squared is inf) and no sensor is that poor.
 #: Angles and their walks deg, lengths m (an interval's bound), scales 1.
@@ -33,6 +33,7 @@ MAXIMA = {
     "scale_walk_per_sqrt_rad": 1.0, "window_m": 1000.0, "run_max_m": 1000.0,
     "acquire_m": 1000.0, "step_threshold_m": 1000.0, "wander_m": 1000.0, "tau_u": 1e6,
     "mixture_windows": 1e6, "noise_scale_max": 1000.0, "seed": 2.0**53,
+    "excursion_max_deg": 180.0, "drift_memory_u": 1e6,
 }
 
 
@@ -69,6 +70,18 @@ class Settings:
     """paper: time constant of the double low-pass filter (eq. 11) and de-lagging (eq. 13), u."""
     step_threshold_m: float = 0.3
     """paper: travel-size attenuator threshold theta_s (eq. 12), m; 0 disables it."""
+    excursion_max_deg: float = 10.0
+    """paper, the core's guard (not the paper's): once the heading has been seen to follow
+    the grid (its mean offset from it on straight stretches under a quarter of this, over
+    drift_memory_u, with the drift settled), a correction beyond the settled drift that adds
+    up to more than this is taken for a curved corridor or a hall off the grid: it is undone
+    and the controller holds until the heading runs straight within this of a dominant
+    direction for window_m (drift_memory_u at most); 0 = no guard (the paper as printed),
+    deg."""
+    drift_memory_u: float = 50.0
+    """paper, the guard: the settled drift is the drift estimate averaged over this much
+    progress, and the excess correction and the offset from the grid are remembered as long,
+    u."""
     # --- pf ---
     heading_sigma_deg: float = 2.0
     """pf: how well a long straight run follows its corridor, deg (1 sigma)."""
@@ -173,6 +186,8 @@ FOOT_DEFAULTS = replace(
     ic_deg_per_u=0.002,  # i_c and tau: the search of docs/methods.md on the Table-3 walks
     tau_u=20.0,
     step_threshold_m=1.0,
+    # the guard was measured on wheeled movers only (docs/experiments.md, 2026-12-21 (iii))
+    excursion_max_deg=0.0,
     heading_sigma_deg=3.0,
     turn_sigma_deg=4.0,
     wander_m=0.0,
@@ -217,6 +232,7 @@ def pack(s: Settings) -> np.ndarray:
         METHODS.index(s.method), PROGRESS_UNITS.index(s.progress_unit), s.dominant_directions,
         d(s.grid_offset_deg), d(s.straight_turn_deg), s.straight_ratio, s.window_m,
         s.run_max_m, s.acquire_m, d(s.ic_deg_per_u), s.tau_u, s.step_threshold_m,
+        d(s.excursion_max_deg), s.drift_memory_u,
         d(s.heading_sigma_deg), d(s.turn_sigma_deg), d(s.heading_walk_deg_per_sqrt_u),
         math.sqrt(d(1.0)) * s.turn_walk_deg_per_sqrt_deg, d(s.drift_sigma_deg_per_u),
         d(s.drift_walk_deg_per_u_sqrt_u), s.scale_sigma, s.scale_walk_per_sqrt_rad,
