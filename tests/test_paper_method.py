@@ -289,6 +289,8 @@ def test_a_curved_corridor_is_not_taken_for_drift_once_the_grid_is_followed(
     assert held[10.0][curve_start:].any() and not held[10.0][lock:curve_start].any()
     assert not held[0.0][lock:].any()
     assert np.abs(guarded[curve_start:]).max() < 20.0
+    # the undo is one step, not a kick through the de-lagging (eq. 13) and back
+    assert np.abs(np.diff(guarded[curve_start:])).max() < 20.0
     assert abs(guarded[-1]) < 3.0
     assert abs(printed[-1]) > 60.0
     assert np.array_equal(guarded[:curve_start], printed[:curve_start])

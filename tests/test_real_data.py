@@ -53,6 +53,21 @@ def test_robot_heading_is_no_worse_by_the_score_where_the_building_is_not_a_grid
     assert csail["hde_position_pct"] <= csail["raw_position_pct"]
 
 
+def test_the_guard_leaves_the_robot_logs_alone(robot_rows):
+    """The paper method's guard against curves (excursion_max_deg) arms only once the
+    heading has followed the grid closely for drift_memory_u; on these logs it never does,
+    so their tracks are the paper's as printed, bit for bit. (Armed on the drift's calm
+    alone, it stopped excursions fhw's unsteady drift needs: 12.5 -> 44 deg.)"""
+    data = recorded_data_dir() / "robot"
+    for name in robot_rows:
+        log = read_carmen(data / f"{name}.odom.log")
+        tracks = [replay_poses(log, replace(settings_for("robot", "paper"),
+                                            excursion_max_deg=bound),
+                               interval_m=0.3, interval_deg=15.0, progress=None,
+                               records="ODOM line(s)") for bound in (10.0, 0.0)]
+        assert np.array_equal(tracks[0].heading_rad, tracks[1].heading_rad), name
+
+
 @pytest.fixture(scope="module")
 def foot_rows() -> tuple[dict[str, dict], dict[str, dict]]:
     walks = recorded_data_dir() / "foot"

@@ -114,8 +114,13 @@ def _guard(p: np.ndarray, s: np.ndarray, u: float, e: float, straight: bool) -> 
     follows = s[S_ABS_E] < 0.25 * bound
     s[S_ARMED] = 1.0 if follows and (s[S_ARMED] or s[S_CALM_U] >= p[P_DRIFT_MEMORY]) else 0.0
     if s[S_ARMED] and abs(s[S_EXCESS]) > bound:
-        s[S_DRIFT] = s[S_DRIFT_SLOW]  # the de-lagging gives back what it added to the rise
-        s[S_PSI] -= s[S_EXCESS]
+        step = s[S_DRIFT_SLOW] - s[S_DRIFT]
+        s[S_DRIFT] = s[S_DRIFT_SLOW]
+        # the de-lagging (eq. 13) added tau times the rise to each of its two stages: taken
+        # back here with the rest, its memory moved by the same step (no kick in the rate)
+        s[S_PSI] -= s[S_EXCESS] - 2.0 * p[P_TAU] * step
+        s[S_OMEGA_PREV] += step
+        s[S_OMEGA_STAR_PREV] += step
         s[S_EXCESS] = 0.0
         s[S_HOLD] = s[S_SUSPENDED] = 1.0
         s[S_HELD_U] = s[S_COMPLY_M] = s[S_CALM_U] = 0.0
