@@ -246,7 +246,6 @@ def test_the_kernel_follows_the_papers_equations_written_out(kind, ndirs) -> Non
     assert np.abs(out[:, 3] - rate).max() < 1e-12
 
 
-
 CURVE_N = int(round(0.5 * math.pi * 60.0 / 0.3))  # intervals of 0.3 m round a 60 m radius
 LAP_N = 206  # intervals of one side of the square: 60 m straight, 6 turning
 

@@ -33,8 +33,8 @@ U_SECONDS = 0
  # and its spread; 1 when the output frame is the start's (the lock took the start grid)
  S_DRIFTED, S_DRIFTED_VAR, S_FRAME_START,
  # paper's guard: the settled drift, the correction beyond it, the mean offset from the
- # grid on straight stretches, progress calm (excess under half the bound) or held,
- # armed (1/0), holding (1/0), travel straight along the grid while holding
+ # grid on straight stretches, progress calm (excess under half the bound), progress
+ # held, armed (1/0), holding (1/0), travel straight along the grid while holding
  S_DRIFT_SLOW, S_EXCESS, S_ABS_E, S_CALM_U, S_HELD_U, S_ARMED, S_HOLD,
  S_COMPLY_M) = range(48)
 N_SCALARS = 48
