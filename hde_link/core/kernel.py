@@ -29,7 +29,6 @@ from hde_link.core.layout import (
     P_UNIT,
     PARTICLES_SIZE,
     RING,
-    S_ABS_E,
     S_COUNT,
     S_DRIFT,
     S_GRID,
@@ -61,7 +60,6 @@ def init_state(p: np.ndarray, psi0_rad: float) -> tuple[np.ndarray, np.ndarray]:
     # intervals) would count psi0_rad as rotation (S_WIN_ROT)
     s[S_RING_PSI:S_RING_PSI + RING] = psi0_rad
     s[S_NDIRS] = 4.0 if p[P_NDIRS] == 0 else p[P_NDIRS]
-    s[S_ABS_E] = 0.25 * math.pi  # paper's guard: following the grid is to be seen first
     s[S_GRID_TURN] = math.nan  # the first building's grid (pf: until another one's)
     if not math.isnan(p[P_GRID]):
         s[S_LOCKED] = 1.0

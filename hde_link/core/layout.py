@@ -33,11 +33,12 @@ U_SECONDS = 0
  # and its spread; 1 when the output frame is the start's (the lock took the start grid)
  S_DRIFTED, S_DRIFTED_VAR, S_FRAME_START,
  # paper's guard: the settled drift, the correction beyond it, the mean offset from the
- # grid on straight stretches, progress calm (excess under half the bound), progress
+ # grid on straight stretches and the weight of the straight travel that mean has seen
+ # (1 - exp(-travel / memory)), progress calm (excess under half the bound), progress
  # held, armed (1/0), holding (1/0), travel straight along the grid while holding
- S_DRIFT_SLOW, S_EXCESS, S_ABS_E, S_CALM_U, S_HELD_U, S_ARMED, S_HOLD,
- S_COMPLY_M) = range(48)
-N_SCALARS = 48
+ S_DRIFT_SLOW, S_EXCESS, S_ABS_E, S_ABS_W, S_CALM_U, S_HELD_U, S_ARMED, S_HOLD,
+ S_COMPLY_M) = range(49)
+N_SCALARS = 49
 
 RING = 64  # recent interval ends of the raw track: path (m), progress (u), heading, position
 S_RING_PATH = N_SCALARS

@@ -17,6 +17,7 @@ from hde_link.core.layout import (
     P_TAU,
     P_WINDOW,
     S_ABS_E,
+    S_ABS_W,
     S_ARMED,
     S_CALM_U,
     S_COMPLY_M,
@@ -108,10 +109,12 @@ def _guard(p: np.ndarray, s: np.ndarray, u: float, e: float, straight: bool) -> 
     calm = abs(s[S_EXCESS]) < 0.5 * bound
     if calm or not s[S_ARMED]:  # an excursion does not move the drift it is measured from
         s[S_DRIFT_SLOW] += (s[S_DRIFT] - s[S_DRIFT_SLOW]) * k
-    if straight:
-        s[S_ABS_E] += (abs(e) - s[S_ABS_E]) * k
+    if straight:  # a mean over the straight travel so far, then over the last memory
+        s[S_ABS_W] += (1.0 - s[S_ABS_W]) * k
+        s[S_ABS_E] += (abs(e) - s[S_ABS_E]) * k / s[S_ABS_W]
     s[S_CALM_U] = s[S_CALM_U] + u if calm else 0.0
-    follows = s[S_ABS_E] < 0.25 * bound
+    # following the grid: over drift_memory_u of straight travel at least
+    follows = s[S_ABS_W] > 1.0 - 1.0 / math.e and s[S_ABS_E] < 0.25 * bound
     s[S_ARMED] = 1.0 if follows and (s[S_ARMED] or s[S_CALM_U] >= p[P_DRIFT_MEMORY]) else 0.0
     if s[S_ARMED] and abs(s[S_EXCESS]) > bound:
         step = s[S_DRIFT_SLOW] - s[S_DRIFT]
