@@ -282,6 +282,7 @@ def test_a_curved_corridor_is_not_taken_for_drift_once_the_grid_is_followed(
         assert ok.all()
         errors[bound] = np.degrees(np.angle(np.exp(1j * (out[:, 0] - truth))))
         held[bound] = out[:, 7] == 1.0  # the suspended flag
+        assert not (held[bound] & (out[:, 6] == 1.0)).any()  # never compliant as well
     guarded, printed = errors[10.0], errors[0.0]
     curve_start = 8 * LAP_N
     lock = int(np.argmin(held[10.0]))  # suspended until the first run defines the grid

@@ -76,12 +76,13 @@ def paper_update(p: np.ndarray, s: np.ndarray, u: float, dpsi: float, length_m: 
         e = wrap_rad(s[S_PSI] - s[S_GRID], 2.0 * math.pi / s[S_NDIRS])
         if s[S_HOLD]:
             atten = 0.0
-            out[O_ATTEN] = 0.0
             _hold(p, s, u, length_m, e, straight)
         sign = 1.0 if e > 0.0 else (-1.0 if e < 0.0 else 0.0)
         s[S_DRIFT] -= sign * p[P_IC] * atten
         if p[P_EXCURSION] > 0.0 and not s[S_HOLD]:
             _guard(p, s, u, e, straight)
+        if s[S_HOLD]:  # held, or this interval's correction undone with the rest
+            out[O_ATTEN] = 0.0
     omega = s[S_W2] + s[S_DRIFT]  # eq. (9)
     # eq. (13a), (13b): de-lagging inverts the two filter stages
     omega_star = omega + tau / u * (omega - s[S_OMEGA_PREV])
