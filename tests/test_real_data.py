@@ -57,7 +57,8 @@ def test_the_guard_leaves_the_robot_logs_alone(robot_rows):
     """The paper method's guard against curves (excursion_max_deg) arms only once the
     heading has followed the grid closely for drift_memory_u; on these logs it never does,
     so their tracks are the paper's as printed, bit for bit. (Armed on the drift's calm
-    alone, it stopped excursions fhw's unsteady drift needs: 12.5 -> 44 deg.)"""
+    alone, the rest as it is, it stopped excursions fhw's unsteady drift needs: 12.5 ->
+    44.2 deg.)"""
     data = recorded_data_dir() / "robot"
     for name in robot_rows:
         log = read_carmen(data / f"{name}.odom.log")

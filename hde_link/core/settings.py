@@ -74,7 +74,7 @@ class Settings:
     """paper, the core's guard (not the paper's): once the heading has been seen to follow
     the grid (its mean offset from it on straight stretches under a quarter of this, over
     drift_memory_u, with the drift settled), a correction beyond the settled drift that adds
-    up to more than this is taken for a curved corridor or a hall off the grid: it is undone
+    up to more than this is taken for a curved corridor, not drift: it is undone
     and the controller holds until the heading runs straight within this of a dominant
     direction for window_m (drift_memory_u at most); 0 = no guard (the paper as printed),
     deg."""
