@@ -13,7 +13,7 @@ from hde_link.adapters.gyro_drift import inject_gyro_drift
 from hde_link.cli import main
 from hde_link.eval_foot import format_notes, read_stride_reference, score_recording
 from hde_link.io.errors import InputError
-from hde_link.io.imu_csv import ImuRecording, read_imu_csv
+from hde_link.io.imu_csv import ImuRecording, read_imu_csv, reading_notes
 from hde_link.io.paths import recorded_data_dir
 from hde_link.profiles_load import load_profile
 
@@ -312,6 +312,30 @@ def test_a_truncated_row_is_named_or_dropped_and_counted(tmp_path: Path) -> None
     rec = read_imu_csv(p, lenient=True)
     assert len(rec) == 9 and rec.repairs["short_rows"] == 1
     assert rec.file_row.tolist() == [0, 1, 2, 3, 5, 6, 7, 8, 9]
+
+
+def test_a_row_longer_than_the_header_a_decimal_comma_is_named_or_dropped_and_counted(
+        tmp_path: Path) -> None:
+    # "-8,69" for -8.69 in the last column splits it in two: read as -8 and 69, it would
+    # shift nothing and silently turn az into a whole number
+    for name, at in (("one.csv", 5), ("all.csv", None)):
+        p = _write(tmp_path / name, _rows())
+        lines = p.read_text().splitlines()
+        for k in range(1, len(lines)) if at is None else (at,):
+            lines[k] = lines[k][: lines[k].rfind(".")] + "," + lines[k][lines[k].rfind(".") + 1:]
+        p.write_text("\n".join(lines) + "\n")
+        line = 6 if at else 2
+        with pytest.raises(ValueError, match=rf"{name}: line {line}: more cells than the header "
+                                             r"has \(8, the header 7: a decimal comma\?"):
+            read_imu_csv(p)
+        if at:
+            rec = read_imu_csv(p, lenient=True)
+            assert len(rec) == 9 and rec.repairs["long_rows"] == 1
+            assert "1 x long rows" in reading_notes(rec)[0]
+        else:
+            with pytest.raises(ValueError, match=r"0 data rows after the header \(10 long rows "
+                                                 r"dropped\)"):
+                read_imu_csv(p, lenient=True)
 
 
 @pytest.mark.parametrize(("lenient", "rows", "what"), [

@@ -51,6 +51,7 @@ REPAIR_KEYS = (
     "time_outliers",         # a time ahead of the samples kept after it (lenient): dropped
     "after_clock_reset",     # from where the clock went back for good on (lenient): dropped
     "short_rows",            # fewer cells than the columns read (truncated): dropped
+    "long_rows",             # more cells than the header (a decimal comma?): dropped (lenient)
     "invalid_values",        # inf or beyond MAX_GYRO_RAD_S / MAX_ACCEL_M_S2: treated as NaN
     "gyro_spikes",           # a lone gyro sample MAX_GYRO_SPIKE_RAD_S off both neighbours: NaN
     "nan_interpolated",      # isolated NaN / empty / invalid cells filled from their neighbours
@@ -301,9 +302,10 @@ def read_imu_csv(
     repairs = dict.fromkeys(REPAIR_KEYS, 0)
     data, lines, all_lines, unused = _read_table(path, cmap, lenient, repairs)
     if len(data) < 2:
-        dropped = len(all_lines) - len(data)
+        dropped = "; ".join(f"{repairs[k]} {k.replace('_', ' ')} dropped"
+                            for k in ("short_rows", "long_rows") if repairs[k])
         raise ValueError(f"{path}: fewer than 2 usable samples: {len(data)} data rows after "
-                         "the header" + (f" ({dropped} short rows dropped)" if dropped else ""))
+                         "the header" + (f" ({dropped})" if dropped else ""))
     data *= scales
     copy = np.r_[False, _same_rows(data[1:], data[:-1])]  # lossless to drop, both modes
     repairs["duplicate_rows"] = int(copy.sum())
@@ -354,7 +356,7 @@ def _read_table(path: Path, cmap: dict[str, str], lenient: bool, repairs: dict[s
     idx = [header.index(cmap[f]) for f in FIELDS]
     need = max(idx) + 1
     unused = unused_columns(header, cmap.values())
-    table = _all_at_once(path, head_line, text, end, need) if one_line else None
+    table = _all_at_once(path, head_line, text, end, need, len(header)) if one_line else None
     if table is not None:
         lines_at = np.arange(head_line + 1, head_line + 1 + len(table))
         return np.ascontiguousarray(table[:, idx]), lines_at, lines_at.copy(), unused
@@ -374,6 +376,13 @@ def _read_table(path: Path, cmap: dict[str, str], lenient: bool, repairs: dict[s
                                  "the row)")
             repairs["short_rows"] += 1
             continue
+        if len(row) > len(header) and any(c.strip() for c in row[len(header):]):
+            if not lenient:  # a decimal comma splits a number in two: a cell shifts
+                raise ValueError(f"{path}: line {line}: more cells than the header has "
+                                 f"({len(row)}, the header {len(header)}: a decimal comma?; "
+                                 "--lenient drops the row)")
+            repairs["long_rows"] += 1
+            continue
         rows.append(_parse_row(row, idx, line, path, cmap, lenient))
         lines.append(line)
     return (np.array(rows, dtype=float).reshape(-1, 7), np.array(lines, dtype=int),
@@ -381,11 +390,12 @@ def _read_table(path: Path, cmap: dict[str, str], lenient: bool, repairs: dict[s
 
 
 def _all_at_once(path: Path, head_line: int, text: str, start: int,
-                 need: int) -> np.ndarray | None:
+                 need: int, width: int) -> np.ndarray | None:
     """Every data row at once, by numpy's C reader (a fifth of the time and a tenth of the
     memory of reading row by row: an hour at 400 Hz is 1.4 M rows), when the rows are
-    plain: one line each, a finite number in every cell, at least `need` cells, no quote,
-    no underscore, no blank line (the rows: `text` from `start`, the file after line
+    plain: one line each, a finite number in every cell, at least `need` cells and at
+    most the header's `width`, no quote, no underscore, no blank line (the rows: `text`
+    from `start`, the file after line
     `head_line`). Else None: they are read row by row, which names what is wrong or
     repairs it. Where both read a cell they read the same double (both round correctly);
     numpy refuses what Python's float() alone takes (digits of other scripts), and that
@@ -403,10 +413,12 @@ def _all_at_once(path: Path, head_line: int, text: str, start: int,
                                ndmin=2, skiprows=head_line, encoding="utf-8-sig")
     except (ValueError, UnicodeError, Warning):
         return None
-    if table.shape[0] != rows or table.shape[1] < need or not np.isfinite(table).all():
-        # a blank line numpy skipped (the lines would not be the file's), short rows, or
-        # NaN / inf cells, which the row reader counts (and a cell of 200,000 digits, inf
-        # here, it refuses as the csv module does)
+    if (table.shape[0] != rows or not need <= table.shape[1] <= width
+            or not np.isfinite(table).all()):
+        # a blank line numpy skipped (the lines would not be the file's), short rows, rows
+        # longer than the header (a decimal comma), or NaN / inf cells, which the row
+        # reader counts or refuses (and a cell of 200,000 digits, inf here, it refuses as
+        # the csv module does)
         return None
     return table
 
