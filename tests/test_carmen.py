@@ -132,6 +132,8 @@ def test_a_log_whose_every_odom_line_is_bad_says_what_was_skipped(tmp_path):
     (["0,0,0,0", "1,0.1,x,0"], r"ref.csv:3: y_m is not a number \('x'\)"),
     (["0,0,0,nan"], r"ref.csv:2: theta_rad is not finite \('nan'\)"),
     (["0,0,0,0", "1,0.1"], r"ref.csv:3: a truncated row \(2 cells, 4 needed\)"),
+    # a decimal comma: "1,0,5,0,0" for 1,0.5,0,0 would read y 5 and theta 0, silently
+    (["0,0,0,0", "1,0,5,0,0"], r"ref.csv:3: more cells than the header has \(5, the header 4"),
 ])
 def test_a_reference_out_of_order_or_empty_is_an_error_naming_the_line(tmp_path, rows,
                                                                         pattern):

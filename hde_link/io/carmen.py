@@ -23,7 +23,7 @@ from hde_link.core.types import (
     pose_jump,
 )
 from hde_link.io.errors import InputError, SkipCounter
-from hde_link.io.text import finite_cells, parse_number, read_text, regular_file
+from hde_link.io.text import header_sizes, parse_number, read_text, regular_file, row_values
 
 #: Largest |x|, |y| (m), |theta| (rad) and |timestamp| (s) taken for a pose (the core's
 #: bounds of an odometry pose).
@@ -323,10 +323,11 @@ def read_reference(path: str | Path, *, with_time: bool = False) -> dict[str, np
     timed = with_time and header[4:5] == ["t_s"]
     cols = (*want, "t_s") if timed else tuple(want)
     vals: list[list[float]] = []
+    sizes = header_sizes(lines[0].split(","))  # a row may not outgrow it (a decimal comma)
     for lineno, line in enumerate(lines[1:], start=2):
         if not line.strip():
             continue
-        row = finite_cells(line.split(","), cols, list(range(len(cols))), lineno, name)
+        row = row_values(line.split(","), sizes, cols, list(range(len(cols))), lineno, name)
         for col, v, limit in zip(want, row, (MAX_ODOM_INDEX, *REFERENCE_MAX_ABS), strict=False):
             if abs(v) > limit:
                 raise InputError(name, lineno, f"{col} is out of range ({v:g}; |{col}| <= "
