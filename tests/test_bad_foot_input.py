@@ -93,10 +93,12 @@ def test_inf_time_is_a_missing_time(tmp_path: Path) -> None:
     assert len(rec) == 9 and rec.repairs["nan_rows_dropped"] == 1
 
 
-def test_underscored_number_is_not_a_number(tmp_path: Path) -> None:
+@pytest.mark.parametrize("cell", ["1_0", "\uff11", "\u0663"])  # 1_0, fullwidth 1, Arabic-Indic 3
+def test_underscored_number_or_digits_of_another_script_are_not_a_number(
+        tmp_path: Path, cell: str) -> None:
     rows = _rows()
-    rows[3][3] = "1_0"
-    with pytest.raises(ValueError, match="line 5, column gz_rad_s: not a number: '1_0'"):
+    rows[3][3] = cell
+    with pytest.raises(ValueError, match=f"line 5, column gz_rad_s: not a number: '{cell}'"):
         read_imu_csv(_write(tmp_path / "w.csv", rows))
 
 

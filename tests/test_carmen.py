@@ -81,6 +81,7 @@ def test_a_byte_order_mark_does_not_hide_the_first_odom_line(tmp_path):
     ("ODOM 0.2 0 1e17 0 0 0 2 host 2", r"x.odom.log:4: ODOM theta is out of range"),
     ("ODOM 0.2 0 0 0 0 0 -1e308 host 2", r"x.odom.log:4: ODOM timestamp is out of range"),
     ("ODOM 0_2 0 0 0 0 0 2 host 2", r"x.odom.log:4: ODOM x is not a number"),
+    ("ODOM 0.2 0 \uff11 0 0 0 2 host 2", r"x.odom.log:4: ODOM theta is not a number"),
     # cut inside its timestamp: what is left parses, but host and logger time are gone
     ("ODOM 0.2 0 0 0 0 0 2", r"x.odom.log:4: ODOM line has 8 fields, the log's first has 10"),
 ])

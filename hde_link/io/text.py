@@ -63,10 +63,10 @@ def parse_number(cell: str) -> float:
     """A stripped cell of a text file as a float ('' = NaN).
 
     Raises:
-        ValueError: anything float() would not read, and also Python-only spellings such
-            as `1_000`, which no instrument writes.
+        ValueError: anything float() would not read, and also what Python alone reads and
+            no instrument writes: `1_000`, digits of other scripts (a fullwidth `１`).
     """
-    if "_" in cell:
+    if "_" in cell or not cell.isascii():
         raise ValueError(cell)
     return float(cell) if cell else float("nan")
 
