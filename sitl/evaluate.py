@@ -17,7 +17,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from hde_link.sitl.scenario import Scenario, load_scenario, scenario_from_dict
+from hde_link.sitl.scenario import HEADINGS, Scenario, load_scenario, scenario_from_dict
 from hde_link.sitl.simulation import Recording, simulate
 
 from hde_link.angles import wrap_rad_array
@@ -263,8 +263,9 @@ def score_scenario(scenario: str, methods: tuple[str, ...] | None = None) -> dic
 #: Robots for an hour in the office floor: the shipped scenario with these seeds (24: the
 #: first four alone were kinder than the rest, 3.4 deg against 5.2 over all)
 ROBOT_SCENARIO, ROBOT_SEEDS = "office_robot", tuple(range(6, 30))
-#: The profile each wheeled mover is replayed with unless one is given.
-MOVER_PROFILES = {"robot": "robot", "segway": "segway"}
+#: The profile a wheeled base is replayed with unless one is given, by where its heading
+#: comes from (`Scenario.heading`).
+HEADING_PROFILES = {"wheels": "robot", "gyro": "segway"}
 
 
 def evaluate_robots(seeds: tuple[int, ...] = ROBOT_SEEDS, scenario: str = ROBOT_SCENARIO,
@@ -273,7 +274,7 @@ def evaluate_robots(seeds: tuple[int, ...] = ROBOT_SEEDS, scenario: str = ROBOT_
                     profile: str | None = None,
                     progress: Progress | None = None) -> dict[str, Any]:
     """Wheeled movers through the replay path (CARMEN log), one per seed, replayed with
-    `profile` (default: the mover's, MOVER_PROFILES).
+    `profile` (default: by where the base's heading comes from, HEADING_PROFILES).
 
     Heading error = mean |corrected - true heading| over ODOM lines, the truth in the
     odometry frame (the run starts at the true pose, so nothing is aligned).
@@ -293,10 +294,10 @@ def evaluate_robots(seeds: tuple[int, ...] = ROBOT_SEEDS, scenario: str = ROBOT_
 
     methods = methods or _methods()
     base = load_scenario(scenario)
-    if base.mover not in MOVER_PROFILES:
+    if base.heading not in HEADING_PROFILES:
         raise ValueError(f"{scenario}: mover {base.mover!r} has no wheel odometry (robots: "
-                         f"{', '.join(MOVER_PROFILES)}); score walkers with --scenario alone")
-    profile = profile or MOVER_PROFILES[base.mover]
+                         f"{', '.join(HEADINGS)}); score walkers with --scenario alone")
+    profile = profile or HEADING_PROFILES[base.heading]
     load_profile(profile)  # a bad name fails here, before any simulation
     robots = []
     with tempfile.TemporaryDirectory(prefix="hde-link-robots-") as tmp:
@@ -411,9 +412,9 @@ def main_eval(argv: list[str] | None = None) -> int:
                     help="score robots driving the office floor for an hour instead "
                          f"({ROBOT_SCENARIO}, seeds {ROBOT_SEEDS[0]}-{ROBOT_SEEDS[-1]}: "
                          "24 simulated hours: minutes of CPU)")
-    ap.add_argument("--profile", help="with --robots: replay with this profile (default: "
-                    "the mover's: " + ", ".join(f"{k} -> {v}" for k, v in MOVER_PROFILES.items())
-                    + ")")
+    ap.add_argument("--profile", help="with --robots: replay with this profile (default: by "
+                    "the base's heading source: " + ", ".join(
+                        f"{k} -> {v}" for k, v in HEADING_PROFILES.items()) + ")")
     ap.add_argument("--seeds", type=whole_number, nargs="+", metavar="N",
                     help="with --scenario or --robots: run at each of these seeds and print a "
                          "table (a walker's scenario: one row per seed and the average)")

@@ -138,6 +138,7 @@ def summary(rec: Recording) -> dict[str, Any]:
     if rec.motion is not None:
         out["duration_s"] = round(float(rec.motion.t_s[-1]), 3)
         out["odom_lines"] = len(rec.motion.t_s)
+        out["heading"] = sc.heading
         out["start_pose_world"] = [float(rec.motion.x_m[0]), float(rec.motion.y_m[0]),
                                    float(rec.motion.theta_rad[0])]
     if rec.imu is not None:

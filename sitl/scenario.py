@@ -27,6 +27,10 @@ from hde_link.io.text import is_dir, is_file, read_text
 
 SCENARIOS_DIR = Path(__file__).parent / "scenarios"
 MOVERS = ("walker", "imu_walker", "robot", "segway")
+#: Where a wheeled base's heading comes from: its wheels (the difference of the encoders over
+#: the nominal track width) or its z gyro (the bias seen at the start standstill taken out);
+#: the distance always comes from the wheels. By mover: the default.
+HEADINGS = {"robot": "wheels", "segway": "gyro"}
 BEHAVIOURS: dict[str, dict[str, Any]] = {
     "corridor": {"room_visit_prob": 0.0, "stand_prob": 0.02},
     "challenge": {"room_visit_prob": 0.25, "room_search_s": (20.0, 60.0), "stand_prob": 0.03},
@@ -37,8 +41,9 @@ BEHAVIOURS: dict[str, dict[str, Any]] = {
 }
 _TOP = {"name", "description", "building", "mover", "behaviour", "sensor", "odometry",
         "duration_s", "seed", "bias_time_s", "start", "behaviour_params", "sensor_params",
-        "odometry_params", "gait", "drive", "swing", "temperature"}
-_STRINGS = ("name", "description", "building", "mover", "behaviour", "sensor", "odometry")
+        "odometry_params", "gait", "drive", "swing", "temperature", "heading"}
+_STRINGS = ("name", "description", "building", "mover", "behaviour", "sensor", "odometry",
+            "heading")
 #: A scenario's name is the stem of the files it writes: no path, no leading dot.
 _NAME = re.compile(r"[A-Za-z0-9_-][A-Za-z0-9_.-]*")
 #: The longest run, s (a week).
@@ -118,6 +123,8 @@ class Scenario:
     drive: Drive = field(default_factory=Drive)
     swing: SwingModel = field(default_factory=SwingModel)
     temperature: Temperature = field(default_factory=Temperature)
+    #: a wheeled base's heading source, "wheels" or "gyro" (HEADINGS); "" for a walker
+    heading: str = ""
 
 
 def _fail(source: str, where: str, msg: str) -> ValueError:
@@ -240,7 +247,8 @@ def scenario_from_dict(d: dict[str, Any], source: str = "<dict>") -> Scenario:
         gait=gait,
         drive=drive,
         swing=swing,
-        temperature=_apply(source, "temperature", Temperature(), d.get("temperature", {}))))
+        temperature=_apply(source, "temperature", Temperature(), d.get("temperature", {})),
+        heading=d.get("heading", HEADINGS.get(mover, ""))))
 
 
 #: Scenario's tables, by the names their keys have in a scenario file (`_number`'s rules)
@@ -261,6 +269,10 @@ def check_scenario(sc: Scenario) -> Scenario:
     if sc.mover not in MOVERS or sc.behaviour_name not in BEHAVIOURS:
         raise _fail(source, "mover", f"unknown mover {sc.mover!r} or behaviour "
                                      f"{sc.behaviour_name!r}")
+    if sc.heading not in (("wheels", "gyro") if sc.mover in HEADINGS else ("",)):
+        raise _fail(source, "heading", f"must be 'wheels' or 'gyro' for a wheeled mover "
+                    f"({', '.join(HEADINGS)}), left out for a walker; got {sc.heading!r} "
+                    f"for a {sc.mover}")
     if isinstance(sc.seed, bool) or not isinstance(sc.seed, int) or sc.seed < 0:
         raise _fail(source, "seed", f"must be an integer >= 0, got {shown_value(sc.seed)}")
     for key in ("duration_s", "bias_time_s"):

@@ -121,7 +121,7 @@ def simulate(scenario: Scenario | str | Path) -> Recording:
             _affordable(sc, float(ff.t_s[-1]) + tail, sc.imu.rate_hz)
             rec.imu = imu_walker(ff, sc.imu, errors, rng_meas, replace(sc.swing, tail_s=tail))
         return rec
-    heading_from_gyro = sc.mover == "segway"
+    heading_from_gyro = sc.heading == "gyro"
     if sc.behaviour_name == "standing":
         n = int(round((sc.bias_time_s + sc.duration_s) * sc.odometry.rate_hz)) + 1
         t = np.arange(n) / sc.odometry.rate_hz

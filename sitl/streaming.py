@@ -65,11 +65,12 @@ Sample = ImuSample | FootfallSample | WheelSample | YawRateSample
 def wheel_columns(rec: Recording) -> tuple[str, np.ndarray, np.ndarray]:
     """What a wheeled base reports at each ODOM line, as the replay's wheel-odometry CSV
     layouts have it: ("wheels", left_m, right_m: each wheel's travel since the line before,
-    from the encoders, at the base's nominal track width) or, for a Segway-like base,
-    ("speed-yaw", speed_m_s, yaw_rate_rad_s: the rates its heading is integrated from)."""
+    from the encoders, at the base's nominal track width) or, for a base whose heading
+    comes from its gyro (a Segway-like one; `heading = "gyro"`), ("speed-yaw", speed_m_s,
+    yaw_rate_rad_s: the rates its heading is integrated from)."""
     od = rec.odometry
     assert od is not None
-    if rec.scenario.mover == "segway":
+    if rec.scenario.heading == "gyro":
         return "speed-yaw", od.tv_m_s, od.rv_rad_s
     dt = float(od.t_s[1] - od.t_s[0]) if len(od.t_s) > 1 else 0.0
     b = rec.scenario.odometry.track_width_m

@@ -46,6 +46,10 @@ def test_every_packaged_scenario_parses():
      r"start\.position_m: must be a list of 2 numbers"),
     ({"start": {"position_m": [0, 5], "heading_deg": math.inf}},
      r"start\.heading_deg: must be a finite number"),
+    ({"heading": "gyro"}, "heading: must be 'wheels' or 'gyro' for a wheeled mover .* got "
+                          "'gyro' for a walker"),
+    ({"mover": "robot", "heading": "compass"}, "heading: .* got 'compass' for a robot"),
+    ({"mover": "robot", "heading": 1}, "heading: must be a string"),
 ])
 def test_bad_scenario_names_the_key(change, pattern):
     with pytest.raises(ValueError, match=pattern):
@@ -108,6 +112,24 @@ def test_ideal_odometry_measures_the_truth():
     assert np.allclose(od.theta_rad, th, atol=1e-9)
     assert np.allclose(od.x_m, x, atol=1e-6) and np.allclose(od.y_m, y, atol=1e-6)
     assert np.allclose(od.gyro_z_rad_s, rec.motion.w_rad_s, atol=1e-12)
+
+
+def test_a_robot_takes_its_heading_from_its_gyro_or_its_wheels():
+    # wheels 2 % apart in radius (1 sigma), a perfect gyro: the wheels' heading drifts, the
+    # gyro's is the truth, and the gyro's is what its yaw-rate stream integrates to
+    d = {**BASE, "mover": "robot", "behaviour": "robot", "sensor": "ideal",
+         "odometry_params": {"wheel_radius_err": 0.02}, "duration_s": 300}
+    from hde_link.sitl.record_io import robot_truth_odom_frame
+    wheels = simulate(scenario_from_dict(d))
+    gyro = simulate(scenario_from_dict({**d, "heading": "gyro"}))
+    assert wheels.scenario.heading == "wheels" and gyro.scenario.heading == "gyro"
+    _, _, th = robot_truth_odom_frame(gyro)
+    err_wheels = np.abs(wheels.odometry.theta_rad - th).max()
+    err_gyro = np.abs(gyro.odometry.theta_rad - th).max()
+    assert err_gyro < 1e-6 and err_wheels > math.radians(5)
+    out = list(stream(scenario_from_dict({**d, "heading": "gyro"})))
+    assert all(isinstance(s, YawRateSample) for s in out)
+    assert all(isinstance(s, WheelSample) for s in stream(scenario_from_dict(d)))
 
 
 def test_robot_writes_a_carmen_log_the_reader_accepts(tmp_path):
