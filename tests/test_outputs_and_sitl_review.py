@@ -278,3 +278,40 @@ def test_numbers_on_the_command_line_are_plain_digits(argv: list[str], said: str
                                                       capsys: pytest.CaptureFixture[str]) -> None:
     assert main(argv) == 2
     assert said in capsys.readouterr().err
+
+
+def test_a_file_name_near_the_longest_allowed_is_written(tmp_path: Path) -> None:
+    # the new file written first beside it took the whole name and went past NAME_MAX
+    p = tmp_path / ("b" * 250 + ".csv")
+    with written(p) as fh:
+        fh.write("x")
+    assert p.read_text() == "x" and _leftovers(tmp_path) == []
+
+
+def test_a_folder_that_cannot_be_written_is_named_as_the_output(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    import hde_link.io.paths as paths
+
+    def refused(*args: object, **kw: object) -> None:
+        raise PermissionError(13, "Permission denied", str(tmp_path / ".o.csv.x1y2.part"))
+
+    monkeypatch.setattr(paths.tempfile, "mkstemp", refused)
+    with pytest.raises(PermissionError) as err, written(tmp_path / "o.csv") as fh:
+        fh.write("x")
+    assert err.value.filename == str(tmp_path / "o.csv")  # not the name of our own new file
+
+
+def test_an_output_folder_that_is_not_writable_is_refused_before_the_work(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+        capsys: pytest.CaptureFixture[str]) -> None:
+    # (os.access stands in for a folder of mode 555: the tests may run as root, who may)
+    import hde_link.io.paths as paths
+
+    log = write_log(tmp_path, odom_lines())
+    ro = tmp_path / "ro"
+    ro.mkdir()
+    monkeypatch.setattr(paths.os, "access", lambda p, mode: Path(p) != ro)
+    assert main(["replay", str(log), "--out", str(ro / "sub" / "o.csv")]) == 2
+    assert f"--out: the folder {ro} is not writable (in the path {ro / 'sub'})" in \
+        capsys.readouterr().err
+    assert main(["replay", str(log), "--out", str(tmp_path / "o.csv")]) == 0

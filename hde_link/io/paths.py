@@ -63,14 +63,17 @@ def profile_read(profile: str | None) -> tuple[tuple[str, Path], ...]:
 
 
 def check_output_folder(option: str, folder: Path) -> None:
-    """Raise ValueError naming `option` when `folder`, or a folder of its path, is a file
-    (said before a simulation runs, not after it). Missing folders are fine (they are
-    made)."""
-    blocked = next((q for q in (folder, *folder.parents) if q.exists() and not q.is_dir()),
-                   None)
-    if blocked is not None:
-        where = "" if blocked == folder else f" (in the path {folder})"
-        raise ValueError(f"{option}: {blocked} is a file, not a folder{where}")
+    """Raise ValueError naming `option` when `folder`, or a folder of its path, is a file,
+    or the nearest folder of its path that exists cannot be written (said before a
+    simulation runs, not after it). Missing folders are fine (they are made)."""
+    existing = next((q for q in (folder, *folder.parents) if q.exists()), None)
+    if existing is None:
+        return
+    where = "" if existing == folder else f" (in the path {folder})"
+    if not existing.is_dir():
+        raise ValueError(f"{option}: {existing} is a file, not a folder{where}")
+    if not os.access(existing, os.W_OK | os.X_OK):  # said before the work, not after it
+        raise ValueError(f"{option}: the folder {existing} is not writable{where}")
 
 
 def _hard_links(path: Path) -> int:
@@ -94,7 +97,11 @@ def written(path: Path, mode: str = "w", **open_kw: Any) -> Iterator[IO[Any]]:
             yield fh
         return
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, part = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".part")
+    try:  # the new file's name is short: a file name near the longest allowed is fine too
+        fd, part = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name[:32]}.",
+                                    suffix=".part")
+    except OSError as exc:  # a folder not writable: name the file asked for, not ours
+        raise OSError(exc.errno, exc.strerror, str(path)) from None
     try:
         with os.fdopen(fd, mode, **open_kw) as fh:
             yield fh
