@@ -96,9 +96,15 @@ def _reference_file(path: Path, fmt: str) -> tuple[Path, str] | None:
     """(file, kind) of the reference beside `path` (`reference_beside`): kind "truth" (a
     SITL robot's, in the odometry frame), "slam" (a SLAM reference, to be turned onto the
     track), "footprints" (a foot walk's strides) or "walker" (a SITL walker's truth)."""
+    import os
+
     from hde_link.io.paths import beside
 
     truth, reference = beside(path, ".truth.csv"), beside(path, ".reference.csv")
+    for f in (truth, reference):  # one that is there but no file is not passed over
+        if os.path.lexists(f) and not f.is_file():
+            raise ValueError(f"{f}: not a file (a folder, a pipe or a broken link), where "
+                             "--plot reads the reference beside the input")
     if fmt in ODOMETRY_FORMATS:
         return next(((f, k) for f, k in ((truth, "truth"), (reference, "slam")) if f.is_file()),
                     None)

@@ -294,6 +294,21 @@ def test_plot_with_and_without_a_reference(tmp_path: Path, plotted: dict[str, ob
         assert len(errors) == 12 and np.isfinite(errors).all(), key
 
 
+@pytest.mark.parametrize("kind", ["folder", "broken link"])
+def test_a_reference_beside_that_is_no_file_is_an_error_not_passed_over(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str], kind: str) -> None:
+    log = write_log(tmp_path, odom_lines())
+    ref = tmp_path / "run.reference.csv"
+    if kind == "folder":
+        ref.mkdir()
+    else:
+        ref.symlink_to(tmp_path / "gone.csv")
+    assert main(["replay", str(log), "--plot", str(tmp_path / "a.png")]) == 2
+    assert f"{ref}: not a file (a folder, a pipe or a broken link)" in capsys.readouterr().err
+    assert not (tmp_path / "a.png").exists()
+    assert main(["replay", str(log), "--out", str(tmp_path / "o.csv")]) == 0  # no plot: unread
+
+
 def test_a_reference_that_does_not_fit_is_an_error_naming_it(
         tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     log = write_log(tmp_path, odom_lines())
