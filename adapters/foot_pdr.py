@@ -20,7 +20,13 @@ from hde_link.angles import wrap_rad_array
 from hde_link.core.types import Interval, real_number
 from hde_link.io.imu_csv import ImuRecording
 
-from .stance import MIN_STEP_S, attitude_from_gravity, initial_standstill, runs, stance_mask
+from .stance import (
+    attitude_from_gravity,
+    closer_than_any_foot_imu,
+    initial_standstill,
+    runs,
+    stance_mask,
+)
 from .zupt_kernel import zupt_filter
 
 #: The sample step that `PdrSettings.zupt_velocity_std_m_s` is given for (200 Hz), s.
@@ -234,7 +240,7 @@ def unit_hint(t_s: np.ndarray, gyro_rad_s: np.ndarray, accel_m_s2: np.ndarray) -
     """A likely unit mistake, read from the first half second, for the no-standstill error
     (a foot standing still reads about 9.8 m/s^2 and well under 0.5 rad/s); "" if none."""
     step_s = float(np.median(np.diff(t_s)))
-    if step_s < MIN_STEP_S or step_s > 0.1:
+    if closer_than_any_foot_imu(step_s) or step_s > 0.1:
         return (f"; the samples are {step_s:.3g} s apart: are the times in other units "
                 "(--time-unit s, ms or us)?")
     first = t_s - t_s[0] <= 0.5

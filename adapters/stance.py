@@ -18,6 +18,13 @@ G_NOMINAL_M_S2 = 9.80665
 MIN_STEP_S = 1e-4
 
 
+def closer_than_any_foot_imu(step_s: float) -> bool:
+    """Samples `step_s` apart (the median) come faster than any foot IMU's, MIN_STEP_S, by
+    more than the times' decimals round off (a 10 kHz stream's steps are 1e-4 s give or take
+    the last digit's rounding: it is still a 10 kHz stream)."""
+    return step_s < MIN_STEP_S * (1.0 - 1e-6)
+
+
 def moving_mean(x: np.ndarray, n: int) -> np.ndarray:
     """Centred moving mean over n samples along axis 0 (shrinking at the ends)."""
     n = max(1, int(n))
@@ -39,7 +46,7 @@ def window_length(window_s: float, step_s: float) -> int:
 
     Raises ValueError when step_s is below MIN_STEP_S (a window of more samples than a
     stream can hold, or than an int holds) or not finite."""
-    if not MIN_STEP_S <= step_s < math.inf:
+    if closer_than_any_foot_imu(step_s) or not step_s < math.inf:
         raise ValueError(f"the samples are {step_s:.3g} s apart (median), closer than any "
                          f"foot IMU's ({MIN_STEP_S:g} s, {1 / MIN_STEP_S:g} Hz): are the times "
                          "in other units (--time-unit s, ms or us), or stamped by a host "

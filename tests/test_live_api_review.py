@@ -57,6 +57,9 @@ def test_samples_closer_than_any_imu_fail_their_attempt_and_the_stream_goes_on()
     assert h.start_sample == 51 and len(out) == 7  # stride 0 and the six steps
     with pytest.raises(ValueError, match="closer than any foot IMU"):
         window_length(0.1, 0.5 * MIN_STEP_S)
+    # a 10 kHz stream (the simulator's fastest) whose times' decimals round its steps a bit
+    # short is still one: it was refused as times in other units
+    assert window_length(0.1, MIN_STEP_S * (1 - 1e-9)) == 1000
 
 
 def test_a_host_stamping_bursts_gets_an_error_and_the_stream_holds_little() -> None:
