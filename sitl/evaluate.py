@@ -310,8 +310,13 @@ def evaluate_robots(seeds: tuple[int, ...] = ROBOT_SEEDS, scenario: str = ROBOT_
             r: dict[str, Any] = {"name": sc.name, "minutes": round(meta["duration_s"] / 60, 1),
                                  "distance_m": round(rec.distance_m, 1)}
             for m in methods:
-                track, _, _ = replay_file(Path(meta["files"]["odom"]), "carmen", profile, m,
-                                          progress=False)
+                try:
+                    track, _, _ = replay_file(Path(meta["files"]["odom"]), "carmen", profile,
+                                              m, progress=False)
+                except ValueError as exc:  # its files are gone with the run: say how to keep them
+                    raise ValueError(f"{scenario}, seed {seed}: the replay refuses the simulated "
+                                     f"recording ({exc}); `hde-link sitl run` of the scenario with "
+                                     f"seed = {seed} writes it to look at") from None
                 e = errors(track, truth)
                 r[m] = {"heading_err_deg": round(e["hde_heading_deg"], 3),
                         "final_m": round(e["hde_final_m"], 3)}

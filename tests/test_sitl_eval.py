@@ -163,6 +163,25 @@ def test_a_segway_scenario_is_replayed_with_the_segway_profile_and_a_walker_is_r
         evaluate_robots(seeds=(7,), scenario="campus_segway", profile="nosuch", duration_s=60.0)
 
 
+def test_a_robot_with_its_gyro_heading_is_replayed_with_the_segway_profile():
+    res = evaluate_robots(seeds=(7,), scenario="office_robot_gyro", methods=("none",),
+                          duration_s=60.0)
+    assert res["profile"] == "segway" and res["robots"][0]["distance_m"] > 20
+
+
+def test_a_simulated_recording_the_replay_refuses_names_the_seed_not_a_temporary(
+        tmp_path: Path) -> None:
+    # one encoder tick a metre: the heading jumps by more than any base turns between lines
+    sc = tmp_path / "coarse.toml"
+    sc.write_text('building = "office"\nmover = "robot"\nduration_s = 120\nseed = 1\n'
+                  'start = { position_m = [0, 5], heading_deg = 0 }\n'
+                  '[odometry_params]\nticks_per_m = 1\n')
+    with pytest.raises(ValueError, match=r"coarse.toml, seed 3: the replay refuses the "
+                                         r"simulated recording \(.*heading jumps.*seed = 3 "
+                                         r"writes it"):
+        evaluate_robots(seeds=(3,), scenario=str(sc), methods=("none",))
+
+
 def test_the_tables_count_the_seeds_a_method_made_worse_than_none():
     """The "never worse" check a user reads: per method, on how many rows it did worse."""
     def row(name, none, pf, paper, key):
