@@ -805,6 +805,21 @@ def test_a_binary_file_is_named_as_not_text_and_a_missing_folder_as_missing(
         "folder, or set HDE_LINK_DATA to it for the tests and benches)\n")
 
 
+def test_a_folder_that_cannot_be_read_is_said_so_not_taken_for_empty(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str],
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    # (os.access stands in for a folder of mode 000: the tests may run as root, who reads it)
+    import hde_link.io.paths as paths
+
+    locked = tmp_path / "locked"
+    locked.mkdir()
+    monkeypatch.setattr(paths.os, "access", lambda p, mode: Path(p) != locked)
+    for argv in (["eval", "robot"], ["eval", "foot"], ["bench", "pdr"]):
+        assert main([*argv, str(locked)]) == 2
+        assert f"{locked}: the folder cannot be read (permission denied)" in \
+            capsys.readouterr().err, argv
+
+
 @pytest.mark.parametrize("command", [["demo"], ["sitl", "run", "office_walk"]])
 def test_an_output_folder_that_is_a_file_is_refused_before_the_simulation(
         tmp_path: Path, capsys: pytest.CaptureFixture[str], command: list[str]) -> None:

@@ -172,7 +172,10 @@ def recorded_data_dir() -> Path:
 
 def no_input(folder: Path, wanted: str) -> ValueError:
     """The error for a folder that holds none of the `wanted` files, is a file, or is not
-    there (saying so when HDE_LINK_DATA put it there)."""
+    there (saying so when HDE_LINK_DATA put it there), or cannot be read."""
+    if folder.is_dir() and not os.access(folder, os.R_OK | os.X_OK):  # its files unseen
+        return ValueError(f"{folder}: the folder cannot be read (permission denied), so no "
+                          f"{wanted} was found in it")
     if folder.is_dir():
         return ValueError(f"{folder}: no {wanted}")
     if folder.exists():
