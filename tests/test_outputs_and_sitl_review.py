@@ -315,3 +315,6 @@ def test_an_output_folder_that_is_not_writable_is_refused_before_the_work(
     assert f"--out: the folder {ro} is not writable (in the path {ro / 'sub'})" in \
         capsys.readouterr().err
     assert main(["replay", str(log), "--out", str(tmp_path / "o.csv")]) == 0
+    # a device is written as it is: its folder need not be writable (/dev is not, but root's)
+    monkeypatch.setattr(paths.os, "access", lambda p, mode: Path(p) != Path("/dev"))
+    assert main(["replay", str(log), "--out", "/dev/null"]) == 0

@@ -46,7 +46,11 @@ def check_output(option: str, path: Path, others: tuple[tuple[str, Path], ...] =
                          f"in {suffix}: it would be overwritten")
     if path.is_dir():
         raise ValueError(f"{option}: {path} is a folder; give a file name")
-    check_output_folder(option, path.parent)
+    if path.exists() and not path.is_file():  # a device or a pipe, written as it is
+        if not os.access(path, os.W_OK):
+            raise ValueError(f"{option}: {path} is not writable")
+    else:  # a file, put in place from a new one beside it: its folder is written
+        check_output_folder(option, path.parent)
     for name, other in others:
         if path.resolve() == other.resolve():
             raise ValueError(f"{option}: {path} is {name} too: it would be overwritten")
