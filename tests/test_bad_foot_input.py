@@ -324,7 +324,8 @@ def test_a_row_longer_than_the_header_a_decimal_comma_is_named_or_dropped_and_co
         p = _write(tmp_path / name, _rows())
         lines = p.read_text().splitlines()
         for k in range(1, len(lines)) if at is None else (at,):
-            lines[k] = lines[k][: lines[k].rfind(".")] + "," + lines[k][lines[k].rfind(".") + 1:]
+            head, _, tail = lines[k].rpartition(".")  # az's 9.8 as 9,8
+            lines[k] = f"{head},{tail}"
         p.write_text("\n".join(lines) + "\n")
         line = 6 if at else 2
         with pytest.raises(ValueError, match=rf"{name}: line {line}: more cells than the header "
