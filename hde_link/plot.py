@@ -5,6 +5,7 @@ matplotlib is imported only here and only when a plot is asked for (Agg backend:
 
 from __future__ import annotations
 
+import os
 import textwrap
 from dataclasses import dataclass
 from pathlib import Path
@@ -12,7 +13,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from hde_link.io.paths import written
+from hde_link.io.paths import beside, written
 from hde_link.replay import Track, rows_at
 
 if TYPE_CHECKING:
@@ -96,10 +97,6 @@ def _reference_file(path: Path, fmt: str) -> tuple[Path, str] | None:
     """(file, kind) of the reference beside `path` (`reference_beside`): kind "truth" (a
     SITL robot's, in the odometry frame), "slam" (a SLAM reference, to be turned onto the
     track), "footprints" (a foot walk's strides) or "walker" (a SITL walker's truth)."""
-    import os
-
-    from hde_link.io.paths import beside
-
     truth, reference = beside(path, ".truth.csv"), beside(path, ".reference.csv")
     for f in (truth, reference):  # one that is there but no file is not passed over
         if os.path.lexists(f) and not f.is_file():
