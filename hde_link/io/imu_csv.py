@@ -22,7 +22,7 @@ import numpy as np
 
 from hde_link.core.types import real_array, real_number
 from hde_link.io.errors import InputError
-from hde_link.io.text import parse_number, read_text
+from hde_link.io.text import longer_than_header, parse_number, read_text
 
 FIELDS = ("t", "gx", "gy", "gz", "ax", "ay", "az")
 DEFAULT_COLUMNS = {
@@ -376,11 +376,10 @@ def _read_table(path: Path, cmap: dict[str, str], lenient: bool, repairs: dict[s
                                  "the row)")
             repairs["short_rows"] += 1
             continue
-        if len(row) > len(header) and any(c.strip() for c in row[len(header):]):
-            if not lenient:  # a decimal comma splits a number in two: a cell shifts
-                raise ValueError(f"{path}: line {line}: more cells than the header has "
-                                 f"({len(row)}, the header {len(header)}: a decimal comma?; "
-                                 "--lenient drops the row)")
+        longer = longer_than_header(row, len(header))
+        if longer:
+            if not lenient:
+                raise ValueError(f"{path}: line {line}: {longer}; --lenient drops the row")
             repairs["long_rows"] += 1
             continue
         rows.append(_parse_row(row, idx, line, path, cmap, lenient))

@@ -105,10 +105,18 @@ def row_values(cells: list[str], sizes: tuple[int, int], columns: tuple[str, ...
     if last and len(cells) < least and len(cells) - 1 in idx:
         raise InputError(name, line, f"a truncated row ({len(cells)} cells, the header "
                                      f"names {least})")
-    if len(cells) > most and any(c.strip() for c in cells[most:]):
-        raise InputError(name, line, f"more cells than the header has ({len(cells)}, the "
-                                     f"header {most}: a decimal comma?)")
+    longer = longer_than_header(cells, most)
+    if longer:
+        raise InputError(name, line, longer)
     return finite_cells(cells, columns, idx, line, name)
+
+
+def longer_than_header(cells: list[str], most: int) -> str:
+    """Why a data row has outgrown a header of `most` cells (a decimal comma splits a number
+    in two; empty cells after the header's are fine), "" when it has not."""
+    if len(cells) > most and any(c.strip() for c in cells[most:]):
+        return f"more cells than the header has ({len(cells)}, the header {most}: a decimal comma?)"
+    return ""
 
 
 def finite_cells(cells: list[str], columns: tuple[str, ...], idx: list[int], line: int,
