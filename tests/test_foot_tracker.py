@@ -13,6 +13,7 @@ from hde_link.adapters.foot_stream import Footfall
 from hde_link.adapters.gyro_drift import inject_gyro_drift
 
 from hde_link.core import Interval
+from hde_link.eval_foot import fit_rotation, read_stride_reference
 from hde_link.foot_tracker import CorrectedFootfall, FootTracker, Stride, StrideIntervals
 from hde_link.io.imu_csv import ImuRecording, read_imu_csv
 from hde_link.io.paths import recorded_data_dir
@@ -80,20 +81,25 @@ def test_the_live_path_gives_what_replay_gives(walk: str) -> None:
 
 @needs_data
 def test_a_poor_gyro_is_corrected_live_as_in_replay() -> None:
-    """300 deg/h of drift injected into a real walk: the live track is replay's, and its
-    footfalls stay nearer the walk's own track (replayed without the drift) than the raw
-    ones do (0.32 against 0.72 m on average)."""
+    """300 deg/h of drift injected into a real walk: the live track is replay's, and it
+    stays nearer the walk's measured footprints than the raw one does (scored as `eval
+    foot` scores: turned onto them about the start): 0.20 against 1.09 m at the end, 0.36
+    against 0.43 m on average."""
     rec = inject_gyro_drift(_rec("gdinav-33"), 300.0, seed=1)
     want = replay_recording(rec, "gdinav-33", FOOT.core, FOOT.pdr)
     got, _ = _live(rec, seed=5)
     _assert_replayed(got, want)
-    own = replay_recording(_rec("gdinav-33"), "gdinav-33", FOOT.core, FOOT.pdr)
+    strides, ref = read_stride_reference(DATA / "gdinav-33.reference.csv", len(got) - 1)
 
-    def off_m(x: str, y: str) -> float:
-        return float(np.hypot(np.array([getattr(f.pose, x) for f in got]) - own.x_m,
-                              np.array([getattr(f.pose, y) for f in got]) - own.y_m).mean())
+    def off_m(x: str, y: str) -> np.ndarray:
+        """Distance to the footprints at the reference's strides after the first, m."""
+        xy = np.array([[getattr(f.pose, x), getattr(f.pose, y)] for f in got])
+        xy = (xy - xy[0])[strides]
+        turn, _ = fit_rotation(xy, ref)
+        return np.hypot(*(xy @ turn.T - ref).T)[1:]
 
-    assert off_m("x_m", "y_m") < 0.6 * off_m("raw_x_m", "raw_y_m")
+    corrected, raw = off_m("x_m", "y_m"), off_m("raw_x_m", "raw_y_m")
+    assert corrected[-1] < 0.4 * raw[-1] and corrected.mean() < raw.mean()
 
 
 @needs_data

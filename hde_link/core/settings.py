@@ -188,9 +188,13 @@ FOOT_DEFAULTS = replace(
     step_threshold_m=1.0,
     # the guard was measured on wheeled movers only (docs/experiments.md, 2026-12-21 (iii))
     excursion_max_deg=0.0,
-    heading_sigma_deg=3.0,
+    # a walker's straight runs, measured (docs/methods.md, "The chord noise of a walker"):
+    # long ones follow the hallway to 0.3-0.5 deg, short ones veer as the path weaves
+    # sideways by 0.3-0.4 m (gdinav-31, -33, -36; 0.08 m on -32 and the simulated walker:
+    # the noise scale, 0.25 .. 2, spans both)
+    heading_sigma_deg=0.5,
     turn_sigma_deg=4.0,
-    wander_m=0.0,
+    wander_m=0.4,
     fix_max_deg=5.0,
     evidence_min=-2.0,
     heading_walk_deg_per_sqrt_u=0.05,
