@@ -89,8 +89,8 @@ def test_foot_walks_meet_the_xio_makers_figures_and_stay_near_the_pdr(foot_rows)
 
 @pytest.mark.xfail(strict=True, reason=(
     "gdinav-33 and -36: with the start's gyro bias right (2026-12-21) their PDR alone ends "
-    "0.44 and 0.06 % off, and pf's fixes, on runs that veer up to 2 deg from the hallway and "
-    "towards a grid frame set from such runs, end them 1.21 and 0.51 % off (README Results)"))
+    "0.44 and 0.06 % off, and pf's fixes, on runs that weave along the hallway and "
+    "towards a grid frame set from such runs, end them 0.89 and 0.91 % off (README Results)"))
 def test_hde_is_no_worse_than_the_pdr_alone_on_any_recorded_walk(foot_rows):
     pdr, hde = foot_rows
     for name, row in hde.items():

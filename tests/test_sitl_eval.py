@@ -70,7 +70,7 @@ def test_a_walkers_heading_stays_bounded_for_a_working_day():
     """The paper's claim, walks of unlimited duration: eight hours of corridor walking with
     the nIMU-like gyro at footfall level. Without HDE the heading is lost (its error in the
     last hour averages far above 45 deg: measured 90.5); with pf every hour averages under
-    2 deg (measured: 0.76-0.94 deg)."""
+    2 deg (measured: 0.7-0.8 deg)."""
     from dataclasses import replace
 
     import numpy as np
