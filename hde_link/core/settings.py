@@ -190,7 +190,7 @@ FOOT_DEFAULTS = replace(
     excursion_max_deg=0.0,
     # a walker's straight runs, measured (docs/methods.md, "The chord noise of a walker"):
     # long ones follow the hallway to 0.3-0.5 deg, short ones veer as the path weaves
-    # sideways by 0.3-0.4 m (gdinav-31, -33, -36; 0.08 m on -32 and the simulated walker:
+    # sideways by 0.3-0.4 m (gdinav-31, -33, -36; 0.05-0.08 m on -32 and the simulated walker:
     # the noise scale, 0.25 .. 2, spans both)
     heading_sigma_deg=0.5,
     turn_sigma_deg=4.0,
