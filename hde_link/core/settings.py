@@ -199,10 +199,10 @@ FOOT_DEFAULTS = replace(
     evidence_min=-2.0,
     heading_walk_deg_per_sqrt_u=0.05,
     drift_sigma_deg_per_u=0.1,
-    # the paper's part, the nIMU (docs/methods.md, "The drift walk of a foot gyro"): a
-    # Gauss-Markov bias of 80 deg/h over 600 s walks at
-    # 80 sqrt(2 / 600) deg/h/sqrt(s); a current part's temperature drift over its warm-up
-    # (0.005-0.02 deg/s per deg C, 5 deg C in 15 min) at 0.0008-0.003
+    # the paper's part, the nIMU (docs/methods.md, "The drift walk of a foot gyro"): its
+    # Gauss-Markov bias of 80 deg/h over 600 s walks at 80 sqrt(2 / 600) = 4.6 deg/h/sqrt(s);
+    # a current part's temperature drift over its warm-up (0.005-0.02 deg/s per deg C, 5 deg
+    # C in 15 min) at 0.0008-0.003 deg/s/sqrt(s)
     drift_walk_deg_per_u_sqrt_u=0.0013,
     scale_sigma=0.02,
     # a gyro's scale factor is a constant of the sensor (the default's walk is for wheels,
