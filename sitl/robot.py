@@ -26,6 +26,14 @@ class Drive:
     #: turn in place at corners (robot) or round them (Segway-like, with this radius, m)
     corner_radius_m: float = 0.0
     max_lateral_m_s2: float = 1.0
+    #: sideways wander within the lane on a straight stretch, m (1 sigma): a base follows
+    #: its corridor, not the plan's line. With its correlation length below, the chords of
+    #: straight windows of 2, 4 and 12 m run 4.0, 2.7 and 1.3 deg (rms) off the lane,
+    #: between those of the real robots' references (aces 3.1, 2.3, 1.4; intel 5.4, 4.3,
+    #: 1.9: docs/sitl.md, "The robot's lane"); 0: on the line
+    wander_m: float = 0.25
+    #: distance over which the wander stays correlated, m
+    wander_length_m: float = 12.0
 
 
 @dataclass
@@ -46,8 +54,48 @@ class Motion:
 MAX_MOVING_TURN_RAD = math.radians(45.0)
 
 
-def _profile(legs: list[Leg], drv: Drive, dt: float) -> tuple[np.ndarray, np.ndarray, float]:
-    """Per-step (distance, rotation) arrays and the start heading."""
+#: spacing of the wander's knots along a straight stretch, m: the path between them is a
+#: smooth curve (a base steers, it does not jitter)
+WANDER_KNOT_M = 2.0
+#: the wander keeps the base this far from the corridor's walls, m (half a base's width)
+WANDER_MARGIN_M = 0.45
+
+
+def lane_steps(length_m: float, n: int, drv: Drive, width_m: float,
+               rng: np.random.Generator | None) -> tuple[np.ndarray, np.ndarray]:
+    """(distance, rotation) of the n steps along a straight stretch of `length_m` in a
+    corridor `width_m` wide: on its line without `rng` or wander, else wandering sideways
+    (drv.wander_m, an AR(1) at knots WANDER_KNOT_M apart, joined smoothly) and back onto
+    the line at both ends, heading along it there."""
+    if rng is None or drv.wander_m <= 0.0 or length_m < 2.0 * WANDER_KNOT_M:
+        return np.full(n, length_m / n), np.zeros(n)
+    knots = max(2, round(length_m / WANDER_KNOT_M))
+    phi = math.exp(-length_m / knots / drv.wander_length_m)
+    half_m = max(0.5 * width_m - WANDER_MARGIN_M, 0.0)
+    lat = np.zeros(knots + 1)
+    for k in range(1, knots):
+        lat[k] = np.clip(phi * lat[k - 1] + rng.normal(0.0, drv.wander_m * math.sqrt(
+            1.0 - phi * phi)), -half_m, half_m)
+    # Catmull-Rom: each knot's slope from its neighbours', none at the ends
+    slope = np.zeros(knots + 1)
+    slope[1:-1] = 0.5 * (lat[2:] - lat[:-2])
+    u = np.linspace(0.0, knots, n + 1)
+    k = np.minimum(u.astype(int), knots - 1)
+    f = u - k
+    y = ((2 * f**3 - 3 * f**2 + 1) * lat[k] + (f**3 - 2 * f**2 + f) * slope[k]
+         + (-2 * f**3 + 3 * f**2) * lat[k + 1] + (f**3 - f**2) * slope[k + 1])
+    dy, dx = np.diff(y), length_m / n
+    heading = np.arctan2(dy, dx)
+    # each step turns to its chord; the last one back onto the line
+    turn = np.diff(heading, prepend=0.0)
+    turn[-1] -= heading[-1]
+    return np.hypot(dx, dy), turn
+
+
+def _profile(legs: list[Leg], drv: Drive, dt: float,
+             rng: np.random.Generator | None = None) -> tuple[np.ndarray, np.ndarray, float]:
+    """Per-step (distance, rotation) arrays and the start heading; with `rng`, a wander
+    within the lane on each straight stretch of a corridor (`lane_steps`)."""
     ds, dth = [np.zeros(1)], [np.zeros(1)]
     heading: float | None = None
     first: float | None = None
@@ -59,8 +107,12 @@ def _profile(legs: list[Leg], drv: Drive, dt: float) -> tuple[np.ndarray, np.nda
             continue
         pts = fillet(leg.points_m, drv.corner_radius_m, per_arc=8) if drv.corner_radius_m \
             else leg.points_m
-        segs = []  # (length, turn before it)
-        for a, b in zip(pts[:-1], pts[1:], strict=True):
+        # the width of each segment (a room's legs have none); a rounded path's segments
+        # are not the plan's: the leg's narrowest width for all of them
+        widths = leg.widths_m if len(leg.widths_m) == len(pts) - 1 else \
+            [min(leg.widths_m, default=0.0)] * (len(pts) - 1)
+        segs = []  # (length, turn before it, width)
+        for a, b, width_m in zip(pts[:-1], pts[1:], widths, strict=True):
             length = math.dist(a, b)
             if length < 1e-6:
                 continue
@@ -69,16 +121,20 @@ def _profile(legs: list[Leg], drv: Drive, dt: float) -> tuple[np.ndarray, np.nda
                 heading = first = h
             turn = math.remainder(h - heading, math.tau)
             heading += turn
-            segs.append((length, turn))
+            if segs and abs(turn) <= 1e-6:  # on along the same line: one straight stretch
+                segs[-1] = (segs[-1][0] + length, segs[-1][1], min(segs[-1][2], width_m))
+            else:
+                segs.append((length, turn, width_m))
         if drv.corner_radius_m:
-            _rounded(segs, drv, dt, ds, dth)
+            _rounded(segs, drv, dt, ds, dth, rng)
             continue
-        for length, turn in segs:  # turn in place first
+        for length, turn, width_m in segs:  # turn in place first
             if abs(turn) > 1e-6:
                 _on_the_spot(turn, drv, dt, ds, dth)
             n = max(1, math.ceil(length / (drv.speed_m_s * dt)))
-            ds.append(np.full(n, length / n))
-            dth.append(np.zeros(n))
+            step_m, step_rad = lane_steps(length, n, drv, width_m, rng)
+            ds.append(step_m)
+            dth.append(step_rad)
     if first is None:
         raise ValueError("the behaviour produced no driving")
     return np.concatenate(ds), np.concatenate(dth), first
@@ -92,17 +148,19 @@ def _on_the_spot(turn: float, drv: Drive, dt: float, ds: list[np.ndarray],
     dth.append(np.full(n, turn / n))
 
 
-def _rounded(segs: list[tuple[float, float]], drv: Drive, dt: float, ds: list[np.ndarray],
-             dth: list[np.ndarray]) -> None:
-    """A Segway-like mover along one leg's segments (length, turn before it): a turn up to
+def _rounded(segs: list[tuple[float, float, float]], drv: Drive, dt: float,
+             ds: list[np.ndarray], dth: list[np.ndarray],
+             rng: np.random.Generator | None) -> None:
+    """A Segway-like mover along one leg's segments (length, turn before it, width): a turn up to
     MAX_MOVING_TURN_RAD is made while moving, over the last half of the segment before it
     and the first half of the one after it (at most), half on each, so that the path keeps
     to the segments' line; at the start of the leg, or larger, on the spot. Slower where
-    it turns: lateral acceleration at most max_lateral_m_s2."""
-    moving = [k > 0 and abs(t) <= MAX_MOVING_TURN_RAD for k, (_, t) in enumerate(segs)]
+    it turns: lateral acceleration at most max_lateral_m_s2. Between the turns it wanders
+    within the lane as `lane_steps`."""
+    moving = [k > 0 and abs(t) <= MAX_MOVING_TURN_RAD for k, (_, t, _) in enumerate(segs)]
     half = [0.5 * min(segs[k - 1][0], segs[k][0]) if moving[k] else 0.0
             for k in range(len(segs))] + [0.0]
-    for k, (length, turn) in enumerate(segs):
+    for k, (length, turn, width_m) in enumerate(segs):
         if not moving[k] and abs(turn) > 1e-6:
             _on_the_spot(turn, drv, dt, ds, dth)
         after = 0.5 * segs[k + 1][1] if k + 1 < len(segs) and moving[k + 1] else 0.0
@@ -115,15 +173,21 @@ def _rounded(segs: list[tuple[float, float]], drv: Drive, dt: float, ds: list[np
             if abs(part_rad) > 1e-9:
                 v = min(v, math.sqrt(drv.max_lateral_m_s2 * part_m / abs(part_rad)))
             n = max(1, math.ceil(part_m / (v * dt)))
-            ds.append(np.full(n, part_m / n))
-            dth.append(np.full(n, part_rad / n))
+            if part_rad == 0.0:
+                step_m, step_rad = lane_steps(part_m, n, drv, width_m, rng)
+                ds.append(step_m)
+                dth.append(step_rad)
+            else:
+                ds.append(np.full(n, part_m / n))
+                dth.append(np.full(n, part_rad / n))
 
 
 def drive(legs: list[Leg], drv: Drive, rate_hz: float, t0_s: float = 0.0,
-          hold_s: float = 0.0) -> Motion:
-    """True motion along the legs, after `hold_s` of standing still at the start."""
+          hold_s: float = 0.0, rng: np.random.Generator | None = None) -> Motion:
+    """True motion along the legs, after `hold_s` of standing still at the start; with
+    `rng`, wandering within the lane on straight stretches (Drive.wander_m)."""
     dt = 1.0 / rate_hz
-    ds, dth, h_first = _profile(legs, drv, dt)
+    ds, dth, h_first = _profile(legs, drv, dt, rng)
     hold = np.zeros(max(0, round(hold_s / dt)))
     ds, dth = np.concatenate([hold, ds]), np.concatenate([hold, dth])
     first = legs[0].points_m[0]

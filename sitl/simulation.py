@@ -94,8 +94,9 @@ def simulate(scenario: Scenario | str | Path) -> Recording:
         raise ValueError(f"{sc.source}: start.position_m: ({x:g}, {y:g}) m is inside room "
                          f"{room!r} of {b.name!r}: movers start on a corridor or in a hall "
                          "(rooms are visited from there)")
-    rng_plan, rng_gait, rng_err, rng_meas = (np.random.default_rng(s) for s in
-                                             np.random.SeedSequence(sc.seed).spawn(4))
+    # the lane's stream last: spawn(5) gives the first four the streams spawn(4) did
+    rng_plan, rng_gait, rng_err, rng_meas, rng_lane = (
+        np.random.default_rng(s) for s in np.random.SeedSequence(sc.seed).spawn(5))
     g = build_graph(b)
     if sc.behaviour_name == "standing":
         start = g.nodes[g.node_near(sc.behaviour.start_m)]
@@ -131,6 +132,7 @@ def simulate(scenario: Scenario | str | Path) -> Recording:
                             z, z)
     else:
         _affordable(sc, sc.bias_time_s + _driving_s(legs, sc.drive), sc.odometry.rate_hz)
-        rec.motion = drive(legs, sc.drive, sc.odometry.rate_hz, hold_s=sc.bias_time_s)
+        rec.motion = drive(legs, sc.drive, sc.odometry.rate_hz, hold_s=sc.bias_time_s,
+                           rng=rng_lane)
     rec.odometry = wheel_odometry(rec.motion, sc.odometry, errors, rng_meas, heading_from_gyro)
     return rec
