@@ -27,10 +27,10 @@ class Drive:
     corner_radius_m: float = 0.0
     max_lateral_m_s2: float = 1.0
     #: sideways wander within the lane on a straight stretch, m (1 sigma): a base follows
-    #: its corridor, not the plan's line. With its correlation length below, the chords of
-    #: straight windows of 2, 4 and 12 m run 4.0, 2.7 and 1.3 deg (rms) off the lane,
-    #: between those of the real robots' references (aces 3.1, 2.3, 1.4; intel 5.4, 4.3,
-    #: 1.9: docs/sitl.md, "The robot's lane"); 0: on the line
+    #: its corridor, not the plan's line. With the correlation length below, the office
+    #: robots' straight windows of 2, 4 and 12 m run 3.3, 2.4 and 1.3 deg off the corridor
+    #: (robust spread), as the aces robot's reference does (3.1, 2.3, 1.4; intel's 5.4, 4.3,
+    #: 1.9: docs/sitl.md, "The robot's lane"); 0: on the plan's line
     wander_m: float = 0.25
     #: distance over which the wander stays correlated, m
     wander_length_m: float = 12.0
