@@ -612,7 +612,9 @@ def test_eval_robot_filter_seeds_table_gives_the_mean_and_the_worst_seed(
         errs = [float(e) for e in per_seed.split()]
         assert len(errs) == 3
         assert float(worst) == pytest.approx(max(errs), abs=0.051), (worst, errs)
-        assert float(mean) == pytest.approx(sum(errs) / 3, abs=0.051), (mean, errs)
+        # the mean is of the unrounded figures: each printed one is up to 0.05 off its own,
+        # and the mean itself up to 0.05 (1.6 printed for seeds of 1.0, 2.9 and 1.1 shown)
+        assert float(mean) == pytest.approx(sum(errs) / 3, abs=0.101), (mean, errs)
 
 
 def test_eval_robot_names_the_profile_whose_method_it_scores(

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 from hde_link.sitl.behaviour import Leg
@@ -76,3 +77,23 @@ def test_the_simulated_robots_straight_windows_veer_as_the_aces_robots_do(data_d
         sim.append([_chord_mad_deg(m.x_m, m.y_m, L, 0.0) for L in (4.0, 12.0)])
     for got, want in zip(np.mean(sim, axis=0), real, strict=True):
         assert want / 1.5 < got < want * 1.5
+
+
+def test_a_calibrated_bases_frame_set_from_a_veering_first_run_is_refined_by_later_runs(
+        tmp_path):
+    """Perfect odometry, the base wandering in its lane: on seeds 12 and 18 the first
+    straight run (10 m) veers enough that the lock sets the frame 5 deg off the true grid.
+    Later runs tell the start better (a calibrated base's drift per metre hardly changes),
+    and the frame follows them (`frame_refine_ratio`, 0.5 for wheels): the heading's error
+    over 20 minutes falls to a fraction of what keeping the lock's frame leaves."""
+    from hde_link.sitl.evaluate import evaluate_robots
+
+    profile = Path(__file__).parents[1] / "profiles" / "robot-calibrated.toml"
+    kept = tmp_path / "kept.toml"
+    kept.write_text(profile.read_text() + "frame_refine_ratio = 0.0\n")
+    errs = {}
+    for name, prof in (("refined", str(profile)), ("kept", str(kept))):
+        res = evaluate_robots(seeds=(12, 18), scenario="office_robot_ideal", methods=("pf",),
+                              duration_s=1200.0, profile=prof)
+        errs[name] = [r["pf"]["heading_err_deg"] for r in res["robots"]]
+    assert max(errs["refined"]) < 1.2 < 1.8 < min(errs["kept"]), errs

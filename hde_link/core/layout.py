@@ -11,8 +11,8 @@ from __future__ import annotations
  P_RUN_MAX, P_ACQUIRE, P_IC, P_TAU, P_STEP_THR, P_EXCURSION, P_DRIFT_MEMORY,
  P_SIGMA_Z, P_SIGMA_TURN, P_Q_HEAD, P_Q_TURN, P_DRIFT0, P_Q_DRIFT, P_SCALE0, P_Q_SCALE,
  P_ON0, P_MIX_WINDOWS, P_MODE_RAD, P_SEED, P_FIX_MAX, P_WANDER, P_EVIDENCE_MIN,
- P_NOISE_MIN, P_NOISE_MAX, P_MOVE) = range(32)
-N_PARAMS = 32
+ P_NOISE_MIN, P_NOISE_MAX, P_MOVE, P_FRAME_REFINE) = range(33)
+N_PARAMS = 33
 
 M_NONE, M_PAPER, M_PF = 0, 1, 2
 U_SECONDS = 0
@@ -37,8 +37,10 @@ U_SECONDS = 0
  # (1 - exp(-travel / memory)), progress calm (excess under half the bound), progress
  # held, armed (1/0), holding (1/0), travel straight along the grid while holding
  S_DRIFT_SLOW, S_EXCESS, S_ABS_E, S_ABS_W, S_CALM_U, S_HELD_U, S_ARMED, S_HOLD,
- S_COMPLY_M) = range(49)
-N_SCALARS = 49
+ S_COMPLY_M,
+ # pf: the variance of the start-grid estimate when the output frame was last set from it
+ S_FRAME_VAR) = range(50)
+N_SCALARS = 50
 
 RING = 64  # recent interval ends of the raw track: path (m), progress (u), heading, position
 S_RING_PATH = N_SCALARS

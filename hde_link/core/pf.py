@@ -28,6 +28,7 @@ from hde_link.core.layout import (
     P_DRIFT0,
     P_EVIDENCE_MIN,
     P_FIX_MAX,
+    P_FRAME_REFINE,
     P_GRID,
     P_MIX_WINDOWS,
     P_MODE_RAD,
@@ -50,6 +51,7 @@ from hde_link.core.layout import (
     S_EVIDENCE,
     S_FRAME,
     S_FRAME_START,
+    S_FRAME_VAR,
     S_GAP_ABS_ROT,
     S_GAP_ROT,
     S_GAP_U,
@@ -376,10 +378,20 @@ def _at_epoch(p: np.ndarray, s: np.ndarray, q: np.ndarray, psi: float, raw: floa
         # its frame at the lock and does not jump
         if _agree(s[S_GRID0_VAR], per):
             s[S_FRAME] = s[S_GRID0]
+            s[S_FRAME_VAR] = s[S_GRID0_VAR]
             s[S_FRAME_START] = 1.0
         else:
             s[S_FRAME] = psi - raw + offset
         s[S_GRID] = wrap_rad(s[S_FRAME], per)
+    elif s[S_LOCKED] and s[S_FRAME_START] and s[S_GRID0_VAR] < p[P_FRAME_REFINE] * s[S_FRAME_VAR]:
+        # the start's grid known better than when the frame was set: the frame follows it
+        # (the fixes below then bring the heading there, fix_max_deg at a time), unless the
+        # estimate has moved beyond two sigma of the old one (another hypothesis leads)
+        step = wrap_rad(s[S_GRID0] - s[S_FRAME], per)
+        if step * step < 4.0 * s[S_FRAME_VAR]:
+            s[S_FRAME] += step
+            s[S_FRAME_VAR] = s[S_GRID0_VAR]
+            s[S_GRID] = wrap_rad(s[S_FRAME], per)
     if not s[S_LOCKED] or s[S_SUSPENDED] or on < ON_TO_FIX:
         return 0.0
     fix = wrap_rad(raw - offset + s[S_FRAME] - psi, per)

@@ -132,6 +132,14 @@ class Settings:
     with 0.25); runs along such a grid tell its turn, never the heading; 0: one building
     (taking a turned building for drift is the worse mistake), 0..1."""
 
+    frame_refine_ratio: float = 0.5
+    """pf: once locked, the output frame (the grid's first direction at the start, in the
+    input's frame) is set again from the leading hypothesis' estimate of it whenever that
+    estimate's variance has fallen below this share of the variance it had when the frame
+    was last set, by a step within two of that sigma; 0: the frame the lock sets is kept.
+    Wheels 0.5: their drift per metre hardly changes, so later runs tell the start; a foot
+    gyro 0, whose bias walks (docs/methods.md, "The frame"), 0..1."""
+
     def __post_init__(self) -> None:
         if self.method not in METHODS:
             raise ValueError(f"method: {self.method!r} is not one of {', '.join(METHODS)}")
@@ -165,7 +173,8 @@ class Settings:
                              "deg, or NaN (= find from the data)")
         if not math.isfinite(self.evidence_min):
             raise ValueError(f"evidence_min: {self.evidence_min!r} must be a finite number")
-        for name in ("straight_ratio", "on_grid_prior", "building_change_per_run"):
+        for name in ("straight_ratio", "on_grid_prior", "building_change_per_run",
+                     "frame_refine_ratio"):
             if getattr(self, name) > 1:
                 raise ValueError(f"{name}: {getattr(self, name)} must be <= 1")
         for name, most in MAXIMA.items():
@@ -215,6 +224,9 @@ FOOT_DEFAULTS = replace(
     turn_walk_deg_per_sqrt_deg=0.15,
     noise_scale_min=0.25,
     noise_scale_max=2.0,
+    # a foot gyro's bias walks: the start's grid, once the lock has set it, is not told
+    # better by later runs (the Table-3 set 1.33 -> 1.77 deg with 0.5; docs/methods.md)
+    frame_refine_ratio=0.0,
 )
 """Foot-mounted IMU at footfall level: gyro drift per second; a
 gyro turns the heading in small steps (fixes of 5 deg at most), and walkers search rooms,
@@ -246,7 +258,7 @@ def pack(s: Settings) -> np.ndarray:
         d(s.drift_walk_deg_per_u_sqrt_u), s.scale_sigma, s.scale_walk_per_sqrt_rad,
         s.on_grid_prior, s.mixture_windows, d(s.mode_deg), s.seed,
         d(s.fix_max_deg), s.wander_m, s.evidence_min, s.noise_scale_min, s.noise_scale_max,
-        s.building_change_per_run,
+        s.building_change_per_run, s.frame_refine_ratio,
     ], dtype=np.float64)
     assert len(vector) == N_PARAMS, "pack() and layout.P_* disagree"
     return vector
