@@ -213,7 +213,11 @@ FOOT_DEFAULTS = replace(
     # a current part's temperature drift over its warm-up (0.005-0.02 deg/s per deg C, 5 deg
     # C in 15 min) at 0.0008-0.003 deg/s/sqrt(s)
     drift_walk_deg_per_u_sqrt_u=0.0013,
-    scale_sigma=0.02,
+    # a gyro's scale factor error: the nIMU's 0.5 % (the sitl preset), a current part's
+    # 0.4-0.5 % (datasheets, 1 sigma); three sigma. 2 %, until 2026-12-22, let a walker who
+    # keeps turning one way trade drift for scale (both grow with time): a weaving walker's
+    # Table-3 walk 6 was walked a quarter turn round (docs/methods.md, "Turn scale of a gyro")
+    scale_sigma=0.015,
     # a gyro's scale factor is a constant of the sensor (the default's walk is for wheels,
     # whose track width changes with slip); room searches turn hundreds of degrees, and a
     # loose walk let the scale estimate wander with every hypothesis change
