@@ -494,9 +494,10 @@ def test_demo_writes_its_files_and_corrects_the_drift(
     for label, unit in (("mean |heading error|", "deg"), ("final position error", "m")):
         line = next(ln for ln in out.splitlines() if ln.startswith(label))
         figures[label] = [float(v) for v in re.findall(rf"([0-9.]+) {unit}", line)]
-    # raw odometry's heading drifts to 84 deg off over the 300 m: a mean of 40.5 deg, and
-    # 38.4 m off at the end; corrected 3.4 deg and 3.8 m (measured 2026-12-21): a corrector
-    # that did not find the corridors would keep most of the drift
+    # raw odometry's heading drifts to 84 deg off over the 300 m: a mean of 40.6 deg, and
+    # 38.4 m off at the end; corrected 1.9 deg and 2.0 m (measured 2026-12-22, the base
+    # wandering in its lane): a corrector that did not find the corridors would keep most
+    # of the drift
     raw_deg, hde_deg = figures["mean |heading error|"]
     raw_m, hde_m = figures["final position error"]
     assert raw_deg > 20 and hde_deg < 0.2 * raw_deg, out
