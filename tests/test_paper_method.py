@@ -294,3 +294,17 @@ def test_a_curved_corridor_is_not_taken_for_drift_once_the_grid_is_followed(
     assert abs(guarded[-1]) < 3.0
     assert abs(printed[-1]) > 60.0
     assert np.array_equal(guarded[:curve_start], printed[:curve_start])
+
+
+def test_the_guard_arms_on_a_base_that_weaves_in_its_lane():
+    """`curved_robot` seed 15 (a loop whose fourth quarter is a 60 m radius curve), the base
+    wandering in its lane as real ones do: its heading weaves 2-4 deg off the corridor at
+    any moment, which kept the guard from ever arming (121 deg of mean error, a quarter turn
+    slipped on every pass). Judged on its straight windows' chords, the heading is seen to
+    follow the grid, the guard arms and the curve no longer passes for drift."""
+    from hde_link.sitl.evaluate import evaluate_robots
+
+    res = evaluate_robots(seeds=(15,), scenario="curved_robot", methods=("none", "paper"))
+    robot = res["robots"][0]
+    assert robot["none"]["heading_err_deg"] > 50.0  # the odometry drifts
+    assert robot["paper"]["heading_err_deg"] < 10.0, robot

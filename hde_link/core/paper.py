@@ -32,6 +32,7 @@ from hde_link.core.layout import (
     S_OMEGA_PREV,
     S_OMEGA_STAR_PREV,
     S_PSI,
+    S_RAW,
     S_RUN_M,
     S_SUSPENDED,
     S_W1,
@@ -80,7 +81,7 @@ def paper_update(p: np.ndarray, s: np.ndarray, u: float, dpsi: float, length_m: 
         sign = 1.0 if e > 0.0 else (-1.0 if e < 0.0 else 0.0)
         s[S_DRIFT] -= sign * p[P_IC] * atten
         if p[P_EXCURSION] > 0.0 and not s[S_HOLD]:
-            _guard(p, s, u, e, straight)
+            _guard(p, s, u, straight)
         if s[S_HOLD]:  # held, or this interval's correction undone with the rest
             out[O_ATTEN] = 0.0
     omega = s[S_W2] + s[S_DRIFT]  # eq. (9)
@@ -94,7 +95,7 @@ def paper_update(p: np.ndarray, s: np.ndarray, u: float, dpsi: float, length_m: 
 
 
 @njit(cache=True)
-def _guard(p: np.ndarray, s: np.ndarray, u: float, e: float, straight: bool) -> None:
+def _guard(p: np.ndarray, s: np.ndarray, u: float, straight: bool) -> None:
     """The core's guard on the paper's controller (not in the paper; excursion_max_deg).
 
     A binary I-controller takes a long curved corridor for drift: it turns the drift until
@@ -111,11 +112,18 @@ def _guard(p: np.ndarray, s: np.ndarray, u: float, e: float, straight: bool) -> 
     if calm or not s[S_ARMED]:  # an excursion does not move the drift it is measured from
         s[S_DRIFT_SLOW] += (s[S_DRIFT] - s[S_DRIFT_SLOW]) * k
     if straight:  # a mean over the straight travel so far, then over the last memory
+        # of the straight window's chord, corrected, off the grid: a base weaves within its
+        # lane, and its heading, 2-4 deg off the corridor at any moment, would never pass
+        # (docs/methods.md, "The guard on a weaving base")
+        e_chord = wrap_rad(s[S_WIN_PSI] + s[S_PSI] - s[S_RAW] - s[S_GRID],
+                           2.0 * math.pi / s[S_NDIRS])
         s[S_ABS_W] += (1.0 - s[S_ABS_W]) * k
-        s[S_ABS_E] += (abs(e) - s[S_ABS_E]) * k / s[S_ABS_W]
+        s[S_ABS_E] += (abs(e_chord) - s[S_ABS_E]) * k / s[S_ABS_W]
     s[S_CALM_U] = s[S_CALM_U] + u if calm else 0.0
-    # following the grid: over drift_memory_u of straight travel at least
-    follows = s[S_ABS_W] > 1.0 - 1.0 / math.e and s[S_ABS_E] < 0.25 * bound
+    # following the grid: over drift_memory_u of straight travel at least, its runs' mean
+    # offset within 0.4 of the bound (4 deg: the real robots' 4 m windows veer 2.3-4.3 deg
+    # off their corridors, robust spread, a mean offset of 1.8-3.4)
+    follows = s[S_ABS_W] > 1.0 - 1.0 / math.e and s[S_ABS_E] < 0.4 * bound
     s[S_ARMED] = 1.0 if follows and (s[S_ARMED] or s[S_CALM_U] >= p[P_DRIFT_MEMORY]) else 0.0
     if s[S_ARMED] and abs(s[S_EXCESS]) > bound:
         step = s[S_DRIFT_SLOW] - s[S_DRIFT]
