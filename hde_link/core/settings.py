@@ -138,7 +138,7 @@ class Settings:
     estimate's variance has fallen below this share of the variance it had when the frame
     was last set, by a step within two of that sigma; 0: the frame the lock sets is kept.
     Wheels 0.5: their drift per metre hardly changes, so later runs tell the start; a foot
-    gyro 0, whose bias walks (docs/methods.md, "The frame"), 0..1."""
+    gyro 0, whose bias walks (docs/methods.md, "The frame refined, for wheels"), 0..1."""
 
     def __post_init__(self) -> None:
         if self.method not in METHODS:
@@ -216,7 +216,8 @@ FOOT_DEFAULTS = replace(
     # a gyro's scale factor error: the nIMU's 0.5 % (the sitl preset), a current part's
     # 0.4-0.5 % (datasheets, 1 sigma); three sigma. 2 %, until 2026-12-22, let a walker who
     # keeps turning one way trade drift for scale (both grow with time): a weaving walker's
-    # Table-3 walk 6 was walked a quarter turn round (docs/methods.md, "Turn scale of a gyro")
+    # Table-3 walk 6 was walked a quarter turn round (docs/methods.md, "The prior on a gyro's
+    # scale")
     scale_sigma=0.015,
     # a gyro's scale factor is a constant of the sensor (the default's walk is for wheels,
     # whose track width changes with slip); room searches turn hundreds of degrees, and a
