@@ -521,6 +521,10 @@ def test_settings_name_the_bad_key():
         Settings(dominant_directions=6)
     with pytest.raises(ValueError, match="building_change_per_run"):
         Settings(building_change_per_run=1.5)
+    with pytest.raises(ValueError, match="frame_refine_ratio: 2.0 must be <= 1"):
+        Settings(frame_refine_ratio=2.0)
+    with pytest.raises(ValueError, match="frame_refine_ratio: -0.1 must be a finite number >= 0"):
+        Settings(frame_refine_ratio=-0.1)
 
 
 @pytest.mark.parametrize("kw", [{"grid_offset_deg": math.inf}, {"grid_offset_deg": -math.inf},

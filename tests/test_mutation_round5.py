@@ -62,7 +62,7 @@ def _stepped_pf():
 
 
 def test_a_state_with_any_one_setting_changed_is_refused():
-    """The kernel's check compares every packed setting (the last, building_change_per_run,
+    """The kernel's check compares every packed setting (the last, frame_refine_ratio,
     too), and a NaN where the settings have a number is not equal to it: else `step` ran a
     state with settings it was not made with."""
     s, st = _stepped_pf()
