@@ -40,7 +40,8 @@ def test_the_python_examples_correct_the_drift_as_the_readme_says() -> None:
     assert len(foot) == len(foot_expected) == 3
     assert all(abs(a - b) <= tol for a, b, tol in zip(foot, foot_expected, (2, 0.05, 0.05),
                                                       strict=True))
-    # 0.77 against 3.96 m (0.90 with the 2 % scale prior before 2026-12-22, 1.45 with the
+    # 1.21 against 3.96 m (0.77 before another building's turn was a state of the filter,
+    # 0.90 with the 2 % scale prior before 2026-12-22, 1.45 with the
     # foot settings before the twenty-seventh session)
     assert foot[2] < foot[1] / 2
 

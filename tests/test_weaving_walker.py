@@ -17,3 +17,18 @@ def test_a_weaving_walker_keeps_the_heading_on_a_long_walk():
     w = res["walks"][0]
     assert w["none"]["heading_err_deg"] > 15.0  # the gyro drifts
     assert w["pf"]["heading_err_deg"] < 4.0, w
+
+
+def test_a_weaving_walker_taken_for_another_building_keeps_learning_the_drift():
+    """The same walk with the walker weaving 0.2 m a footfall (its two- and four-stride
+    chords then veer 5.7 and 4.1 deg, as the weaving gdinav walkers' 5.5 and 3.8). From
+    minute 20 on the leading hypothesis explained its runs as another building's, and
+    while another building's runs taught that building's turn alone, its drift and scale
+    stayed where they were (+150 deg/h, -4.5 %; the raw heading drifted -80 deg/h): the heading
+    was walked a quarter turn round (54 deg on average, twice the PDR alone). With that
+    building's turn a state of the filter, its runs teach the drift as well."""
+    walk = dict(table3_scenarios()[5], gait={"wander_m": 0.2})
+    res = evaluate_sim_walks([walk], methods=("none", "pf"))
+    w = res["walks"][0]
+    assert w["none"]["heading_err_deg"] > 20.0
+    assert w["pf"]["heading_err_deg"] < 6.0, w

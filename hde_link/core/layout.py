@@ -11,8 +11,8 @@ from __future__ import annotations
  P_RUN_MAX, P_ACQUIRE, P_IC, P_TAU, P_STEP_THR, P_EXCURSION, P_DRIFT_MEMORY,
  P_SIGMA_Z, P_SIGMA_TURN, P_Q_HEAD, P_Q_TURN, P_DRIFT0, P_Q_DRIFT, P_SCALE0, P_Q_SCALE,
  P_ON0, P_MIX_WINDOWS, P_MODE_RAD, P_SEED, P_FIX_MAX, P_WANDER, P_EVIDENCE_MIN,
- P_NOISE_MIN, P_NOISE_MAX, P_MOVE, P_FRAME_REFINE) = range(33)
-N_PARAMS = 33
+ P_NOISE_MIN, P_NOISE_MAX, P_MOVE, P_FRAME_REFINE, P_OTHER_DRIFT) = range(34)
+N_PARAMS = 34
 
 M_NONE, M_PAPER, M_PF = 0, 1, 2
 U_SECONDS = 0
@@ -56,13 +56,14 @@ STATE_SIZE = S_RING_Y + RING
 # mean, its covariance (upper triangle: aa, ab, ak, bb, bk, kk), its weight, the offset it
 # started with (its guess of the grid direction in the input's frame), its noise scale, and
 # the building it is in: NaN on the first grid, else that building's grid turned against the
-# first (X_G, rad, as its runs are seen from the offset a) and the variance of that (X_GV);
-# and what it reports of that grid (X_GR, X_GRV: the same, but following the heading's own
-# drift since and starting afresh at a run that does not fit; never weighed)
+# first (X_G, rad, as its runs are seen from the offset a), its variance (X_GV) and its
+# covariances with a, b and k (C_GA, C_GB, C_GK: X_G is a fourth state of the filter there);
+# and what it reports of that grid (X_GR, X_GRV: its runs as the heading sees them, starting
+# afresh at a run that does not fit; never weighed)
 N_PARTICLES = 512
-PARTICLE = 16
+PARTICLE = 19
 (X_A, X_B, X_K, C_AA, C_AB, C_AK, C_BB, C_BK, C_KK, X_W, X_A0, X_NOISE, X_G,
- X_GV, X_GR, X_GRV) = range(PARTICLE)
+ X_GV, X_GR, X_GRV, C_GA, C_GB, C_GK) = range(PARTICLE)
 PARTICLES_SIZE = N_PARTICLES * PARTICLE
 
 # output vector per interval

@@ -6,10 +6,11 @@ chord minus a is a multiple of the grid spacing. b is the drift (rad per progres
 k the turn scale error. Between epochs nothing is touched; at an epoch (a straight window)
 every particle moves by the travel since the last epoch, then guesses, in proportion to how
 well each explains the window, whether the window ran along an axis, along a diagonal or
-off the grid, or along the grid of another building turned by any angle (which teaches
-that building's grid, never a, b or k), and whether it was truly straight, and updates its
-filter by that guess. The share of windows on a grid is learnt, so a building that is no
-grid counts for little. Reasoning and alternatives: docs/methods.md.
+off the grid, or along the grid of another building turned by any angle (whose turn is
+then a fourth state: its first run teaches the turn alone, later ones how the heading moved
+since), and whether it was truly straight, and updates its filter by that guess. The share
+of windows on a grid is learnt, so a building that is no grid counts for little. Reasoning
+and alternatives: docs/methods.md.
 """
 
 from __future__ import annotations
@@ -22,6 +23,9 @@ from numba import njit
 from hde_link.core.layout import (
     C_AA,
     C_BB,
+    C_GA,
+    C_GB,
+    C_GK,
     C_KK,
     N_PARTICLES,
     O_ATTEN,
@@ -37,6 +41,7 @@ from hde_link.core.layout import (
     P_NOISE_MAX,
     P_NOISE_MIN,
     P_ON0,
+    P_OTHER_DRIFT,
     P_SCALE0,
     P_SEED,
     P_SIGMA_TURN,
@@ -86,7 +91,7 @@ from hde_link.core.layout import (
     X_NOISE,
     X_W,
 )
-from hde_link.core.pkf import correct, gauss, ph, predict, uniform
+from hde_link.core.pkf import correct, correct_g, gauss, ph, ph_g, predict, uniform
 from hde_link.core.track import wrap_rad
 
 N = N_PARTICLES
@@ -122,6 +127,7 @@ def pf_init(p: np.ndarray, s: np.ndarray, q: np.ndarray) -> None:
         x[C_KK] = p[P_SCALE0] ** 2
         x[X_W] = 1.0 / N
         x[X_G], x[X_GV] = math.nan, 0.0
+        x[C_GA] = x[C_GB] = x[C_GK] = 0.0
         x[X_GR], x[X_GRV] = math.nan, 0.0
         # noise scales spread log-evenly, out of step with the offsets (golden ratio)
         x[X_NOISE] = p[P_NOISE_MIN] * (p[P_NOISE_MAX] / p[P_NOISE_MIN]) ** (
@@ -135,9 +141,10 @@ def pf_init(p: np.ndarray, s: np.ndarray, q: np.ndarray) -> None:
 
 @njit(cache=True)
 def _weigh(p: np.ndarray, s: np.ndarray, x: np.ndarray, draw: float,
-           draw_turn: float) -> tuple[float, float, float, float, float, float]:
+           draw_turn: float, seen: float) -> tuple[float, float, float, float, float, float]:
     """One particle meets the window: picks an explanation for it in proportion to its
-    likelihood and updates its filter by that. Returns (likelihood, the shares of it that
+    likelihood and updates its filter by that (`seen`: the window's chord as the heading
+    sees it, less the frame, rad). Returns (likelihood, the shares of it that
     were on the first grid, on its diagonal, and straight, the likelihood of the chord
     alone, and the share on any building's grid)."""
     half_u, half_rot = 0.5 * s[S_WIN_U], 0.5 * s[S_WIN_ROT]
@@ -145,8 +152,14 @@ def _weigh(p: np.ndarray, s: np.ndarray, x: np.ndarray, draw: float,
     var_t = half_u * half_u * x[C_BB] + p[P_SIGMA_TURN] ** 2
     l_st = s[S_P_STRAIGHT] * gauss(s[S_WIN_TURN] - x[X_B] * half_u, var_t)
     l_turn = l_st + (1.0 - s[S_P_STRAIGHT]) / (2.0 * p[P_STRAIGHT_TURN])
+    in_other = not math.isnan(x[X_G])
+    joint = in_other and p[P_OTHER_DRIFT] > 0.0  # that building's turn a state of the filter
     if draw_turn * l_turn < l_st:
-        correct(x, 0.0, half_u, 0.0, s[S_WIN_TURN] - x[X_B] * half_u, p[P_SIGMA_TURN] ** 2)
+        if joint:
+            correct_g(x, 0.0, half_u, 0.0, 0.0, s[S_WIN_TURN] - x[X_B] * half_u,
+                      p[P_SIGMA_TURN] ** 2)
+        else:
+            correct(x, 0.0, half_u, 0.0, s[S_WIN_TURN] - x[X_B] * half_u, p[P_SIGMA_TURN] ** 2)
     # grid: the chord, the heading at mid-window, is a multiple of the spacing off a
     h1, h2 = -half_u, -half_rot
     pa, pb, pk = ph(x, 1.0, h1, h2)
@@ -170,13 +183,18 @@ def _weigh(p: np.ndarray, s: np.ndarray, x: np.ndarray, draw: float,
     l_axis, l_diag = a0 + a1 + a2, d0 + d1 + d2
     # or along another building's grid, turned by any angle (campus): where the particle
     # is (or back on the first grid, BACK), or entered with this run (building_change_per_run;
-    # the first run there sets that grid); its runs tell the turn of that grid, not the
-    # heading: only the first grid does
-    in_other = not math.isnan(x[X_G])
+    # the first run there sets that grid). With other_building_drift that grid's turn g is
+    # a fourth state of the filter: the first run tells g alone, and later runs tell how the
+    # heading moved since (drift and scale, as on the first grid); else they tell g alone (a
+    # scalar filter of its own). Never where the heading is: only the first grid does
     move = p[P_MOVE]
     if in_other:
         resid_g = wrap_rad(r - x[X_G], QUARTER)
-        var_g = var + x[X_GV]
+        if joint:
+            qa, qb, qk, qg = ph_g(x, 1.0, h1, h2, 1.0)
+            var_g = qa + h1 * qb + h2 * qk + qg + var_z
+        else:
+            var_g = var + x[X_GV]
         l_other = (1.0 - BACK) * p_on * gauss(resid_g, var_g)
         first = BACK
     else:
@@ -196,24 +214,31 @@ def _weigh(p: np.ndarray, s: np.ndarray, x: np.ndarray, draw: float,
         correct(x, 1.0, h1, h2, resid, var_z)
         x[X_G] = math.nan
     elif pick < l_on + l_other:
-        if in_other:  # the turn of this building's grid, learnt from its runs
+        if joint:  # the turn of this building's grid and the filter, from its runs
+            correct_g(x, 1.0, h1, h2, 1.0, resid_g, var_z)
+            x[X_G] = wrap_rad(x[X_G], QUARTER)
+        elif in_other:  # the turn of this building's grid alone
             gain = x[X_GV] / var_g
             x[X_G] = wrap_rad(x[X_G] + gain * resid_g, QUARTER)
             x[X_GV] *= 1.0 - gain
-            # what is reported of that grid (State.grid_rad): it follows the heading's own
-            # drift (X_GRV grows as the offset's variance does, `_epoch`), and a run more than
+        if in_other:
+            # what is reported of that grid (State.grid_rad): its runs as the heading sees
+            # them (X_GRV grows as the offset's variance does, `_epoch`), and a run more than
             # two sigma off starts it afresh (the next building: a walkway into a building
             # kept its turn in X_G, which only the weights use)
-            resid_r = wrap_rad(r - x[X_GR], QUARTER)
+            resid_r = wrap_rad(seen - x[X_GR], QUARTER)
             if resid_r * resid_r > 4.0 * (x[X_GRV] + var_z):
-                x[X_GR], x[X_GRV] = wrap_rad(r, QUARTER), var_z
+                x[X_GR], x[X_GRV] = wrap_rad(seen, QUARTER), var_z
             else:
                 gain_r = x[X_GRV] / (x[X_GRV] + var_z)
                 x[X_GR] = wrap_rad(x[X_GR] + gain_r * resid_r, QUARTER)
                 x[X_GRV] *= 1.0 - gain_r
         else:
-            x[X_G], x[X_GV] = resid_g, var_g
-            x[X_GR], x[X_GRV] = resid_g, var_z
+            x[X_G], x[X_GV] = resid_g, var_z
+            if p[P_OTHER_DRIFT] > 0.0:  # g's error: the run's noise less H times x's error
+                x[X_GV] = var
+                x[C_GA], x[C_GB], x[C_GK] = -pa, -pb, -pk
+            x[X_GR], x[X_GRV] = wrap_rad(seen, QUARTER), var_z
     return (l_turn * l_grid, l_on / l_grid, first * l_diag / l_grid, l_st / l_turn, l_grid,
             (l_on + l_other) / l_grid)
 
@@ -240,11 +265,12 @@ def _resample(p: np.ndarray, s: np.ndarray, q: np.ndarray) -> None:
 
 
 @njit(cache=True)
-def _epoch(p: np.ndarray, s: np.ndarray, q: np.ndarray) -> float:
+def _epoch(p: np.ndarray, s: np.ndarray, q: np.ndarray, seen: float) -> float:
     """All particles move, meet the window and are reweighed; the shares are learnt, and
     so is the evidence for the grid: how much better the filter predicted the window's
     direction than a building with corridors every way would (log Bayes factor, with
-    forgetting). Returns the probability that the window ran along the grid."""
+    forgetting). `seen`: the window's chord as the heading sees it, less the frame. Returns
+    the probability that the window ran along the grid."""
     total = on = diag = straight = chord = any_grid = 0.0
     for i in range(N):
         x = _particle(q, i)
@@ -252,7 +278,8 @@ def _epoch(p: np.ndarray, s: np.ndarray, q: np.ndarray) -> float:
         predict(p, x, s[S_GAP_U], s[S_GAP_ROT], s[S_GAP_ABS_ROT])
         x[X_GRV] += x[C_AA] - c_aa  # the reported grid, seen through the heading, as uncertain
         lik, l_on, l_diag, l_st, l_grid, l_any = _weigh(
-            p, s, x, uniform(p[P_SEED], s[S_EPOCHS], i), uniform(p[P_SEED], s[S_EPOCHS], N + i))
+            p, s, x, uniform(p[P_SEED], s[S_EPOCHS], i), uniform(p[P_SEED], s[S_EPOCHS], N + i),
+            seen)
         chord += x[X_W] * l_grid
         x[X_W] *= lik
         total += x[X_W]
@@ -357,7 +384,7 @@ def _at_epoch(p: np.ndarray, s: np.ndarray, q: np.ndarray, psi: float, raw: floa
     heading `raw`); returns the fix to apply to the heading there, rad. The heading is
     only moved by a window the data say ran along the grid (on-grid probability at least
     ON_TO_FIX): where the filter cannot tell, it leaves the heading alone."""
-    on = _epoch(p, s, q)
+    on = _epoch(p, s, q, s[S_WIN_PSI] + psi - raw - s[S_FRAME])
     out[O_ATTEN] = on
     per = _spacing(p)
     offset, weight = _mode(p, s, q)

@@ -1,4 +1,5 @@
-"""One particle's Kalman filter on x = (a, b, k), and counter-based random numbers.
+"""One particle's Kalman filter on x = (a, b, k) (and, in another building, that building's
+turn g as a fourth state), and counter-based random numbers.
 
 Helpers of the pf method (hde_link/core/pf.py); layout of a particle in layout.py.
 """
@@ -16,6 +17,9 @@ from hde_link.core.layout import (
     C_AK,
     C_BB,
     C_BK,
+    C_GA,
+    C_GB,
+    C_GK,
     C_KK,
     P_Q_DRIFT,
     P_Q_HEAD,
@@ -23,6 +27,8 @@ from hde_link.core.layout import (
     P_Q_TURN,
     X_A,
     X_B,
+    X_G,
+    X_GV,
     X_K,
     X_NOISE,
 )
@@ -52,7 +58,10 @@ def uniform(seed: float, epoch: float, i: int) -> float:
 @njit(cache=True)
 def predict(p: np.ndarray, x: np.ndarray, gu: float, grot: float, gabs: float) -> None:
     """x moves by the travel since the last epoch: a += b U + k R (F = [[1,U,R],I]); the
-    random walks are scaled by the particle's noise scale."""
+    random walks are scaled by the particle's noise scale. Another building's turn g (when
+    the particle is in one) stays, its covariance with a follows a's move."""
+    if not math.isnan(x[X_G]):
+        x[C_GA] += gu * x[C_GB] + grot * x[C_GK]
     x[X_A] += x[X_B] * gu + x[X_K] * grot
     ab = x[C_AB] + gu * x[C_BB] + grot * x[C_BK]
     ak = x[C_AK] + gu * x[C_BK] + grot * x[C_KK]
@@ -77,7 +86,37 @@ def correct(x: np.ndarray, h0: float, h1: float, h2: float, resid: float,
              var: float) -> None:
     """Kalman update by one scalar measurement with residual `resid` and noise `var`."""
     pa, pb, pk = ph(x, h0, h1, h2)
-    innov = h0 * pa + h1 * pb + h2 * pk + var
+    _update(x, pa, pb, pk, h0 * pa + h1 * pb + h2 * pk + var, resid)
+
+
+@njit(cache=True)
+def ph_g(x: np.ndarray, h0: float, h1: float, h2: float,
+         hg: float) -> tuple[float, float, float, float]:
+    """P H^T for a measurement row H = (h0, h1, h2, hg) on (a, b, k, g), in another building."""
+    pa, pb, pk = ph(x, h0, h1, h2)
+    return (pa + x[C_GA] * hg, pb + x[C_GB] * hg, pk + x[C_GK] * hg,
+            x[C_GA] * h0 + x[C_GB] * h1 + x[C_GK] * h2 + x[X_GV] * hg)
+
+
+@njit(cache=True)
+def correct_g(x: np.ndarray, h0: float, h1: float, h2: float, hg: float, resid: float,
+              var: float) -> None:
+    """`correct` on (a, b, k, g), in another building (g, X_G, is wrapped by the caller)."""
+    pa, pb, pk, pg = ph_g(x, h0, h1, h2, hg)
+    innov = h0 * pa + h1 * pb + h2 * pk + hg * pg + var
+    _update(x, pa, pb, pk, innov, resid)
+    x[X_G] += pg / innov * resid
+    x[C_GA] -= pg * pa / innov
+    x[C_GB] -= pg * pb / innov
+    x[C_GK] -= pg * pk / innov
+    x[X_GV] -= pg * pg / innov
+
+
+@njit(cache=True)
+def _update(x: np.ndarray, pa: float, pb: float, pk: float, innov: float,
+            resid: float) -> None:
+    """(a, b, k) and their covariance updated by a measurement whose P H^T rows are
+    (pa, pb, pk) and whose innovation variance is `innov`."""
     x[X_A] += pa / innov * resid
     x[X_B] += pb / innov * resid
     x[X_K] += pk / innov * resid

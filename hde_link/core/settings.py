@@ -18,7 +18,7 @@ PROGRESS_UNITS = ("s", "m")
 
 
 #: Settings that are whole numbers (the others, but method and progress_unit, are floats)
-WHOLE = ("dominant_directions", "seed")
+WHOLE = ("dominant_directions", "seed", "other_building_drift")
 #: settings that must be more than 0 (a window, a time constant, a spread)
 POSITIVE = ("window_m", "run_max_m", "heading_sigma_deg", "turn_sigma_deg", "straight_turn_deg",
             "mixture_windows", "tau_u", "mode_deg", "drift_memory_u")
@@ -129,8 +129,17 @@ class Settings:
     """pf: chance per straight run that a mover in the first building has entered another,
     whose grid may be turned by any angle (a campus; 0.02: a change every fifty runs,
     about half a kilometre of corridors; from there each run is back on the first grid
-    with 0.25); runs along such a grid tell its turn, never the heading; 0: one building
+    with 0.25); runs along such a grid never tell where the heading is; 0: one building
     (taking a turned building for drift is the worse mistake), 0..1."""
+    other_building_drift: int = 0
+    """pf: 1: runs along another building's grid also teach the drift and scale (that grid's
+    turn a fourth state of each hypothesis' filter: its first run tells the turn, later ones
+    how the heading moved since); 0: they teach the turn alone, and the drift and scale
+    stand while the filter takes itself to be in another building. Walkers 1 (the drift
+    left unchecked there walked a weaving walker's heading a quarter turn round); wheels 0:
+    in csail, a building with no grid, runs that agree by chance then taught the drift
+    (`robot-calibrated` 33.5 -> 46.4 deg over filter seeds; docs/methods.md, "Another
+    building's turn as a state"), 0 or 1."""
 
     frame_refine_ratio: float = 0.5
     """pf: once locked, the output frame (the grid's first direction at the start, in the
@@ -174,7 +183,7 @@ class Settings:
         if not math.isfinite(self.evidence_min):
             raise ValueError(f"evidence_min: {self.evidence_min!r} must be a finite number")
         for name in ("straight_ratio", "on_grid_prior", "building_change_per_run",
-                     "frame_refine_ratio"):
+                     "frame_refine_ratio", "other_building_drift"):
             if getattr(self, name) > 1:
                 raise ValueError(f"{name}: {getattr(self, name)} must be <= 1")
         for name, most in MAXIMA.items():
@@ -232,6 +241,7 @@ FOOT_DEFAULTS = replace(
     # a foot gyro's bias walks: the start's grid, once the lock has set it, is not told
     # better by later runs (the Table-3 set 1.33 -> 1.77 deg with 0.5; docs/methods.md)
     frame_refine_ratio=0.0,
+    other_building_drift=1,
 )
 """Foot-mounted IMU at footfall level: gyro drift per second; a
 gyro turns the heading in small steps (fixes of 5 deg at most), and walkers search rooms,
@@ -263,7 +273,7 @@ def pack(s: Settings) -> np.ndarray:
         d(s.drift_walk_deg_per_u_sqrt_u), s.scale_sigma, s.scale_walk_per_sqrt_rad,
         s.on_grid_prior, s.mixture_windows, d(s.mode_deg), s.seed,
         d(s.fix_max_deg), s.wander_m, s.evidence_min, s.noise_scale_min, s.noise_scale_max,
-        s.building_change_per_run, s.frame_refine_ratio,
+        s.building_change_per_run, s.frame_refine_ratio, s.other_building_drift,
     ], dtype=np.float64)
     assert len(vector) == N_PARAMS, "pack() and layout.P_* disagree"
     return vector
