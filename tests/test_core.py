@@ -525,6 +525,10 @@ def test_settings_name_the_bad_key():
         Settings(frame_refine_ratio=2.0)
     with pytest.raises(ValueError, match="frame_refine_ratio: -0.1 must be a finite number >= 0"):
         Settings(frame_refine_ratio=-0.1)
+    with pytest.raises(ValueError, match="other_building_drift: 2 must be <= 1"):
+        Settings(other_building_drift=2)
+    with pytest.raises(ValueError, match="other_building_drift: 0.5 must be a whole number"):
+        Settings(other_building_drift=0.5)  # type: ignore[arg-type]
 
 
 @pytest.mark.parametrize("kw", [{"grid_offset_deg": math.inf}, {"grid_offset_deg": -math.inf},
