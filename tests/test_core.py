@@ -529,6 +529,10 @@ def test_settings_name_the_bad_key():
         Settings(other_building_drift=2)
     with pytest.raises(ValueError, match="other_building_drift: 0.5 must be a whole number"):
         Settings(other_building_drift=0.5)  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="lock_window_m: -1.0 must be a finite number >= 0"):
+        Settings(lock_window_m=-1.0)
+    with pytest.raises(ValueError, match="lock_frame_sigma_deg: 0.0 must be a finite number > 0"):
+        Settings(lock_frame_sigma_deg=0.0)
 
 
 @pytest.mark.parametrize("kw", [{"grid_offset_deg": math.inf}, {"grid_offset_deg": -math.inf},

@@ -32,3 +32,15 @@ def test_a_weaving_walker_taken_for_another_building_keeps_learning_the_drift():
     w = res["walks"][0]
     assert w["none"]["heading_err_deg"] > 20.0
     assert w["pf"]["heading_err_deg"] < 6.0, w
+
+
+def test_a_weaving_walkers_frame_comes_from_a_long_window():
+    """Table-3 walk 2 (a challenge walk) with the walker weaving 0.2 m a footfall: the lock
+    came at its first straight window, half a minute in and 4.4 m long, which the walker
+    crossed 11 deg off the hallway, and the frame it set was kept (9.5 deg on average). The
+    lock now waits for a window of 8 m (`lock_window_m`), whose chord follows the hallway."""
+    walk = dict(table3_scenarios()[1], gait={"wander_m": 0.2})
+    res = evaluate_sim_walks([walk], methods=("none", "pf"))
+    w = res["walks"][0]
+    assert w["none"]["heading_err_deg"] > 20.0
+    assert w["pf"]["heading_err_deg"] < 7.0, w

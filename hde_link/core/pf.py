@@ -34,6 +34,8 @@ from hde_link.core.layout import (
     P_FIX_MAX,
     P_FRAME_REFINE,
     P_GRID,
+    P_LOCK_FRAME_SD,
+    P_LOCK_M,
     P_MIX_WINDOWS,
     P_MODE_RAD,
     P_MOVE,
@@ -395,15 +397,16 @@ def _at_epoch(p: np.ndarray, s: np.ndarray, q: np.ndarray, psi: float, raw: floa
     s[S_SUSPENDED] = 1.0 if no_grid or not s[S_LOCKED] else 0.0
     if weight < LEAD_WEIGHT:
         return 0.0
-    if not s[S_LOCKED] and not no_grid:
+    if not s[S_LOCKED] and not no_grid and s[S_WIN_M] >= p[P_LOCK_M]:
         s[S_LOCKED] = 1.0
         s[S_SUSPENDED] = 0.0
         # the frame is the input's, the grid direction the hypothesis started from, so that
         # drift before the lock is taken out too (approached by bounded fixes); unless the
         # start is ambiguous (the particles that agree now started so far apart that two
         # sigma exceed half the spacing: drift no model explains), then the heading keeps
-        # its frame at the lock and does not jump
-        if _agree(s[S_GRID0_VAR], per):
+        # its frame at the lock and does not jump; so too where that start is known less
+        # well than lock_frame_sigma_deg (a walker's first minutes in rooms)
+        if _agree(s[S_GRID0_VAR], per) and s[S_GRID0_VAR] < p[P_LOCK_FRAME_SD] ** 2:
             s[S_FRAME] = s[S_GRID0]
             s[S_FRAME_VAR] = s[S_GRID0_VAR]
             s[S_FRAME_START] = 1.0

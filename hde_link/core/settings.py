@@ -21,7 +21,7 @@ PROGRESS_UNITS = ("s", "m")
 WHOLE = ("dominant_directions", "seed", "other_building_drift")
 #: settings that must be more than 0 (a window, a time constant, a spread)
 POSITIVE = ("window_m", "run_max_m", "heading_sigma_deg", "turn_sigma_deg", "straight_turn_deg",
-            "mixture_windows", "tau_u", "mode_deg", "drift_memory_u")
+            "mixture_windows", "tau_u", "mode_deg", "drift_memory_u", "lock_frame_sigma_deg")
 #: Largest value of the settings that have no bound of their own: beyond them the filter's
 #: variances overflow (a sigma of 1e200 deg squared is inf) and no sensor is that poor.
 #: Angles and their walks deg, lengths m (an interval's bound), scales 1.
@@ -33,7 +33,8 @@ MAXIMA = {
     "scale_walk_per_sqrt_rad": 1.0, "window_m": 1000.0, "run_max_m": 1000.0,
     "acquire_m": 1000.0, "step_threshold_m": 1000.0, "wander_m": 1000.0, "tau_u": 1e6,
     "mixture_windows": 1e6, "noise_scale_max": 1000.0, "seed": 2.0**53,
-    "excursion_max_deg": 180.0, "drift_memory_u": 1e6,
+    "excursion_max_deg": 180.0, "drift_memory_u": 1e6, "lock_window_m": 1000.0,
+    "lock_frame_sigma_deg": 180.0,
 }
 
 
@@ -140,6 +141,16 @@ class Settings:
     in csail, a building with no grid, runs that agree by chance then taught the drift
     (`robot-calibrated` 33.5 -> 46.4 deg over filter seeds; docs/methods.md, "Another
     building's turn as a state"), 0 or 1."""
+    lock_window_m: float = 0.0
+    """pf: the lock, which sets the output frame, waits for a straight window at least this
+    long, m: the frame then comes from a chord that follows its corridor (a weaving walker's
+    4-stride chords veer 3.8 deg, 6-stride ones 2.7); 0: any window. Walkers 8; wheels 0."""
+    lock_frame_sigma_deg: float = 90.0
+    """pf: at the lock the frame is the leading hypothesis' estimate of the start's grid
+    only when its spread (1 sigma) is under this, deg; else the heading keeps the frame it
+    has (its drift before the lock is then kept too). Walkers 6: a challenge walk's first
+    minutes of rooms leave that estimate 7 deg off, 12 wide; wheels 90: the estimate
+    whenever two sigma are under half the grid spacing (docs/methods.md, "Frame")."""
 
     frame_refine_ratio: float = 0.5
     """pf: once locked, the output frame (the grid's first direction at the start, in the
@@ -242,6 +253,10 @@ FOOT_DEFAULTS = replace(
     # better by later runs (the Table-3 set 1.33 -> 1.77 deg with 0.5; docs/methods.md)
     frame_refine_ratio=0.0,
     other_building_drift=1,
+    # the lock on a long window, from a start-grid estimate that is known (docs/methods.md,
+    # "The lock of a walker")
+    lock_window_m=8.0,
+    lock_frame_sigma_deg=6.0,
 )
 """Foot-mounted IMU at footfall level: gyro drift per second; a
 gyro turns the heading in small steps (fixes of 5 deg at most), and walkers search rooms,
@@ -274,6 +289,7 @@ def pack(s: Settings) -> np.ndarray:
         s.on_grid_prior, s.mixture_windows, d(s.mode_deg), s.seed,
         d(s.fix_max_deg), s.wander_m, s.evidence_min, s.noise_scale_min, s.noise_scale_max,
         s.building_change_per_run, s.frame_refine_ratio, s.other_building_drift,
+        s.lock_window_m, d(s.lock_frame_sigma_deg),
     ], dtype=np.float64)
     assert len(vector) == N_PARAMS, "pack() and layout.P_* disagree"
     return vector
