@@ -199,8 +199,9 @@ def _weigh(p: np.ndarray, s: np.ndarray, x: np.ndarray, draw: float,
             var_g = var + x[X_GV]
         l_other = (1.0 - BACK) * p_on * gauss(resid_g, var_g)
         first = BACK
-    else:
-        resid_g, var_g = axis, var_z
+    else:  # the run would set g: its error is the run's noise, less H times x's error if
+        # g is a state of the filter
+        resid_g, var_g = axis, (var if p[P_OTHER_DRIFT] > 0.0 else var_z)
         l_other = move * p_on / QUARTER
         first = 1.0 - move
     l_on = first * (l_axis + l_diag)
@@ -216,14 +217,14 @@ def _weigh(p: np.ndarray, s: np.ndarray, x: np.ndarray, draw: float,
         correct(x, 1.0, h1, h2, resid, var_z)
         x[X_G] = math.nan
     elif pick < l_on + l_other:
-        if joint:  # the turn of this building's grid and the filter, from its runs
-            correct_g(x, 1.0, h1, h2, 1.0, resid_g, var_z)
-            x[X_G] = wrap_rad(x[X_G], QUARTER)
-        elif in_other:  # the turn of this building's grid alone
-            gain = x[X_GV] / var_g
-            x[X_G] = wrap_rad(x[X_G] + gain * resid_g, QUARTER)
-            x[X_GV] *= 1.0 - gain
         if in_other:
+            if joint:  # the turn of this building's grid and the filter, from its runs
+                correct_g(x, 1.0, h1, h2, 1.0, resid_g, var_z)
+                x[X_G] = wrap_rad(x[X_G], QUARTER)
+            else:  # the turn of this building's grid alone
+                gain = x[X_GV] / var_g
+                x[X_G] = wrap_rad(x[X_G] + gain * resid_g, QUARTER)
+                x[X_GV] *= 1.0 - gain
             # what is reported of that grid (State.grid_rad): its runs as the heading sees
             # them (X_GRV grows as the offset's variance does, `_epoch`), and a run more than
             # two sigma off starts it afresh (the next building: a walkway into a building
@@ -236,9 +237,8 @@ def _weigh(p: np.ndarray, s: np.ndarray, x: np.ndarray, draw: float,
                 x[X_GR] = wrap_rad(x[X_GR] + gain_r * resid_r, QUARTER)
                 x[X_GRV] *= 1.0 - gain_r
         else:
-            x[X_G], x[X_GV] = resid_g, var_z
-            if p[P_OTHER_DRIFT] > 0.0:  # g's error: the run's noise less H times x's error
-                x[X_GV] = var
+            x[X_G], x[X_GV] = resid_g, var_g
+            if p[P_OTHER_DRIFT] > 0.0:
                 x[C_GA], x[C_GB], x[C_GK] = -pa, -pb, -pk
             x[X_GR], x[X_GRV] = wrap_rad(seen, QUARTER), var_z
     return (l_turn * l_grid, l_on / l_grid, first * l_diag / l_grid, l_st / l_turn, l_grid,
